@@ -1,0 +1,5 @@
+import sys
+
+from xcook.cli import main
+
+sys.exit(main())

@@ -1,0 +1,24 @@
+"""``xcook compile SPEC [-o aog.json] [--with-spans]``: the AoG IR as JSON."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from xcook.compiler import compile_file
+from xcook.compiler.emit import aog_json
+from xcook.fileio import emit
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", metavar="SPEC")
+    p.add_argument("-o", "--output", metavar="FILE", help="write here instead of stdout")
+    p.add_argument("--with-spans", action="store_true", help="include each node's source position")
+
+
+def run(args: argparse.Namespace) -> int:
+    result = compile_file(args.spec)
+    for w in result.warnings:
+        print(w.render(), file=sys.stderr)
+    emit(aog_json(result.aog, args.with_spans), args.output)
+    return 0

@@ -1,0 +1,158 @@
+"""Pass 5: lower the grounded task tree to the STC-AoG IR (ids, fluents, layout distances)."""
+
+from __future__ import annotations
+
+from xcook.compiler import ir
+from xcook.compiler import spec as S
+from xcook.compiler.ground import GAnd, GNode, GOr, GRef, Grounding, GTerminal
+from xcook.compiler.layout import Grid, bfs, read_grid
+from xcook.compiler.resolve import Symbols, key
+from xcook.diagnostics import Diagnostics, Kind, Span
+
+
+def _source(span: Span | None) -> ir.Source | None:
+    return ir.Source(path=span.path, line=span.line, col=span.col) if span else None
+
+
+class _Lowerer:
+    def __init__(self, grid: Grid, reach: dict[str, set[tuple[int, int]]], access: dict[str, list[tuple[int, int]]],
+                 diags: Diagnostics) -> None:
+        self.nodes: list[ir.Terminal | ir.AndNode | ir.OrNode] = []
+        self.back_edges: list[tuple[str, str]] = []
+        self.grid, self.reach, self.access, self.diags = grid, reach, access, diags
+        self.counter = 0
+
+    def new_id(self) -> str:
+        self.counter += 1
+        return f"n{self.counter - 1}"
+
+    def lower(self, node: GNode, parent: str, ancestors: dict[tuple[str, tuple[str, ...]], str]) -> str | None:
+        if isinstance(node, GRef):
+            self.back_edges.append((parent, ancestors[node.instance]))
+            return None
+        node_id = self.new_id()
+        slot = len(self.nodes)
+        self.nodes.append(None)  # type: ignore[arg-type]  # keep pre-order ids, filled below
+        if isinstance(node, GTerminal):
+            self.nodes[slot] = self.terminal(node_id, node)
+            return node_id
+        if isinstance(node, GOr):
+            ancestors = {**ancestors, node.instance: node_id}
+            kids = [self.lower(c, node_id, ancestors) for c in node.children]
+            children = [k for k in kids if k is not None]
+            probs = [p for k, p in zip(kids, node.probabilities, strict=True) if k is not None]
+            self.nodes[slot] = ir.OrNode(id=node_id, label=node.label, task=node.task, children=children,
+                                         probabilities=probs, source=_source(node.span))
+            return node_id
+        kids = [self.lower(c, node_id, ancestors) for c in node.children]
+        ids = {i: k for i, k in enumerate(kids) if k is not None}
+        order = [(ids[a], ids[b]) for a, b in node.order if a in ids and b in ids]
+        self.nodes[slot] = ir.AndNode(id=node_id, label=node.label, task=node.task, method=node.method,
+                                      children=list(ids.values()), order=order, pre=node.pre,
+                                      pre_not=node.pre_not, subtask=node.subtask, source=_source(node.span))
+        if node.subtask:
+            self.check_performer(node)
+        return node_id
+
+    def terminal(self, node_id: str, t: GTerminal) -> ir.Terminal:
+        agents = [a for a in t.agents if t.station is None or self.can_reach(a, t.station)]
+        if not agents:
+            who = ", ".join(t.agents) or "no agent"
+            where = f" at station '{t.station}'" if t.station else ""
+            self.diags.error(Kind.STATION_UNREACHABLE,
+                             f"no agent can perform '{t.action} {' '.join(t.args)}'{where} ({who} may act, "
+                             "none can reach it)", t.span)
+        shown = [a for a in t.args if a != ir.AGENT]
+        return ir.Terminal(id=node_id, label=" ".join([t.action, *shown]), action=t.action, args=t.args,
+                           agents=agents, duration={a: t.duration[a] for a in agents}, station=t.station,
+                           pre=t.pre, pre_not=t.pre_not, add=t.add, delete=t.delete, source=_source(t.span))
+
+    def can_reach(self, agent: str, station: str) -> bool:
+        return bool(set(self.access.get(station, [])) & self.reach.get(agent, set()))
+
+    def check_performer(self, node: GAnd) -> None:
+        free = [c for c in node.children if isinstance(c, GTerminal) and ir.AGENT in c.args]
+        if not free:
+            return
+        common = set.intersection(*[{a for a in c.agents if c.station is None or self.can_reach(a, c.station)}
+                                    for c in free])
+        if not common:
+            self.diags.error(Kind.STATION_UNREACHABLE,
+                             f"no single agent can perform every action of sub-task '{node.label}'", node.span)
+
+
+def lower(spec: S.Spec, sym: Symbols, grounding: Grounding, diags: Diagnostics) -> ir.AoG:
+    p = spec.problem
+    symbols = {st.symbol: key(st.name) for st in p.stations}
+    starts = {ag.start: key(ag.name) for ag in p.agents if ag.start}
+    grid = read_grid(p.layout, set(symbols), set(starts))
+    access = {symbols[s]: grid.access_cells(s) for s in symbols}
+    start_cell = {name: grid.start_cells.get(sym_, (0, 0)) for sym_, name in starts.items()}
+    reach = {a: set(bfs(grid, [c])) for a, c in start_cell.items()}
+
+    lw = _Lowerer(grid, reach, access, diags)
+    root = lw.lower(grounding.root, "", {})
+    assert root is not None
+
+    stations = [ir.Station(name=key(st.name), symbol=st.symbol, cells=grid.station_cells.get(st.symbol, []),
+                           access=access[key(st.name)]) for st in p.stations if st.symbol in symbols]
+    distances = {a: _distances(grid, start_cell[a], access, reach[a]) for a in sorted(start_cell)}
+    agents = [ir.Agent(name=key(ag.name), speed=ag.speed, start=start_cell.get(key(ag.name), (0, 0)))
+              for ag in p.agents]
+    fluents = _fluents(lw.nodes, grounding)
+    aog = ir.AoG(name=key(p.name), domain=key(spec.domain.name), root=root, nodes=lw.nodes,
+                 back_edges=lw.back_edges, types=dict(sorted(sym.parents.items())),
+                 objects=dict(sorted(sym.objects.items())), fluents=fluents, init=grounding.init,
+                 goal=grounding.goal, goal_not=grounding.goal_not, agents=agents,
+                 layout=ir.Layout(rows=p.layout, stations=stations, distances=distances))
+    _goal_reachability(aog, spec, diags)
+    return aog
+
+
+def _distances(grid: Grid, start: tuple[int, int], access: dict[str, list[tuple[int, int]]],
+               reach: set[tuple[int, int]]) -> dict[str, dict[str, int]]:
+    sources = {"@start": [start], **{s: [c for c in cells if c in reach] for s, cells in sorted(access.items())}}
+    out: dict[str, dict[str, int]] = {}
+    for name, cells in sources.items():
+        if not cells:
+            continue
+        dist = bfs(grid, cells)
+        row = {}
+        for other, other_cells in sorted(access.items()):
+            steps = [dist[c] for c in other_cells if c in dist]
+            if steps:
+                row[other] = min(steps)
+        out[name] = row
+    return out
+
+
+def _fluents(nodes: list[ir.Terminal | ir.AndNode | ir.OrNode], g: Grounding) -> list[str]:
+    out = set(g.init) | set(g.goal) | set(g.goal_not)
+    for n in nodes:
+        if isinstance(n, ir.Terminal):
+            for a in [*n.pre, *n.pre_not, *n.add, *n.delete]:
+                out.update(ir.bind_agent(a, agent) for agent in n.agents) if ir.AGENT in a else out.add(a)
+        elif isinstance(n, ir.AndNode):
+            out.update(n.pre)
+            out.update(n.pre_not)
+    return sorted(out)
+
+
+def _goal_reachability(aog: ir.AoG, spec: S.Spec, diags: Diagnostics) -> None:
+    """Warn when a goal fluent is neither true initially nor added by any action of the AoG (relaxed)."""
+    reached = set(aog.init)
+    actions = [(t, agent) for t in aog.terminals() for agent in t.agents]
+    changed = True
+    while changed:
+        changed = False
+        for t, agent in actions:
+            if all(ir.bind_agent(a, agent) in reached for a in t.pre):
+                for a in t.add:
+                    bound = ir.bind_agent(a, agent)
+                    if bound not in reached:
+                        reached.add(bound)
+                        changed = True
+    for g in aog.goal:
+        if g not in reached:
+            diags.warning(Kind.UNREACHABLE_GOAL, f"no parse graph can reach the goal {g}",
+                          spec.problem.at("goal"))

@@ -1,0 +1,452 @@
+"""Pass 1 for the text format: ``.xcook`` source -> :class:`~xcook.compiler.spec.Spec` (spans kept).
+
+The LALR parser is built once from ``xcook.lark`` (package data) and reused.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib.resources import files
+from typing import Any
+
+from lark import Lark, Token, Transformer, Tree, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+
+from xcook.compiler import spec as S
+from xcook.diagnostics import Diagnostics, Kind, Span, XcookError
+
+# What a terminal means, in words, for "expected ..." messages.
+TERMINAL_WORDS = {
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "NAME": "a name",
+    "VARIABLE": "a ?variable",
+    "NUMBER": "a number",
+    "STRING": 'a layout row in double quotes ("...")',
+    "REQ": "a requirement such as :typing",
+    "_DASH": "'-' and a type",
+    "_DEFINE": "'define'",
+    "_DOMAIN": "'domain'",
+    "_PROBLEM": "'problem'",
+    "_AND": "'and'",
+    "_NOT": "'not'",
+    "_EQ": "'='",
+    "_LT": "'<'",
+    "$END": "the end of the file",
+}
+
+
+def _keyword_words(name: str) -> str:
+    if name.startswith("_") and name[1:].isupper():
+        return ":" + name[1:].lower().replace("_", "-")
+    return name
+
+
+def describe_expected(expected: set[str] | frozenset[str] | list[str]) -> str:
+    words = sorted({TERMINAL_WORDS.get(t, _keyword_words(t)) for t in expected})
+    if not words:
+        return "something else"
+    if len(words) > 6:
+        words = words[:6] + ["..."]
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+
+
+@cache
+def _parser() -> Lark:
+    grammar = files("xcook.compiler").joinpath("xcook.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", start=["file", "literal", "call"], propagate_positions=True,
+                maybe_placeholders=False)
+
+
+def token_span(path: str, tok: Token) -> Span:
+    return Span(path, tok.line or 0, tok.column or 0, tok.end_line or 0, tok.end_column or 0)
+
+
+def meta_span(path: str, meta: Any) -> Span | None:
+    if getattr(meta, "empty", True):
+        return None
+    return Span(path, meta.line, meta.column, meta.end_line, meta.end_column)
+
+
+class _Prop:
+    """A keyword property of an action, method, agent, ... (``:duration ...``)."""
+
+    def __init__(self, key: str, value: Any, span: Span | None) -> None:
+        self.key, self.value, self.span = key, value, span
+
+
+@v_args(meta=True)
+class _ToSpec(Transformer[Token, Any]):
+    def __init__(self, path: str, diags: Diagnostics, line_offset: int = 0, col_offset: int = 0) -> None:
+        super().__init__()
+        self.path, self.diags = path, diags
+        self.line_offset, self.col_offset = line_offset, col_offset
+
+    # -- positions --------------------------------------------------------------------------------
+    def _span(self, meta: Any) -> Span | None:
+        span = meta_span(self.path, meta)
+        return self._shift(span) if span else None
+
+    def _tok(self, tok: Token) -> Span:
+        return self._shift(token_span(self.path, tok))
+
+    def _shift(self, span: Span) -> Span:
+        if not self.line_offset and not self.col_offset:
+            return span
+        # fragments (YAML strings) sit on one line at a known offset
+        return Span(span.path, span.line + self.line_offset, span.col + self.col_offset,
+                    span.end_line + self.line_offset, span.end_col + self.col_offset)
+
+    # -- terms and formulas -----------------------------------------------------------------------
+    def name(self, meta: Any, c: list[Token]) -> S.Term:
+        return S.Term(name=str(c[0]), span=self._tok(c[0]))
+
+    def variable(self, meta: Any, c: list[Token]) -> S.Term:
+        return S.Term(name=str(c[0]), span=self._tok(c[0]))
+
+    def atom(self, meta: Any, c: list[S.Term]) -> S.Literal:
+        return S.Literal(predicate=c[0].name, args=c[1:], span=self._span(meta), spans={"predicate": c[0].span})
+
+    def equality(self, meta: Any, c: list[S.Term]) -> S.Literal:
+        return S.Literal(predicate="=", args=c, span=self._span(meta))
+
+    def literal(self, meta: Any, c: list[S.Literal]) -> S.Literal:
+        return c[0]
+
+    def negated(self, meta: Any, c: list[S.Literal]) -> S.Literal:
+        return c[0].model_copy(update={"negated": True, "span": self._span(meta)})
+
+    def gd_empty(self, meta: Any, c: list[Any]) -> list[S.Literal]:
+        return []
+
+    def gd_one(self, meta: Any, c: list[S.Literal]) -> list[S.Literal]:
+        return [c[0]]
+
+    def gd_and(self, meta: Any, c: list[S.Literal]) -> list[S.Literal]:
+        return list(c)
+
+    def call(self, meta: Any, c: list[S.Term]) -> S.Call:
+        return S.Call(name=c[0].name, args=c[1:], span=self._span(meta), spans={"name": c[0].span})
+
+    # -- typed lists ------------------------------------------------------------------------------
+    def name_group(self, meta: Any, c: list[S.Term]) -> list[S.TypedName]:
+        *names, typ = c
+        return [S.TypedName(name=n.name, type=typ.name, span=n.span, spans={"type": typ.span}) for n in names]
+
+    def typed_names(self, meta: Any, c: list[Any]) -> list[S.TypedName]:
+        out: list[S.TypedName] = []
+        for item in c:
+            if isinstance(item, list):
+                out.extend(item)
+            else:
+                out.append(S.TypedName(name=item.name, span=item.span))
+        return out
+
+    def var_group(self, meta: Any, c: list[Any]) -> list[S.TypedName]:
+        *names, typ = c
+        return [S.TypedName(name=str(n), type=typ.name, span=self._tok(n), spans={"type": typ.span}) for n in names]
+
+    def typed_vars(self, meta: Any, c: list[Any]) -> list[S.TypedName]:
+        out: list[S.TypedName] = []
+        for item in c:
+            if isinstance(item, list):
+                out.extend(item)
+            else:
+                out.append(S.TypedName(name=str(item), span=self._tok(item)))
+        return out
+
+    # -- properties -------------------------------------------------------------------------------
+    def _props(self, owner: str, props: list[_Prop], allowed: set[str]) -> tuple[dict[str, Any], dict[str, Span]]:
+        values: dict[str, Any] = {}
+        spans: dict[str, Span] = {}
+        for p in props:
+            if p.key not in allowed:
+                self.diags.error(Kind.SYNTAX, f"':{p.key}' is not allowed in {owner}", p.span)
+                continue
+            if p.key in values:
+                self.diags.error(Kind.DUPLICATE, f"':{p.key}' given twice in {owner}", p.span)
+                continue
+            values[p.key] = p.value
+            if p.span:
+                spans[p.key] = p.span
+        return values, spans
+
+    def parameters(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("parameters", c[0], self._span(meta))
+
+    def agent_param(self, meta: Any, c: list[Token]) -> _Prop:
+        return _Prop("agent", str(c[0]), self._span(meta))
+
+    def agents(self, meta: Any, c: list[S.Term]) -> _Prop:
+        return _Prop("agents", [t.name for t in c], self._span(meta))
+
+    def duration_all(self, meta: Any, c: list[Token]) -> _Prop:
+        return _Prop("duration", {"*": float(c[0])}, self._span(meta))
+
+    def agent_duration(self, meta: Any, c: list[Any]) -> tuple[str, float, Span | None]:
+        return (c[0].name, float(c[1]), self._span(meta))
+
+    def duration(self, meta: Any, c: list[tuple[str, float, Span | None]]) -> _Prop:
+        durations: dict[str, float] = {}
+        for agent, seconds, span in c:
+            if agent in durations:
+                self.diags.error(Kind.DUPLICATE, f"duration for agent '{agent}' given twice", span)
+            durations[agent] = seconds
+        return _Prop("duration", durations, self._span(meta))
+
+    def location(self, meta: Any, c: list[S.Term]) -> _Prop:
+        return _Prop("location", c[0], self._span(meta))
+
+    def precondition(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("precondition", c[0], self._span(meta))
+
+    def effect(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("effect", c[0], self._span(meta))
+
+    def method_task(self, meta: Any, c: list[S.Call]) -> _Prop:
+        return _Prop("task", c[0], self._span(meta))
+
+    def probability(self, meta: Any, c: list[Token]) -> _Prop:
+        return _Prop("probability", float(c[0]), self._span(meta))
+
+    def subtasks(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("subtasks", c[0], self._span(meta))
+
+    def ordered_subtasks(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("ordered-subtasks", c[0], self._span(meta))
+
+    def ordering(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("ordering", c[0], self._span(meta))
+
+    def subtask_flag(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("subtask", True, self._span(meta))
+
+    def tasklist(self, meta: Any, c: list[S.Subtask]) -> list[S.Subtask]:
+        return list(c)
+
+    def subtask(self, meta: Any, c: list[S.Call]) -> S.Subtask:
+        return S.Subtask(task=c[0], span=self._span(meta))
+
+    def labelled_subtask(self, meta: Any, c: list[Any]) -> S.Subtask:
+        return S.Subtask(id=c[0].name, task=c[1], span=self._span(meta), spans={"id": c[0].span})
+
+    def order_list(self, meta: Any, c: list[S.Ordering]) -> list[S.Ordering]:
+        return list(c)
+
+    def order(self, meta: Any, c: list[S.Term]) -> S.Ordering:
+        return S.Ordering(before=c[0].name, after=c[1].name, span=self._span(meta),
+                          spans={"before": c[0].span, "after": c[1].span})  # type: ignore[dict-item]
+
+    # -- domain -----------------------------------------------------------------------------------
+    def requirements(self, meta: Any, c: list[Token]) -> _Prop:
+        return _Prop("requirements", [str(t) for t in c], self._span(meta))
+
+    def types(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("types", c[0], self._span(meta))
+
+    def constants(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("constants", c[0], self._span(meta))
+
+    def predicate(self, meta: Any, c: list[Any]) -> S.Predicate:
+        return S.Predicate(name=c[0].name, parameters=c[1], span=c[0].span)
+
+    def predicates(self, meta: Any, c: list[S.Predicate]) -> _Prop:
+        return _Prop("predicates", list(c), self._span(meta))
+
+    def action(self, meta: Any, c: list[Any]) -> S.Action:
+        name, *props = c
+        allowed = {"parameters", "agent", "agents", "duration", "location", "precondition", "effect"}
+        values, spans = self._props(f"action '{name.name}'", props, allowed)
+        return S.Action(name=name.name, span=name.span, spans=spans, **values)
+
+    def task(self, meta: Any, c: list[Any]) -> S.Task:
+        name, *props = c
+        values, spans = self._props(f"task '{name.name}'", props, {"parameters"})
+        return S.Task(name=name.name, span=name.span, spans=spans, **values)
+
+    def _network(self, values: dict[str, Any], spans: dict[str, Span], owner: str) -> None:
+        if "ordered-subtasks" in values:
+            if "subtasks" in values:
+                self.diags.error(Kind.DUPLICATE, f"{owner} has both :subtasks and :ordered-subtasks",
+                                 spans.get("ordered-subtasks"))
+            values["subtasks"] = values.pop("ordered-subtasks")
+            values["ordered"] = True
+            if "ordered-subtasks" in spans:
+                spans["subtasks"] = spans.pop("ordered-subtasks")
+
+    def method(self, meta: Any, c: list[Any]) -> S.Method:
+        name, *props = c
+        owner = f"method '{name.name}'"
+        allowed = {"parameters", "task", "probability", "precondition", "subtasks", "ordered-subtasks",
+                   "ordering", "subtask"}
+        values, spans = self._props(owner, props, allowed)
+        self._network(values, spans, owner)
+        if "task" not in values:
+            self.diags.error(Kind.MISSING_SECTION, f"{owner} has no ':task'", name.span)
+            values["task"] = S.Call(name="?", span=name.span)
+        return S.Method(name=name.name, span=name.span, spans=spans, **values)
+
+    def domain(self, meta: Any, c: list[Any]) -> S.Domain:
+        name, *items = c
+        fields: dict[str, list[Any]] = {"actions": [], "tasks": [], "methods": []}
+        spans: dict[str, Span] = {}
+        for item in items:
+            if isinstance(item, _Prop):
+                if item.key in fields:
+                    self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
+                    continue
+                fields[item.key] = item.value
+                if item.span:
+                    spans[item.key] = item.span
+            elif isinstance(item, S.Action):
+                fields["actions"].append(item)
+            elif isinstance(item, S.Task):
+                fields["tasks"].append(item)
+            else:
+                fields["methods"].append(item)
+        return S.Domain(name=name.name, span=self._span(meta), spans=spans, **fields)
+
+    # -- problem ----------------------------------------------------------------------------------
+    def problem_domain(self, meta: Any, c: list[S.Term]) -> _Prop:
+        return _Prop("domain", c[0].name, self._span(meta))
+
+    def objects(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("objects", c[0], self._span(meta))
+
+    def start(self, meta: Any, c: list[S.Term]) -> _Prop:
+        return _Prop("start", c[0].name, self._span(meta))
+
+    def speed(self, meta: Any, c: list[Token]) -> _Prop:
+        return _Prop("speed", float(c[0]), self._span(meta))
+
+    def agent_decl(self, meta: Any, c: list[Any]) -> S.AgentDecl:
+        name, *props = c
+        values, spans = self._props(f"agent '{name.name}'", props, {"start", "speed"})
+        return S.AgentDecl(name=name.name, span=name.span, spans=spans, **values)
+
+    def agents_decl(self, meta: Any, c: list[S.AgentDecl]) -> _Prop:
+        return _Prop("agents", list(c), self._span(meta))
+
+    def layout(self, meta: Any, c: list[Token]) -> _Prop:
+        rows = [str(t)[1:-1] for t in c]
+        prop = _Prop("layout", rows, self._span(meta))
+        prop.value_spans = [self._tok(t) for t in c]  # type: ignore[attr-defined]
+        return prop
+
+    def station(self, meta: Any, c: list[S.Term]) -> S.StationDecl:
+        return S.StationDecl(symbol=c[0].name, name=c[1].name, span=self._span(meta),
+                             spans={"symbol": c[0].span, "name": c[1].span})  # type: ignore[dict-item]
+
+    def stations(self, meta: Any, c: list[S.StationDecl]) -> _Prop:
+        return _Prop("stations", list(c), self._span(meta))
+
+    def init(self, meta: Any, c: list[S.Literal]) -> _Prop:
+        return _Prop("init", list(c), self._span(meta))
+
+    def goal(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("goal", c[0], self._span(meta))
+
+    def htn(self, meta: Any, c: list[_Prop]) -> _Prop:
+        values, spans = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering"})
+        self._network(values, spans, ":htn")
+        return _Prop("htn", S.TaskNetwork(span=self._span(meta), spans=spans, **values), self._span(meta))
+
+    def problem(self, meta: Any, c: list[Any]) -> S.Problem:
+        name, *items = c
+        fields: dict[str, Any] = {}
+        spans: dict[str, Span] = {}
+        for item in items:
+            if item.key in fields:
+                self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
+                continue
+            fields[item.key] = item.value
+            if item.span:
+                spans[item.key] = item.span
+            for i, row_span in enumerate(getattr(item, "value_spans", [])):
+                spans[f"layout.{i}"] = row_span
+        if "domain" not in fields:
+            self.diags.error(Kind.MISSING_SECTION, f"problem '{name.name}' has no '(:domain ...)'", name.span)
+            fields["domain"] = "?"
+        return S.Problem(name=name.name, span=self._span(meta), spans=spans, **fields)
+
+    def file(self, meta: Any, c: list[Any]) -> list[Any]:
+        return list(c)
+
+
+def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind, str, Span]:
+    line, col = err.line or 0, err.column or 0
+    if isinstance(err, UnexpectedToken):
+        tok = err.token
+        if tok.type == "$END":
+            found = "the end of the file"
+            line, col = _end_position(text)
+        else:
+            found = f"'{tok}'"
+        message = f"unexpected {found}; expected {describe_expected(err.accepts or err.expected)}"
+    elif isinstance(err, UnexpectedCharacters):
+        ch = text[err.pos_in_stream] if err.pos_in_stream < len(text) else "?"
+        message = f"unexpected character {ch!r}"
+        if err.allowed:
+            message += f"; expected {describe_expected(err.allowed)}"
+    elif isinstance(err, UnexpectedEOF):
+        line, col = _end_position(text)
+        message = f"unexpected end of the file; expected {describe_expected(err.expected)}"
+    else:  # pragma: no cover - lark has no other kinds
+        message = str(err)
+    return Kind.SYNTAX, message, Span(path, max(line, 1), max(col, 1))
+
+
+def _end_position(text: str) -> tuple[int, int]:
+    lines = text.rstrip().splitlines() or [""]
+    return len(lines), len(lines[-1]) + 1
+
+
+def parse_tree(text: str, path: str, start: str = "file") -> Tree[Token]:
+    try:
+        return _parser().parse(text, start=start)
+    except UnexpectedInput as err:
+        kind, message, span = syntax_diagnostic(path, text, err)
+        raise XcookError([_diag(kind, message, span)]) from None
+
+
+def _diag(kind: Kind, message: str, span: Span) -> Any:
+    from xcook.diagnostics import Diagnostic
+
+    return Diagnostic(kind, message, span)
+
+
+def parse_spec(text: str, path: str = "<string>") -> S.Spec:
+    """Parse ``.xcook`` source holding one domain and one problem into a :class:`Spec`."""
+    tree = parse_tree(text, path)
+    diags = Diagnostics()
+    try:
+        items: list[Any] = _ToSpec(path, diags).transform(tree)
+    except VisitError as err:  # a pydantic error inside a rule: report it at the rule's position
+        raise XcookError(f"{path}: error: {err.orig_exc}") from None
+    domains = [i for i in items if isinstance(i, S.Domain)]
+    problems = [i for i in items if isinstance(i, S.Problem)]
+    end = Span(path, *_end_position(text))
+    for kind, found in (("domain", domains), ("problem", problems)):
+        if not found:
+            diags.error(Kind.MISSING_SECTION, f"the spec has no '(define ({kind} ...))'", end)
+        for extra in found[1:]:
+            diags.error(Kind.DUPLICATE, f"a second {kind} in one spec", extra.span)
+    diags.check()
+    return S.Spec(domain=domains[0], problem=problems[0], span=Span(path, 1, 1))
+
+
+def parse_fragment(text: str, rule: str, span: Span | None) -> Any:
+    """Parse one literal or task call written as a string (used by the YAML front end)."""
+    path = span.path if span else "<string>"
+    line_offset = span.line - 1 if span else 0
+    col_offset = span.col - 1 if span else 0
+    try:
+        tree = _parser().parse(text, start=rule)
+    except UnexpectedInput as err:
+        kind, message, err_span = syntax_diagnostic(path, text, err)
+        shifted = Span(path, err_span.line + line_offset, err_span.col + col_offset)
+        raise XcookError([_diag(kind, f"in {text!r}: {message}", shifted)]) from None
+    diags = Diagnostics()
+    result = _ToSpec(path, diags, line_offset, col_offset).transform(tree)
+    diags.check()
+    return result

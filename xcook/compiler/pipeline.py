@@ -1,0 +1,60 @@
+"""The compiler, top to bottom: parse -> resolve -> validate -> ground -> lower."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from xcook.compiler import spec as S
+from xcook.compiler.ground import ground
+from xcook.compiler.ir import AoG
+from xcook.compiler.lower import lower
+from xcook.compiler.parse import parse_spec
+from xcook.compiler.resolve import resolve
+from xcook.compiler.validate import validate
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, XcookError
+
+SPEC_SUFFIXES = (".xcook", ".yaml", ".yml")
+
+
+@dataclass
+class Compiled:
+    aog: AoG
+    spec: S.Spec
+    warnings: list[Diagnostic] = field(default_factory=list)
+
+
+def read_text(path: str | Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
+
+
+def load_spec(path: str | Path) -> S.Spec:
+    """Read a spec in either front end, chosen by the file's suffix."""
+    text = read_text(path)
+    suffix = Path(path).suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        from xcook.compiler.yaml_front import parse_yaml
+
+        return parse_yaml(text, str(path))
+    if suffix == ".xcook":
+        return parse_spec(text, str(path))
+    raise XcookError(f"{path}: not a spec (expected one of {', '.join(SPEC_SUFFIXES)})", Kind.IO)
+
+
+def compile_spec(spec: S.Spec) -> Compiled:
+    diags = Diagnostics()
+    symbols = resolve(spec, diags)
+    validate(spec, symbols, diags)
+    diags.check()
+    grounding = ground(spec, symbols, diags)
+    diags.check()
+    aog = lower(spec, symbols, grounding, diags)
+    diags.check()
+    return Compiled(aog=aog, spec=spec, warnings=diags.warnings)
+
+
+def compile_file(path: str | Path) -> Compiled:
+    return compile_spec(load_spec(path))

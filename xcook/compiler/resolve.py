@@ -1,0 +1,146 @@
+"""Pass 2: resolve names. Builds the symbol tables of a spec and reports duplicates and unknown types.
+
+Names are case-insensitive (keys are case-folded); declarations keep the user's spelling for messages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from xcook.compiler import spec as S
+from xcook.diagnostics import Diagnostics, Kind
+
+BUILTIN_TYPES = ("object", "agent", "station")
+
+
+def key(name: str) -> str:
+    return name.casefold()
+
+
+@dataclass
+class Symbols:
+    parents: dict[str, str | None] = field(default_factory=dict)  # type -> parent type
+    predicates: dict[str, S.Predicate] = field(default_factory=dict)
+    objects: dict[str, str] = field(default_factory=dict)  # object -> its type
+    actions: dict[str, S.Action] = field(default_factory=dict)
+    tasks: dict[str, S.Task] = field(default_factory=dict)
+    methods: dict[str, list[S.Method]] = field(default_factory=dict)  # task -> its methods
+    agents: dict[str, S.AgentDecl] = field(default_factory=dict)
+    stations: dict[str, S.StationDecl] = field(default_factory=dict)  # station name -> decl
+
+    def is_subtype(self, typ: str, of: str) -> bool:
+        seen: set[str] = set()
+        current: str | None = typ
+        while current is not None and current not in seen:
+            if current == of:
+                return True
+            seen.add(current)
+            current = self.parents.get(current)
+        return of == "object"
+
+    def objects_of(self, typ: str) -> list[str]:
+        return sorted(o for o, t in self.objects.items() if self.is_subtype(t, typ))
+
+
+def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
+    sym = Symbols()
+    d, p = spec.domain, spec.problem
+    for t in BUILTIN_TYPES:
+        sym.parents[t] = None if t == "object" else "object"
+
+    declared: set[str] = set()
+    for t in d.types:
+        k = key(t.name)
+        if k in declared:
+            diags.error(Kind.DUPLICATE, f"type '{t.name}' is declared twice", t.span)
+        declared.add(k)
+        sym.parents[k] = None if k == "object" else key(t.type)
+    for t in d.types:
+        if key(t.type) not in sym.parents:
+            diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{t.type}'", t.at("type"))
+            sym.parents[key(t.name)] = "object"
+    _check_type_cycles(d.types, sym, diags)
+
+    for pred in d.predicates:
+        _declare(sym.predicates, pred.name, pred, "predicate", diags, pred.span)
+        check_params(pred.parameters, sym, diags)
+
+    for obj in [*d.constants, *p.objects]:
+        _declare_object(sym, obj.name, obj.type, diags, obj)
+    for st in p.stations:
+        if key(st.name) in sym.stations:
+            diags.error(Kind.DUPLICATE, f"station '{st.name}' is declared twice", st.at("name"))
+            continue
+        sym.stations[key(st.name)] = st
+        _declare_object(sym, st.name, "station", diags, st)
+    for ag in p.agents:
+        if key(ag.name) in sym.agents:
+            diags.error(Kind.DUPLICATE, f"agent '{ag.name}' is declared twice", ag.span)
+            continue
+        sym.agents[key(ag.name)] = ag
+        _declare_object(sym, ag.name, "agent", diags, ag)
+
+    for action in d.actions:
+        _declare(sym.actions, action.name, action, "action", diags, action.span)
+        check_params(action.parameters, sym, diags)
+    for task in d.tasks:
+        if key(task.name) in sym.actions:
+            diags.error(Kind.DUPLICATE, f"task '{task.name}' has the name of an action", task.span)
+        _declare(sym.tasks, task.name, task, "task", diags, task.span)
+        check_params(task.parameters, sym, diags)
+    method_names: set[str] = set()
+    for m in d.methods:
+        if key(m.name) in method_names:
+            diags.error(Kind.DUPLICATE, f"method '{m.name}' is declared twice", m.span)
+        method_names.add(key(m.name))
+        check_params(m.parameters, sym, diags)
+        if key(m.task.name) not in sym.tasks:
+            if m.task.name != "?":
+                diags.error(Kind.METHOD_FOR_UNKNOWN_TASK,
+                            f"method '{m.name}' is for undeclared task '{m.task.name}'", m.task.at("name"))
+            continue
+        sym.methods.setdefault(key(m.task.name), []).append(m)
+    return sym
+
+
+def _declare(table: dict, name: str, value: object, what: str, diags: Diagnostics, span: object) -> None:  # type: ignore[type-arg]
+    if key(name) in table:
+        diags.error(Kind.DUPLICATE, f"{what} '{name}' is declared twice", span)  # type: ignore[arg-type]
+        return
+    table[key(name)] = value
+
+
+def _declare_object(sym: Symbols, name: str, typ: str, diags: Diagnostics, decl: S.Node) -> None:
+    k = key(name)
+    if k in sym.objects:
+        if sym.objects[k] == key(typ) and key(typ) in ("agent", "station"):
+            return  # `human - agent` among the objects and again in (:agents ...) is fine
+        diags.error(Kind.DUPLICATE, f"object '{name}' is declared twice", decl.span)
+        return
+    if key(typ) not in sym.parents:
+        diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{typ}'", decl.at("type"))
+        typ = "object"
+    sym.objects[k] = key(typ)
+
+
+def check_params(params: list[S.TypedName], sym: Symbols, diags: Diagnostics) -> None:
+    seen: set[str] = set()
+    for prm in params:
+        if key(prm.name) in seen:
+            diags.error(Kind.DUPLICATE, f"parameter '{prm.name}' is declared twice", prm.span)
+        seen.add(key(prm.name))
+        if key(prm.type) not in sym.parents:
+            diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{prm.type}'", prm.at("type"))
+
+
+def _check_type_cycles(types: list[S.TypedName], sym: Symbols, diags: Diagnostics) -> None:
+    for t in types:
+        seen = {key(t.name)}
+        current = sym.parents.get(key(t.name))
+        while current is not None:
+            if current in seen:
+                diags.error(Kind.UNKNOWN_TYPE, f"type '{t.name}' is its own ancestor", t.span)
+                sym.parents[key(t.name)] = "object"
+                break
+            seen.add(current)
+            current = sym.parents.get(current)

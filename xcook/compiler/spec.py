@@ -1,0 +1,188 @@
+"""The spec model: what a recipe author writes, in either front end (.xcook text or YAML).
+
+Both front ends build these frozen pydantic models; every model remembers where it came from
+(``span``, never serialised, never part of the JSON Schema) so later passes can point at the source.
+In YAML, literals and task calls are written as s-expression strings (``"(at ?l board)"``);
+they are parsed by the same grammar as the text format.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema
+from pydantic.json_schema import SkipJsonSchema
+
+from xcook.diagnostics import Span
+
+
+class Node(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True)
+
+    span: SkipJsonSchema[Span | None] = Field(default=None, exclude=True, repr=False, alias="__span__")
+    spans: SkipJsonSchema[dict[str, Span]] = Field(
+        default_factory=dict, exclude=True, repr=False, alias="__spans__"
+    )
+
+    def at(self, key: str) -> Span | None:
+        """The span of one of this node's fields, falling back to the node's own span."""
+        return self.spans.get(key, self.span)
+
+
+def _from_text(rule: str) -> Any:
+    """A before-validator that parses an s-expression string (YAML) with the text grammar."""
+
+    def parse(value: Any) -> Any:
+        if isinstance(value, str):
+            from xcook.compiler.parse import parse_fragment
+
+            return parse_fragment(value, rule, getattr(value, "span", None))
+        return value
+
+    return BeforeValidator(parse)
+
+
+class Term(Node):
+    """A name (object, constant, station, agent) or a ``?variable``."""
+
+    name: str
+
+    @property
+    def is_variable(self) -> bool:
+        return self.name.startswith("?")
+
+
+class Literal(Node):
+    """``(pred t1 t2)``, ``(not (pred ...))`` or ``(= t1 t2)`` (predicate ``=``)."""
+
+    predicate: str
+    args: list[Term] = []
+    negated: bool = False
+
+
+class Call(Node):
+    """A task or action applied to terms: ``(prepare ?l)``."""
+
+    name: str
+    args: list[Term] = []
+
+
+LiteralField = Annotated[
+    Literal,
+    _from_text("literal"),
+    WithJsonSchema({"type": "string", "description": "a literal: (pred ?x obj), (not (pred ...)), (= ?x obj)"}),
+]
+CallField = Annotated[
+    Call, _from_text("call"), WithJsonSchema({"type": "string", "description": "a task call: (task ?x obj)"})
+]
+
+
+class TypedName(Node):
+    name: str
+    type: str = "object"
+
+
+class Predicate(Node):
+    name: str
+    parameters: list[TypedName] = []
+
+
+class Action(Node):
+    """An atomic action: a terminal node of the AoG."""
+
+    name: str
+    parameters: list[TypedName] = []
+    agent: str | None = Field(
+        default=None, description="the parameter that is the acting agent; default: the first of type agent"
+    )
+    agents: list[str] | None = Field(default=None, description="agents allowed to act; default: all")
+    duration: dict[str, float] = Field(
+        default_factory=dict, description="seconds per agent; the key '*' applies to every agent"
+    )
+    location: Term | None = Field(default=None, description="the station where the agent must stand")
+    precondition: list[LiteralField] = []
+    effect: list[LiteralField] = []
+
+
+class Task(Node):
+    """A compound task: an Or node over its methods."""
+
+    name: str
+    parameters: list[TypedName] = []
+
+
+class Subtask(Node):
+    id: str | None = None
+    task: CallField
+
+
+class Ordering(Node):
+    before: str
+    after: str
+
+
+class Method(Node):
+    """One way to do a task: an And node over its subtasks."""
+
+    name: str
+    task: CallField
+    parameters: list[TypedName] = []
+    probability: float | None = Field(default=None, description="default: uniform among the task's methods")
+    precondition: list[LiteralField] = []
+    subtasks: list[Subtask] = []
+    ordered: bool = Field(default=False, description="true for :ordered-subtasks (a total order)")
+    ordering: list[Ordering] = []
+    subtask: bool = Field(default=False, description="mark this method's And node as a schedulable sub-task")
+
+
+class TaskNetwork(Node):
+    """The problem's root task network (HDDL ``:htn``)."""
+
+    parameters: list[TypedName] = []
+    subtasks: list[Subtask] = []
+    ordered: bool = False
+    ordering: list[Ordering] = []
+
+
+class Domain(Node):
+    name: str
+    requirements: list[str] = []
+    types: list[TypedName] = []
+    constants: list[TypedName] = []
+    predicates: list[Predicate] = []
+    actions: list[Action] = []
+    tasks: list[Task] = []
+    methods: list[Method] = []
+
+
+class AgentDecl(Node):
+    name: str
+    start: str | None = Field(default=None, description="the layout symbol of the agent's start cell")
+    speed: float = Field(default=1.0, description="grid cells per second")
+
+
+class StationDecl(Node):
+    symbol: str = Field(description="a single character used in the layout rows")
+    name: str
+
+
+class Problem(Node):
+    name: str
+    domain: str
+    objects: list[TypedName] = []
+    agents: list[AgentDecl] = []
+    layout: list[str] = Field(
+        default_factory=list,
+        description="grid rows: X counter, ' ' or '.' floor, station symbols, agents' start symbols",
+    )
+    stations: list[StationDecl] = []
+    init: list[LiteralField] = []
+    goal: list[LiteralField] = []
+    htn: TaskNetwork | None = None
+
+
+class Spec(Node):
+    """A whole recipe: a domain and a problem."""
+
+    domain: Domain
+    problem: Problem
