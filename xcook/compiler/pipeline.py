@@ -20,7 +20,7 @@ SPEC_SUFFIXES = (".xcook", ".yaml", ".yml")
 @dataclass
 class Compiled:
     aog: AoG
-    spec: S.Spec
+    spec: S.Spec | None  # None for PDDL/HDDL input
     warnings: list[Diagnostic] = field(default_factory=list)
 
 
@@ -58,3 +58,20 @@ def compile_spec(spec: S.Spec) -> Compiled:
 
 def compile_file(path: str | Path) -> Compiled:
     return compile_spec(load_spec(path))
+
+
+PDDL_SUFFIXES = (".pddl", ".hddl")
+
+
+def compile_paths(paths: list[str]) -> Compiled:
+    """Compile what a command line names: one xcook spec, or an HDDL domain and problem."""
+    if len(paths) == 1 and Path(paths[0]).suffix.lower() in SPEC_SUFFIXES:
+        return compile_file(paths[0])
+    if len(paths) == 2 and all(Path(p).suffix.lower() in PDDL_SUFFIXES for p in paths):
+        from xcook.compiler.pddl import compile_hddl
+
+        return compile_hddl(paths[0], paths[1])
+    raise XcookError(
+        f"{' '.join(paths)}: expected one spec ({', '.join(SPEC_SUFFIXES)}) or an HDDL domain and problem",
+        Kind.IO,
+    )
