@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
 from pydantic.json_schema import SkipJsonSchema
 
 from xcook.diagnostics import Span
@@ -29,23 +29,53 @@ class Node(BaseModel):
         return self.spans.get(key, self.span)
 
 
+class FragmentError(ValueError):
+    """A syntax error inside a YAML string, with its exact position (see yaml_front.py)."""
+
+    def __init__(self, diagnostics: list[Any]) -> None:
+        super().__init__("; ".join(d.message for d in diagnostics))
+        self.diagnostics = diagnostics
+
+
 def _from_text(rule: str) -> Any:
     """A before-validator that parses an s-expression string (YAML) with the text grammar."""
 
     def parse(value: Any) -> Any:
         if isinstance(value, str):
             from xcook.compiler.parse import parse_fragment
+            from xcook.diagnostics import XcookError
 
-            return parse_fragment(value, rule, getattr(value, "span", None))
+            try:
+                return parse_fragment(value, rule, getattr(value, "span", None))
+            except XcookError as err:
+                raise FragmentError(err.diagnostics) from None
         return value
 
     return BeforeValidator(parse)
+
+
+def _spanned(value: Any, **fields: Any) -> dict[str, Any]:
+    span = getattr(value, "span", None)
+    return {**fields, "__span__": span} if span else fields
+
+
+def _duration(value: Any) -> Any:
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return {"*": value}
+    if isinstance(value, dict):  # drop the YAML front end's position keys
+        return {k: v for k, v in value.items() if not str(k).startswith("__")}
+    return value
 
 
 class Term(Node):
     """A name (object, constant, station, agent) or a ``?variable``."""
 
     name: str
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_string(cls, value: Any) -> Any:
+        return _spanned(value, name=str(value)) if isinstance(value, str) else value
 
     @property
     def is_variable(self) -> bool:
@@ -78,8 +108,18 @@ CallField = Annotated[
 
 
 class TypedName(Node):
+    """A declaration ``name - type``; in YAML also written as the string ``"name - type"``."""
+
     name: str
     type: str = "object"
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_string(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            name, _, typ = value.partition(" - ")
+            return _spanned(value, name=name.strip(), type=typ.strip() or "object")
+        return value
 
 
 class Predicate(Node):
@@ -96,8 +136,8 @@ class Action(Node):
         default=None, description="the parameter that is the acting agent; default: the first of type agent"
     )
     agents: list[str] | None = Field(default=None, description="agents allowed to act; default: all")
-    duration: dict[str, float] = Field(
-        default_factory=dict, description="seconds per agent; the key '*' applies to every agent"
+    duration: Annotated[dict[str, float], BeforeValidator(_duration)] = Field(
+        default_factory=dict, description="seconds per agent, or one number for every agent (key '*')"
     )
     location: Term | None = Field(default=None, description="the station where the agent must stand")
     precondition: list[LiteralField] = []
@@ -112,13 +152,30 @@ class Task(Node):
 
 
 class Subtask(Node):
+    """``(id (task args))``; in YAML ``{id: t1, task: "(prepare lettuce1)"}`` or just the call string."""
+
     id: str | None = None
     task: CallField
 
+    @model_validator(mode="before")
+    @classmethod
+    def _from_string(cls, value: Any) -> Any:
+        return _spanned(value, task=value) if isinstance(value, str) else value
+
 
 class Ordering(Node):
+    """``(< before after)``; in YAML ``{before: t1, after: t2}`` or the string ``"t1 < t2"``."""
+
     before: str
     after: str
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_string(cls, value: Any) -> Any:
+        if isinstance(value, str) and "<" in value:
+            before, _, after = value.partition("<")
+            return _spanned(value, before=before.strip(), after=after.strip())
+        return value
 
 
 class Method(Node):

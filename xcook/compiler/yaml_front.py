@@ -1,0 +1,115 @@
+"""Pass 1 for YAML: ``.yaml`` source -> :class:`~xcook.compiler.spec.Spec`, with line and column kept.
+
+Every mapping gets its span (``__span__``) and its values' spans (``__spans__``), every string
+remembers where it starts, so both YAML errors, schema errors and later semantic errors point into
+the YAML file.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from xcook.compiler import spec as S
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
+
+
+class SpannedStr(str):
+    span: Span | None = None
+
+
+def _span(path: str, node: yaml.Node) -> Span:
+    m, e = node.start_mark, node.end_mark
+    return Span(path, m.line + 1, m.column + 1, e.line + 1, e.column + 1)
+
+
+class _Loader(yaml.SafeLoader):
+    path = "<string>"
+
+    def construct_yaml_str(self, node: yaml.ScalarNode) -> SpannedStr:  # type: ignore[override]
+        value = SpannedStr(self.construct_scalar(node))
+        span = _span(self.path, node)
+        if node.style in ("'", '"'):  # the text starts after the quote
+            span = Span(span.path, span.line, span.col + 1, span.end_line, span.end_col)
+        value.span = span
+        return value
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:  # type: ignore[override]
+        mapping = super().construct_mapping(node, deep=True)
+        spans = {str(k.value): _span(self.path, v) for k, v in node.value if isinstance(k, yaml.ScalarNode)}
+        seen: set[str] = set()
+        for k, _ in node.value:
+            if isinstance(k, yaml.ScalarNode):
+                if k.value in seen:
+                    raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{k.value}'", k.start_mark)
+                seen.add(k.value)
+        mapping["__span__"] = _span(self.path, node)
+        mapping["__spans__"] = spans
+        return mapping
+
+
+_Loader.add_constructor("tag:yaml.org,2002:str", _Loader.construct_yaml_str)
+_Loader.add_constructor("tag:yaml.org,2002:map", _Loader.construct_mapping)
+
+
+def load_yaml(text: str, path: str) -> Any:
+    loader = _Loader(text)
+    loader.path = path
+    try:
+        return loader.get_single_data()
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        span = Span(path, mark.line + 1, mark.column + 1) if mark else Span(path, 1, 1)
+        message = " ".join(str(x) for x in (err.context, err.problem) if x)
+        raise XcookError([Diagnostic(Kind.YAML, message or "invalid YAML", span)]) from None
+    except yaml.YAMLError as err:
+        raise XcookError([Diagnostic(Kind.YAML, str(err), Span(path, 1, 1))]) from None
+    finally:
+        loader.dispose()
+
+
+def _locate(data: Any, loc: tuple[int | str, ...], path: str) -> Span:
+    """The span of the value at a pydantic error location (the nearest one that has a span)."""
+    best = data.get("__span__") if isinstance(data, dict) else None
+    current = data
+    for part in loc:
+        if isinstance(current, dict) and isinstance(part, str):
+            best = current.get("__spans__", {}).get(part, best)
+            current = current.get(part)
+        elif isinstance(current, list) and isinstance(part, int) and 0 <= part < len(current):
+            current = current[part]
+            best = current.get("__span__", best) if isinstance(current, dict) else getattr(current, "span", best)
+        else:
+            break
+    return best or Span(path, 1, 1)
+
+
+def _schema_message(err: dict[str, Any]) -> str:
+    field = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-")) or "spec"
+    if err["type"] == "extra_forbidden":
+        return f"unknown field '{err['loc'][-1]}'"
+    if err["type"] == "missing":
+        return f"missing field '{field}'"
+    return f"{field}: {err['msg']}"
+
+
+def parse_yaml(text: str, path: str = "<string>") -> S.Spec:
+    data = load_yaml(text, path)
+    if not isinstance(data, dict):
+        raise XcookError([Diagnostic(Kind.SCHEMA, "a YAML spec is a mapping with 'domain' and 'problem'",
+                                     Span(path, 1, 1))])
+    try:
+        return S.Spec.model_validate(data)
+    except ValidationError as exc:
+        diags = Diagnostics()
+        for err in exc.errors():
+            cause = (err.get("ctx") or {}).get("error")
+            if isinstance(cause, S.FragmentError):
+                diags.extend(cause.diagnostics)
+                continue
+            loc = tuple(p for p in err["loc"] if not str(p).startswith("function-"))
+            diags.error(Kind.SCHEMA, _schema_message({**err, "loc": loc}), _locate(data, loc, path))
+        diags.check()
+        raise  # pragma: no cover - check() raised

@@ -1,0 +1,33 @@
+"""The kitchen grid as DOT (an HTML table): counters, floor, stations by name, agents' start cells."""
+
+from __future__ import annotations
+
+from xcook.compiler import ir
+from xcook.render.dot import html_escape
+
+COLOURS = {"counter": "#8d6e63", "floor": "#fafafa", "station": "#ffd54f", "start": "#81c784"}
+
+
+def layout_dot(aog: ir.AoG) -> str:
+    rows = aog.layout.rows
+    station_at = {tuple(c): s for s in aog.layout.stations for c in s.cells}
+    start_at = {tuple(a.start): a for a in aog.agents}
+    cells = []
+    for r, row in enumerate(rows):
+        tds = []
+        for c, ch in enumerate(row):
+            if (r, c) in station_at:
+                text, colour = station_at[(r, c)].name, COLOURS["station"]
+            elif (r, c) in start_at:
+                text, colour = start_at[(r, c)].name, COLOURS["start"]
+            elif ch in "X#":
+                text, colour = "", COLOURS["counter"]
+            else:
+                text, colour = "", COLOURS["floor"]
+            body = f'<font point-size="8">{html_escape(text)}</font>' if text else " "
+            tds.append(f'<td width="48" height="48" fixedsize="true" bgcolor="{colour}">{body}</td>')
+        cells.append("<tr>" + "".join(tds) + "</tr>")
+    table = '<table border="0" cellborder="1" cellspacing="0">' + "".join(cells) + "</table>"
+    return ("digraph layout {\n  graph [fontname=\"Helvetica\", label=\"" + html_escape(aog.name)
+            + "\", labelloc=t];\n  node [shape=plaintext, fontname=\"Helvetica\"];\n"
+            f"  kitchen [label=<{table}>];\n}}\n")
