@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from xcook.compiler.pipeline import compile_paths
 from xcook.compiler.emit import aog_json
+from xcook.compiler.pipeline import compile_paths
 from xcook.fileio import emit
 
 

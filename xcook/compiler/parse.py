@@ -5,6 +5,7 @@ The LALR parser is built once from ``xcook.lark`` (package data) and reused.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from functools import cache
 from importlib.resources import files
 from typing import Any
@@ -42,7 +43,7 @@ def _keyword_words(name: str) -> str:
     return name
 
 
-def describe_expected(expected: set[str] | frozenset[str] | list[str]) -> str:
+def describe_expected(expected: Iterable[str]) -> str:
     words = sorted({TERMINAL_WORDS.get(t, _keyword_words(t)) for t in expected})
     if not words:
         return "something else"
@@ -71,8 +72,9 @@ def meta_span(path: str, meta: Any) -> Span | None:
 class _Prop:
     """A keyword property of an action, method, agent, ... (``:duration ...``)."""
 
-    def __init__(self, key: str, value: Any, span: Span | None) -> None:
+    def __init__(self, key: str, value: Any, span: Span | None, parts: dict[str, Span] | None = None) -> None:
         self.key, self.value, self.span = key, value, span
+        self.parts = parts or {}  # spans of the property's pieces, e.g. "duration.human"
 
 
 @v_args(meta=True)
@@ -169,6 +171,7 @@ class _ToSpec(Transformer[Token, Any]):
             values[p.key] = p.value
             if p.span:
                 spans[p.key] = p.span
+            spans.update(p.parts)
         return values, spans
 
     def parameters(self, meta: Any, c: list[Any]) -> _Prop:
@@ -178,7 +181,8 @@ class _ToSpec(Transformer[Token, Any]):
         return _Prop("agent", str(c[0]), self._span(meta))
 
     def agents(self, meta: Any, c: list[S.Term]) -> _Prop:
-        return _Prop("agents", [t.name for t in c], self._span(meta))
+        parts = {f"agents.{t.name}": t.span for t in c if t.span}
+        return _Prop("agents", [t.name for t in c], self._span(meta), parts)
 
     def duration_all(self, meta: Any, c: list[Token]) -> _Prop:
         return _Prop("duration", {"*": float(c[0])}, self._span(meta))
@@ -188,11 +192,14 @@ class _ToSpec(Transformer[Token, Any]):
 
     def duration(self, meta: Any, c: list[tuple[str, float, Span | None]]) -> _Prop:
         durations: dict[str, float] = {}
+        parts: dict[str, Span] = {}
         for agent, seconds, span in c:
             if agent in durations:
                 self.diags.error(Kind.DUPLICATE, f"duration for agent '{agent}' given twice", span)
             durations[agent] = seconds
-        return _Prop("duration", durations, self._span(meta))
+            if span:
+                parts[f"duration.{agent}"] = span
+        return _Prop("duration", durations, self._span(meta), parts)
 
     def location(self, meta: Any, c: list[S.Term]) -> _Prop:
         return _Prop("location", c[0], self._span(meta))
@@ -235,7 +242,7 @@ class _ToSpec(Transformer[Token, Any]):
 
     def order(self, meta: Any, c: list[S.Term]) -> S.Ordering:
         return S.Ordering(before=c[0].name, after=c[1].name, span=self._span(meta),
-                          spans={"before": c[0].span, "after": c[1].span})  # type: ignore[dict-item]
+                          spans={"before": c[0].span, "after": c[1].span})
 
     # -- domain -----------------------------------------------------------------------------------
     def requirements(self, meta: Any, c: list[Token]) -> _Prop:
@@ -335,7 +342,7 @@ class _ToSpec(Transformer[Token, Any]):
 
     def station(self, meta: Any, c: list[S.Term]) -> S.StationDecl:
         return S.StationDecl(symbol=c[0].name, name=c[1].name, span=self._span(meta),
-                             spans={"symbol": c[0].span, "name": c[1].span})  # type: ignore[dict-item]
+                             spans={"symbol": c[0].span, "name": c[1].span})
 
     def stations(self, meta: Any, c: list[S.StationDecl]) -> _Prop:
         return _Prop("stations", list(c), self._span(meta))
@@ -378,19 +385,20 @@ def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind,
     if isinstance(err, UnexpectedToken):
         tok = err.token
         if tok.type == "$END":
-            found = "the end of the file"
+            found = "end of the file"
             line, col = _end_position(text)
         else:
             found = f"'{tok}'"
         message = f"unexpected {found}; expected {describe_expected(err.accepts or err.expected)}"
     elif isinstance(err, UnexpectedCharacters):
-        ch = text[err.pos_in_stream] if err.pos_in_stream < len(text) else "?"
+        pos = err.pos_in_stream or 0
+        ch = text[pos] if pos < len(text) else "?"
         message = f"unexpected character {ch!r}"
         if err.allowed:
             message += f"; expected {describe_expected(err.allowed)}"
     elif isinstance(err, UnexpectedEOF):
         line, col = _end_position(text)
-        message = f"unexpected end of the file; expected {describe_expected(err.expected)}"
+        message = f"unexpected end of the file; expected {describe_expected([str(t) for t in err.expected])}"
     else:  # pragma: no cover - lark has no other kinds
         message = str(err)
     return Kind.SYNTAX, message, Span(path, max(line, 1), max(col, 1))

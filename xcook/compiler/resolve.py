@@ -6,9 +6,10 @@ Names are case-insensitive (keys are case-folded); declarations keep the user's 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from xcook.compiler import spec as S
-from xcook.diagnostics import Diagnostics, Kind
+from xcook.diagnostics import Diagnostics, Kind, Span
 
 BUILTIN_TYPES = ("object", "agent", "station")
 
@@ -45,8 +46,8 @@ class Symbols:
 def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
     sym = Symbols()
     d, p = spec.domain, spec.problem
-    for t in BUILTIN_TYPES:
-        sym.parents[t] = None if t == "object" else "object"
+    for builtin in BUILTIN_TYPES:
+        sym.parents[builtin] = None if builtin == "object" else "object"
 
     declared: set[str] = set()
     for t in d.types:
@@ -103,9 +104,10 @@ def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
     return sym
 
 
-def _declare(table: dict, name: str, value: object, what: str, diags: Diagnostics, span: object) -> None:  # type: ignore[type-arg]
+def _declare(table: dict[str, Any], name: str, value: object, what: str, diags: Diagnostics,
+             span: Span | None) -> None:
     if key(name) in table:
-        diags.error(Kind.DUPLICATE, f"{what} '{name}' is declared twice", span)  # type: ignore[arg-type]
+        diags.error(Kind.DUPLICATE, f"{what} '{name}' is declared twice", span)
         return
     table[key(name)] = value
 

@@ -7,7 +7,7 @@ import math
 import networkx as nx
 
 from xcook.compiler import spec as S
-from xcook.compiler.layout import COUNTER, FLOOR, read_grid, reachable_floor
+from xcook.compiler.layout import COUNTER, FLOOR, reachable_floor, read_grid
 from xcook.compiler.resolve import Symbols, key
 from xcook.diagnostics import Diagnostics, Kind, Span
 
@@ -101,13 +101,14 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
                     action.span)
     for name in action.agents or []:
         if key(name) not in sym.agents:
-            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}'", action.at("agents"))
+            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}'", action.at(f"agents.{name}"))
     for name, seconds in action.duration.items():
+        where = action.spans.get(f"duration.{name}", action.at("duration"))
         if name != "*" and key(name) not in sym.agents:
-            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration", action.at("duration"))
+            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration", where)
         if not math.isfinite(seconds) or seconds <= 0:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not positive",
-                        action.at("duration"))
+                        where)
     if "*" not in action.duration:
         allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
         given = {key(n) for n in action.duration}
@@ -184,7 +185,8 @@ def _probabilities(sym: Symbols, diags: Diagnostics) -> None:
             continue
         total = sum(given)
         all_given = len(given) == len(methods)
-        if (all_given and abs(total - 1.0) > PROBABILITY_TOLERANCE) or (not all_given and total > 1.0 + PROBABILITY_TOLERANCE):
+        too_much = total > 1.0 + PROBABILITY_TOLERANCE
+        if (all_given and abs(total - 1.0) > PROBABILITY_TOLERANCE) or (not all_given and too_much):
             task = methods[0].task.name
             first = next(m for m in methods if m.probability is not None)
             diags.error(Kind.PROBABILITY_SUM,
@@ -253,7 +255,8 @@ def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
     reach: set[tuple[int, int]] = set()
     for symbol, ag in start_symbols.items():
         if symbol not in grid.start_cells:
-            diags.error(Kind.AGENT_START, f"start symbol '{symbol}' of '{ag.name}' is not on the layout", ag.at("start"))
+            diags.error(Kind.AGENT_START, f"start symbol '{symbol}' of '{ag.name}' is not on the layout",
+                        ag.at("start"))
         else:
             reach |= reachable_floor(grid, grid.start_cells[symbol])
     for symbol, st in station_symbols.items():
@@ -272,20 +275,24 @@ def _termination(spec: S.Spec, sym: Symbols, diags: Diagnostics) -> None:
     changed = True
     while changed:
         changed = False
-        for task, methods in sym.methods.items():
-            if task not in done and any(all(key(s.task.name) in done for s in m.subtasks) for m in methods):
-                done.add(task)
+        for name, methods in sym.methods.items():
+            if name not in done and any(all(key(s.task.name) in done for s in m.subtasks) for m in methods):
+                done.add(name)
                 changed = True
+    uses = nx.DiGraph()
+    for task_key, methods in sym.methods.items():
+        for m in methods:
+            for s in m.subtasks:
+                if key(s.task.name) in sym.tasks:
+                    uses.add_edge(task_key, key(s.task.name))
+    stuck = uses.subgraph([t for t in uses if t not in done])
+    on_cycle = {t for comp in nx.strongly_connected_components(stuck) for t in comp
+                if len(comp) > 1 or stuck.has_edge(t, t)}
     for task_key, task in sym.tasks.items():
         if task_key in done:
             continue
         if task_key not in sym.methods:
             diags.error(Kind.NO_METHOD, f"task '{task.name}' has no method", task.span)
-            continue
-        uses_unknown = any(
-            key(s.task.name) not in sym.tasks and key(s.task.name) not in sym.actions
-            for m in sym.methods[task_key] for s in m.subtasks
-        )
-        if not uses_unknown:
+        elif task_key in on_cycle:
             diags.error(Kind.ENDLESS_RECURSION,
                         f"every method of task '{task.name}' recurses: its decomposition cannot end", task.span)

@@ -28,7 +28,7 @@ def _span(path: str, node: yaml.Node) -> Span:
 class _Loader(yaml.SafeLoader):
     path = "<string>"
 
-    def construct_yaml_str(self, node: yaml.ScalarNode) -> SpannedStr:  # type: ignore[override]
+    def construct_yaml_str(self, node: yaml.ScalarNode) -> SpannedStr:
         value = SpannedStr(self.construct_scalar(node))
         span = _span(self.path, node)
         if node.style in ("'", '"'):  # the text starts after the quote
@@ -36,7 +36,7 @@ class _Loader(yaml.SafeLoader):
         value.span = span
         return value
 
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:  # type: ignore[override]
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         mapping = super().construct_mapping(node, deep=True)
         spans = {str(k.value): _span(self.path, v) for k, v in node.value if isinstance(k, yaml.ScalarNode)}
         seen: set[str] = set()
