@@ -20,6 +20,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "fmt": ("fmt", "print a spec in canonical form"),
     "schema": ("schema", "print the JSON Schema of the YAML spec format"),
     "render": ("render", "draw the AoG, the layout, a parse graph or a schedule"),
+    "data": ("data", "obtain public data sets (xcook data fetch overcooked)"),
+    "import": ("importer", "convert Overcooked-AI human trials into xcook specs and logs"),
 }
 
 

@@ -1,0 +1,140 @@
+"""Overcooked trials -> xcook specs (one per layout) and logs (one per trial, one tick per row).
+
+Each tick carries the state of its source row (positions, orientations, held objects), the row's
+joint action, and the interaction event that action caused, read from the difference between
+the row's state and the next one (the row's ``next_state`` in 2019, the next row otherwise): the
+station kind of the faced cell and what changed in the player's hands (``pickup``, ``drop``,
+``put`` into a pot, ``scoop`` a soup into a dish, ``deliver``, ``use`` a pot with empty hands,
+``noop`` when nothing changed).
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from xcook.fileio import write_atomic
+from xcook.runtime import logs as L
+from xcook.runtime.overcooked.source import Row, State, Trial, read_trials
+from xcook.runtime.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
+
+TICK = 0.15  # seconds per Overcooked step in the human trials (~6.6 steps/s)
+AGENTS = ("p0", "p1")
+
+
+@dataclass(frozen=True)
+class Imported:
+    specs: list[Path]
+    logs: list[Path]
+    ticks: int
+
+
+def kitchen_for(trial: Trial) -> Kitchen:
+    k = kitchen(trial.layout_name, trial.grid)
+    if set(k.starts) != set(AGENTS) and trial.rows:
+        first = trial.rows[0].state.players
+        k = with_starts(k, {a: (p.pos[1], p.pos[0]) for a, p in zip(AGENTS, first, strict=False)})
+    return k
+
+
+def _event(k: Kitchen, cells: dict[tuple[int, int], str], row: Row, nxt: State | None, i: int) -> L.Interaction | None:
+    if row.actions[i] != "interact" or nxt is None:
+        return None
+    before, after = row.state.players[i], nxt.players[i]
+    x, y = before.pos[0] + before.facing[0], before.pos[1] + before.facing[1]
+    cell = (y, x)
+    station = cells.get(cell)
+    kind_of = k.station_kind.get(station) if station else None
+    held0, held1 = before.held, after.held
+    obj: str | None = None
+    if held0 == held1:
+        changed = row.state.objects.get((x, y)) != nxt.objects.get((x, y))
+        kind = "use" if changed else "noop"
+    elif held0 is None:
+        kind, obj = "pickup", held1
+    elif held1 is None:
+        kind, obj = ({"pot": "put", "serving": "deliver"}.get(kind_of or "", "drop"), held0)
+    elif held0 == "dish" and held1 == "soup":
+        kind, obj = "scoop", "soup"
+    else:
+        kind, obj = "interact", held1
+    return L.Interaction(kind=kind, station=station, station_kind=kind_of, cell=cell, object=obj)
+
+
+def _objects(k: Kitchen, state: State) -> dict[str, str]:
+    out = {}
+    for (x, y), th in sorted(state.objects.items()):
+        out[f"{y},{x}"] = f"soup:{th.count}:{th.status}" if th.name == "soup" else th.name
+    return out
+
+
+def trial_log(trial: Trial, k: Kitchen, *, source_file: str, spec_name: str) -> tuple[L.Header, list[L.Tick]]:
+    cells = k.cell_station()
+    source_kind = f"overcooked-{trial.schema}"
+    header = L.Header(
+        spec=spec_name,
+        layout=L.LayoutInfo(name=trial.layout_name, rows=k.rows, stations=k.station_cells,
+                            station_kinds=k.station_kind),
+        agents=[L.AgentInfo(name=a, role="human", speed=1 / TICK, start=(float(k.starts[a][0]), float(k.starts[a][1])))
+                for a in AGENTS],
+        tick=TICK,
+        source=L.Source(kind=source_kind, file=source_file, layout=trial.layout_name, trial=trial.trial,
+                        tool="xcook import overcooked",
+                        details={**trial.identity, "alias": LAYOUT_ALIASES.get(trial.layout_name)}),
+    )
+    t0 = trial.rows[0].time if trial.rows else 0.0
+    ticks = []
+    for n, row in enumerate(trial.rows):
+        nxt = row.next_state
+        if nxt is None and n + 1 < len(trial.rows):
+            nxt = trial.rows[n + 1].state
+        agents = {}
+        for i, a in enumerate(AGENTS):
+            p = row.state.players[i]
+            agents[a] = L.AgentState(pos=(float(p.pos[1]), float(p.pos[0])),
+                                     facing=(float(p.facing[1]), float(p.facing[0])),
+                                     held=p.held, action=row.actions[i], event=_event(k, cells, row, nxt, i))
+        ticks.append(L.Tick(tick=n, t=max(0.0, round(row.time - t0, 4)), source_step=row.step, agents=agents,
+                            extra={"row": row.index, "score": row.score, "objects": _objects(k, row.state)}))
+    return header, ticks
+
+
+def _safe(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")[:80]
+
+
+def import_overcooked(path: str | Path, out: str | Path,
+                      progress: Callable[[int, int], None] | None = None) -> Imported:
+    """Write ``OUT/specs/<layout>.xcook`` and ``OUT/logs/<layout>__<trial>.jsonl``."""
+    trials = read_trials(path)
+    out = Path(out)
+    specs: dict[str, Path] = {}
+    logs = []
+    total = 0
+    for n, trial in enumerate(trials):
+        k = kitchen_for(trial)
+        name = _safe(trial.layout_name)
+        if name not in specs:
+            sp = out / "specs" / f"{name}.xcook"
+            write_atomic(sp, spec_text(k, source=Path(path).name))
+            specs[name] = sp
+        header, ticks = trial_log(trial, k, source_file=Path(path).name, spec_name=f"{name}.xcook")
+        lp = out / "logs" / f"{name}__{_safe(trial.trial)}.jsonl"
+        L.write_log(lp, header, ticks)
+        logs.append(lp)
+        total += len(ticks)
+        if progress:
+            progress(n + 1, len(trials))
+    return Imported(specs=list(specs.values()), logs=logs, ticks=total)
+
+
+def print_progress(done: int, total: int) -> None:
+    width = 30
+    filled = int(width * done / max(total, 1))
+    sys.stderr.write(f"\rimporting trials [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()

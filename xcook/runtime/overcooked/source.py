@@ -1,0 +1,191 @@
+"""Reading the Overcooked-AI human trials: a pickled DataFrame or a CSV, the 2019 or the 2020 schema.
+
+2019 (``clean_*_trials.pickle``): states are Python dict literals in single quotes, ``objects`` is a
+dict keyed ``"x,y"``, a soup's ``state`` is ``[ingredient, count, cook_ticks]``, trials are
+identified by ``workerid_num`` (per layout). 2020 (``*_hh_trials.csv``, and the later re-release
+of the 2019 data): states are JSON, ``objects`` is a list, a soup has ``_ingredients``,
+``is_cooking``, ``is_ready``; trials are identified by ``trial_id``. Positions are ``[x, y]``.
+Strings are parsed with ``json`` or ``ast.literal_eval`` (never ``eval``).
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+
+COOK_TIME_2019 = 20  # ticks a 3-onion soup cooks under the 2019 rules
+
+
+@dataclass(frozen=True)
+class Player:
+    pos: tuple[int, int]  # (x, y) as in Overcooked
+    facing: tuple[int, int]  # (dx, dy)
+    held: str | None  # onion | tomato | dish | soup
+
+
+@dataclass(frozen=True)
+class Thing:
+    """An object lying on a cell (on a counter or in a pot)."""
+
+    name: str
+    count: int = 1  # ingredients in a soup
+    status: str = ""  # soups: idle | cooking | ready
+
+
+@dataclass(frozen=True)
+class State:
+    players: tuple[Player, ...]
+    objects: dict[tuple[int, int], Thing]  # (x, y) -> thing
+
+
+@dataclass(frozen=True)
+class Row:
+    index: int  # row number in the source table (0-based, in file order)
+    step: int  # cur_gameloop
+    time: float  # time_elapsed
+    state: State
+    next_state: State | None
+    actions: tuple[str, ...]  # per player: up down left right stay interact
+    score: float
+
+
+@dataclass(frozen=True)
+class Trial:
+    schema: str  # "2019" | "2020"
+    layout_name: str
+    grid: list[str]
+    identity: dict[str, Any]  # workerid_num or trial_id (+ player ids)
+    rows: list[Row]
+
+    @property
+    def trial(self) -> str:
+        return str(self.identity.get("workerid_num", self.identity.get("trial_id")))
+
+
+_DIRS = {(0, -1): "up", (0, 1): "down", (1, 0): "right", (-1, 0): "left", (0, 0): "stay"}
+
+
+def parse_literal(text: Any) -> Any:
+    if not isinstance(text, str):
+        return text
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return ast.literal_eval(text)
+
+
+def _thing(obj: dict[str, Any]) -> Thing:
+    name = str(obj["name"])
+    if name != "soup":
+        return Thing(name)
+    if "state" in obj:  # 2019: [ingredient, count, cook ticks]
+        _, count, ticks = obj["state"]
+        status = "ready" if ticks >= COOK_TIME_2019 else "cooking" if count >= 3 else "idle"
+        return Thing("soup", int(count), status)
+    count = len(obj.get("_ingredients", []))
+    status = "ready" if obj.get("is_ready") else "cooking" if obj.get("is_cooking") else "idle"
+    return Thing("soup", count, status)
+
+
+def parse_state(raw: Any) -> tuple[State, str]:
+    """A state and the schema it is written in ("2019": objects by position; "2020": a list)."""
+    data = parse_literal(raw)
+    players = []
+    for p in data["players"]:
+        held = p.get("held_object")
+        players.append(Player(tuple(p["position"]), tuple(p["orientation"]),  # type: ignore[arg-type]
+                              str(held["name"]) if held else None))
+    objs = data.get("objects", {})
+    schema = "2019" if isinstance(objs, dict) else "2020"
+    items = objs.values() if isinstance(objs, dict) else objs
+    objects = {tuple(o["position"]): _thing(o) for o in items}
+    return State(tuple(players), objects), schema  # type: ignore[arg-type]
+
+
+def parse_action(a: Any) -> str:
+    if isinstance(a, str):
+        if a.lower() == "interact":
+            return "interact"
+        raise ValueError(f"unknown action {a!r}")
+    key = (int(a[0]), int(a[1]))
+    if key not in _DIRS:
+        raise ValueError(f"unknown action {a!r}")
+    return _DIRS[key]
+
+
+def read_table(path: str | Path) -> Any:
+    """The source as a pandas DataFrame (a pickle, or a CSV)."""
+    import pandas as pd
+
+    p = Path(path)
+    if not p.is_file():
+        raise XcookError(f"{path}: no such file", Kind.IO)
+    try:
+        if p.suffix.lower() in (".pickle", ".pkl"):
+            df = pd.read_pickle(p)
+        elif p.suffix.lower() == ".csv":
+            df = pd.read_csv(p)
+        else:
+            raise XcookError(f"{path}: expected a .pickle or .csv file of Overcooked trials", Kind.IO)
+    except XcookError:
+        raise
+    except Exception as err:  # pandas raises many kinds for a corrupt file
+        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
+    if not isinstance(df, pd.DataFrame):
+        raise XcookError(f"{path}: the pickle holds a {type(df).__name__}, not a DataFrame", Kind.BAD_VALUE)
+    missing = {"state", "joint_action", "layout", "layout_name", "cur_gameloop"} - set(df.columns)
+    if missing:
+        raise XcookError(f"{path}: not Overcooked human trials (missing columns {sorted(missing)})",
+                         Kind.BAD_VALUE)
+    if "workerid_num" not in df.columns and "trial_id" not in df.columns:
+        raise XcookError(f"{path}: no trial identity column (workerid_num or trial_id)", Kind.BAD_VALUE)
+    return df
+
+
+def read_trials(path: str | Path) -> list[Trial]:
+    """Every trial of the file, rows in file order. A bad row raises with its row number (the
+    line number for a CSV: row + 2)."""
+    df = read_table(path)
+    key = "workerid_num" if "workerid_num" in df.columns else "trial_id"
+    csv = Path(path).suffix.lower() == ".csv"
+    groups: dict[tuple[str, str], list[int]] = {}
+    layouts = df["layout_name"].tolist()
+    keys = df[key].tolist()
+    for i, (lay, k) in enumerate(zip(layouts, keys, strict=True)):
+        groups.setdefault((str(lay), str(k)), []).append(i)
+    cols = {c: df[c].tolist() for c in df.columns}
+    trials = []
+    for (lay, _k), idx in groups.items():
+        rows = []
+        schema = "2019"
+        for i in idx:
+            try:
+                state, schema = parse_state(cols["state"][i])
+                nxt = parse_state(cols["next_state"][i])[0] if "next_state" in cols else None
+                acts = tuple(parse_action(a) for a in parse_literal(cols["joint_action"][i]))
+                t = float(cols["time_elapsed"][i]) if "time_elapsed" in cols else 0.0
+                score = float(cols["score"][i] or 0.0) if "score" in cols else 0.0
+                rows.append(Row(i, int(cols["cur_gameloop"][i]), t, state, nxt, acts, score))
+            except (ValueError, KeyError, TypeError, SyntaxError, IndexError) as err:
+                line = i + 2 if csv else i + 1
+                where = f"line {line}" if csv else f"row {i}"
+                raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{where}: bad trial row: {err!r}",
+                                            Span(str(path), line, 1) if csv else None)) from None
+        first = idx[0]
+        grid = [("".join(r) if isinstance(r, list) else str(r)) for r in parse_literal(cols["layout"][first])]
+        identity: dict[str, Any] = {key: _plain(cols[key][first])}
+        for extra in ("player_0_id", "player_1_id"):
+            if extra in cols:
+                identity[extra] = _plain(cols[extra][first])
+        trials.append(Trial(schema, lay, grid, identity, rows))
+    return trials
+
+
+def _plain(v: Any) -> Any:
+    """numpy scalars to Python values (JSON-serialisable)."""
+    return v.item() if hasattr(v, "item") else v
