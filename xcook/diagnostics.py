@@ -64,6 +64,7 @@ class Kind(StrEnum):
     MISSING_SECTION = "missing-section"
     BAD_VALUE = "bad-value"
     PLAN = "plan"
+    DOMAIN_MISMATCH = "domain-mismatch"
     BAD_LOG = "bad-log"
 
 
