@@ -43,7 +43,8 @@ def main() -> int:
     one(specs[0])  # builds the grammar once: the cold cost
     cold = time.perf_counter() - t0
     print(f"cold first compile (grammar build included): {cold * 1000:.1f} ms\n")
-    header = f"{'spec':<20} {'parse ms':>9} {'validate ms':>12} {'ground+lower ms':>16} {'total ms':>9} {'target ms':>10}  ok"
+    header = (f"{'spec':<20} {'parse ms':>9} {'validate ms':>12} {'ground+lower ms':>16} {'total ms':>9} "
+              f"{'target ms':>10}  ok")
     print(header)
     print("-" * len(header))
     failed = False

@@ -144,3 +144,9 @@ def test_keywords_are_case_insensitive() -> None:
     text = MINI.replace("(:init", "(:INIT").replace(":precondition (holding", ":PRECONDITION (holding")
     text = text.replace("(define (problem", "(DEFINE (PROBLEM")
     assert compile_text(text).aog.init == compile_text(MINI).aog.init
+
+
+def test_unknown_requirement_is_a_warning() -> None:
+    result = compile_text(MINI.replace(":typing :hierarchy", ":typing :fluents :hierarchy"))
+    assert [w.kind for w in result.warnings] == [Kind.UNKNOWN_REQUIREMENT]
+    assert "':fluents'" in result.warnings[0].message

@@ -12,6 +12,8 @@ from xcook.compiler.resolve import Symbols, key
 from xcook.diagnostics import Diagnostics, Kind, Span
 
 PROBABILITY_TOLERANCE = 1e-6
+REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions", ":equality", ":hierarchy",
+                          ":method-preconditions", ":xcook"})
 
 
 class Scope:
@@ -26,6 +28,10 @@ def validate(spec: S.Spec, sym: Symbols, diags: Diagnostics) -> None:
     if key(p.domain) != key(d.name) and p.domain != "?":
         diags.error(Kind.UNKNOWN_OBJECT, f"the problem is for domain '{p.domain}', the spec defines '{d.name}'",
                     p.at("domain"))
+    for req in d.requirements:
+        if req.casefold() not in REQUIREMENTS:
+            diags.warning(Kind.UNKNOWN_REQUIREMENT, f"unknown requirement '{req}' (xcook specs understand "
+                          f"{' '.join(sorted(REQUIREMENTS))})", d.at("requirements"))
     for action in d.actions:
         _action(action, sym, diags)
     for m in d.methods:
