@@ -1,0 +1,270 @@
+"""Extract the scheduling :class:`Problem` from a compiled AoG, optionally from an intermediate state.
+
+Sub-tasks are the And nodes with ``subtask=True``; a terminal under none of them is a sub-task of
+its own. For agent v a sub-task lasts the sum of its actions' durations for v plus the travel
+between the stations of consecutive actions (layout distances / v's speed), each part rounded to
+ticks. Its agents are those that may do all of its actions. Causal pre-conditions are the fluents
+its actions need that it does not produce itself; fluents naming an agent (``(hand-empty robot)``,
+``(holding ?agent x)``) are that agent's own and are not ordered across sub-tasks - instead every
+sub-task must leave its agent's hand empty (so one agent at a time holding one object follows from
+one sub-task at a time per agent). A needed fluent that does not hold yet orders the sub-task after
+every sub-task producing it (and requires one of them); a sub-task that would undo a fluent another
+one needs is ordered after that one (conservative). Temporal ``order`` edges between two nodes order
+every sub-task below the first before every sub-task below the second. Exclusive resources are the
+*tools* of a sub-task: objects its actions mention but never change (``knife1``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from xcook.compiler import ir
+from xcook.compiler.layout import Grid, bfs
+from xcook.diagnostics import Kind, Span, XcookError
+from xcook.solvers.problem import TICKS_PER_SECOND, Option, Problem, Task, ticks
+from xcook.solvers.state import Commitment, WorldState
+
+Literal = tuple[str, bool]
+
+
+def _span(node: ir.Terminal | ir.AndNode | ir.OrNode) -> Span | None:
+    return Span(node.source.path, node.source.line, node.source.col) if node.source else None
+
+
+class _Walk:
+    """One pass over the AoG tree collecting sub-tasks, order edges and Or options."""
+
+    def __init__(self, aog: ir.AoG, scale: int) -> None:
+        self.aog, self.scale = aog, scale
+        self.agent_names = {a.name for a in aog.agents}
+        self.speed = {a.name: a.speed for a in aog.agents}
+        self.tasks: list[Task] = []
+        self.needs: dict[str, dict[str, bool]] = {}
+        self.effects: dict[str, dict[str, bool]] = {}
+        self.options: list[Option] = []
+        self.order: list[tuple[str, str]] = []
+        self.below: dict[str, list[str]] = {}
+
+    def visit(self, node_id: str, option: str | None, inherited: tuple[str, ...]) -> list[str]:
+        node = self.aog.node(node_id)
+        if isinstance(node, ir.Terminal):
+            found = [self.task(node, [node], option, inherited)]
+        elif isinstance(node, ir.OrNode):
+            found = []
+            for child in node.children:
+                opt = Option(id=f"{node.id}/{child}", or_node=node.id, child=child, parent=option)
+                self.options.append(opt)
+                found += self.visit(child, opt.id, inherited)
+        elif node.subtask:
+            found = [self.task(node, self.flatten(node), option, inherited + tuple(node.pre))]
+        else:
+            found = []
+            for child in node.children:
+                found += self.visit(child, option, inherited + tuple(node.pre))
+            for a, b in node.order:
+                self.order += [(x, y) for x in self.below[a] for y in self.below[b]]
+        self.below[node_id] = found
+        return found
+
+    def flatten(self, node: ir.AndNode) -> list[ir.Terminal]:
+        """The terminals of a sub-task in its temporal order (children order breaks ties)."""
+        kids = list(node.children)
+        preds = {k: {a for a, b in node.order if b == k} for k in kids}
+        out: list[ir.Terminal] = []
+        placed: set[str] = set()
+        while len(placed) < len(kids):
+            ready = [k for k in kids if k not in placed and preds[k] <= placed]
+            if not ready:
+                raise XcookError(f"sub-task '{node.label}' has a cyclic order", Kind.CYCLIC_ORDERING)
+            k = ready[0]
+            placed.add(k)
+            child = self.aog.node(k)
+            if isinstance(child, ir.Terminal):
+                out.append(child)
+            elif isinstance(child, ir.AndNode):
+                out += self.flatten(child)
+            else:
+                raise XcookError(f"sub-task '{node.label}' contains the Or node '{child.label}'; the planner "
+                                 "needs Or nodes above sub-tasks", Kind.UNSUPPORTED)
+        return out
+
+    def private(self, atom: str) -> bool:
+        return any(arg in self.agent_names or arg == ir.AGENT for arg in ir.atom_parts(atom)[1:])
+
+    def task(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal], option: str | None,
+             inherited: tuple[str, ...]) -> str:
+        agents = [a.name for a in self.aog.agents if all(a.name in t.agents for t in terms)]
+        if not agents:
+            raise XcookError(f"no single agent can perform every action of sub-task '{node.label}'",
+                             Kind.STATION_UNREACHABLE, _span(node))
+        duration: dict[str, int] = {}
+        needs: dict[str, bool] = {a: True for a in inherited}
+        effects: dict[str, bool] = {}
+        for v in agents:
+            d, v_needs, v_effects = self.simulate(node, terms, v)
+            if d is None:
+                continue
+            if not duration:  # the public (agent-free) fluents are the same for every performer
+                needs.update({a: val for a, val in v_needs.items() if not self.private(a)})
+                effects = {a: val for a, val in v_effects.items() if not self.private(a)}
+            duration[v] = d
+        if not duration:
+            raise XcookError(f"no agent can walk between the stations of sub-task '{node.label}'",
+                             Kind.STATION_UNREACHABLE, _span(node))
+        stations = [t.station for t in terms if t.station is not None]
+        changed = {arg for t in terms for a in [*t.add, *t.delete] for arg in ir.atom_parts(a)[1:]}
+        mentioned = {arg for t in terms for arg in t.args} | {arg for a in needs for arg in ir.atom_parts(a)[1:]}
+        tools = frozenset(o for o in mentioned - changed
+                          if o in self.aog.objects and o not in self.agent_names
+                          and self.aog.objects[o] != "station")
+        key = tuple(tok for t in terms for tok in (t.action, *t.args, "|"))
+        nodes = (node.id, *[t.id for t in terms if t.id != node.id])
+        self.tasks.append(Task(id=node.id, label=node.label, duration=duration,
+                               start_station=stations[0] if stations else None,
+                               end_station=stations[-1] if stations else None, resources=tools,
+                               option=option, key=key, nodes=nodes))
+        self.needs[node.id], self.effects[node.id] = needs, effects
+        return node.id
+
+    def simulate(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal],
+                 v: str) -> tuple[int | None, dict[str, bool], dict[str, bool]]:
+        """Duration for agent v, the fluents needed from outside and the net effects."""
+        dist = self.aog.layout.distances.get(v, {})
+        total, here = 0, None
+        needs: dict[str, bool] = {}
+        made: dict[str, bool] = {}
+        for t in terms:
+            if t.station is not None:
+                if here is not None and here != t.station:
+                    steps = dist.get(here, {}).get(t.station)
+                    if steps is None:
+                        return None, {}, {}
+                    total += ticks(steps / self.speed[v], self.scale)
+                here = t.station
+            total += ticks(t.duration[v], self.scale)
+            for atoms, value in ((t.pre, True), (t.pre_not, False)):
+                for a in atoms:
+                    b = ir.bind_agent(a, v)
+                    if b not in made:
+                        needs.setdefault(b, value)
+            for a in t.delete:
+                made[ir.bind_agent(a, v)] = False
+            for a in t.add:
+                made[ir.bind_agent(a, v)] = True
+        full = [a for a, val in made.items() if val and ir.atom_parts(a)[0] == "holding" and v in ir.atom_parts(a)]
+        if full or made.get(ir.atom("hand-empty", [v])) is False:
+            raise XcookError(f"sub-task '{node.label}' leaves {v}'s hand full; every sub-task must end with "
+                             "the agent's hand empty", Kind.UNSUPPORTED, _span(node))
+        return total, needs, made
+
+
+def _origin_travel(aog: ir.AoG, agent: ir.Agent, cell: tuple[int, int], scale: int) -> dict[str, int]:
+    grid = Grid(rows=list(aog.layout.rows),
+                station_cells={s.symbol: list(s.cells) for s in aog.layout.stations},
+                start_cells={aog.layout.rows[a.start[0]][a.start[1]]: a.start for a in aog.agents})
+    if not grid.is_floor(cell):
+        raise XcookError(f"position {cell} of {agent.name} is not a floor cell of the layout", Kind.BAD_VALUE)
+    dist = bfs(grid, [cell])
+    out: dict[str, int] = {}
+    for s in aog.layout.stations:
+        steps = [dist[c] for c in s.access if c in dist]
+        if steps:
+            out[s.name] = ticks(min(steps) / agent.speed, scale)
+    return out
+
+
+def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: Sequence[Commitment] = (),
+                     scale: int = TICKS_PER_SECOND) -> Problem:
+    """The scheduling problem of ``aog`` from ``state`` (default: the initial state) with commitments."""
+    state = state or WorldState()
+    walk = _Walk(aog, scale)
+    walk.visit(aog.root, None, ())
+    index = {t.id: t for t in walk.tasks}
+    option_of = {o.id: o for o in walk.options}
+
+    for d in state.done:
+        if d not in index:
+            raise XcookError(f"done sub-task '{d}' is not a sub-task of {aog.name}", Kind.BAD_VALUE)
+    done = set(state.done)
+    fluents = set(aog.init)
+    if state.fluents is not None:
+        fluents = set(state.fluents)
+    else:
+        for d in state.done:
+            for a, val in walk.effects[d].items():
+                (fluents.add if val else fluents.discard)(a)
+
+    forced: set[str] = set()
+
+    def force(opt: str | None) -> None:
+        while opt is not None:
+            forced.add(opt)
+            opt = option_of[opt].parent
+
+    for d in state.done:
+        force(index[d].option)
+    for or_node, child in state.choices.items():
+        opt = f"{or_node}/{child}"
+        if opt not in option_of:
+            raise XcookError(f"choice {or_node} -> {child} is not an Or branch of {aog.name}", Kind.BAD_VALUE)
+        force(opt)
+
+    fixed: dict[str, tuple[str, int]] = {}
+    for c in commitments:
+        if c.subtask not in index or c.subtask in done:
+            raise XcookError(f"commitment to '{c.subtask}', which is not an open sub-task", Kind.BAD_VALUE)
+        if c.agent not in index[c.subtask].duration:
+            raise XcookError(f"{c.agent} cannot do sub-task '{c.subtask}'", Kind.BAD_VALUE)
+        if any(a == c.agent for a, _ in fixed.values()):
+            raise XcookError(f"{c.agent} has more than one commitment", Kind.BAD_VALUE)
+        fixed[c.subtask] = (c.agent, ticks(c.start, scale))
+        force(index[c.subtask].option)
+
+    open_ids = [t.id for t in walk.tasks if t.id not in done]
+    producers: dict[Literal, list[str]] = {}
+    for tid in open_ids:
+        for a, val in walk.effects[tid].items():
+            producers.setdefault((a, val), []).append(tid)
+    precedences: set[tuple[str, str]] = {(a, b) for a, b in walk.order if a not in done and b not in done}
+    requires: list[tuple[str, tuple[str, ...]]] = []
+    for c in open_ids:
+        for a, val in walk.needs[c].items():
+            for d in producers.get((a, not val), []):
+                if d != c:
+                    precedences.add((c, d))
+            if c in fixed or (a in fluents) == val:
+                continue
+            ps = tuple(p for p in producers.get((a, val), []) if p != c)
+            if not ps and index[c].option is None:
+                raise XcookError(f"sub-task '{index[c].label}' needs {'' if val else 'not '}{a}, which no open "
+                                 "sub-task makes true", Kind.PLAN)
+            precedences.update((p, c) for p in ps)
+            if (c, ps) not in requires:
+                requires.append((c, ps))
+    precedences = {(a, b) for a, b in precedences if b not in fixed}
+
+    travel: dict[str, dict[str, dict[str, int]]] = {}
+    origin: dict[str, str] = {}
+    for ag in aog.agents:
+        rows = aog.layout.distances.get(ag.name, {})
+        travel[ag.name] = {src: {dst: ticks(steps / ag.speed, scale) for dst, steps in row.items()}
+                           for src, row in rows.items()}
+        pos = state.positions.get(ag.name, "@start")
+        if isinstance(pos, str):
+            if pos not in travel[ag.name]:
+                raise XcookError(f"{ag.name} cannot be at '{pos}' (not a station it reaches)", Kind.BAD_VALUE)
+            origin[ag.name] = pos
+        else:
+            key = f"@{pos[0]},{pos[1]}"
+            travel[ag.name][key] = _origin_travel(aog, ag, (pos[0], pos[1]), scale)
+            origin[ag.name] = key
+
+    tree = {n.id: tuple(n.children) for n in aog.nodes if not isinstance(n, ir.Terminal)}
+    return Problem(name=aog.name, agents=tuple(a.name for a in aog.agents),
+                   tasks=tuple(index[t] for t in open_ids), travel=travel, origin=origin,
+                   precedences=tuple(sorted(precedences)), requires=tuple(requires),
+                   options=tuple(walk.options), forced=frozenset(forced), fixed=fixed,
+                   t0=ticks(state.time, scale), ticks_per_second=scale,
+                   objects=frozenset(o for o, ty in aog.objects.items() if ty not in ("agent", "station")),
+                   tree=tree, or_nodes=frozenset(n.id for n in aog.nodes if isinstance(n, ir.OrNode)),
+                   root=aog.root, fluents=frozenset(fluents), done=frozenset(done))

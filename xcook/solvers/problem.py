@@ -1,0 +1,228 @@
+"""The scheduling problem both solvers read: sub-tasks, agents, durations, travel, precedences, Or options.
+
+A :class:`Problem` is pure data in integer time (``ticks_per_second`` ticks per second), so that the
+DP and CP-SAT optimise exactly the same numbers. It is built from a compiled AoG by
+:func:`xcook.solvers.extract.problem_from_aog` or at random by :func:`random_problem`.
+
+Semantics (shared by both solvers and the validator):
+
+- every *present* task is done once, by one agent in ``duration`` (its capable agents), without
+  pre-emption, taking ``duration[agent]`` ticks;
+- an agent does one task at a time; between two of its tasks, and from ``origin[agent]`` at
+  ``release[agent]`` to its first one, it needs ``travel`` from the previous end station to the
+  next start station (no travel for a task without a station);
+- ``precedences`` ``(a, b)``: b starts after a ends, when both are present;
+- ``requires`` ``(c, producers)``: when c is present one of ``producers`` is present;
+- ``resources``: two tasks sharing a resource never overlap;
+- ``options``: at every Or node whose parent option is chosen (or that has none) exactly one option
+  is chosen; a task is present iff its ``option`` is chosen (or it has none); ``forced`` options are
+  chosen;
+- ``fixed`` tasks (commitments) keep their agent and start; every other task starts at or after ``t0``;
+- the makespan is the latest end (at least ``t0``), minimised.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field, replace
+
+TICKS_PER_SECOND = 100
+NO_STATION = None
+
+
+def ticks(seconds: float, scale: int = TICKS_PER_SECOND) -> int:
+    """Seconds to integer ticks, rounding half up (the one rounding rule of the planner)."""
+    return int(seconds * scale + 0.5)
+
+
+@dataclass(frozen=True)
+class Task:
+    id: str
+    label: str
+    duration: dict[str, int]  # capable agent -> ticks
+    start_station: str | None = None
+    end_station: str | None = None
+    resources: frozenset[str] = frozenset()
+    option: str | None = None  # the innermost Or option this task lies under
+    key: tuple[str, ...] = ()  # signature tokens; renaming objects in it gives the symmetric task
+    nodes: tuple[str, ...] = ()  # the AoG nodes this task covers (its And node and terminals)
+
+    @property
+    def agents(self) -> tuple[str, ...]:
+        return tuple(self.duration)
+
+
+@dataclass(frozen=True)
+class Option:
+    id: str  # "<or node id>/<child id>"
+    or_node: str
+    child: str
+    parent: str | None  # the option the Or node itself lies under
+
+
+@dataclass(frozen=True)
+class Problem:
+    name: str
+    agents: tuple[str, ...]
+    tasks: tuple[Task, ...]
+    travel: dict[str, dict[str, dict[str, int]]]  # agent -> from -> to -> ticks
+    origin: dict[str, str]  # agent -> location key in travel ("@start", a station, "@r,c")
+    precedences: tuple[tuple[str, str], ...] = ()
+    requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    options: tuple[Option, ...] = ()
+    forced: frozenset[str] = frozenset()  # option ids already decided
+    fixed: dict[str, tuple[str, int]] = field(default_factory=dict)  # task -> (agent, start tick)
+    release: dict[str, int] = field(default_factory=dict)  # agent -> tick it is free (default t0)
+    t0: int = 0
+    ticks_per_second: int = TICKS_PER_SECOND
+    objects: frozenset[str] = frozenset()  # renamable tokens of Task.key (symmetry detection)
+    # the AoG tree, for the parse graph: node -> children; Or nodes; always-present nodes
+    tree: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    or_nodes: frozenset[str] = frozenset()
+    root: str = ""
+    fluents: frozenset[str] = frozenset()  # the current fluents (for the validator's simulation)
+    done: frozenset[str] = frozenset()  # finished sub-task ids (not in tasks)
+
+    def task(self, task_id: str) -> Task:
+        return self.index[task_id]
+
+    @property
+    def index(self) -> dict[str, Task]:
+        cached = self.__dict__.get("_index")
+        if cached is None:
+            cached = {t.id: t for t in self.tasks}
+            object.__setattr__(self, "_index", cached)
+        return cached
+
+    def travel_time(self, agent: str, here: str | None, there: str | None) -> int:
+        if here is None or there is None or here == there:
+            return 0
+        return self.travel[agent][here][there]
+
+    def agent_release(self, agent: str) -> int:
+        return self.release.get(agent, self.t0)
+
+    def option(self, option_id: str) -> Option:
+        for o in self.options:
+            if o.id == option_id:
+                return o
+        raise KeyError(option_id)
+
+    def or_groups(self) -> dict[str, tuple[str | None, list[str]]]:
+        """Or node -> (its parent option, its option ids)."""
+        out: dict[str, tuple[str | None, list[str]]] = {}
+        for o in self.options:
+            out.setdefault(o.or_node, (o.parent, []))[1].append(o.id)
+        return out
+
+    def choice_sets(self) -> list[frozenset[str]]:
+        """Every consistent set of chosen options (one per active Or node), honouring ``forced``."""
+        groups = self.or_groups()
+        children: dict[str | None, list[str]] = {}
+        for or_node, (parent, _) in groups.items():
+            children.setdefault(parent, []).append(or_node)
+
+        def expand(pending: list[str], chosen: frozenset[str]) -> list[frozenset[str]]:
+            if not pending:
+                return [chosen]
+            first, rest = pending[0], pending[1:]
+            out: list[frozenset[str]] = []
+            opts = groups[first][1]
+            forced_here = [o for o in opts if o in self.forced]
+            for o in forced_here or opts:
+                out.extend(expand(rest + children.get(o, []), chosen | {o}))
+            return out
+
+        return expand(list(children.get(None, [])), frozenset())
+
+    def present(self, chosen: frozenset[str]) -> list[Task]:
+        return [t for t in self.tasks if t.option is None or t.option in chosen]
+
+    def feasible_choice(self, chosen: frozenset[str]) -> bool:
+        """The ``requires`` and ``fixed`` conditions hold for this choice of options."""
+        present = {t.id for t in self.present(chosen)}
+        if any(f not in present for f in self.fixed):
+            return False
+        return all(c not in present or any(p in present for p in ps) for c, ps in self.requires)
+
+    def parse_graph(self, chosen: frozenset[str]) -> list[str]:
+        """The AoG nodes of the parse graph these choices select (one child at every Or node)."""
+        if not self.root:
+            return []
+        chosen_child = {self.option(o).or_node: self.option(o).child for o in chosen}
+        out: list[str] = []
+        stack = [self.root]
+        while stack:
+            node = stack.pop()
+            out.append(node)
+            kids = self.tree.get(node, ())
+            if node in self.or_nodes:
+                kids = tuple(k for k in kids if chosen_child.get(node) == k)
+            stack.extend(reversed(kids))
+        return out
+
+
+def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, only_p: float = 0.25,
+                   resources: int = 2, resource_p: float = 0.3, stations: int = 4, or_nodes: int = 0,
+                   twins: int = 0, max_duration: int = 20) -> Problem:
+    """A seeded random instance: a precedence DAG, capabilities, resources, durations, travel.
+
+    ``only_p`` is the chance that a task is restricted to a single agent; ``or_nodes`` adds Or nodes
+    of two options each over disjoint groups of tasks; ``twins`` duplicates tasks (same signature,
+    preds and succs) to exercise symmetry pruning. Agents move on a line of ``stations``.
+    """
+    rng = random.Random(seed)
+    names = [f"a{i}" for i in range(agents)]
+    pos = sorted(rng.sample(range(3 * stations + 1), stations))
+    station_names = [f"s{i}" for i in range(stations)]
+    speed = {a: rng.choice([1, 2]) for a in names}
+    locs = {**{s: p for s, p in zip(station_names, pos, strict=True)}, "@start": 0}
+    travel = {a: {x: {y: abs(px - py) * speed[a] for y, py in locs.items()} for x, px in locs.items()}
+              for a in names}
+    res_names = [f"r{i}" for i in range(resources)]
+    base = max(0, n - twins)
+    tasks: list[Task] = []
+    for i in range(base):
+        capable = [rng.choice(names)] if rng.random() < only_p else names
+        dur = {a: rng.randint(1, max_duration) for a in capable}
+        res = frozenset(r for r in res_names if rng.random() < resource_p)
+        tasks.append(Task(id=f"t{i}", label=f"task {i}", duration=dur, start_station=rng.choice(station_names),
+                          end_station=rng.choice(station_names), resources=res, key=(f"t{i}",),
+                          nodes=(f"t{i}",)))
+    edges = [(f"t{i}", f"t{j}") for i in range(base) for j in range(i + 1, base) if rng.random() < edge_p]
+    for k in range(min(twins, n)):
+        if not tasks:
+            break
+        src = rng.choice(tasks[:base])
+        twin = Task(id=f"t{base + k}", label=f"task {base + k}", duration=dict(src.duration),
+                    start_station=src.start_station, end_station=src.end_station, resources=src.resources,
+                    key=(f"t{base + k}",), nodes=(f"t{base + k}",))
+        tasks.append(twin)
+        edges += [(a, twin.id) for a, b in edges if b == src.id] + [(twin.id, b) for a, b in edges if a == src.id]
+    options: list[Option] = []
+    or_ids: list[str] = []
+    free = [t.id for t in tasks]
+    rng.shuffle(free)
+    for k in range(or_nodes):
+        if len(free) < 2:
+            break
+        group_a, group_b = [free.pop()], [free.pop()]
+        if len(free) >= 2 and rng.random() < 0.5:
+            group_a.append(free.pop())
+        or_id = f"or{k}"
+        or_ids.append(or_id)
+        for child, group in (("A", group_a), ("B", group_b)):
+            opt = Option(id=f"{or_id}/{or_id}{child}", or_node=or_id, child=f"{or_id}{child}", parent=None)
+            options.append(opt)
+            tasks = [replace(t, option=opt.id) if t.id in group else t for t in tasks]
+    tree: dict[str, tuple[str, ...]] = {}
+    top: list[str] = [t.id for t in tasks if t.option is None] + or_ids
+    for or_id in or_ids:
+        tree[or_id] = tuple(o.child for o in options if o.or_node == or_id)
+        for o in options:
+            if o.or_node == or_id:
+                tree[o.child] = tuple(t.id for t in tasks if t.option == o.id)
+    tree["root"] = tuple(top)
+    return Problem(name=f"random-n{n}-s{seed}", agents=tuple(names), tasks=tuple(tasks), travel=travel,
+                   origin={a: "@start" for a in names}, precedences=tuple(edges), options=tuple(options),
+                   objects=frozenset(t.id for t in tasks), tree=tree, or_nodes=frozenset(or_ids), root="root")
