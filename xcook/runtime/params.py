@@ -1,0 +1,102 @@
+"""The runtime's parameters: inference, explanation timing, replanning. Documented defaults,
+loadable from a JSON file (``xcook fit`` writes one)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+
+
+class Params(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    # -- human mind inference (Sec. IV-B) --
+    temperature: float = Field(
+        default=0.6, gt=0,
+        description="T: DTW distance (cells, averaged over the window) is the energy of exp(-diff / T)",
+    )
+    explanation_weight: float = Field(
+        default=1.5, ge=1.0,
+        description="lambda > 1: a candidate the robot has explained n times gets the factor lambda^n",
+    )
+    switch_probability: float = Field(
+        default=0.02, ge=0, lt=1,
+        description="per-tick probability that the human changes goal (mixes the prior toward uniform)",
+    )
+    window: float = Field(default=1.5, gt=0, description="seconds of observed trajectory compared by DTW")
+    samples: int = Field(default=8, ge=1, description="sampled trajectories per candidate")
+    action_likelihood: float = Field(
+        default=0.05, gt=0, le=1,
+        description="likelihood of an observed action under a candidate that does not contain it "
+        "(1 for a candidate that does)",
+    )
+    idle_candidate: bool = Field(default=True, description="include 'idle' (no sub-task) as a candidate")
+    sampler: Literal["grid", "rrtstar"] = Field(
+        default="grid", description="trajectory sampler: noisy shortest paths on the grid, or RRT* (OMPL)"
+    )
+    sample_noise: float = Field(
+        default=2.0, gt=0, description="grid sampler: Boltzmann rationality of sampled paths (higher = straighter)"
+    )
+    rrt_iterations: int = Field(default=300, ge=10, description="RRT* iterations per sampled tree")
+    rrt_range: float = Field(default=0.7, gt=0, description="RRT* maximum edge length (cells)")
+
+    # -- explanations (Sec. V) --
+    tau: float = Field(default=0.35, ge=0, le=1, description="mind: explain when P(pg^h = pg^r) < tau")
+    heuristic_idle: float = Field(default=9.3, gt=0, description="heuristic: seconds without a human action")
+    cooldown: float = Field(default=8.0, ge=0, description="seconds between two explanations")
+    mind_patience: float = Field(
+        default=1.0, ge=0, description="mind: P(match) must stay below tau this long before explaining"
+    )
+    level: Literal[1, 2, 3] = Field(default=1, description="content level whose text is shown")
+
+    # -- robot mind (Algorithm 1) --
+    replan_patience: float = Field(
+        default=1.0, ge=0,
+        description="replan when the human is inferred on another sub-task than planned for this long",
+    )
+    replan_confidence: float = Field(
+        default=0.6, gt=0, le=1, description="posterior mass needed to commit the human to a sub-task"
+    )
+    max_time: float = Field(default=600.0, gt=0, description="an episode stops after this many seconds")
+
+
+DEFAULT = Params()
+
+
+def load_params(path: str | Path) -> Params:
+    """Read parameters from a JSON object; unknown keys and bad values are errors with positions."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        diag = Diagnostic(Kind.BAD_VALUE, f"not valid JSON: {err.msg}", Span(name, err.lineno, err.colno))
+        raise XcookError(diag) from None
+    if not isinstance(data, dict):
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, "parameters must be a JSON object", Span(name, 1, 1)))
+    try:
+        return Params.model_validate(data)
+    except ValidationError as err:
+        diags = []
+        for e in err.errors():
+            key = ".".join(str(x) for x in e["loc"])
+            line, col = _locate(text, str(e["loc"][0]) if e["loc"] else "")
+            diags.append(Diagnostic(Kind.BAD_VALUE, f"{key}: {e['msg']}", Span(name, line, col)))
+        raise XcookError(diags) from None
+
+
+def _locate(text: str, key: str) -> tuple[int, int]:
+    needle = f'"{key}"'
+    for no, line in enumerate(text.splitlines(), start=1):
+        col = line.find(needle)
+        if col >= 0:
+            return no, col + 1
+    return 1, 1
