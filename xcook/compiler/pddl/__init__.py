@@ -3,5 +3,6 @@
 from __future__ import annotations
 
 from xcook.compiler.pddl.parse import parse_pddl
+from xcook.compiler.pddl.pipeline import Checked, compile_hddl, load
 
-__all__ = ["parse_pddl"]
+__all__ = ["Checked", "compile_hddl", "load", "parse_pddl"]
