@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("render", "draw the AoG, the layout, a parse graph or a schedule"),
     "data": ("data", "obtain public data sets (xcook data fetch overcooked)"),
     "import": ("importer", "convert Overcooked-AI human trials into xcook specs and logs"),
+    "run": ("run", "run one simulated episode: robot mind, human mind inference, explanations"),
 }
 
 

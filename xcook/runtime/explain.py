@@ -135,7 +135,10 @@ class Content:
 
     def text(self, level: int) -> str:
         if level == 1:
-            return f"My current goal is {self.robot_goal}. Meanwhile, your expected goal is {self.human_goal}."
+            mine = f"My current goal is {self.robot_goal}." if self.robot_subtask else "I am waiting."
+            yours = (f"your expected goal is {self.human_goal}." if self.human_subtask
+                     else "you are expected to wait.")
+            return f"{mine} Meanwhile, {yours}"
         if level == 2:
             mine = self.robot_action_text or "waiting"
             yours = self.human_action_text or "waiting"
@@ -248,3 +251,29 @@ def content(tasks: TaskModel, robot_sub: str | None, robot_tid: str | None, huma
         robot_action_text=action_phrase(tasks, robot_tid), human_action_text=action_phrase(tasks, human_tid),
         before=before, after_add=add, after_delete=delete,
     )
+
+
+def human_parse_graph(tasks: TaskModel, pg_robot: set[str], expected: str | None, inferred: str | None) -> set[str]:
+    """pg^h as the robot infers it: pg^r with the sub-task it expects of the human replaced by the
+    inferred one (switching the Or alternative when the inferred sub-task lies in another one)."""
+    pg = set(pg_robot)
+    if expected is not None and expected in tasks.subtasks and expected != inferred:
+        pg -= _subtree(tasks.aog, expected)
+    if inferred is not None and inferred in tasks.subtasks:
+        for or_id, child in tasks.subtasks[inferred].choices:
+            node = tasks.aog.node(or_id)
+            assert isinstance(node, ir.OrNode)
+            for other in node.children:
+                if other != child:
+                    pg -= _subtree(tasks.aog, other)
+        pg |= _subtree(tasks.aog, inferred) | set(tasks.ancestors(inferred))
+    return pg
+
+
+def _subtree(aog: ir.AoG, node_id: str) -> set[str]:
+    out = {node_id}
+    node = aog.node(node_id)
+    if isinstance(node, ir.AndNode | ir.OrNode):
+        for c in node.children:
+            out |= _subtree(aog, c)
+    return out

@@ -118,7 +118,7 @@ class SimulatedHuman:
     def _possible(self, sid: str) -> bool:
         w = self.world
         tasks = w.tasks
-        if self.name not in tasks.subtasks[sid].agents or tasks.finished(sid, w.done) or tasks.dead(sid, w.done):
+        if self.name not in tasks.subtasks[sid].agents or tasks.finished(sid, w.done) or tasks.dead(sid, w.begun):
             return False
         if any(w.performer.get(t, self.name) != self.name for t in tasks.subtasks[sid].terminals):
             return False  # someone else took it
@@ -127,7 +127,7 @@ class SimulatedHuman:
     def _choose(self) -> str | None:
         for sid in list(self.belief.queue):
             tasks = self.world.tasks
-            if tasks.finished(sid, self.world.done) or tasks.dead(sid, self.world.done):
+            if tasks.finished(sid, self.world.done) or tasks.dead(sid, self.world.begun):
                 self.belief.queue.remove(sid)
                 continue
             if self._possible(sid):
@@ -136,7 +136,7 @@ class SimulatedHuman:
 
     def _nearest_available(self) -> str | None:
         w = self.world
-        options = [s for s in w.tasks.available(self.name, w.done) if self._possible(s)]
+        options = [s for s in w.tasks.available(self.name, w.done, None, w.begun) if self._possible(s)]
         if not options:
             return None
         cell = w.cell(self.name)
@@ -168,7 +168,7 @@ class SimulatedHuman:
         if self.current is None:
             self.current = self._choose()
             if self.current is None:
-                self.confused = bool(w.tasks.available(self.name, w.done))
+                self.confused = bool(w.tasks.available(self.name, w.done, None, w.begun))
                 if self.confused and self.rng.random() < w.tick / self.traits.patience:
                     self.current = self._nearest_available()  # works it out alone
                 if self.current is None:

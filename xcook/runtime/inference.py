@@ -2,16 +2,22 @@
 
 Each tick, with the human's observed trajectory over the last ``window`` seconds ``o``:
 
-    log P_t(c) = log[(1 - eps) P_{t-1}(c) + eps / N]            (switching: a change of mind)
+    log P_t(c) = log[(1 - eps) P_{t-1}(c) + eps / N]            (switching: a change of mind;
+                                                                 eps is larger on a tick when new
+                                                                 candidates became available)
                + logsumexp_k(-DTW(o, s_k(c)) / T) - log K        (p(a_obs | pg) = sum_k p(s_k) p(o | s_k))
                + log p(action | c)                               (1 if c contains the running action)
+               + log p(dwell | c)                                (idle although c's action could start)
                + n_new(c) log(lambda)                            (an explanation about c was just given)
     normalised.
 
 ``s_k(c)`` are ``K`` trajectories sampled from where the window starts toward the candidate's
-target station, timed at the human's speed. A candidate is a sub-task (its target is the station
-of its next action) or, optionally, ``idle`` (stays where it is). Everything is in log space; the
-samplers are seeded, so a run is deterministic.
+target station, timed at the human's speed (identical samples merged, with their frequencies as
+weights). A candidate is a sub-task (its target is the station of its next action) or, optionally,
+``idle``: standing still, with its own smaller temperature (a person going nowhere hardly moves,
+while a person walking to a goal varies the route). The window restarts when an action runs and
+drops a leading stationary stretch, so samples start moving when the human did. Everything is in
+log space; the samplers are seeded, so a run is deterministic.
 
 The engine does not need a simulation: call :meth:`Inference.observe` once per tick with the
 position, the running action and the candidate set, e.g. from a recorded log (``candidates``
@@ -40,6 +46,7 @@ class Candidate:
     label: str
     station: str | None  # target station; None = stay (idle)
     terminals: frozenset[str] = frozenset()  # actions that belong to it
+    startable: bool = False  # its next action could start right now, where the agent stands
 
 
 @dataclass(frozen=True)
@@ -57,7 +64,11 @@ class Posterior:
 
 
 def candidates(world: World, agent: str, *, idle: bool = True) -> list[Candidate]:
-    """The sub-tasks the agent could be pursuing: available now (including its current one)."""
+    """The sub-tasks the agent could be pursuing: available now (including its current one).
+
+    While the agent is in the middle of a sub-task (it has done some of its actions) that one is
+    the only sub-task candidate: the simulated and the paper's agents do not interleave sub-tasks.
+    """
     tasks = world.tasks
     others = {a for a in world.bodies if a != agent}
     taken = {
@@ -66,10 +77,14 @@ def candidates(world: World, agent: str, *, idle: bool = True) -> list[Candidate
         if who in others and tid in tasks.subtask_of
     }
     out = []
-    for sid in tasks.available(agent, world.done, taken):
+    available = tasks.available(agent, world.done, taken, world.begun)
+    current = [s for s in available if world.subtask_owner(s) == agent]
+    for sid in current or available:  # an agent in the middle of a sub-task keeps to it
         pending = [t for t in tasks.subtasks[sid].terminals if t not in world.done]
         station = tasks.terminal(pending[0]).station if pending else None
-        out.append(Candidate(sid, tasks.subtasks[sid].label, station, frozenset(tasks.subtasks[sid].terminals)))
+        startable = bool(pending) and world.can_start(agent, pending[0])
+        out.append(Candidate(sid, tasks.subtasks[sid].label, station, frozenset(tasks.subtasks[sid].terminals),
+                             startable))
     if idle:
         out.append(Candidate(IDLE, IDLE, None))
     return out
@@ -107,6 +122,8 @@ class Inference:
         else:
             lost = 1.0
         eps = self.params.switch_probability
+        if self.logp and any(c.id not in self.logp for c in cands):
+            eps = max(eps, self.params.redecide_probability)  # new options: the agent may re-decide
         prior = {}
         for c in cands:
             p = float(np.exp(old[c.id])) if c.id in old else 0.0
@@ -118,30 +135,40 @@ class Inference:
         """log p(observed window | candidate): a mixture over sampled trajectories, DTW energies."""
         start = obs[0]
         if cand.station is None:
-            samples = [np.repeat(start[None, :], len(obs), axis=0)]
+            samples = [(np.repeat(start[None, :], len(obs), axis=0), 1.0)]
         else:
             cell = self.kitchen.nearest_floor(start)
             step = self.speed * self.tick
-            samples = [timed(p, start, step, len(obs)) for p in self.sampler.paths(cell, cand.station)]
-        energies = np.array([dtw_energy(obs, s) for s in samples])
-        return float(logsumexp(-energies / self.params.temperature) - np.log(len(samples)))
+            samples = [(timed(p, start, step, len(obs)), w) for p, w in self.sampler.paths(cell, cand.station)]
+        energies = np.array([dtw_energy(obs, s) for s, _ in samples])
+        weights = np.array([w for _, w in samples])
+        temperature = self.params.idle_temperature if cand.station is None else self.params.temperature
+        return float(logsumexp(-energies / temperature, b=weights))
 
     def observe(
         self, t: float, pos: tuple[float, float] | np.ndarray, cands: list[Candidate], action: str | None = None
     ) -> Posterior:
         """One tick: the agent is at ``pos`` and (maybe) running the atomic action ``action``."""
         self.t = t
+        if action is not None:
+            self.history.clear()  # compare only the movement since the last action
         self.history.append(np.asarray(pos, dtype=float))
         logp = self._prior(cands)
         self.cands = {c.id: c for c in cands}
-        obs = np.ascontiguousarray(np.array(self.history))
+        obs = _since_moving(np.array(self.history))
         log_miss = float(np.log(self.params.action_likelihood))
         log_lambda = float(np.log(self.params.explanation_weight))
+        log_dwell = float(np.log(self.params.dwell_likelihood))
+        memo: dict[str | None, float] = {}
         for c in cands:
             if len(obs) >= 2:
-                logp[c.id] += self.likelihood(c, obs)
+                if c.station not in memo:
+                    memo[c.station] = self.likelihood(c, obs)
+                logp[c.id] += memo[c.station]
             if action is not None:
                 logp[c.id] += 0.0 if action in c.terminals else log_miss
+            elif c.startable:
+                logp[c.id] += log_dwell
             new = self.explained.get(c.id, 0) - self._applied.get(c.id, 0)
             if new > 0:
                 logp[c.id] += new * log_lambda
@@ -157,3 +184,12 @@ class Inference:
             key = self.cands[cid].station or IDLE
             stations[key] = stations.get(key, 0.0) + p
         return Posterior(self.t, probs, stations, {c: self.cands[c].label for c in probs})
+
+
+def _since_moving(window: np.ndarray) -> np.ndarray:
+    """The window without its leading stationary part (the agent stood, then set off), so that
+    sampled trajectories start when the movement did; an all-stationary window is kept whole."""
+    moved = np.flatnonzero(np.hypot(*(window - window[0]).T) > 1e-6)
+    if len(moved) and moved[0] > 1:
+        window = window[moved[0] - 1 :]
+    return np.ascontiguousarray(window)

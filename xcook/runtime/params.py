@@ -17,8 +17,11 @@ class Params(BaseModel):
 
     # -- human mind inference (Sec. IV-B) --
     temperature: float = Field(
-        default=0.6, gt=0,
+        default=0.3, gt=0,
         description="T: DTW distance (cells, averaged over the window) is the energy of exp(-diff / T)",
+    )
+    idle_temperature: float = Field(
+        default=0.1, gt=0, description="T of the idle candidate (standing still): smaller, an idle person hardly moves",
     )
     explanation_weight: float = Field(
         default=1.5, ge=1.0,
@@ -28,12 +31,25 @@ class Params(BaseModel):
         default=0.02, ge=0, lt=1,
         description="per-tick probability that the human changes goal (mixes the prior toward uniform)",
     )
+    redecide_probability: float = Field(
+        default=0.5, ge=0, le=1,
+        description="switching probability on a tick when new candidates became available",
+    )
     window: float = Field(default=1.5, gt=0, description="seconds of observed trajectory compared by DTW")
-    samples: int = Field(default=8, ge=1, description="sampled trajectories per candidate")
+    samples: int = Field(
+        default=16, ge=1,
+        description="sampled trajectories per candidate (identical ones are merged, so a grid costs "
+        "only its distinct routes)",
+    )
     action_likelihood: float = Field(
         default=0.05, gt=0, le=1,
         description="likelihood of an observed action under a candidate that does not contain it "
         "(1 for a candidate that does)",
+    )
+    dwell_likelihood: float = Field(
+        default=0.7, gt=0, le=1,
+        description="per-tick likelihood of standing idle at a candidate's station although its next "
+        "action could start (a person pursuing it would act)",
     )
     idle_candidate: bool = Field(default=True, description="include 'idle' (no sub-task) as a candidate")
     sampler: Literal["grid", "rrtstar"] = Field(

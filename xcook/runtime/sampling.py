@@ -33,12 +33,26 @@ def stable_seed(*parts: object) -> int:
     return zlib.crc32(repr(parts).encode("utf-8"))
 
 
+Weighted = list[tuple[np.ndarray, float]]  # distinct polylines (n, 2) and their sample frequencies
+
+
 class Sampler(Protocol):
     samples: int
 
-    def paths(self, start: Cell, station: str) -> list[np.ndarray]:
-        """``samples`` polylines (n, 2) from the centre of ``start`` to an access cell of the station."""
+    def paths(self, start: Cell, station: str) -> Weighted:
+        """``samples`` polylines from the centre of ``start`` to an access cell of the station, the
+        identical ones merged: (polyline, frequency), frequencies summing to 1."""
         ...
+
+
+def merge(paths: list[np.ndarray]) -> Weighted:
+    counts: dict[bytes, tuple[np.ndarray, int]] = {}
+    for p in paths:
+        key = np.round(p, 6).tobytes()
+        arr, n = counts.get(key, (p, 0))
+        counts[key] = (arr, n + 1)
+    total = len(paths)
+    return [(arr, n / total) for arr, n in counts.values()]
 
 
 class GridSampler:
@@ -47,14 +61,14 @@ class GridSampler:
         self.samples = samples
         self.beta = beta
         self.seed = seed
-        self._cache: dict[tuple[Cell, str], list[np.ndarray]] = {}
+        self._cache: dict[tuple[Cell, str], Weighted] = {}
 
-    def paths(self, start: Cell, station: str) -> list[np.ndarray]:
+    def paths(self, start: Cell, station: str) -> Weighted:
         key = (start, station)
         if key not in self._cache:
             rng = np.random.default_rng(stable_seed(self.seed, start, station))
             dist = self.kitchen.station_distances(station)
-            self._cache[key] = [self._one(start, dist, rng) for _ in range(self.samples)]
+            self._cache[key] = merge([self._one(start, dist, rng) for _ in range(self.samples)])
         return self._cache[key]
 
     def _one(self, start: Cell, dist: dict[Cell, int], rng: np.random.Generator) -> np.ndarray:
@@ -154,7 +168,7 @@ class RRTStarSampler:
         self.range = max_range
         self.seed = seed
         self._trees: dict[tuple[Cell, int], Tree] = {}
-        self._cache: dict[tuple[Cell, str], list[np.ndarray]] = {}
+        self._cache: dict[tuple[Cell, str], Weighted] = {}
 
     def free(self, r: float, c: float) -> bool:
         return self.kitchen.is_floor((int(round(r)), int(round(c))))
@@ -211,7 +225,7 @@ class RRTStarSampler:
                 parent[i] = int(incoming[0])
         return Tree(pts, parent)
 
-    def paths(self, start: Cell, station: str) -> list[np.ndarray]:
+    def paths(self, start: Cell, station: str) -> Weighted:
         key = (start, station)
         if key in self._cache:
             return self._cache[key]
@@ -227,8 +241,8 @@ class RRTStarSampler:
                 out.append(np.array([p, *map(np.array, [root])], dtype=float))
             else:
                 out.append(np.vstack([p[None, :], tree.branch(chosen)]))
-        self._cache[key] = out
-        return out
+        self._cache[key] = merge(out)
+        return self._cache[key]
 
 
 def make_sampler(kind: str, kitchen: Kitchen, samples: int, seed: int, *, beta: float = 2.0,

@@ -76,13 +76,14 @@ class TaskModel:
                 return t
         return None
 
-    def dead(self, sid: str, done: set[str] | frozenset[str]) -> bool:
-        """Another alternative of one of this sub-task's Or choices has started."""
+    def dead(self, sid: str, begun: set[str] | frozenset[str]) -> bool:
+        """Another alternative of one of this sub-task's Or choices has started (``begun``: the
+        actions started so far, done or running)."""
         for or_id, child in self.subtasks[sid].choices:
             node = self.aog.node(or_id)
             assert isinstance(node, ir.OrNode)
             for other in node.children:
-                if other != child and any(self.started(s, done) for s in self.subtasks_under(other)):
+                if other != child and any(self.started(s, begun) for s in self.subtasks_under(other)):
                     return True
         return False
 
@@ -94,8 +95,10 @@ class TaskModel:
                     return False
         return True
 
-    def available(self, agent: str, done: set[str] | frozenset[str], busy: set[str] | None = None) -> list[str]:
-        """Sub-tasks the agent could take up now: not finished, not dead, ready, not taken by another."""
+    def available(self, agent: str, done: set[str] | frozenset[str], busy: set[str] | None = None,
+                  begun: set[str] | frozenset[str] | None = None) -> list[str]:
+        """Sub-tasks the agent could take up now: not finished, not dead, ready, not taken by another.
+        ``begun``: the actions started so far (done or running; default ``done``)."""
         busy = busy or set()
         return [
             sid
@@ -103,7 +106,7 @@ class TaskModel:
             if agent in st.agents
             and sid not in busy
             and not self.finished(sid, done)
-            and not self.dead(sid, done)
+            and not self.dead(sid, begun if begun is not None else done)
             and self.ready(sid, done)
         ]
 

@@ -164,6 +164,9 @@ class World:
         self.done: set[str] = set()
         self.running: dict[str, str] = {}  # terminal -> agent
         self.performer: dict[str, str] = {}  # terminal -> agent who did / does it
+        self.started_at: dict[str, float] = {}  # terminal -> when it started
+        self._begun: set[str] = set()
+        self.events: list[Event] = []  # everything since the caller last cleared it
         self.bodies = {
             a.name: Body(a.name, a.speed, np.array(a.start, dtype=float)) for a in aog.agents
         }
@@ -226,7 +229,7 @@ class World:
                 return False
         if any(self.performer.get(t, agent) != agent for t in st.terminals):
             return False
-        return self.tasks.ready(sid, self.done) and not self.tasks.dead(sid, self.done)
+        return self.tasks.ready(sid, self.done) and not self.tasks.dead(sid, self.begun)
 
     def held(self, agent: str) -> str | None:
         prefix = f"(holding {agent} "
@@ -237,6 +240,29 @@ class World:
 
     def cell(self, agent: str) -> Cell:
         return self.kitchen.nearest_floor(self.bodies[agent].pos)
+
+    @property
+    def begun(self) -> set[str]:
+        """Actions started so far (done or running)."""
+        return self._begun
+
+    def running_action(self, agent: str) -> str | None:
+        act = self.bodies[agent].activity
+        return None if act is None else act.terminal
+
+    def subtask_start(self, sid: str) -> float | None:
+        """When the sub-task's first action started (None: not started)."""
+        times = [self.started_at[t] for t in self.tasks.subtasks[sid].terminals if t in self.started_at]
+        return min(times) if times else None
+
+    def subtask_owner(self, sid: str) -> str | None:
+        for t in self.tasks.subtasks[sid].terminals:
+            if t in self.performer:
+                return self.performer[t]
+        return None
+
+    def finished_subtasks(self) -> list[str]:
+        return [s for s in self.tasks.subtasks if self.tasks.finished(s, self.done)]
 
     def finished(self) -> bool:
         goal_ok = set(self.aog.goal) <= self.fluents and not (set(self.aog.goal_not) & self.fluents)
@@ -274,7 +300,11 @@ class World:
         self.fluents -= self.bound(tid, agent).delete
         self.running[tid] = agent
         self.performer[tid] = agent
-        return Event("start", agent, tid, self.t)
+        self._begun.add(tid)
+        self.started_at[tid] = self.t
+        event = Event("start", agent, tid, self.t)
+        self.events.append(event)
+        return event
 
     def step(self) -> list[Event]:
         """Advance one tick: bodies move, actions that end by the new time take effect."""
@@ -292,6 +322,7 @@ class World:
                 body.activity = None
                 body.last_action_time = now
                 events.append(Event("finish", body.name, tid, now))
+        self.events.extend(events)
         return events
 
     # -- replay -------------------------------------------------------------------------------
@@ -308,6 +339,8 @@ class World:
         self.done.add(tid)
         self.running.pop(tid, None)
         self.performer[tid] = agent
+        self._begun.add(tid)
+        self.started_at.setdefault(tid, self.t)
         self.bodies[agent].last_action_time = self.t
 
 

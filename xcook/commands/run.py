@@ -1,0 +1,65 @@
+"""``xcook run SPEC --condition control|heuristic|mind --human simulated --seed N [--log OUT.jsonl]
+[--json] [--report DIR]``: one simulated episode."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from xcook.compiler.pipeline import compile_paths
+from xcook.diagnostics import Kind, XcookError
+from xcook.runtime.explain import CONDITIONS
+from xcook.runtime.humans import ERRORS, HumanTraits, sample_population
+from xcook.runtime.params import DEFAULT, load_params
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", nargs="+", metavar="SPEC", help="a spec, or an HDDL domain and problem")
+    p.add_argument("--condition", choices=CONDITIONS, default="mind", help="explanation policy (default: mind)")
+    p.add_argument("--human", choices=("simulated",), default="simulated", help="who plays the human")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--belief", choices=(*ERRORS, "sampled"), default="sampled",
+                   help="the simulated human's belief error; 'sampled' draws a participant from the "
+                   "population with the seed (default)")
+    p.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
+    p.add_argument("--level", type=int, choices=(1, 2, 3), help="explanation content level shown")
+    p.add_argument("--solver", default="dp", help="planner (default: dp)")
+    p.add_argument("--log", metavar="OUT.jsonl", help="write the episode log here")
+    p.add_argument("--report", metavar="DIR", help="write each explanation's pictures here")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from xcook.runtime.episode import EpisodeConfig, run_episode
+    from xcook.runtime.mind import default_planner
+
+    compiled = compile_paths(args.spec)
+    for w in compiled.warnings:
+        print(w.render(), file=sys.stderr)
+    params = load_params(args.params) if args.params else DEFAULT
+    if args.level is not None:
+        params = params.model_copy(update={"level": args.level})
+    if args.belief == "sampled":
+        traits = sample_population(1, args.seed)[0]
+    else:
+        traits = HumanTraits(error=args.belief)
+    try:
+        planner = default_planner(args.solver, seed=args.seed)
+    except KeyError:
+        raise XcookError(f"unknown solver '{args.solver}'", Kind.BAD_VALUE) from None
+    config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
+    summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
+                          report=args.report, progress=not args.json)
+    if args.json:
+        print(json.dumps(summary.model_dump(mode="json"), indent=2))
+        return 0
+    status = "done" if summary.success else "NOT finished"
+    print(f"{summary.spec}: {args.condition}, seed {args.seed}, human belief '{traits.error}': {status} "
+          f"in {summary.total_time:.1f} s (planned {summary.planned_makespan:.1f} s)")
+    print(f"  orders delivered at: {', '.join(f'{t:.1f} s' for t in summary.order_times) or 'none'}")
+    print(f"  replans: {summary.replans}, human idle {summary.idle_time:.1f} s, robot idle "
+          f"{summary.robot_idle_time:.1f} s, inference {summary.inference_ms:.2f} ms/update")
+    for e in summary.explanations:
+        print(f"  {e.time:6.1f} s  [level {e.level}] {e.text}  ({e.trigger})")
+    return 0
