@@ -32,6 +32,7 @@ from xcook.solvers.schedule import Schedule, build_schedule
 from xcook.solvers.symmetry import symmetry_chains
 
 BIG = 10**9
+LAST_STATS: dict[str, int] = {}  # expanded / stored states of the last solve (for benchmarks)
 
 
 @dataclass
@@ -123,21 +124,22 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
     avail = [problem.agent_release(a) for a in agents]
     pos = [l_idx[problem.origin[a]] for a in agents]
     rfree = [0] * len(res_names)
-    ends = [0] * m
+    ready = [0] * m
     done = 0
     moves: list[tuple[int, int, int]] = []
-    for tid, (agent, start) in problem.fixed.items():
+    for tid, (agent, at) in problem.fixed.items():
         j, v = pos_of[tid], a_idx[agent]
-        end = start + dur[j][v]
+        end = at + dur[j][v]
         done |= 1 << j
         avail[v] = end
-        if model.end_loc[j] >= 0:
-            pos[v] = model.end_loc[j]
-        for r in model.res[j]:
-            rfree[r] = max(rfree[r], end)
-        ends[j] = end
-        moves.append((j, v, start))
-    vec = _normalise(model, done, tuple(avail), rfree, ends)
+        pos[v] = model.end_loc[j]
+        for ri in model.res[j]:
+            rfree[ri] = max(rfree[ri], end)
+        for k in range(m):
+            if succs[j] >> k & 1:
+                ready[k] = max(ready[k], end)
+        moves.append((j, v, at))
+    vec = _normalise(model, done, avail, rfree, ready, 0)
     node: _Node | None = None
     for mv in moves:
         node = _Node(done=0, pos=(), vec=(), lb=0, parent=node, move=mv)
@@ -160,21 +162,46 @@ def _topo(preds: list[int], m: int) -> list[int] | None:
     return order
 
 
-def _normalise(model: _Model, done: int, avail: tuple[int, ...], rfree: list[int], ends: list[int]) -> tuple[int, ...]:
-    """Zero the components no future transition reads, so equal keys compare like with like."""
+def _normalise(model: _Model, done: int, avail: list[int], rfree: list[int], ready: list[int],
+               last: int) -> tuple[int, ...]:
+    """The canonical time vector of a state.
+
+    Layout: when each agent is free, when each resource is free, for each open task the latest end of
+    its assigned predecessors, and the latest start so far (sub-tasks are appended in start order).
+    A component is raised to the least value every future transition would anyway impose (an open
+    task cannot start before one of its capable agents is free, nor before the latest start so far,
+    nor before its unassigned predecessors can end), which leaves the future unchanged and lets
+    more states coincide or dominate each other.
+    """
     rest = model.full & ~done
-    rf = [f if model.res_users[r] & rest else 0 for r, f in enumerate(rfree)]
-    en = [e if done >> j & 1 and model.succs[j] & rest else 0 for j, e in enumerate(ends)]
-    return (*avail, *rf, *en)
+    last = max(last, min(avail))
+    floor = [0] * len(ready)
+    for j in range(len(ready)):
+        if rest >> j & 1:
+            floor[j] = max(last, model.t0, min(avail[v] for v in model.capable[j]))
+    rd = [0] * len(ready)
+    for j in range(len(ready)):
+        if rest >> j & 1:
+            r = max(ready[j], floor[j])
+            for p in model.pred_list[j]:
+                if rest >> p & 1 and floor[p] + model.min_dur[p] > r:
+                    r = floor[p] + model.min_dur[p]
+            rd[j] = r
+    rf = [0] * len(rfree)
+    for r, users in enumerate(model.res_users):
+        todo = users & rest
+        if todo:
+            rf[r] = max(rfree[r], min(floor[j] for j in range(len(ready)) if (todo >> j) & 1))
+    return (*avail, *rf, *rd, last)
 
 
 def _lower_bound(model: _Model, node: _Node) -> int:
     a_n = model.n_agents
+    n_res = len(model.res_users)
     vec = node.vec
     avail = vec[:a_n]
-    n_res = len(model.res_users)
     rfree = vec[a_n:a_n + n_res]
-    ends = vec[a_n + n_res:]
+    ready = vec[a_n + n_res:-1]
     lb = max(avail)
     rest = model.full & ~node.done
     if not rest:
@@ -185,62 +212,66 @@ def _lower_bound(model: _Model, node: _Node) -> int:
     for j in range(len(model.ids)):
         if not rest >> j & 1:
             continue
-        est = max(model.t0, earliest_agent if model.only[j] < 0 else avail[model.only[j]])
-        for p in model.pred_list[j]:
-            if node.done >> p & 1 and ends[p] > est:
-                est = ends[p]
-        lb = max(lb, est + model.tail[j])
+        only = model.only[j]
+        est = max(model.t0, ready[j], earliest_agent if only < 0 else avail[only])
+        if est + model.tail[j] > lb:
+            lb = est + model.tail[j]
         total += model.min_dur[j]
-        if model.only[j] >= 0:
-            load[model.only[j]] += model.min_dur[j]
+        if only >= 0:
+            load[only] += model.min_dur[j]
     lb = max(lb, max(load), -(-total // a_n))
     for r, users in enumerate(model.res_users):
-        if users & rest:
-            lb = max(lb, rfree[r] + sum(model.min_dur[j] for j in range(len(model.ids)) if users & rest >> j & 1))
+        todo = users & rest
+        if todo:
+            lb = max(lb, rfree[r] + sum(model.min_dur[j] for j in range(len(model.ids)) if (todo >> j) & 1))
     return lb
 
 
-def _children(model: _Model, node: _Node, prune: bool) -> list[_Node]:
+def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) -> list[_Node]:
     out: list[_Node] = []
     a_n = model.n_agents
     n_res = len(model.res_users)
     vec = node.vec
     avail = vec[:a_n]
     rfree = vec[a_n:a_n + n_res]
-    ends = vec[a_n + n_res:]
+    ready_vec = vec[a_n + n_res:-1]
+    last = vec[-1]
     done = node.done
     for j in range(len(model.ids)):
         if done >> j & 1 or model.preds[j] & ~done:
             continue
         if model.chain_prev[j] >= 0 and not done >> model.chain_prev[j] & 1:
             continue
-        ready = model.t0
-        for p in model.pred_list[j]:
-            if ends[p] > ready:
-                ready = ends[p]
+        ready = max(model.t0, ready_vec[j])
         for r in model.res[j]:
             if rfree[r] > ready:
                 ready = rfree[r]
         new_done = done | 1 << j
+        succ = model.succs[j]
         for v in model.capable[j]:
             here, there = node.pos[v], model.start_loc[j]
-            arrive = avail[v] + (model.travel[v][here][there] if there >= 0 and here != there else 0)
+            arrive = avail[v] + (model.travel[v][here][there] if there >= 0 and here >= 0 and here != there else 0)
             if arrive >= BIG:
                 continue
             start = max(ready, arrive)
+            if prune and monotone and start < last:
+                continue  # generated by appending in start order instead
             end = start + model.dur[j][v]
             new_avail = list(avail)
             new_avail[v] = end
             new_rfree = list(rfree)
             for r in model.res[j]:
                 new_rfree[r] = end
-            new_ends = list(ends)
-            new_ends[j] = end
-            pos = node.pos
-            if model.end_loc[j] >= 0 and model.end_loc[j] != pos[v]:
+            new_ready = list(ready_vec)
+            if succ:
+                for k in range(len(new_ready)):
+                    if succ >> k & 1 and new_ready[k] < end:
+                        new_ready[k] = end
+            pos = node.pos  # after a task without a station the agent is "anywhere" (-1: no travel)
+            if model.end_loc[j] != pos[v]:
                 pos = (*pos[:v], model.end_loc[j], *pos[v + 1:])
             child = _Node(done=new_done, pos=pos,
-                          vec=_normalise(model, new_done, tuple(new_avail), new_rfree, new_ends),
+                          vec=_normalise(model, new_done, new_avail, new_rfree, new_ready, start if prune else 0),
                           lb=0, parent=node, move=(j, v, start))
             child.lb = _lower_bound(model, child) if prune else max(new_avail)
             out.append(child)
@@ -251,7 +282,7 @@ def _greedy(model: _Model) -> _Node | None:
     """An incumbent: repeatedly take the child that ends earliest, breaking ties by the lower bound."""
     node = model.init
     while node.done != model.full:
-        kids = _children(model, node, True)
+        kids = _children(model, node, True, monotone=False)
         if not kids:
             return None
         node = min(kids, key=lambda c: (c.lb, max(c.vec[:model.n_agents]), c.move))
@@ -334,7 +365,7 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
             g = _greedy(model)
             if g is not None and max(g.vec[:model.n_agents]) < ub:
                 ub, best = max(g.vec[:model.n_agents]), (chosen, model, g)
-    stats = {"expanded": 0, "states": 0}
+    stats = self_stats = {"expanded": 0, "states": 0}
     bounds: list[int] = []
     timed_out = False
     for i, (chosen, model) in enumerate(models):
@@ -356,6 +387,8 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
         raise XcookError(f"{problem.name}: no feasible schedule (cyclic order, or a need nothing produces)",
                          Kind.PLAN)
     chosen, model, node = best
+    LAST_STATS.clear()
+    LAST_STATS.update(self_stats)
     assignment = {model.ids[j]: (problem.agents[v], start) for j, v, start in _moves(node)}
     bound = min([ub, *bounds]) if timed_out else ub
     return build_schedule(problem, "dp", assignment, chosen, optimal=not timed_out, bound=bound,

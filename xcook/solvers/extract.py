@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 from xcook.compiler import ir
 from xcook.compiler.layout import Grid, bfs
-from xcook.diagnostics import Kind, Span, XcookError
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.solvers.problem import TICKS_PER_SECOND, Option, Problem, Task, ticks
 from xcook.solvers.state import Commitment, WorldState
 
@@ -29,6 +29,10 @@ Literal = tuple[str, bool]
 
 def _span(node: ir.Terminal | ir.AndNode | ir.OrNode) -> Span | None:
     return Span(node.source.path, node.source.line, node.source.col) if node.source else None
+
+
+def _error(kind: Kind, message: str, node: ir.Terminal | ir.AndNode | ir.OrNode) -> XcookError:
+    return XcookError(Diagnostic(kind, message, _span(node)))
 
 
 class _Walk:
@@ -95,8 +99,8 @@ class _Walk:
              inherited: tuple[str, ...]) -> str:
         agents = [a.name for a in self.aog.agents if all(a.name in t.agents for t in terms)]
         if not agents:
-            raise XcookError(f"no single agent can perform every action of sub-task '{node.label}'",
-                             Kind.STATION_UNREACHABLE, _span(node))
+            raise _error(Kind.STATION_UNREACHABLE,
+                         f"no single agent can perform every action of sub-task '{node.label}'", node)
         duration: dict[str, int] = {}
         needs: dict[str, bool] = {a: True for a in inherited}
         effects: dict[str, bool] = {}
@@ -109,8 +113,8 @@ class _Walk:
                 effects = {a: val for a, val in v_effects.items() if not self.private(a)}
             duration[v] = d
         if not duration:
-            raise XcookError(f"no agent can walk between the stations of sub-task '{node.label}'",
-                             Kind.STATION_UNREACHABLE, _span(node))
+            raise _error(Kind.STATION_UNREACHABLE,
+                         f"no agent can walk between the stations of sub-task '{node.label}'", node)
         stations = [t.station for t in terms if t.station is not None]
         changed = {arg for t in terms for a in [*t.add, *t.delete] for arg in ir.atom_parts(a)[1:]}
         mentioned = {arg for t in terms for arg in t.args} | {arg for a in needs for arg in ir.atom_parts(a)[1:]}
@@ -153,8 +157,8 @@ class _Walk:
                 made[ir.bind_agent(a, v)] = True
         full = [a for a, val in made.items() if val and ir.atom_parts(a)[0] == "holding" and v in ir.atom_parts(a)]
         if full or made.get(ir.atom("hand-empty", [v])) is False:
-            raise XcookError(f"sub-task '{node.label}' leaves {v}'s hand full; every sub-task must end with "
-                             "the agent's hand empty", Kind.UNSUPPORTED, _span(node))
+            raise _error(Kind.UNSUPPORTED, f"sub-task '{node.label}' leaves {v}'s hand full; every sub-task "
+                         "must end with the agent's hand empty", node)
         return total, needs, made
 
 
@@ -210,15 +214,15 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
         force(opt)
 
     fixed: dict[str, tuple[str, int]] = {}
-    for c in commitments:
-        if c.subtask not in index or c.subtask in done:
-            raise XcookError(f"commitment to '{c.subtask}', which is not an open sub-task", Kind.BAD_VALUE)
-        if c.agent not in index[c.subtask].duration:
-            raise XcookError(f"{c.agent} cannot do sub-task '{c.subtask}'", Kind.BAD_VALUE)
-        if any(a == c.agent for a, _ in fixed.values()):
-            raise XcookError(f"{c.agent} has more than one commitment", Kind.BAD_VALUE)
-        fixed[c.subtask] = (c.agent, ticks(c.start, scale))
-        force(index[c.subtask].option)
+    for com in commitments:
+        if com.subtask not in index or com.subtask in done:
+            raise XcookError(f"commitment to '{com.subtask}', which is not an open sub-task", Kind.BAD_VALUE)
+        if com.agent not in index[com.subtask].duration:
+            raise XcookError(f"{com.agent} cannot do sub-task '{com.subtask}'", Kind.BAD_VALUE)
+        if any(a == com.agent for a, _ in fixed.values()):
+            raise XcookError(f"{com.agent} has more than one commitment", Kind.BAD_VALUE)
+        fixed[com.subtask] = (com.agent, ticks(com.start, scale))
+        force(index[com.subtask].option)
 
     open_ids = [t.id for t in walk.tasks if t.id not in done]
     producers: dict[Literal, list[str]] = {}

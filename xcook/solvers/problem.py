@@ -186,9 +186,10 @@ def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, 
         capable = [rng.choice(names)] if rng.random() < only_p else names
         dur = {a: rng.randint(1, max_duration) for a in capable}
         res = frozenset(r for r in res_names if rng.random() < resource_p)
-        tasks.append(Task(id=f"t{i}", label=f"task {i}", duration=dur, start_station=rng.choice(station_names),
-                          end_station=rng.choice(station_names), resources=res, key=(f"t{i}",),
-                          nodes=(f"t{i}",)))
+        here = rng.choice(station_names) if station_names else None
+        there = rng.choice(station_names) if station_names else None
+        tasks.append(Task(id=f"t{i}", label=f"task {i}", duration=dur, start_station=here, end_station=there,
+                          resources=res, key=(f"t{i}",), nodes=(f"t{i}",)))
     edges = [(f"t{i}", f"t{j}") for i in range(base) for j in range(i + 1, base) if rng.random() < edge_p]
     for k in range(min(twins, n)):
         if not tasks:
@@ -225,4 +226,5 @@ def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, 
     tree["root"] = tuple(top)
     return Problem(name=f"random-n{n}-s{seed}", agents=tuple(names), tasks=tuple(tasks), travel=travel,
                    origin={a: "@start" for a in names}, precedences=tuple(edges), options=tuple(options),
+                   ticks_per_second=10,
                    objects=frozenset(t.id for t in tasks), tree=tree, or_nodes=frozenset(or_ids), root="root")

@@ -1,0 +1,147 @@
+"""The OR-Tools CP-SAT scheduler: an independent exact solver of the same :class:`Problem`.
+
+Per sub-task a presence literal (its Or option), start/end variables and one optional fixed-size
+interval per capable agent (exactly one present when the sub-task is); precedences and ``requires``
+enforced on presence; per agent a circuit over its intervals carrying the sequence-dependent travel
+times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
+node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
+per-resource load constraints (load <= makespan) and a cumulative of capacity |agents| over all
+sub-tasks. Integer ticks, a fixed seed and worker count.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from ortools.sat.python import cp_model
+
+from xcook.diagnostics import Kind, XcookError
+from xcook.solvers.options import SolveOptions
+from xcook.solvers.problem import Problem
+from xcook.solvers.schedule import Schedule, build_schedule
+
+
+def _max_travel(problem: Problem, agent: str) -> int:
+    return max((t for row in problem.travel.get(agent, {}).values() for t in row.values()), default=0)
+
+
+def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True) -> Schedule:
+    """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline."""
+    options = options or SolveOptions()
+    t_start = time.monotonic()
+    m = cp_model.CpModel()
+    agents = list(problem.agents)
+    tasks = list(problem.tasks)
+    base = max([problem.t0, *problem.release.values(),
+                *(s + problem.task(t).duration[a] for t, (a, s) in problem.fixed.items())])
+    horizon = base + sum(max(t.duration.values()) + max(_max_travel(problem, a) for a in agents) for t in tasks)
+
+    opt_lit = {o.id: m.new_bool_var(f"opt[{o.id}]") for o in problem.options}
+    for _or_node, (parent, opts) in problem.or_groups().items():
+        m.add(sum(opt_lit[o] for o in opts) == (opt_lit[parent] if parent is not None else 1))
+    for o in problem.forced:
+        m.add(opt_lit[o] == 1)
+    true = m.new_bool_var("true")
+    m.add(true == 1)
+    present = {t.id: opt_lit[t.option] if t.option is not None else true for t in tasks}
+
+    start, end, choose = {}, {}, {}
+    agent_iv: dict[str, list[tuple[str, cp_model.IntervalVar]]] = {a: [] for a in agents}
+    task_iv = []
+    for t in tasks:
+        lo = problem.fixed[t.id][1] if t.id in problem.fixed else problem.t0
+        s = m.new_int_var(lo, horizon, f"s[{t.id}]")
+        e = m.new_int_var(lo, horizon, f"e[{t.id}]")
+        size = m.new_int_var(0, max(t.duration.values()), f"d[{t.id}]")
+        start[t.id], end[t.id] = s, e
+        lits = []
+        for a, d in t.duration.items():
+            x = m.new_bool_var(f"x[{t.id},{a}]")
+            choose[t.id, a] = x
+            lits.append((x, d))
+            agent_iv[a].append((t.id, m.new_optional_fixed_size_interval_var(s, d, x, f"iv[{t.id},{a}]")))
+        m.add(sum(x for x, _ in lits) == present[t.id])
+        m.add(size == sum(d * x for x, d in lits))
+        m.add(e == s + size)
+        task_iv.append(m.new_optional_interval_var(s, size, e, present[t.id], f"task[{t.id}]"))
+        if t.id in problem.fixed:
+            agent, at = problem.fixed[t.id]
+            m.add(s == at)
+            m.add(choose[t.id, agent] == 1)
+
+    for a, b in problem.precedences:
+        if a in start and b in start:
+            m.add(end[a] <= start[b]).only_enforce_if([present[a], present[b]])
+    for c, producers in problem.requires:
+        if c in present:
+            ps = [present[p] for p in producers if p in present]
+            if ps:
+                m.add_bool_or(ps).only_enforce_if(present[c])
+            else:
+                m.add(present[c] == 0)
+
+    fixed_on = {a: t for t, (a, _) in problem.fixed.items()}
+    for a in agents:
+        ivs = agent_iv[a]
+        m.add_no_overlap([iv for _, iv in ivs])
+        arcs: list[tuple[int, int, cp_model.LiteralT]] = []
+        idle = m.new_bool_var(f"idle[{a}]")
+        arcs.append((0, 0, idle))
+        for i, (ti, _) in enumerate(ivs, start=1):
+            xi = choose[ti, a]
+            arcs.append((i, i, ~xi))
+            first = m.new_bool_var(f"first[{a},{ti}]")
+            arcs.append((0, i, first))
+            arcs.append((i, 0, m.new_bool_var(f"last[{a},{ti}]")))
+            if a in fixed_on:
+                m.add(first == (1 if ti == fixed_on[a] else 0))
+            else:
+                origin_travel = problem.travel_time(a, problem.origin[a], problem.task(ti).start_station)
+                m.add(start[ti] >= problem.agent_release(a) + origin_travel).only_enforce_if(first)
+            for j, (tj, _) in enumerate(ivs, start=1):
+                if i == j or tj == fixed_on.get(a):
+                    continue
+                lit = m.new_bool_var(f"next[{a},{ti},{tj}]")
+                arcs.append((i, j, lit))
+                gap = problem.task(ti).duration[a] + problem.travel_time(
+                    a, problem.task(ti).end_station, problem.task(tj).start_station)
+                m.add(start[tj] >= start[ti] + gap).only_enforce_if(lit)
+        m.add_circuit(arcs)
+
+    resources = sorted({r for t in tasks for r in t.resources})
+    for r in resources:
+        m.add_no_overlap([iv for a in agents for tid, iv in agent_iv[a] if r in problem.task(tid).resources])
+
+    makespan = m.new_int_var(base, horizon, "makespan")
+    for t in tasks:
+        m.add(makespan >= end[t.id]).only_enforce_if(present[t.id])
+    if redundant:
+        for a in agents:
+            first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
+            m.add(makespan >= first_at + sum(d * choose[t.id, a] for t in tasks
+                                             for b, d in t.duration.items() if b == a))
+        m.add_cumulative(task_iv, [1] * len(task_iv), len(agents))
+        for r in resources:
+            users = [t for t in tasks if r in t.resources]
+            if not any(u.id in problem.fixed for u in users):
+                m.add(makespan >= problem.t0 + sum(d * choose[u.id, a] for u in users
+                                                   for a, d in u.duration.items()))
+    m.minimize(makespan)
+
+    solver = cp_model.CpSolver()
+    solver.parameters.max_time_in_seconds = options.time_limit
+    solver.parameters.num_workers = options.workers
+    solver.parameters.random_seed = options.seed
+    status = solver.solve(m)
+    if status == cp_model.INFEASIBLE:
+        raise XcookError(f"{problem.name}: no feasible schedule (CP-SAT proved it infeasible)", Kind.PLAN)
+    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        raise XcookError(f"{problem.name}: CP-SAT found no schedule within {options.time_limit:g} s", Kind.PLAN)
+    chosen = frozenset(o for o, lit in opt_lit.items() if solver.value(lit))
+    assignment = {t.id: (a, solver.value(start[t.id])) for t in tasks for a in t.duration
+                  if solver.value(choose[t.id, a])}
+    optimal = status == cp_model.OPTIMAL
+    bound = solver.value(makespan) if optimal else math.ceil(solver.best_objective_bound - 1e-6)
+    return build_schedule(problem, "cpsat", assignment, chosen, optimal=optimal, bound=bound,
+                          seconds=time.monotonic() - t_start)

@@ -1,0 +1,228 @@
+"""An independent schedule validator: it names the first violation, or returns None.
+
+It re-checks a :class:`Schedule` against the :class:`Problem` rules (coverage, Or choices,
+capabilities, durations, commitments, one sub-task at a time per agent with travel, precedences,
+exclusive resources, makespan) and, given the AoG, simulates the fluents through the IR's own
+terminals: sub-tasks in start order, every action's pre-conditions checked (bound to the performer)
+at the sub-task's start, effects applied at its end, one object in hand, the goal at the end.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from xcook.compiler import ir
+from xcook.diagnostics import Kind, XcookError
+from xcook.solvers.problem import Problem, ticks
+from xcook.solvers.schedule import Schedule, Slot
+
+
+@dataclass(frozen=True)
+class Violation:
+    kind: str  # missing unknown duplicate capability duration start overlap travel precedence resource
+    #          choice commitment precondition hand goal makespan
+    message: str
+    subtask: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.kind}: {self.message}"
+
+
+def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None = None) -> Violation | None:
+    """The first violation of ``schedule``, or None when it is valid."""
+    scale = problem.ticks_per_second
+    placed: dict[str, tuple[str, int, int, Slot]] = {}
+    for agent, slots in schedule.agents.items():
+        if agent not in problem.agents:
+            return Violation("unknown", f"unknown agent '{agent}'")
+        for s in slots:
+            if s.subtask not in problem.index:
+                return Violation("unknown", f"'{s.subtask}' is not an open sub-task", s.subtask)
+            if s.subtask in placed:
+                return Violation("duplicate", f"'{s.subtask}' is scheduled twice", s.subtask)
+            placed[s.subtask] = (agent, ticks(s.start, scale), ticks(s.end, scale), s)
+
+    # Or choices: one option at every active Or node, consistent with what is forced
+    groups = problem.or_groups()
+    chosen: set[str] = set()
+    for or_node, child in schedule.choices.items():
+        opt = f"{or_node}/{child}"
+        if or_node not in groups or opt not in groups[or_node][1]:
+            return Violation("choice", f"{or_node} -> {child} is not an Or branch")
+        chosen.add(opt)
+    for or_node, (parent, opts) in groups.items():
+        active = parent is None or parent in chosen
+        picked = [o for o in opts if o in chosen]
+        if active and len(picked) != 1:
+            return Violation("choice", f"Or node {or_node} needs exactly one chosen branch, has {len(picked)}")
+        if not active and picked:
+            return Violation("choice", f"Or node {or_node} is not in the parse graph but has a choice")
+    for o in problem.forced:
+        if o not in chosen:
+            return Violation("choice", f"Or branch {o} is already decided but not chosen")
+    present = {t.id for t in problem.tasks if t.option is None or t.option in chosen}
+    for tid in present:
+        if tid not in placed:
+            return Violation("missing", f"sub-task '{tid}' ({problem.task(tid).label}) is not scheduled", tid)
+    for tid in placed:
+        if tid not in present:
+            return Violation("choice", f"sub-task '{tid}' is scheduled but its Or branch is not chosen", tid)
+    for c, producers in problem.requires:
+        if c in present and not any(p in present for p in producers):
+            return Violation("choice", f"'{c}' needs one of {list(producers)}, none is chosen", c)
+
+    for tid, (agent, start, end, _) in placed.items():
+        t = problem.task(tid)
+        if agent not in t.duration:
+            return Violation("capability", f"{agent} cannot do '{tid}' ({t.label})", tid)
+        if end - start != t.duration[agent]:
+            return Violation("duration", f"'{tid}' lasts {(end - start) / scale:g} s, "
+                                         f"{agent} needs {t.duration[agent] / scale:g} s", tid)
+        if tid in problem.fixed:
+            if problem.fixed[tid] != (agent, start):
+                return Violation("commitment", f"'{tid}' is committed to {problem.fixed[tid][0]} at "
+                                               f"{problem.fixed[tid][1] / scale:g} s", tid)
+        elif start < problem.t0:
+            return Violation("start", f"'{tid}' starts at {start / scale:g} s, before now "
+                                      f"({problem.t0 / scale:g} s)", tid)
+
+    for agent in problem.agents:
+        row = sorted((placed[s.subtask][1], s.subtask) for s in schedule.agents.get(agent, []))
+        committed = [tid for tid, (a, _) in problem.fixed.items() if a == agent]
+        if committed and row and row[0][1] != committed[0]:
+            return Violation("commitment", f"{agent} must finish '{committed[0]}' first", row[0][1])
+        here: str | None = problem.origin[agent]
+        free = problem.agent_release(agent)
+        for k, (start, tid) in enumerate(row):
+            t = problem.task(tid)
+            if k == 0 and tid in problem.fixed:
+                here, free = t.end_station, placed[tid][2]
+                continue
+            if start < free:
+                return Violation("overlap", f"{agent} starts '{tid}' at {start / scale:g} s while busy until "
+                                            f"{free / scale:g} s", tid)
+            walk = problem.travel_time(agent, here, t.start_station)
+            if start < free + walk:
+                return Violation("travel", f"{agent} cannot reach {t.start_station} for '{tid}' by "
+                                           f"{start / scale:g} s (earliest {(free + walk) / scale:g} s)", tid)
+            here, free = t.end_station, placed[tid][2]
+
+    for a, b in problem.precedences:
+        if a in placed and b in placed and placed[b][1] < placed[a][2]:
+            return Violation("precedence", f"'{b}' starts at {placed[b][1] / scale:g} s before '{a}' ends at "
+                                           f"{placed[a][2] / scale:g} s", b)
+    by_res: dict[str, list[tuple[int, int, str]]] = {}
+    for tid, (_, start, end, _) in placed.items():
+        for r in problem.task(tid).resources:
+            by_res.setdefault(r, []).append((start, end, tid))
+    for r, uses in sorted(by_res.items()):
+        uses.sort()
+        for (_, e1, t1), (s2, _, t2) in zip(uses, uses[1:], strict=False):
+            if s2 < e1:
+                return Violation("resource", f"'{t1}' and '{t2}' both use {r} at {s2 / scale:g} s", t2)
+
+    last = max([problem.t0, *(e for _, _, e, _ in placed.values())])
+    if ticks(schedule.makespan, scale) != last:
+        return Violation("makespan", f"makespan {schedule.makespan:g} s, the last sub-task ends at {last / scale:g} s")
+    if aog is not None:
+        return _simulate(problem, placed, aog)
+    return None
+
+
+def _simulate(problem: Problem, placed: dict[str, tuple[str, int, int, Slot]], aog: ir.AoG) -> Violation | None:
+    """Fluents through the IR's terminals: pre-conditions at each start, effects at each end."""
+    state = set(problem.fluents)
+    events: list[tuple[int, int, str]] = []  # (time, 0 = end / 1 = start, sub-task)
+    for tid, (_, start, end, _) in placed.items():
+        events.append((start, 1, tid))
+        events.append((end, 0, tid))
+    pending: dict[str, tuple[set[str], set[str]]] = {}
+    for _, kind, tid in sorted(events):
+        agent = placed[tid][0]
+        if kind == 0:
+            adds, dels = pending.pop(tid)
+            state -= dels
+            state |= adds
+            continue
+        terms = [aog.node(n) for n in problem.task(tid).nodes]
+        local = set(state)
+        made_add: set[str] = set()
+        made_del: set[str] = set()
+        for t in terms:
+            if not isinstance(t, ir.Terminal):
+                continue
+            if tid not in problem.fixed:
+                for a in t.pre:
+                    if ir.bind_agent(a, agent) not in local:
+                        return Violation("precondition", f"'{t.label}' in '{tid}' by {agent} needs "
+                                                         f"{ir.bind_agent(a, agent)}", tid)
+                for a in t.pre_not:
+                    if ir.bind_agent(a, agent) in local:
+                        return Violation("precondition", f"'{t.label}' in '{tid}' by {agent} needs not "
+                                                         f"{ir.bind_agent(a, agent)}", tid)
+            dels = {ir.bind_agent(a, agent) for a in t.delete}
+            adds = {ir.bind_agent(a, agent) for a in t.add}
+            held = [f for f in local - dels if ir.atom_parts(f)[0] == "holding" and ir.atom_parts(f)[1] == agent]
+            if held and any(ir.atom_parts(f)[0] == "holding" for f in adds - local):
+                return Violation("hand", f"{agent} would hold two objects in '{tid}'", tid)
+            local = (local - dels) | adds
+            made_del = (made_del | dels) - adds
+            made_add = (made_add - dels) | adds
+        pending[tid] = (made_add, made_del)
+    for g in aog.goal:
+        if g not in state:
+            return Violation("goal", f"the goal {g} does not hold at the end")
+    for g in aog.goal_not:
+        if g in state:
+            return Violation("goal", f"the goal (not {g}) does not hold at the end")
+    return None
+
+
+def _schedules_in(doc: object) -> list[tuple[str, Schedule]]:
+    """The schedules in a JSON document: a bare Schedule, or ``xcook plan --json`` output."""
+    if isinstance(doc, dict) and "agents" in doc and "makespan" in doc:
+        return [("schedule", Schedule.model_validate(doc))]
+    if isinstance(doc, dict):
+        out = []
+        for name, value in doc.items():
+            if isinstance(value, dict) and isinstance(value.get("schedule"), dict):
+                out.append((name, Schedule.model_validate(value["schedule"])))
+        return out
+    return []
+
+
+def validate_schedule_cli(spec_path: str, schedule_path: str) -> int:
+    """``xcook validate SPEC SCHEDULE.json``: print the verdict; 0 valid, 1 a violation or bad input."""
+    from xcook.compiler.pipeline import compile_file, read_text
+    from xcook.solvers.extract import problem_from_aog
+
+    aog = compile_file(spec_path).aog
+    text = read_text(schedule_path)
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise XcookError(f"{schedule_path}:{err.lineno}:{err.colno}: not JSON: {err.msg}", Kind.PLAN) from None
+    try:
+        schedules = _schedules_in(doc)
+    except ValidationError as err:
+        first = err.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise XcookError(f"{schedule_path}: not a schedule: {where}: {first['msg']}", Kind.PLAN) from None
+    if not schedules:
+        raise XcookError(f"{schedule_path}: no schedule in this JSON document", Kind.PLAN)
+    problem = problem_from_aog(aog)
+    code = 0
+    for name, schedule in schedules:
+        violation = validate_schedule(problem, schedule, aog)
+        label = f"{Path(schedule_path).name} ({name})" if len(schedules) > 1 else Path(schedule_path).name
+        if violation is None:
+            print(f"{label}: valid, makespan {schedule.makespan:g} s")
+        else:
+            print(f"{schedule_path}: error: {name}: {violation}", file=sys.stderr)
+            code = 1
+    return code
