@@ -17,6 +17,7 @@ from xcook.diagnostics import XcookError
 COMMANDS: dict[str, tuple[str, str]] = {
     "check": ("check", "parse and validate specs, PDDL or HDDL files; print diagnostics"),
     "compile": ("compile", "compile a spec to the AoG IR as JSON"),
+    "plan": ("plan", "the optimal joint schedule: dp, cpsat, or both cross-checked"),
     "validate": ("validate", "check a schedule, or a PDDL/HDDL plan, against the spec or domain and problem"),
     "fmt": ("fmt", "print a spec in canonical form"),
     "schema": ("schema", "print the JSON Schema of the YAML spec format"),
