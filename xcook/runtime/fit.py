@@ -1,0 +1,100 @@
+"""Fitting the inference parameters to recorded human logs by maximum likelihood.
+
+The objective is the log-likelihood of what each player did next (the station kind of the next
+interaction, at every tick) under xcook's mind inference replayed over the logs: the same quantity
+``xcook evaluate`` reports. The search is a coordinate search over grids of the window length,
+the temperature T and the switching probability (DTW energies do not depend on T or switching and
+are cached per window, so the inner sweeps are cheap), repeated until no coordinate improves.
+lambda (the weight of explanations already given) only acts on ticks after an explanation; logs
+without explanation messages (the Overcooked trials have none) do not identify it, and it is kept
+at its current value, which the result says.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from xcook.compiler import ir
+from xcook.runtime.baselines import Track
+from xcook.runtime.evaluate import Score
+from xcook.runtime.logs import Log
+from xcook.runtime.params import Params
+from xcook.runtime.replay import MindPredictor
+
+GRIDS: dict[str, tuple[float, ...]] = {
+    "window": (0.75, 1.5, 2.5, 4.0),
+    "temperature": (0.6, 1.0, 2.0, 3.5, 6.0),
+    "switch_probability": (0.05, 0.2, 0.4, 0.6, 0.8, 0.9),
+}
+
+
+@dataclass
+class FitResult:
+    params: Params
+    mean_ll: float
+    top1: float
+    ticks: int
+    evaluations: int
+    trace: list[dict[str, float]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def score(mind: MindPredictor, tracks: list[Track]) -> Score:
+    s = Score()
+    for tr in tracks:
+        s.add(mind.predict(tr), tr)
+    return s
+
+
+def fit_params(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[Track], start: Params | None = None,
+               *, rounds: int = 2, progress: Callable[[int, int, str], None] | None = None) -> FitResult:
+    params = start or Params()
+    mind = MindPredictor(aogs, logs, params)
+    mind.fit(tracks)
+    trace: list[dict[str, float]] = []
+    seen: dict[tuple[float, float, float], Score] = {}
+    budget = rounds * sum(len(g) for g in GRIDS.values())
+    done = 0
+
+    def value(p: Params) -> Score:
+        nonlocal done
+        key = (p.window, p.temperature, p.switch_probability)
+        if key not in seen:
+            mind.params = p
+            seen[key] = score(mind, tracks)
+            s = seen[key]
+            trace.append({"window": p.window, "temperature": p.temperature,
+                          "switch_probability": p.switch_probability,
+                          "mean_ll": s.ll / max(s.n, 1), "top1": s.correct / max(s.n, 1)})
+        done += 1
+        if progress:
+            progress(done, budget, f"T={p.temperature:g} sw={p.switch_probability:g} w={p.window:g}")
+        return seen[key]
+
+    best = value(params)
+    for _ in range(rounds):
+        improved = False
+        for name, grid in GRIDS.items():
+            for v in grid:
+                cand = params.model_copy(update={name: v})
+                s = value(cand)
+                if s.ll > best.ll + 1e-9:
+                    best, params, improved = s, cand, True
+        if not improved:
+            break
+    notes = []
+    if not any(log.messages for log in logs.values()):
+        notes.append(f"lambda kept at {params.explanation_weight:g}: the logs have no explanation messages")
+    return FitResult(params=params, mean_ll=best.ll / max(best.n, 1), top1=best.correct / max(best.n, 1),
+                     ticks=best.n, evaluations=len(seen), trace=trace, notes=notes)
+
+
+def print_progress(done: int, total: int, what: str) -> None:
+    w = 24
+    f = int(w * min(done, total) / max(total, 1))
+    sys.stderr.write(f"\rfit [{'#' * f}{'.' * (w - f)}] {done}/{total} {what:<32}")
+    if done >= total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()

@@ -1,0 +1,391 @@
+"""Replaying a recorded log: the human mind inference over what a person actually did.
+
+The recorded trajectory is taken as it happened (positions are placed, not simulated). Each tick,
+the candidate sub-tasks of the inferred player come from the spec's AoG and the recorded state,
+and :class:`~xcook.runtime.inference.Inference` updates its posterior from the player's recent
+trajectory. Two sources of candidates:
+
+* **terminal events** (logs written by ``xcook run``): events that name AoG terminals are applied to
+  a :class:`~xcook.runtime.world.World` (``force``), and the candidates are the sub-tasks available
+  in that world (:func:`~xcook.runtime.inference.candidates`);
+* **held objects and station kinds** (imported logs, e.g. Overcooked, whose events name stations, not
+  terminals): each AoG sub-task is read as a *template*, the sequence of stations its actions
+  happen at and what the agent holds before each; a template is a candidate when what the player
+  holds matches one of its steps and the recorded objects allow the step (a pot that is not full
+  for an onion, a cooking or ready soup for a dish, an object on a counter to pick up), and its
+  target is that step's station. Templates keep their identity across steps, so the posterior
+  carries the sub-task the player is in from one interaction to the next.
+
+Per tick the result has the posterior over candidates and ``next_target``: the probability of
+each station kind being the target of the player's next interaction.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.special import logsumexp
+
+from xcook.compiler import ir
+from xcook.compiler.pipeline import compile_file
+from xcook.diagnostics import Kind, XcookError
+from xcook.runtime.baselines import EPS, Track, tracks_of
+from xcook.runtime.dtw import dtw_energy
+from xcook.runtime.inference import Candidate, Inference, Posterior, candidates
+from xcook.runtime.logs import AgentState, Log
+from xcook.runtime.params import Params
+from xcook.runtime.sampling import make_sampler, timed
+from xcook.runtime.tasks import build_task_model
+from xcook.runtime.world import Kitchen, World
+
+HOLD_AFTER = {"place": None, "put-in-pot": None, "deliver": None, "scoop": "soup"}
+NOT_INTERACTIVE = frozenset({"cook"})  # 2019 rules: the pot starts cooking by itself
+
+
+@dataclass(frozen=True)
+class Step:
+    station: str
+    kind: str  # station kind
+    action: str
+    held: str | None  # what the agent holds before the step (object type)
+
+
+@dataclass(frozen=True)
+class Template:
+    id: str
+    label: str
+    steps: tuple[Step, ...]
+    terminals: frozenset[str] = frozenset()
+
+
+def templates(aog: ir.AoG, station_kinds: dict[str, str]) -> list[Template]:
+    """The AoG's sub-tasks as station sequences, one per distinct (method, stations)."""
+    tasks = build_task_model(aog)
+    seen: dict[tuple[str, tuple[Step, ...]], Template] = {}
+    for st in tasks.subtasks.values():
+        held: str | None = None
+        steps = []
+        for tid in st.terminals:
+            term = tasks.terminal(tid)
+            if term.action in NOT_INTERACTIVE or term.station is None:
+                continue
+            steps.append(Step(term.station, station_kinds.get(term.station, term.station), term.action, held))
+            if term.action == "pick":
+                obj = next((a for a in term.args if a in aog.objects), None)
+                held = aog.objects.get(obj, obj) if obj else None
+            else:
+                held = HOLD_AFTER.get(term.action, held)
+        if not steps:
+            continue
+        method = st.label.split(" ")[0]
+        key = (method, tuple(steps))
+        if key not in seen:
+            stations = ">".join(s.station for s in steps)
+            seen[key] = Template(f"{method}[{stations}]", f"{method} ({stations})", tuple(steps),
+                                 frozenset(st.terminals))
+    return list(seen.values())
+
+
+@dataclass
+class TemplateCandidates:
+    """Candidates of a player from what it holds and the recorded objects (imported logs)."""
+
+    templates: list[Template]
+    station_cells: dict[str, list[tuple[int, int]]]
+
+    def __call__(self, held: str | None, objects: dict[str, str]) -> tuple[list[Candidate], set[str]]:
+        """The candidates, and the ids of those whose step's precondition does not hold yet (a
+        person often walks to the pot before the soup is on: they stay candidates, down-weighted)."""
+        out, blocked = [], set()
+        for tpl in self.templates:
+            for k, step in enumerate(tpl.steps):
+                if step.held == held:
+                    out.append(Candidate(tpl.id, tpl.label, step.station, tpl.terminals))
+                    nxt = tpl.steps[k + 1] if k + 1 < len(tpl.steps) else None
+                    # blocked: this step cannot happen yet, or the pot step after it cannot
+                    if not self._allowed(step, nxt, objects) or (
+                            nxt is not None and nxt.kind == "pot" and not self._allowed(nxt, None, objects)):
+                        blocked.add(tpl.id)
+                    break
+        return out, blocked
+
+    def _allowed(self, step: Step, nxt: Step | None, objects: dict[str, str]) -> bool:
+        cells = [f"{r},{c}" for r, c in self.station_cells.get(step.station, [])]
+        if step.action == "pick" and step.kind == "counter":  # something of the right type lies there
+            want = {"put-in-pot": "onion", "scoop": "dish"}.get(nxt.action if nxt else "")
+            return want is None or any(objects.get(c, "").split(":")[0] == want for c in cells)
+        soups = [_soup(objects.get(c)) for c in cells]
+        if step.action == "put-in-pot":  # a pot with room for an onion
+            return any(s is None or s[0] < 3 for s in soups)
+        if step.action == "scoop":  # a soup that cooks or is ready
+            return any(s is not None and s[1] in ("cooking", "ready") for s in soups)
+        return True
+
+
+def _soup(thing: str | None) -> tuple[int, str] | None:
+    if not thing or not thing.startswith("soup:"):
+        return None
+    _, count, status = (thing.split(":") + ["", ""])[:3]
+    return (int(count) if count.isdigit() else 0, status)
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """What replay adds to the inference engine for recorded logs (documented in docs/logs.md).
+
+    ``weights``: prior weight of each template (the AoG's Or-branch probabilities, refitted per
+    layout on train logs by :func:`fit_weights`): new and switching mass goes to candidates in
+    proportion to them. ``blocked``: factor for a candidate whose step cannot happen yet.
+    ``facing``: likelihood factor for the candidate whose target station the player stands next to
+    and faces (the recorded orientation is evidence of the coming interaction)."""
+
+    weights: dict[str, float] = field(default_factory=dict)
+    blocked: float = 0.3
+    facing: float = 4.0
+
+
+class CachedInference(Inference):
+    """The inference engine with the DTW energies memoised per (tick, station), so that parameters
+    that do not change the energies (T, switching) can be refitted without recomputing DTW; with
+    the prior weights and facing evidence of :class:`Evidence`."""
+
+    def __init__(self, *args: object, cache: dict[tuple[int, str], np.ndarray] | None = None,
+                 evidence: Evidence | None = None, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        self.cache = cache if cache is not None else {}
+        self.evidence = evidence or Evidence()
+        self.tick_index = 0
+        self.faced: str | None = None
+        self.blocked: set[str] = set()
+
+    def _weight(self, cid: str) -> float:
+        w = self.evidence.weights.get(cid, 1.0)
+        return w * (self.evidence.blocked if cid in self.blocked else 1.0)
+
+    def _prior(self, cands: list[Candidate]) -> dict[str, float]:
+        """As the engine's, with new and switching mass shared by weight instead of uniformly."""
+        w = np.array([self._weight(c.id) for c in cands], dtype=float)
+        w = w / w.sum() if w.sum() > 0 else np.full(len(cands), 1.0 / len(cands))
+        old = {c.id: self.logp[c.id] for c in cands if c.id in self.logp}
+        lost = max(0.0, 1.0 - float(np.exp(logsumexp(list(old.values()))))) if old else 1.0
+        eps = self.params.switch_probability
+        prior = {}
+        for c, wc in zip(cands, w, strict=True):
+            p = (float(np.exp(old[c.id])) if c.id in old else 0.0) + lost * wc
+            prior[c.id] = float(np.log((1 - eps) * p + eps * wc + 1e-300))
+        return prior
+
+    def likelihood(self, cand: Candidate, obs: np.ndarray) -> float:
+        bonus = float(np.log(self.evidence.facing)) if cand.station is not None and cand.station == self.faced else 0.0
+        return self._dtw_term(cand, obs) + bonus
+
+    def _dtw_term(self, cand: Candidate, obs: np.ndarray) -> float:
+        """The engine's trajectory term, log sum_k w_k exp(-DTW(o, s_k) / T), with the energies
+        cached (the sampler's paths may come weighted, (polyline, frequency), or plain)."""
+        key = (self.tick_index, cand.station or "")
+        hit = self.cache.get(key)
+        if hit is None:
+            start = obs[0]
+            if cand.station is None:
+                weighted = [(np.repeat(start[None, :], len(obs), axis=0), 1.0)]
+            else:
+                cell = self.kitchen.nearest_floor(start)
+                step = self.speed * self.tick
+                raw = self.sampler.paths(cell, cand.station)
+                pairs = [item if isinstance(item, tuple) else (item, 1.0 / len(raw)) for item in raw]
+                weighted = [(timed(p, start, step, len(obs)), float(w)) for p, w in pairs]
+            hit = np.array([[dtw_energy(obs, s), w] for s, w in weighted])
+            self.cache[key] = hit
+        return float(logsumexp(-hit[:, 0] / self.params.temperature, b=hit[:, 1]))
+
+
+@dataclass
+class TickResult:
+    tick: int
+    t: float
+    source_step: int | None
+    posterior: dict[str, float]  # candidate label -> probability
+    next_target: dict[str, float]  # station kind -> probability
+    event: str | None = None  # the player's actual interaction on this tick: "kind@station_kind"
+
+
+@dataclass
+class ReplayResult:
+    player: str
+    kinds: list[str]
+    ticks: list[TickResult] = field(default_factory=list)
+    seconds: float = 0.0
+    mode: str = "templates"
+
+
+def load_aog(spec: str | Path) -> ir.AoG:
+    return compile_file(spec).aog
+
+
+def _uses_terminals(log: Log) -> bool:
+    return any(st.event is not None and st.event.terminal for tk in log.ticks for st in tk.agents.values())
+
+
+def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | None = None, *, seed: int = 0,
+           track: Track | None = None, cache: dict[tuple[int, str], np.ndarray] | None = None,
+           evidence: Evidence | None = None) -> ReplayResult:
+    """Run the human mind inference over the recorded trajectory of ``player``."""
+    params = params or Params()
+    names = log.header.agent_names()
+    humans = [a.name for a in log.header.agents if a.role == "human"]
+    player = player or (humans[0] if humans else names[0])
+    if player not in names:
+        raise XcookError(f"{log.path}: no agent {player!r} (agents: {', '.join(names)})", Kind.BAD_VALUE)
+    if track is None:
+        track = tracks_of(log, [player])[0]
+    kinds = track.kinds
+    station_kinds = dict(log.header.layout.station_kinds)
+    for station in aog.layout.stations:
+        station_kinds.setdefault(station.name, station.name)
+    kitchen = Kitchen(aog)
+    sampler = make_sampler(params.sampler, kitchen, params.samples, seed, beta=params.sample_noise,
+                           iterations=params.rrt_iterations, max_range=params.rrt_range)
+    info = next((a for a in log.header.agents if a.name == player), None)
+    speed = info.speed if info and info.speed else next((a.speed for a in aog.agents if a.name == player), 1.0)
+    engine = CachedInference(kitchen, sampler, params, speed=speed, tick=log.header.tick, cache=cache,
+                             evidence=evidence)
+    terminal_mode = _uses_terminals(log)
+    world = World(aog, tick=log.header.tick) if terminal_mode else None
+    cells = {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations}
+    cell_station = {c: name for name, cs in cells.items() for c in cs}
+    source = TemplateCandidates(templates(aog, station_kinds), cells)
+    out = ReplayResult(player=player, kinds=kinds, mode="terminals" if terminal_mode else "templates")
+    started = time.perf_counter()
+    for i, tk in enumerate(log.ticks):
+        st = tk.agents.get(player)
+        pos = st.pos if st is not None else track.positions[i]
+        engine.tick_index = i
+        if world is not None:
+            for name, other in tk.agents.items():
+                if name in world.bodies:
+                    world.place_agent(name, (float(other.pos[0]), float(other.pos[1])))
+            cands = candidates(world, player, idle=params.idle_candidate)
+        else:
+            cands, engine.blocked = source(track.held[i], track.objects[i])
+            engine.faced = _faced(st, cell_station) if st is not None else None
+        action = st.action if (st is not None and world is not None and st.action in aog.index) else None
+        post = engine.observe(tk.t, pos, cands, action) if cands else None
+        out.ticks.append(_result(tk.tick, tk.t, tk.source_step, post, kinds, station_kinds,
+                                 st.event.kind + "@" + (st.event.station_kind or "?")
+                                 if st is not None and st.event is not None else None))
+        if world is not None:
+            for name, other in tk.agents.items():
+                ev = other.event
+                if ev is not None and ev.terminal and ev.terminal in aog.index and ev.kind in ("finish", "done"):
+                    world.force(name, ev.terminal)
+    out.seconds = time.perf_counter() - started
+    return out
+
+
+def _faced(st: AgentState, cell_station: dict[tuple[int, int], str]) -> str | None:
+    if st.facing is None:
+        return None
+    cell = (int(round(st.pos[0] + st.facing[0])), int(round(st.pos[1] + st.facing[1])))
+    return cell_station.get(cell)
+
+
+def _result(tick: int, t: float, source_step: int | None, post: Posterior | None, kinds: list[str],
+            station_kinds: dict[str, str], event: str | None) -> TickResult:
+    if post is None:
+        return TickResult(tick, t, source_step, {}, {k: 1.0 / len(kinds) for k in kinds}, event)
+    nt = dict.fromkeys(kinds, 0.0)
+    for station, p in post.stations.items():
+        kind = station_kinds.get(station, station)
+        if kind in nt:
+            nt[kind] += p
+    z = sum(nt.values())
+    if z <= 0:
+        nt = {k: 1.0 / len(kinds) for k in kinds}
+    else:
+        nt = {k: v / z for k, v in nt.items()}
+    labels = {post.labels.get(c, c): p for c, p in post.probs.items()}
+    return TickResult(tick, t, source_step, labels, nt, event)
+
+
+class MindPredictor:
+    """xcook's human mind inference as a next-interaction predictor (for ``xcook evaluate``)."""
+
+    name = "xcook"
+
+    def __init__(self, aogs: dict[str, ir.AoG], logs: dict[str, Log], params: Params | None = None,
+                 seed: int = 0, *, facing: float = Evidence.facing, blocked: float = Evidence.blocked) -> None:
+        self.aogs = aogs  # layout -> AoG
+        self.logs = logs  # track.log -> Log
+        self.params = params or Params()
+        self.seed = seed
+        self.caches: dict[tuple[str, str, int], dict[tuple[int, str], np.ndarray]] = {}
+        self.weights: dict[str, dict[str, float]] = {}
+        self.facing = facing
+        self.blocked = blocked
+        self.seconds = 0.0
+        self.ticks = 0
+
+    def fit(self, tracks: list[Track]) -> None:
+        """Per layout, the templates' prior weights (the AoG's Or-branch probabilities) from the
+        train tracks; T, switching and window come from ``xcook fit`` (``--params``)."""
+        groups: dict[str, list[Track]] = {}
+        for tr in tracks:
+            groups.setdefault(tr.layout, []).append(tr)
+        for lay, group in groups.items():
+            aog = self.aogs.get(lay)
+            if aog is None:
+                continue
+            kinds = dict(self.logs[group[0].log].header.layout.station_kinds)
+            self.weights[lay] = fit_weights(templates(aog, kinds), group)
+
+    def predict(self, track: Track) -> np.ndarray:
+        aog = self.aogs.get(track.layout)
+        if aog is None:
+            raise XcookError(f"no spec for layout {track.layout!r}", Kind.IO)
+        key = (track.log, track.player, _window_ticks(self.params, self.logs[track.log].header.tick))
+        cache = self.caches.setdefault(key, {})
+        ev = Evidence(self.weights.get(track.layout, {}), self.blocked, self.facing)
+        res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track, cache=cache,
+                     evidence=ev)
+        self.seconds += res.seconds
+        self.ticks += len(res.ticks)
+        probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in res.ticks])
+        return (1 - EPS) * probs + EPS / probs.shape[1]
+
+
+def fit_weights(tpls: list[Template], tracks: list[Track], alpha: float = 1.0) -> dict[str, float]:
+    """How often each template's consecutive steps (station kind a, then kind b while holding h)
+    occur in the tracks' interactions, add-``alpha`` smoothed, normalised to mean 1: the maximum
+    likelihood Or-branch probabilities of the AoG, per layout."""
+    counts = dict.fromkeys((t.id for t in tpls), 0.0)
+    pairs: dict[tuple[str | None, str | None, str], list[str]] = {}
+    for t in tpls:
+        prev: str | None = None
+        for k, step in enumerate(t.steps):
+            if k or len(t.steps) == 1:  # a step taken after the first tells templates apart
+                pairs.setdefault((prev, step.held, step.kind), []).append(t.id)
+            prev = step.kind
+    for tr in tracks:
+        last: str | None = None
+        for i, _kind, station_kind in tr.events:
+            held = tr.held[i]
+            ids = pairs.get((last, held, station_kind), [])
+            for tid in ids:
+                counts[tid] += 1.0 / len(ids)
+            last = station_kind
+    total = sum(counts.values()) + alpha * len(counts)
+    return {tid: (c + alpha) * len(counts) / total for tid, c in counts.items()}
+
+
+def _window_ticks(params: Params, tick: float) -> int:
+    return max(2, int(round(params.window / tick)) + 1)
+
+
+def iter_json(result: ReplayResult) -> Iterator[dict[str, object]]:
+    for r in result.ticks:
+        yield {"tick": r.tick, "t": r.t, "source_step": r.source_step, "posterior": r.posterior,
+               "next_target": r.next_target, "event": r.event}
