@@ -1,4 +1,5 @@
-"""``xcook compile SPEC [-o aog.json] [--with-spans]``: the AoG IR as JSON."""
+"""``xcook compile SPEC [-o aog.json] [--with-spans]`` or ``xcook compile DOMAIN.hddl PROBLEM.hddl``: the
+AoG IR as JSON."""
 
 from __future__ import annotations
 

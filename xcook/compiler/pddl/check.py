@@ -85,11 +85,13 @@ class _Checker:
                 self.diags.error(Kind.UNKNOWN_REQUIREMENT, f"'{r.text}' is not a PDDL/HDDL requirement", r.span)
 
     def types_of(self, typed: M.Typed) -> tuple[str, ...]:
+        known = True
         for t in typed.types:
             self.use(":typing", t.span)
             if t.key != "object" and t.key not in self.sym.parents:
                 self.diags.error(Kind.UNKNOWN_TYPE, f"type '{t.text}' is not declared in :types", t.span)
-        return typed.type_keys
+                known = False
+        return typed.type_keys if known else ("object",)  # no follow-on type errors
 
     def params(self, params: tuple[M.Typed, ...], owner: str, outer: dict[str, tuple[str, ...]] | None = None,
                lenient: bool = False) -> dict[str, tuple[str, ...]]:
@@ -149,8 +151,6 @@ class _Checker:
                     self.term(a, scope, owner)
                 return
             self.args("predicate", f.pred, pred.params, f.args, scope, owner, f.span)
-            if negated and not effect:
-                self.use(":negative-preconditions", f.span)
         elif isinstance(f, M.Compound):
             if f.op == "and":
                 for p in f.parts:
@@ -159,6 +159,8 @@ class _Checker:
                 inner = f.parts[0]
                 if effect and not isinstance(inner, M.Atom):
                     self.diags.error(Kind.UNSUPPORTED, "'not' in an effect must wrap an atom", f.span)
+                if not effect and not negated and not (isinstance(inner, M.Atom) and inner.pred.text == "="):
+                    self.use(":negative-preconditions", f.span)
                 self.formula(inner, scope, ctx, owner, not negated)
             elif f.op in ("or", "imply"):
                 if effect:

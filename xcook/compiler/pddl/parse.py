@@ -331,8 +331,7 @@ class _ToModel(Transformer[Token, Any]):
         tok = c[0]
         text = str(tok)
         base = tok.start_pos or 0
-        start = text.index(":")
-        start = text.index("t", start) + 1  # after ':init'
+        start = text.lower().index(":init") + 5
         facts: list[M.Fact] = []
         append = facts.append
         for m in _FACT.finditer(text, start, len(text) - 1):
