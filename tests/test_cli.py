@@ -94,3 +94,27 @@ def test_render_reports_missing_dot(tmp_path: Path, monkeypatch: pytest.MonkeyPa
 def test_console_script_runs() -> None:
     proc = subprocess.run([sys.executable, "-m", "xcook", "check", SALAD], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' is not installed")
+def test_render_parse_graph_greys_the_branch_not_taken(tmp_path: Path) -> None:
+    out = tmp_path / "pg.dot"
+    assert main(["render", SALAD, "--view", "parse-graph", "-o", str(out)]) == 0
+    text = out.read_text()
+    assert "pg^r" in text
+    # exactly one of the two plate-fetching methods is outside the parse graph (greyed)
+    greyed = [line for line in text.splitlines() if "fetches-plate" in line and "#bbbbbb" in line]
+    assert len(greyed) == 1
+
+
+def test_render_schedule_from_a_saved_plan(tmp_path: Path) -> None:
+    plan_json = tmp_path / "plan.json"
+    assert main(["plan", SALAD, "--solver", "dp", "-o", str(plan_json)]) == 0
+    schedule = tmp_path / "schedule.json"
+    schedule.write_text(json.dumps(json.loads(plan_json.read_text())["dp"]["schedule"]))
+    out = tmp_path / "gantt.svg"
+    assert main(["render", SALAD, "--view", "schedule", "--schedule", str(schedule), "-o", str(out)]) == 0
+    svg = out.read_text()
+    assert svg.lstrip().startswith("<svg") or "<svg" in svg[:200]
+    assert "human" in svg and "robot" in svg and "prepare-lettuce" in svg
+    assert main(["render", SALAD, "--view", "schedule", "-o", str(tmp_path / "gantt.png")]) == 1

@@ -31,7 +31,35 @@ def compile_and_render(spec: Path, aog: AoG, out: Path) -> list[str]:
             f"-> {spec.stem}.aog.json, {spec.stem}.aog.svg, {spec.stem}.layout.svg"]
 
 
-STEPS: list[Step] = [compile_and_render]
+def plan_both(spec: Path, aog: AoG, out: Path) -> list[str]:
+    """Plan with every solver, validate each schedule, draw the DP's Gantt chart and pg^r."""
+    from xcook.render.gantt import gantt_svg
+    from xcook.solvers import SOLVERS, SolveOptions, problem_from_aog, solve, validate_schedule
+
+    problem = problem_from_aog(aog)
+    schedules = {name: solve(problem, name, SolveOptions(time_limit=30.0)) for name in SOLVERS}
+    lines = []
+    for name, sch in schedules.items():
+        violation = validate_schedule(problem, sch, aog)
+        if violation is not None:
+            raise XcookError(f"{spec}: the {name} schedule is invalid: {violation}")
+        write_atomic(out / f"{spec.stem}.{name}.schedule.json", sch.model_dump_json(indent=2))
+        lines.append(f"plan ({name}): makespan {sch.makespan:g} s, {'optimal' if sch.optimal else 'feasible'}, "
+                     f"{sch.seconds:.2f} s -> {spec.stem}.{name}.schedule.json")
+    makespans = {s.makespan for s in schedules.values()}
+    if len(makespans) != 1:
+        raise XcookError(f"{spec}: the solvers disagree: " + ", ".join(f"{n} {s.makespan:g}" for n, s in
+                                                                       schedules.items()))
+    best = schedules["dp"]
+    write_atomic(out / f"{spec.stem}.gantt.svg", gantt_svg(best, aog))
+    title = f"{aog.name}: the robot's parse graph pg^r"
+    write_picture(aog_dot(aog, parse_graph=set(best.parse_graph), title=title),
+                  str(out / f"{spec.stem}.parse-graph.svg"))
+    lines.append(f"solvers agree; -> {spec.stem}.gantt.svg, {spec.stem}.parse-graph.svg")
+    return lines
+
+
+STEPS: list[Step] = [compile_and_render, plan_both]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@ from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
 from xcook.fileio import write_atomic
 from xcook.render.aog import aog_dot
-from xcook.render.dot import run_dot, write_picture
+from xcook.render.dot import write_picture
 
 if TYPE_CHECKING:
     from xcook.solvers import Schedule
@@ -40,22 +40,6 @@ def render_plan_view(aog: ir.AoG, view: str, out: str, *, solver: str = "dp", sc
         return
     from xcook.render.gantt import gantt_svg
 
-    svg = gantt_svg(schedule, aog)
-    suffix = Path(out).suffix.lower()
-    if suffix == ".svg":
-        write_atomic(out, svg)
-    elif suffix in (".png", ".pdf"):
-        write_atomic(out, _convert_svg(svg, suffix[1:]))
-    else:
-        raise XcookError(f"{out}: the schedule view writes .svg, .png or .pdf", Kind.IO)
-
-
-def _convert_svg(svg: str, fmt: str) -> bytes:
-    """Embed the SVG in a one-node DOT graph so Graphviz (already a dependency) rasterises it."""
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "gantt.svg"
-        path.write_text(svg, encoding="utf-8")
-        dot = f'digraph g {{ graph [margin=0]; n [shape=none, label="", image="{path}"]; }}'
-        return run_dot(dot, fmt)
+    if Path(out).suffix.lower() != ".svg":
+        raise XcookError(f"{out}: the schedule view writes SVG; name the output .svg", Kind.IO)
+    write_atomic(out, gantt_svg(schedule, aog))
