@@ -24,6 +24,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("render", "draw the AoG, the layout, a parse graph or a schedule"),
     "data": ("data", "obtain public data sets (xcook data fetch overcooked)"),
     "import": ("importer", "convert Overcooked-AI human trials into xcook specs and logs"),
+    "replay": ("replay", "run the human mind inference over a recorded log"),
+    "evaluate": ("evaluate", "score next-interaction predictions on human logs beside baselines"),
+    "fit": ("fit", "fit inference parameters (T, switching, window) to logs by maximum likelihood"),
     "run": ("run", "run one simulated episode: robot mind, human mind inference, explanations"),
 }
 

@@ -11,9 +11,9 @@ from xcook.runtime.overcooked import fetch as F
 def configure(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
     f = sub.add_parser("fetch", help="download a public data set into the cache")
-    f.add_argument("dataset", choices=["overcooked"], help="overcooked: the 2019 human-human trials (overcooked-ai 1.1.0)")
+    f.add_argument("dataset", choices=["overcooked"], help="overcooked: the 2019 human-human trials")
     f.add_argument("--dir", type=Path, default=None, help=f"where to put it (default {F.data_dir()}; $XCOOK_CACHE)")
-    f.add_argument("--sdist", type=Path, default=None, help="use this overcooked_ai-1.1.0.tar.gz instead of downloading")
+    f.add_argument("--sdist", type=Path, default=None, help="use this local overcooked_ai-1.1.0.tar.gz")
     f.add_argument("--force", action="store_true", help="download again even when present")
 
 

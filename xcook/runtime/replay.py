@@ -35,6 +35,7 @@ from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import Kind, XcookError
 from xcook.runtime.baselines import EPS, Track, tracks_of
 from xcook.runtime.dtw import dtw_energy
+from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
 from xcook.runtime.inference import Candidate, Inference, Posterior, candidates
 from xcook.runtime.logs import AgentState, Log
 from xcook.runtime.params import Params
@@ -214,12 +215,28 @@ class TickResult:
 
 
 @dataclass
+class Decision:
+    """An explanation the policy would give at this point of the recorded episode."""
+
+    tick: int
+    t: float
+    trigger: str
+    text: str
+    expected: str | None  # the sub-task the plan expects of the player (None: no plan in the log)
+    inferred: str | None  # the most probable candidate
+    pg_robot: list[str] = field(default_factory=list)
+    pg_human: list[str] = field(default_factory=list)
+
+
+@dataclass
 class ReplayResult:
     player: str
     kinds: list[str]
     ticks: list[TickResult] = field(default_factory=list)
+    decisions: list[Decision] = field(default_factory=list)
     seconds: float = 0.0
     mode: str = "templates"
+    policy: str = "mind"
 
 
 def load_aog(spec: str | Path) -> ir.AoG:
@@ -232,7 +249,7 @@ def _uses_terminals(log: Log) -> bool:
 
 def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | None = None, *, seed: int = 0,
            track: Track | None = None, cache: dict[tuple[int, str], np.ndarray] | None = None,
-           evidence: Evidence | None = None) -> ReplayResult:
+           evidence: Evidence | None = None, policy: str = "mind") -> ReplayResult:
     """Run the human mind inference over the recorded trajectory of ``player``."""
     params = params or Params()
     names = log.header.agent_names()
@@ -258,7 +275,12 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     cells = {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations}
     cell_station = {c: name for name, cs in cells.items() for c in cs}
     source = TemplateCandidates(templates(aog, station_kinds), cells)
-    out = ReplayResult(player=player, kinds=kinds, mode="terminals" if terminal_mode else "templates")
+    out = ReplayResult(player=player, kinds=kinds, mode="terminals" if terminal_mode else "templates", policy=policy)
+    timing = make_policy(policy, params)
+    plan = _planned(log, player)
+    pg_r = set(log.header.meta.get("plan", {}).get("parse_graph", []) if isinstance(log.header.meta.get("plan"), dict)
+               else [])
+    last_action = 0.0
     started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
         st = tk.agents.get(player)
@@ -274,6 +296,16 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
             engine.faced = _faced(st, cell_station) if st is not None else None
         action = st.action if (st is not None and world is not None and st.action in aog.index) else None
         post = engine.observe(tk.t, pos, cands, action) if cands else None
+        if st is not None and (st.event is not None and st.event.kind != "noop"):
+            last_action = tk.t
+        if post is not None and policy != "control":
+            expected = next((sid for sid in plan if world is None or not world.tasks.finished(sid, world.done)), None)
+            p_match = post.prob({expected}) if expected else max(post.probs.values())
+            trigger = timing.decide(Signals(tk.t, last_action, bool(action), p_match))
+            if trigger is not None:
+                timing.fired(tk.t)
+                out.decisions.append(_decision(tk.tick, tk.t, trigger, post, expected, world, pg_r, player,
+                                               params.level))
         out.ticks.append(_result(tk.tick, tk.t, tk.source_step, post, kinds, station_kinds,
                                  st.event.kind + "@" + (st.event.station_kind or "?")
                                  if st is not None and st.event is not None else None))
@@ -284,6 +316,30 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
                     world.force(name, ev.terminal)
     out.seconds = time.perf_counter() - started
     return out
+
+
+def _planned(log: Log, player: str) -> list[str]:
+    """The sub-tasks the logged plan gives the player, in order (none for imported logs)."""
+    plan = log.header.meta.get("plan")
+    if not isinstance(plan, dict):
+        return []
+    steps = plan.get("agents", {}).get(player, [])
+    return [s["subtask"] for s in steps if isinstance(s, dict) and "subtask" in s]
+
+
+def _decision(tick: int, t: float, trigger: str, post: Posterior, expected: str | None, world: World | None,
+              pg_r: set[str], player: str, level: int) -> Decision:
+    inferred = post.best()
+    if world is not None:
+        tasks = world.tasks
+        tid = tasks.next_terminal(expected, world.done) if expected in tasks.subtasks else None
+        text = content(tasks, None, None, expected, tid, human=player).text(level)
+        inferred_sub = inferred if inferred in tasks.subtasks else None
+        pg_h = human_parse_graph(tasks, pg_r, expected, inferred_sub) if pg_r else set()
+        return Decision(tick, t, trigger, text, expected, inferred, sorted(pg_r), sorted(pg_h))
+    label = post.labels.get(inferred, inferred)
+    text = f"I think you are doing {label}; tell me if not."
+    return Decision(tick, t, trigger, text, expected, label)
 
 
 def _faced(st: AgentState, cell_station: dict[tuple[int, int], str]) -> str | None:
@@ -386,6 +442,16 @@ def _window_ticks(params: Params, tick: float) -> int:
 
 
 def iter_json(result: ReplayResult) -> Iterator[dict[str, object]]:
+    """The ``--json`` records: one per tick (with the decisions made on it)."""
+    by_tick: dict[int, list[Decision]] = {}
+    for d in result.decisions:
+        by_tick.setdefault(d.tick, []).append(d)
     for r in result.ticks:
-        yield {"tick": r.tick, "t": r.t, "source_step": r.source_step, "posterior": r.posterior,
-               "next_target": r.next_target, "event": r.event}
+        rec: dict[str, object] = {"tick": r.tick, "t": r.t, "source_step": r.source_step,
+                                  "posterior": {k: round(v, 5) for k, v in r.posterior.items()},
+                                  "next_target": {k: round(v, 5) for k, v in r.next_target.items()},
+                                  "event": r.event}
+        if r.tick in by_tick:
+            rec["explanations"] = [{"trigger": d.trigger, "text": d.text, "expected": d.expected,
+                                    "inferred": d.inferred} for d in by_tick[r.tick]]
+        yield rec

@@ -1,0 +1,85 @@
+"""``xcook evaluate --specs DIR --logs DIR``: predicting real humans' next interaction, beside baselines."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from xcook.diagnostics import Kind, XcookError
+from xcook.runtime.baselines import BASELINES, Track
+from xcook.runtime.evaluate import (
+    all_tracks,
+    baseline_predictors,
+    check_train,
+    evaluate,
+    load_logs,
+    print_progress,
+    table,
+)
+from xcook.runtime.logs import Log
+from xcook.runtime.params import Params, load_params
+from xcook.runtime.replay import MindPredictor, load_aog
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--specs", required=True, metavar="DIR", help="the specs of the logs' layouts")
+    p.add_argument("--logs", required=True, metavar="DIR", help="logs to score")
+    p.add_argument("--train", default=None, metavar="DIR",
+                   help="logs to fit the baselines and the AoG branch weights on (default: --logs; never test trials)")
+    p.add_argument("--params", default=None, metavar="P", help="inference parameters (JSON, from xcook fit)")
+    p.add_argument("--baselines", default=",".join(BASELINES), help=f"comma-separated subset of {','.join(BASELINES)}")
+    p.add_argument("--no-mind", action="store_true", help="baselines only")
+    p.add_argument("--player", default=None, help="score only this agent (default: every agent of each log)")
+    p.add_argument("--json", action="store_true", help="the results as one JSON document")
+    p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
+
+
+def spec_for(specs: Path, log: Log) -> Path:
+    names = [log.header.spec, f"{log.header.layout.name}.xcook", f"{log.header.source.layout}.xcook"]
+    for n in names:
+        if n and (specs / Path(n).name).is_file():
+            return specs / Path(n).name
+    raise XcookError(f"{log.path}: no spec for it in {specs} (looked for {', '.join(str(n) for n in names if n)})",
+                     Kind.IO)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = load_params(args.params) if args.params else Params()
+    names = [n for n in args.baselines.split(",") if n]
+    bad = [n for n in names if n not in BASELINES]
+    if bad:
+        print(f"xcook evaluate: error: unknown baseline(s) {', '.join(bad)}", file=sys.stderr)
+        return 2
+    logs = load_logs(args.logs, strict=args.strict)
+    train_logs = load_logs(args.train, strict=args.strict) if args.train else logs
+    check_train(train_logs)
+    test: list[Track] = all_tracks(logs, args.player)
+    train: list[Track] = all_tracks(train_logs, args.player)
+    predictors = baseline_predictors(names)
+    mind = None
+    if not args.no_mind:
+        specs = Path(args.specs)
+        aogs = {}
+        for log in [*logs, *train_logs]:
+            lay = log.header.layout.name or "?"
+            if lay not in aogs:
+                aogs[lay] = load_aog(spec_for(specs, log))
+        by_name = {Path(log.path or "?").name: log for log in [*train_logs, *logs]}
+        mind = MindPredictor(aogs, by_name, params)
+        predictors.append(mind)
+    progress = print_progress if sys.stderr.isatty() else None
+    results = evaluate(train, test, predictors, progress)
+    if args.json:
+        doc = {"logs": len(logs), "train_logs": len(train_logs), "tracks": len(test),
+               "params": params.model_dump(), "results": results}
+        if mind is not None:
+            doc["mind_ticks_per_second"] = round(mind.ticks / max(mind.seconds, 1e-9), 1)
+        print(json.dumps(doc, indent=2))
+        return 0
+    print(f"{len(test)} tracks of {len(logs)} logs; baselines fitted on {len(train_logs)} logs")
+    print(table(results, "top1"))
+    print()
+    print(table(results, "mean_ll"))
+    return 0

@@ -1,0 +1,57 @@
+"""``xcook replay SPEC LOG``: the human mind inference over a recorded log."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from xcook.runtime.baselines import tracks_of
+from xcook.runtime.logs import problems_summary, read_log
+from xcook.runtime.params import Params, load_params
+from xcook.runtime.replay import iter_json, load_aog, replay
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", metavar="SPEC", help="the spec the log was recorded on")
+    p.add_argument("log", metavar="LOG", help="an xcook log (.jsonl)")
+    p.add_argument("--policy", choices=["mind", "heuristic", "control"], default="mind",
+                   help="explanation timing policy whose decisions are reported (default mind)")
+    p.add_argument("--player", default=None, help="which agent of the log is the human to infer")
+    p.add_argument("--params", default=None, metavar="P", help="parameters (JSON, e.g. from xcook fit)")
+    p.add_argument("--report", default=None, metavar="DIR", help="write an HTML report to DIR")
+    p.add_argument("--json", action="store_true", help="JSON Lines on stdout: a header, then one record per tick")
+    p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
+    p.add_argument("--seed", type=int, default=0)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = load_params(args.params) if args.params else Params()
+    log = read_log(args.log, strict=args.strict)
+    for line in problems_summary(log):
+        print(line, file=sys.stderr)
+    aog = load_aog(args.spec)
+    result = replay(aog, log, args.player, params, seed=args.seed, policy=args.policy)
+    if args.report:
+        from xcook.runtime.replay_report import write_report
+
+        track = tracks_of(log, [result.player])[0]
+        write_report(result, track, aog, args.report)
+    if args.json:
+        header = {"record": "header", "format": "xcook-replay/1", "spec": args.spec, "log": args.log,
+                  "player": result.player, "policy": result.policy, "kinds": result.kinds,
+                  "candidates_from": result.mode, "ticks": len(result.ticks), "skipped_lines": log.skipped,
+                  "seconds": round(result.seconds, 3), "params": params.model_dump()}
+        out = sys.stdout
+        out.write(json.dumps(header) + "\n")
+        for rec in iter_json(result):
+            out.write(json.dumps({"record": "tick", **rec}) + "\n")
+        return 0
+    print(f"{args.log}: {len(result.ticks)} ticks of {result.player} replayed in {result.seconds:.2f} s "
+          f"({len(result.ticks) / max(result.seconds, 1e-9):.0f} ticks/s); "
+          f"{len(result.decisions)} explanation(s) under {result.policy}")
+    for d in result.decisions[:20]:
+        print(f"  t={d.t:7.2f}  {d.trigger}: {d.text}")
+    if args.report:
+        print(f"report: {args.report}/index.html")
+    return 0

@@ -1,0 +1,135 @@
+"""The ``xcook replay --report DIR`` page: a posterior timeline with the player's actual
+interactions marked, the explanation decisions with their parse-graph diffs, and summary figures.
+
+Writes ``DIR/index.html`` with the figures as PNG files beside it (matplotlib, Agg backend) and,
+for logs with a plan, one parse-graph diff per explanation (``diff-NN.svg`` when Graphviz is
+installed, ``.dot`` always).
+"""
+
+from __future__ import annotations
+
+import html
+import io
+from pathlib import Path
+
+import numpy as np
+
+from xcook.compiler import ir
+from xcook.diagnostics import XcookError
+from xcook.fileio import write_atomic
+from xcook.runtime.baselines import Track
+from xcook.runtime.evaluate import Score
+from xcook.runtime.replay import ReplayResult
+
+
+def _png(fig: object) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")  # type: ignore[attr-defined]
+    return buf.getvalue()
+
+
+def timeline_png(result: ReplayResult, track: Track, top: int = 6) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.array([r.t for r in result.ticks])
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
+    colours = {k: plt.cm.tab10(i % 10) for i, k in enumerate(result.kinds)}
+    for k in result.kinds:
+        ax1.plot(t, [r.next_target.get(k, 0.0) for r in result.ticks], lw=1.2, label=k, color=colours[k])
+    for i, _kind, station_kind in track.events:
+        if i < len(t):
+            ax1.plot([t[i]], [1.04], marker="v", ms=7, color=colours.get(station_kind, "k"), clip_on=False)
+    ax1.set_ylim(0, 1.08)
+    ax1.set_ylabel("P(next interaction's station)")
+    ax1.set_title(f"{track.log} - player {result.player}: next-target posterior (triangles: actual interactions)")
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    labels: dict[str, float] = {}
+    for r in result.ticks:
+        for lab, p in r.posterior.items():
+            labels[lab] = labels.get(lab, 0.0) + p
+    for lab in sorted(labels, key=lambda x: -labels[x])[:top]:
+        ax2.plot(t, [r.posterior.get(lab, 0.0) for r in result.ticks], lw=1.0, label=lab[:48])
+    for d in result.decisions:
+        ax2.axvline(d.t, color="red", lw=0.8, ls="--")
+    ax2.set_ylim(0, 1.02)
+    ax2.set_ylabel("P(sub-task)")
+    ax2.set_xlabel("time (s)  -  dashed red: explanations")
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    data = _png(fig)
+    plt.close(fig)
+    return data
+
+
+def summary_png(score: Score) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3))
+    bins = list(score.by_ahead)
+    vals = [score.by_ahead[b][0] / score.by_ahead[b][1] if score.by_ahead[b][1] else 0.0 for b in bins]
+    ax.bar(bins, vals, color="#1f6fd1")
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("ticks until the interaction")
+    ax.set_ylabel("top-1 accuracy")
+    ax.set_title("next-target accuracy by how far ahead")
+    data = _png(fig)
+    plt.close(fig)
+    return data
+
+
+def write_report(result: ReplayResult, track: Track, aog: ir.AoG, directory: str | Path) -> list[str]:
+    out = Path(directory)
+    files = []
+    write_atomic(out / "timeline.png", timeline_png(result, track))
+    files.append(str(out / "timeline.png"))
+    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks])
+    score = Score()
+    score.add(probs, track)
+    write_atomic(out / "summary.png", summary_png(score))
+    files.append(str(out / "summary.png"))
+    rows = []
+    for i, d in enumerate(result.decisions, start=1):
+        picture = ""
+        if d.pg_robot:
+            from xcook.render.diff import parse_graph_diff_dot
+            from xcook.render.dot import write_picture
+
+            dot = parse_graph_diff_dot(aog, set(d.pg_robot), set(d.pg_human))
+            write_atomic(out / f"diff-{i:02d}.dot", dot)
+            files.append(str(out / f"diff-{i:02d}.dot"))
+            try:
+                write_picture(dot, str(out / f"diff-{i:02d}.svg"))
+                files.append(str(out / f"diff-{i:02d}.svg"))
+                picture = f'<img src="diff-{i:02d}.svg" style="max-width:100%">'
+            except XcookError:
+                picture = f'<a href="diff-{i:02d}.dot">diff-{i:02d}.dot</a>'
+        rows.append(f"<tr><td>{d.t:.2f}</td><td>{html.escape(d.trigger)}</td><td>{html.escape(d.text)}</td>"
+                    f"<td>{html.escape(str(d.expected))}</td><td>{html.escape(str(d.inferred))}</td>"
+                    f"<td>{picture}</td></tr>")
+    s = score.summary()
+    top1 = s["top1"]
+    ll = s["mean_ll"]
+    stats = (f"{len(result.ticks)} ticks, {len(track.events)} interactions, replayed in {result.seconds:.2f} s; "
+             f"next-target top-1 {top1:.3f}, mean log-likelihood {ll:.3f}" if isinstance(top1, float)
+             and isinstance(ll, float) else f"{len(result.ticks)} ticks")
+    table = ("<table border=1 cellpadding=4><tr><th>t (s)</th><th>trigger</th><th>text</th><th>expected</th>"
+             "<th>inferred</th><th>parse-graph diff</th></tr>" + "".join(rows) + "</table>"
+             if rows else f"<p>No explanations under the <b>{html.escape(result.policy)}</b> policy.</p>")
+    page = f"""<!doctype html>
+<html><head><meta charset="utf-8"><title>xcook replay: {html.escape(track.log)}</title>
+<style>body{{font-family:sans-serif;margin:2em;max-width:1400px}}</style></head><body>
+<h1>Replay of {html.escape(track.log)} (player {html.escape(result.player)}, policy {html.escape(result.policy)})</h1>
+<p>{html.escape(stats)}. Candidates from {html.escape(result.mode)}.</p>
+<h2>Posterior timeline</h2><img src="timeline.png" style="max-width:100%">
+<h2>Explanations</h2>{table}
+<h2>Summary</h2><img src="summary.png">
+</body></html>
+"""
+    write_atomic(out / "index.html", page)
+    files.append(str(out / "index.html"))
+    return files
