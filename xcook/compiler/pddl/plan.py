@@ -69,7 +69,7 @@ def parse_plan(text: str, path: str, diags: Diagnostics) -> list[Step]:
             diags.error(Kind.PLAN, "expected a step such as (action arg ...)", Span(path, i, 1))
             continue
         steps.append(Step(m.group(1).lower(), tuple(a.lower() for a in m.group(2).split()),
-                          Span(path, i, m.start(1), i, m.end(1))))
+                          Span(path, i, m.start(1) + 1, i, m.end(1) + 1)))
     return steps
 
 

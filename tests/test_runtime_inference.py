@@ -1,0 +1,192 @@
+"""Human mind inference: identification of a goal, following a change of mind, determinism, DTW,
+samplers."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from xcook.compiler.ir import AoG
+from xcook.compiler.pipeline import compile_file
+from xcook.runtime.dtw import dtw_distance, dtw_numpy
+from xcook.runtime.inference import IDLE, Candidate, Inference, candidates
+from xcook.runtime.params import Params
+from xcook.runtime.sampling import GridSampler, RRTStarSampler, noisy_path, timed
+from xcook.runtime.world import World
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+
+@lru_cache(maxsize=None)
+def aog_of(name: str) -> AoG:
+    return compile_file(SPECS / name).aog
+
+
+def station_candidates(world: World, start: tuple[int, int]) -> list[Candidate]:
+    k = world.kitchen
+    out = []
+    for s in world.aog.layout.stations:
+        d = k.station_distances(s.name)
+        if start in d and d[start] > 0:
+            out.append(Candidate(s.name, s.name, s.name, frozenset({f"act@{s.name}"})))
+    return [*out, Candidate(IDLE, IDLE, None)]
+
+
+def walk(world: World, inf: Inference, cands: list[Candidate], path: list[tuple[int, int]]) -> list[dict[str, float]]:
+    world.command_path("human", path)
+    out = []
+    while world.bodies["human"].moving:
+        world.step()
+        out.append(inf.observe(world.t, tuple(world.bodies["human"].pos), cands).probs)
+    return out
+
+
+@pytest.mark.parametrize("spec", ["salad.xcook", "apple_juice.xcook"])
+def test_identifies_true_goal_before_arrival(spec: str) -> None:
+    """A simulated human walking a Boltzmann-noisy path to one station, never changing its goal:
+    the posterior puts >= 0.6 on the true goal before it arrives in >= 90% of seeded walks of at
+    least 3 cells, and after at most 2 s of walking in all of those identified."""
+    aog = aog_of(spec)
+    identified = walks = 0
+    latencies = []
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        world = World(aog)
+        k = world.kitchen
+        home = k.cell_of(world.bodies["human"].pos)
+        area = sorted(c for c in k.floor if c in k.distances_to([home]))  # the human's workspace
+        start = area[int(rng.integers(len(area)))]
+        world.place_agent("human", (float(start[0]), float(start[1])))
+        cands = station_candidates(world, start)
+        goals = [c for c in cands if c.station is not None]
+        goal = goals[int(rng.integers(len(goals)))]
+        path = noisy_path(world.kitchen, start, world.kitchen.station_distances(goal.id), 3.0, rng)
+        if len(path) < 4:
+            continue
+        walks += 1
+        inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, seed), Params(), speed=1.0, tick=0.1)
+        trace = walk(world, inf, cands, path)
+        hits = [i for i, p in enumerate(trace) if max(p, key=lambda c: p[c]) == goal.id and p[goal.id] >= 0.6]
+        # identified: from some tick on it stays identified until arrival
+        stable = next((i for i in range(len(trace)) if all(j in hits for j in range(i, len(trace)))), None)
+        if stable is not None:
+            identified += 1
+            latencies.append(stable + 1)
+    assert walks >= 15
+    assert identified / walks >= 0.9, (identified, walks)
+    assert max(latencies) <= 20
+
+
+def test_posterior_follows_a_change_of_mind() -> None:
+    """The human heads for the plate rack, then turns to the basket: within 15 ticks (1.5 s) of
+    the turn, the basket has the most posterior mass (the switching probability allows it)."""
+    world = World(aog_of("salad.xcook"))
+    start = world.kitchen.cell_of(world.bodies["human"].pos)
+    cands = station_candidates(world, start)
+    inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
+    k = world.kitchen
+    first = k.shortest_path(start, "plate-rack")
+    assert first is not None
+    trace1 = walk(world, inf, cands, first[:5])  # four cells toward the plate rack
+    assert max(trace1[-1], key=lambda c: trace1[-1][c]) == "plate-rack"
+    back = k.shortest_path(world.cell("human"), "basket")
+    assert back is not None
+    trace2 = walk(world, inf, cands, back)
+    turned = next(i for i, p in enumerate(trace2) if max(p, key=lambda c: p[c]) == "basket")
+    assert turned < 15, turned
+    assert trace2[-1]["basket"] > 0.9
+
+
+def test_without_switching_the_posterior_is_slower_to_follow() -> None:
+    """The switching probability is what lets the posterior follow a change of mind."""
+
+    def turn_latency(switch: float) -> int:
+        world = World(aog_of("salad.xcook"))
+        start = world.kitchen.cell_of(world.bodies["human"].pos)
+        cands = station_candidates(world, start)
+        params = Params(switch_probability=switch)
+        inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), params, speed=1.0, tick=0.1)
+        first = world.kitchen.shortest_path(start, "plate-rack")
+        assert first is not None
+        walk(world, inf, cands, first)  # all the way: a very confident posterior
+        back = world.kitchen.shortest_path(world.cell("human"), "basket")
+        assert back is not None
+        trace = walk(world, inf, cands, back)
+        return next((i for i, p in enumerate(trace) if max(p, key=lambda c: p[c]) == "basket"), len(trace))
+
+    assert turn_latency(0.05) < turn_latency(0.0)
+
+
+def test_running_action_and_explanations_shift_the_posterior() -> None:
+    world = World(aog_of("salad.xcook"))
+    cands = candidates(world, "human")
+    ids = {c.id for c in cands}
+    assert {"n2", "n8", "n14", "n21", IDLE} <= ids  # prepare each lettuce, fetch the plate, idle
+    inf = Inference(world.kitchen, GridSampler(world.kitchen, 8, 2.0, 0), Params(), speed=1.0, tick=0.1)
+    pos = tuple(world.bodies["human"].pos)
+    post = inf.observe(0.1, pos, cands)
+    assert abs(sum(post.probs.values()) - 1) < 1e-9
+    before = post.probs["n21"]
+    inf.explain("n21")
+    after = inf.observe(0.2, pos, cands).probs["n21"]
+    assert after > before  # lambda > 1
+    post = inf.observe(0.3, pos, cands, action="n3")  # picking lettuce1 belongs to n2 only
+    assert post.best() == "n2"
+    assert post.stations["basket"] >= post.probs["n2"]
+
+
+def test_inference_is_deterministic_for_a_seed() -> None:
+    def run(seed: int) -> list[float]:
+        world = World(aog_of("salad.xcook"))
+        rng = np.random.default_rng(3)
+        start = world.kitchen.cell_of(world.bodies["human"].pos)
+        cands = station_candidates(world, start)
+        inf = Inference(world.kitchen, GridSampler(world.kitchen, 8, 1.0, seed), Params(), speed=1.0, tick=0.1)
+        path = noisy_path(world.kitchen, start, world.kitchen.station_distances("serve"), 2.0, rng)
+        return [p["serve"] for p in walk(world, inf, cands, path)]
+
+    assert run(5) == run(5)
+
+
+def test_dtw_c_matches_numpy() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a = rng.normal(size=(int(rng.integers(2, 20)), 2))
+        b = rng.normal(size=(int(rng.integers(2, 20)), 2))
+        assert dtw_distance(a, b) == pytest.approx(dtw_numpy(a, b), rel=1e-9)
+    line = np.column_stack([np.arange(5.0), np.zeros(5)])
+    assert dtw_distance(line, np.repeat(line, 2, axis=0)) == pytest.approx(0.0)  # warping absorbs a slower pace
+
+
+def test_grid_sampler_paths_reach_the_station_and_are_cached() -> None:
+    world = World(aog_of("salad.xcook"))
+    k = world.kitchen
+    sampler = GridSampler(k, 16, 2.0, 1)
+    paths = sampler.paths((2, 2), "board")
+    assert abs(sum(w for _, w in paths) - 1) < 1e-9
+    for p, _ in paths:
+        assert tuple(p[-1].astype(int)) in k.access("board")
+        assert all(k.is_floor((int(r), int(c))) for r, c in p)
+        steps = np.abs(np.diff(p, axis=0)).sum(axis=1)
+        assert np.all(steps == 1)  # 4-neighbour moves
+    assert sampler.paths((2, 2), "board") is paths
+    traj = timed(paths[0][0], np.array([2.0, 2.0]), 0.1, 200)
+    assert np.allclose(traj[-1], paths[0][0][-1])  # holds at the end
+
+
+def test_rrtstar_sampler_with_ompl_is_collision_free_and_deterministic() -> None:
+    pytest.importorskip("ompl")
+    world = World(aog_of("salad.xcook"))
+    k = world.kitchen
+    a = RRTStarSampler(k, 3, iterations=200, seed=4)
+    b = RRTStarSampler(k, 3, iterations=200, seed=4)
+    pa, pb = a.paths((2, 2), "board"), b.paths((2, 2), "board")
+    assert len(pa) == len(pb)
+    for (p, _), (q, _) in zip(pa, pb, strict=True):
+        assert np.allclose(p, q)
+        assert np.allclose(p[-1], k.access("board")[0])
+        for u, v in zip(p[:-1], p[1:], strict=True):
+            assert a.segment_free(u, v)
