@@ -118,9 +118,14 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         m.add(makespan >= end[t.id]).only_enforce_if(present[t.id])
     if redundant:
         for a in agents:
+            # load <= makespan, each sub-task counting its duration and the least travel into it
             first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
-            m.add(makespan >= first_at + sum(d * choose[t.id, a] for t in tasks
-                                             for b, d in t.duration.items() if b == a))
+            mine = [t for t in tasks if a in t.duration]
+            walk_in = {t.id: 0 if t.id in problem.fixed else min(
+                [problem.travel_time(a, problem.origin[a], t.start_station)]
+                + [problem.travel_time(a, u.end_station, t.start_station) for u in mine if u.id != t.id])
+                for t in mine}
+            m.add(makespan >= first_at + sum((t.duration[a] + walk_in[t.id]) * choose[t.id, a] for t in mine))
         m.add_cumulative(task_iv, [1] * len(task_iv), len(agents))
         for r in resources:
             users = [t for t in tasks if r in t.resources]

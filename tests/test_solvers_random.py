@@ -1,0 +1,147 @@
+"""DP and CP-SAT cross-check each other on random instances; the validator rejects broken schedules."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from xcook.solvers import Problem, Schedule, Slot, SolveOptions, random_problem, validate_schedule
+from xcook.solvers.cpsat import solve_cpsat
+from xcook.solvers.dp import solve_dp
+from xcook.solvers.symmetry import symmetry_chains
+
+OPTS = SolveOptions(time_limit=30, seed=0, workers=2)
+
+
+@st.composite
+def problems(draw: st.DrawFn) -> Problem:
+    stations = draw(st.sampled_from([0, 0, 2, 3]))
+    # sequence-dependent travel makes CP-SAT's proofs slow: keep those instances smaller
+    n = draw(st.integers(1, 12 if stations == 0 else 7))
+    return random_problem(
+        n, draw(st.integers(0, 10**6)), edge_p=draw(st.sampled_from([0.05, 0.15, 0.3])),
+        only_p=draw(st.floats(0, 0.6)), resources=draw(st.integers(0, 2)), stations=stations,
+        or_nodes=draw(st.integers(0, 2)), twins=draw(st.integers(0, 2)), max_duration=draw(st.sampled_from([5, 20])))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(problems())
+def test_dp_and_cpsat_agree(problem: Problem) -> None:
+    dp = solve_dp(problem, OPTS)
+    cp = solve_cpsat(problem, OPTS)
+    assert validate_schedule(problem, dp) is None
+    assert validate_schedule(problem, cp) is None
+    assert dp.optimal and cp.optimal
+    assert dp.makespan == cp.makespan
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(problems())
+def test_dp_pruning_keeps_the_optimum(problem: Problem) -> None:
+    """Symmetry, dominance and bounds never cut off the optimum: compare with no pruning at all."""
+    if len(problem.tasks) > 6:
+        problem = random_problem(6, len(problem.tasks), twins=2, stations=2)
+    assert solve_dp(problem, OPTS).makespan == solve_dp(problem, OPTS, prune=False).makespan
+
+
+def test_twins_are_detected() -> None:
+    p = random_problem(8, 3, twins=2, edge_p=0.2)
+    chains = symmetry_chains(p)
+    assert chains and all(len(c) >= 2 for c in chains)
+    for chain in chains:
+        durations = {tuple(sorted(p.task(t).duration.items())) for t in chain}
+        assert len(durations) == 1
+
+
+# --- the validator on hand-broken schedules --------------------------------------------------------
+
+def _base() -> tuple[Problem, Schedule]:
+    p = random_problem(8, 11, edge_p=0.3, resources=1, resource_p=0.6, stations=3)
+    return p, solve_dp(p, OPTS)
+
+
+def _edit(s: Schedule, agent: str, index: int, **changes: object) -> Schedule:
+    rows = {a: list(r) for a, r in s.agents.items()}
+    rows[agent][index] = rows[agent][index].model_copy(update=changes)
+    return s.model_copy(update={"agents": rows})
+
+
+def test_validator_accepts_solver_output() -> None:
+    p, s = _base()
+    assert validate_schedule(p, s) is None
+
+
+def test_validator_missing() -> None:
+    p, s = _base()
+    agent = next(a for a, r in s.agents.items() if r)
+    broken = s.model_copy(update={"agents": {**s.agents, agent: s.agents[agent][1:]}})
+    v = validate_schedule(p, broken)
+    assert v is not None and v.kind == "missing" and v.subtask == s.agents[agent][0].subtask
+
+
+def test_validator_overlap() -> None:
+    p, s = _base()
+    agent = next(a for a, r in s.agents.items() if len(r) >= 2)
+    first, second = s.agents[agent][0], s.agents[agent][1]
+    shift = second.start - (first.start + (first.end - first.start) / 2)
+    broken = _edit(s, agent, 1, start=second.start - shift, end=second.end - shift)
+    v = validate_schedule(p, broken)
+    assert v is not None and v.kind == "overlap"
+
+
+def test_validator_precedence_exact() -> None:
+    p = random_problem(2, 0, edge_p=1.0, only_p=0.0, resources=0, stations=0)
+    assert p.precedences == (("t0", "t1"),)
+    s = solve_dp(p, OPTS)
+    who0, s0 = s.slot("t0")  # type: ignore[misc]
+    who1, s1 = s.slot("t1")  # type: ignore[misc]
+    rows: dict[str, list[Slot]] = {a: [] for a in p.agents}
+    other = next(a for a in p.agents if a != who0 and a in p.task("t1").duration) if len(p.agents) > 1 else who1
+    d1 = p.task("t1").duration[other] / p.ticks_per_second
+    rows[who0].append(s0)
+    rows[other].append(Slot(subtask="t1", label="task 1", start=s0.start, end=s0.start + d1))
+    end = max(s0.end, s0.start + d1)
+    v = validate_schedule(p, s.model_copy(update={"agents": rows, "makespan": end}))
+    if other == who0:
+        assert v is not None and v.kind == "overlap"
+    else:
+        assert v is not None and v.kind == "precedence" and v.subtask == "t1"
+
+
+def test_validator_resource() -> None:
+    p = random_problem(2, 5, edge_p=0.0, only_p=0.0, resources=1, resource_p=1.0, stations=0)
+    assert all(t.resources == {"r0"} for t in p.tasks)
+    d0 = p.task("t0").duration["a0"] / p.ticks_per_second
+    d1 = p.task("t1").duration["a1"] / p.ticks_per_second
+    rows = {"a0": [Slot(subtask="t0", label="", start=0, end=d0)],
+            "a1": [Slot(subtask="t1", label="", start=0, end=d1)]}
+    bad = Schedule(solver="hand", agents=rows, makespan=max(d0, d1), optimal=False, bound=0, seconds=0,
+                   ticks_per_second=p.ticks_per_second)
+    v = validate_schedule(p, bad)
+    assert v is not None and v.kind == "resource"
+    good = bad.model_copy(update={"agents": {"a0": rows["a0"], "a1": [Slot(subtask="t1", label="", start=d0,
+                                                                           end=d0 + d1)]},
+                                  "makespan": d0 + d1})
+    assert validate_schedule(p, good) is None
+
+
+def test_validator_capability_and_duration() -> None:
+    p = random_problem(1, 0, only_p=1.0, stations=0)
+    (agent,) = p.task("t0").duration
+    other = next(a for a in p.agents if a != agent)
+    d = p.task("t0").duration[agent] / p.ticks_per_second
+    s = Schedule(solver="hand", agents={agent: [], other: [Slot(subtask="t0", label="", start=0, end=d)]},
+                 makespan=d, optimal=False, bound=0, seconds=0, ticks_per_second=p.ticks_per_second)
+    assert validate_schedule(p, s).kind == "capability"  # type: ignore[union-attr]
+    s = Schedule(solver="hand", agents={agent: [Slot(subtask="t0", label="", start=0, end=d + 1)], other: []},
+                 makespan=d + 1, optimal=False, bound=0, seconds=0, ticks_per_second=p.ticks_per_second)
+    assert validate_schedule(p, s).kind == "duration"  # type: ignore[union-attr]
+
+
+@pytest.mark.parametrize("n", [14, 16])
+def test_dp_exact_medium(n: int) -> None:
+    p = random_problem(n, n, stations=0)
+    dp = solve_dp(p, OPTS)
+    cp = solve_cpsat(p, OPTS)
+    assert dp.optimal and cp.optimal and dp.makespan == cp.makespan
