@@ -1,0 +1,62 @@
+"""Replay of simulated episodes recovers the simulated human's sub-tasks; the replay contract."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from xcook.cli import main
+from xcook.runtime.logs import read_log
+from xcook.runtime.replay import load_aog, replay
+from xcook.runtime.tasks import build_task_model
+
+SPEC = Path(__file__).resolve().parents[1] / "specs" / "salad.xcook"
+DATA = Path(__file__).parent / "data" / "overcooked"
+
+
+def test_replay_recovers_the_simulated_humans_subtasks(tmp_path: Path) -> None:
+    aog = load_aog(SPEC)
+    tasks = build_task_model(aog)
+    hit = n = 0
+    for seed in (1, 2, 3):
+        path = tmp_path / f"s{seed}.jsonl"
+        assert main(["run", str(SPEC), "--condition", "control", "--human", "simulated", "--seed", str(seed),
+                     "--log", str(path)]) == 0
+        log = read_log(path, strict=True)
+        res = replay(aog, log, "human", policy="control")
+        assert res.mode == "terminals" and len(res.ticks) == len(log.ticks)
+        acts = [tk.agents["human"].action for tk in log.ticks]
+        for i, a in enumerate(acts):
+            if a != "move":
+                continue
+            # while walking: the sub-task of the action the human starts within the next 5 ticks
+            j = next((k for k in range(i, min(i + 6, len(acts))) if acts[k] in tasks.subtask_of), None)
+            if j is None:
+                continue
+            truth = tasks.subtasks[tasks.subtask_of[acts[j]]].label  # type: ignore[index]
+            post = res.ticks[i].posterior
+            n += 1
+            hit += max(post, key=lambda c: post[c]) == truth
+    assert n >= 30 and hit / n >= 0.7
+
+
+def test_replay_json_contract(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["import", "overcooked", str(DATA / "hh_2019_json_sample.pickle"), "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    log = next((tmp_path / "logs").glob("*.jsonl"))
+    spec = tmp_path / "specs" / "cramped_room.xcook"
+    assert main(["replay", str(spec), str(log), "--json", "--player", "p1", "--report", str(tmp_path / "rep")]) == 0
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    head, ticks = lines[0], lines[1:]
+    assert head["record"] == "header" and head["player"] == "p1" and len(ticks) == 150
+    src = read_log(log)
+    for rec, tk in zip(ticks, src.ticks, strict=True):
+        assert rec["tick"] == tk.tick and rec["source_step"] == tk.source_step and rec["t"] == tk.t
+        assert set(rec["next_target"]) == {"counter", "dish_dispenser", "onion_dispenser", "pot", "serving"}
+        assert abs(sum(rec["next_target"].values()) - 1) < 1e-3
+        assert abs(sum(rec["posterior"].values()) - 1) < 1e-3
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "timeline.png" in page and (tmp_path / "rep" / "timeline.png").stat().st_size > 1000
+    assert main(["replay", str(spec), str(log), "--player", "nobody"]) == 1
