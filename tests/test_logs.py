@@ -73,7 +73,8 @@ BAD = [
     ('{"record": "frame", "tick": 5}', "unknown record kind 'frame'"),
     ('{"record": "tick", "tick": 9, "t": 0.9, "agents": {"human": {"pos": "here"}}}', "agents.human.pos"),
     ('{"record": "tick", "tick": 0, "t": 0.0, "agents": {}}', "not after the previous tick 1"),
-    ('{"record": "tick", "tick": 7, "t": 0.7, "agents": {"ghost": {"pos": [0, 0]}}}', "not declared in the header: ghost"),
+    ('{"record": "tick", "tick": 7, "t": 0.7, "agents": {"ghost": {"pos": [0, 0]}}}',
+     "not declared in the header: ghost"),
 ]
 
 
@@ -95,7 +96,8 @@ def test_bad_line_is_skipped_and_counted_or_stops_in_strict_mode(tmp_path: Path,
     ("", "no header"),
     ('{"record": "tick", "tick": 0, "t": 0, "agents": {}}', "must be the header"),
     ('{"record": "header", "format": "other", "version": 1}', "not an xcook log"),
-    ('{"record": "header", "format": "xcook-log", "version": 99, "agents": [], "tick": 0.1}', "unsupported log version 99"),
+    ('{"record": "header", "format": "xcook-log", "version": 99, "agents": [], "tick": 0.1}',
+     "unsupported log version 99"),
     ('{"record": "header", "format": "xcook-log", "version": 1, "agents": [], "tick": -1}', "bad header: tick"),
 ])
 def test_bad_header_is_always_an_error(tmp_path: Path, text: str, what: str) -> None:

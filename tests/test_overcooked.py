@@ -104,7 +104,7 @@ def test_interaction_events_follow_the_held_objects(tmp_path: Path) -> None:
 
 
 def test_forced_coordination_spec_passes_onions_over_the_counter(tmp_path: Path) -> None:
-    res = import_overcooked(DATA / "train_2019_sample.pickle", tmp_path)
+    import_overcooked(DATA / "train_2019_sample.pickle", tmp_path)
     aog = compile_file(tmp_path / "specs" / "random0.xcook").aog
     methods = {n.method for n in aog.nodes if getattr(n, "method", None)}
     assert "relay-onion" in methods and "fetch-onion" not in methods

@@ -17,6 +17,7 @@ Baselines (all fitted per layout, on the tracks passed to ``fit`` only):
 from __future__ import annotations
 
 from collections import Counter, defaultdict, deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -208,11 +209,11 @@ def fit_prior(tracks: list[Track]) -> dict[str, dict[str, float]]:
     return out
 
 
-def _fit_beta(tracks: list[Track], scores: object) -> float:
+def _fit_beta(tracks: list[Track], scores: Callable[[Track, float], np.ndarray]) -> float:
     """The beta of a grid that maximises the log-likelihood of ``scores(track, beta)``."""
     best, best_ll = 0.0, -np.inf
     for beta in BETAS:
-        ll = sum(log_likelihood(_normalise(scores(tr, beta)), tr) for tr in tracks)  # type: ignore[operator]
+        ll = sum(log_likelihood(_normalise(scores(tr, beta)), tr) for tr in tracks)
         if ll > best_ll:
             best, best_ll = beta, ll
     return best

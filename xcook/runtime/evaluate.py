@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from xcook.diagnostics import Kind, XcookError
-from xcook.runtime.baselines import BASELINES, EPS, Predictor, Track, by_layout, tracks_of
+from xcook.runtime.baselines import BASELINES, EPS, Predictor, Track, tracks_of
 from xcook.runtime.logs import Log, problems_summary, read_log
 
 AHEAD_BINS: tuple[tuple[int, int], ...] = ((0, 0), (1, 2), (3, 5), (6, 10), (11, 20), (21, 40), (41, 10**9))
@@ -156,5 +156,3 @@ def print_progress(name: str, done: int, total: int) -> None:
     sys.stderr.flush()
 
 
-__all__ = ["Score", "evaluate", "baseline_predictors", "table", "load_logs", "all_tracks", "check_train", "print_progress",
-           "by_layout"]

@@ -98,13 +98,14 @@ def parse_state(raw: Any) -> tuple[State, str]:
     players = []
     for p in data["players"]:
         held = p.get("held_object")
-        players.append(Player(tuple(p["position"]), tuple(p["orientation"]),  # type: ignore[arg-type]
+        players.append(Player((int(p["position"][0]), int(p["position"][1])),
+                              (int(p["orientation"][0]), int(p["orientation"][1])),
                               str(held["name"]) if held else None))
     objs = data.get("objects", {})
     schema = "2019" if isinstance(objs, dict) else "2020"
     items = objs.values() if isinstance(objs, dict) else objs
-    objects = {tuple(o["position"]): _thing(o) for o in items}
-    return State(tuple(players), objects), schema  # type: ignore[arg-type]
+    objects = {(int(o["position"][0]), int(o["position"][1])): _thing(o) for o in items}
+    return State(tuple(players), objects), schema
 
 
 def parse_action(a: Any) -> str:
