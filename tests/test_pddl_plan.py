@@ -63,12 +63,12 @@ def test_hddl_plan_with_a_wrong_decomposition() -> None:
 
 def test_hddl_plan_violating_an_ordering(tmp_path: Path) -> None:
     text = (DATA / "route-good.plan").read_text().replace("0 visit b c -> both 3 4", "0 visit b c -> both 4 3")
-    swapped = text.replace("6 stay a\n1 drive a b\n8 stay b\n2 drive b c\n", "6 stay a\n1 drive a b\n8 stay b\n2 drive b c\n")
     plan = tmp_path / "p.plan"
-    plan.write_text(swapped)
+    plan.write_text(text)
     assert validate_plan_files(*ROUTE, str(plan)) == 0  # children may be listed in any order
     bad = (DATA / "route-good.plan").read_text().replace("0 visit b c -> both 3 4", "0 visit b c -> both 4 3") \
-        .replace("3 get-to b -> drive-last 5 1", "3 get-to b -> already-there 9").replace("5 get-to a -> already-there 6\n", "")
+        .replace("3 get-to b -> drive-last 5 1", "3 get-to b -> already-there 9") \
+        .replace("5 get-to a -> already-there 6\n", "")
     bad = bad.replace("6 stay a\n1 drive a b\n8 stay b\n", "1 drive a b\n8 stay b\n9 stay b\n")
     plan.write_text(bad)
     assert any("before" in m for _, _, m in errors(*ROUTE, str(plan)))

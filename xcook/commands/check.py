@@ -66,7 +66,8 @@ def _check_pddl(domain: str, problems: list[str], quiet: bool) -> bool:
     from xcook.compiler.pddl import load
 
     failed = False
-    for problem in problems or [None]:
+    targets: list[str | None] = list(problems) or [None]
+    for problem in targets:
         try:
             checked = load(domain, problem)
         except XcookError as err:

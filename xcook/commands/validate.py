@@ -30,8 +30,13 @@ def run(args: argparse.Namespace) -> int:
 def validate_plan_files(domain: str, problem: str, plan_path: str) -> int:
     from xcook.compiler.pddl import load
     from xcook.compiler.pddl.pipeline import initial_state
-    from xcook.compiler.pddl.plan import (is_hddl_plan, parse_hddl_plan, parse_plan, validate_hddl_plan,
-                                          validate_pddl_plan)
+    from xcook.compiler.pddl.plan import (
+        is_hddl_plan,
+        parse_hddl_plan,
+        parse_plan,
+        validate_hddl_plan,
+        validate_pddl_plan,
+    )
 
     checked = load(domain, problem)
     for w in checked.warnings:

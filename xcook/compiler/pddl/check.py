@@ -175,14 +175,14 @@ class _Checker:
                 self.formula(f.parts[0], scope, "precondition", owner)
                 self.formula(f.parts[1], scope, ctx, owner)
         elif isinstance(f, M.Quantified):
-            inner = self.params(f.variables, owner, scope)
+            qscope = self.params(f.variables, owner, scope)
             if f.op == "exists":
                 if effect:
                     self.diags.error(Kind.UNSUPPORTED, "'exists' is not allowed in an effect", f.span)
                 self.use(":existential-preconditions", f.span)
             else:
                 self.use(":conditional-effects" if effect else ":universal-preconditions", f.span)
-            self.formula(f.body, inner, ctx, owner, negated)
+            self.formula(f.body, qscope, ctx, owner, negated)
         elif isinstance(f, M.Sortof):
             if ctx != "constraints":
                 self.diags.error(Kind.UNSUPPORTED, "'sortof' is only allowed in method :constraints", f.span)
@@ -262,20 +262,20 @@ class _Checker:
         for t in types:
             for p in t.types:  # a parent named only after '-' is declared by that use (as in most parsers)
                 sym.parents.setdefault(p.key, {"object"} if p.key != "object" else set())
-        for t in sym.parents:
-            seen = {t}
-            todo = list(sym.parents[t])
+        for tk in sym.parents:
+            seen = {tk}
+            todo = list(sym.parents[tk])
             while todo:
                 x = todo.pop()
-                if x == t:
-                    span = next((ty.name.span for ty in types if ty.name.key == t), None)
-                    self.diags.error(Kind.CYCLIC_ORDERING, f"type '{t}' is its own ancestor", span)
+                if x == tk:
+                    span = next((ty.name.span for ty in types if ty.name.key == tk), None)
+                    self.diags.error(Kind.CYCLIC_ORDERING, f"type '{tk}' is its own ancestor", span)
                     break
                 if x not in seen:
                     seen.add(x)
                     todo.extend(sym.parents.get(x, ()))
             seen.add("object")
-            sym.ancestors[t] = frozenset(seen)
+            sym.ancestors[tk] = frozenset(seen)
 
     def declare_objects(self, objs: tuple[M.Typed, ...], what: str) -> None:
         for o in objs:

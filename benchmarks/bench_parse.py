@@ -1,0 +1,120 @@
+"""Parse (and check) PDDL/HDDL files with xcook, the PyPI `pddl` package (0.5.1) and unified-planning
+(1.3.0), in the same run on the same files; print medians and ratios.
+
+    .venv/bin/python benchmarks/bench_parse.py [--repeat N] [--up-repeat M] [--no-up-pddl] [--hddl-limit K]
+
+xcook's time includes the checks (names, arity, types, requirements); `pddl` parses the domain and the
+problem (it cannot read HDDL); unified-planning's PDDLReader reads both PDDL and HDDL.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+CLASSICAL = DATA / "pddl" / "classical"
+HDDL = DATA / "hddl" / "ipc2020"
+
+
+def median_time(fn: Callable[[], object], repeat: int) -> float | None:
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        try:
+            fn()
+        except Exception as err:  # noqa: BLE001 - a baseline that cannot read a file is reported, not fatal
+            print(f"  ({getattr(fn, '__name__', 'parser')} failed: {type(err).__name__}: {str(err)[:80]})",
+                  file=sys.stderr)
+            return None
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def xcook_parse(domain: Path, problem: Path) -> Callable[[], object]:
+    from xcook.compiler.pddl import load
+
+    def run() -> object:
+        return load(str(domain), str(problem))
+
+    return run
+
+
+def pddl_parse(domain: Path, problem: Path) -> Callable[[], object]:
+    from pddl import parse_domain, parse_problem
+
+    def run() -> object:
+        return parse_domain(str(domain)), parse_problem(str(problem))
+
+    return run
+
+
+def up_parse(domain: Path, problem: Path) -> Callable[[], object]:
+    from unified_planning.io import PDDLReader
+
+    def run() -> object:
+        return PDDLReader().parse_problem(str(domain), str(problem))
+
+    return run
+
+
+def fmt(t: float | None) -> str:
+    return "-" if t is None else f"{t:.3f}"
+
+
+def ratio(base: float | None, ours: float | None) -> str:
+    return "-" if base is None or not ours else f"{base / ours:.1f}x"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    ap.add_argument("--repeat", type=int, default=5, help="runs per file for xcook and pddl (median)")
+    ap.add_argument("--up-repeat", type=int, default=1, help="runs per file for unified-planning (median)")
+    ap.add_argument("--no-up-pddl", action="store_true", help="skip unified-planning on the two large PDDL files")
+    ap.add_argument("--hddl-limit", type=int, default=0, help="only the first K HDDL problems (0 = all)")
+    args = ap.parse_args()
+    if not DATA.exists():
+        print(f"no corpus at {DATA}", file=sys.stderr)
+        return 1
+    import logging
+
+    logging.disable(logging.WARNING)
+    import unified_planning.shortcuts as up
+
+    up.get_environment().credits_stream = None
+
+    pddl_files = [(CLASSICAL / "visitall-sat14-strips" / "domain.pddl", CLASSICAL / "visitall-sat14-strips" /
+                   "pfile65.pddl"), (CLASSICAL / "nomystery-sat11-strips" / "domain.pddl",
+                                     CLASSICAL / "nomystery-sat11-strips" / "p09.pddl")]
+    hddl_files = [(p.parent / "domain.hddl", p) for p in sorted(HDDL.glob("*/*/*.hddl")) if p.name != "domain.hddl"]
+    if args.hddl_limit:
+        hddl_files = hddl_files[:args.hddl_limit]
+    xcook_parse(*pddl_files[0])()  # build the parser once, as every run after the first does
+
+    head = f"{'file':44} {'KB':>6} {'xcook s':>8} {'pddl s':>8} {'pddl/xc':>8} {'UP s':>8} {'UP/xc':>7}"
+    print(head)
+    print("-" * len(head))
+    hddl_ratios: list[float] = []
+    for i, (domain, problem) in enumerate(pddl_files + hddl_files):
+        is_pddl = i < len(pddl_files)
+        ours = median_time(xcook_parse(domain, problem), args.repeat)
+        theirs = median_time(pddl_parse(domain, problem), args.repeat) if is_pddl else None
+        skip_up = is_pddl and args.no_up_pddl
+        up_t = None if skip_up else median_time(up_parse(domain, problem), args.up_repeat)
+        if not is_pddl and up_t and ours:
+            hddl_ratios.append(up_t / ours)
+        name = str(problem.relative_to(DATA))[-44:]
+        print(f"{name:44} {problem.stat().st_size / 1024:6.0f} {fmt(ours):>8} {fmt(theirs):>8} "
+              f"{ratio(theirs, ours):>8} {fmt(up_t):>8} {ratio(up_t, ours):>7}", flush=True)
+    if hddl_ratios:
+        print(f"\nHDDL: unified-planning / xcook over {len(hddl_ratios)} problems: min {min(hddl_ratios):.1f}x, "
+              f"median {statistics.median(hddl_ratios):.1f}x, max {max(hddl_ratios):.1f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
