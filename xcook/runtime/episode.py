@@ -148,7 +148,7 @@ class Episode:
         w, cfg = self.world, self.config
         events, w.events = w.events, []
         t0 = time.perf_counter()
-        cands = candidates(w, cfg.human, idle=cfg.params.idle_candidate)
+        cands = candidates(w, cfg.human, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
         self.posterior = self.inference.observe(w.t, tuple(w.bodies[cfg.human].pos), cands,
                                                 action=w.running_action(cfg.human))
         self.update_seconds.append(time.perf_counter() - t0)

@@ -187,6 +187,9 @@ class SimulatedHuman:
             w.start(self.name, tid)
         elif self.current in self.belief.unaware or not w.tasks.ready(self.current, w.done):
             self.confused = True  # stands at the station and cannot do it
+            if self.rng.random() < w.tick / self.traits.patience:  # works out why, alone
+                self.belief.unaware.discard(self.current)
+                self.current = None
 
     def _walk(self, station: str) -> None:
         w = self.world

@@ -15,7 +15,10 @@ Each tick, with the human's observed trajectory over the last ``window`` seconds
 target station, timed at the human's speed (identical samples merged, with their frequencies as
 weights). A candidate is a sub-task (its target is the station of its next action) or, optionally,
 ``idle``: standing still, with its own smaller temperature (a person going nowhere hardly moves,
-while a person walking to a goal varies the route). The window restarts when an action runs and
+while a person walking to a goal varies the route), and ``other``: a goal that is none of these,
+whose likelihood is that of a fixed DTW energy ``other_energy`` (the posterior can say "none of
+them" when no candidate explains the trajectory, e.g. a human walking to a sub-task that is not
+possible yet). The window restarts when an action runs and
 drops a leading stationary stretch, so samples start moving when the human did. Everything is in
 log space; the samplers are seeded, so a run is deterministic.
 
@@ -38,6 +41,7 @@ from xcook.runtime.sampling import Sampler, timed
 from xcook.runtime.world import Kitchen, World
 
 IDLE = "idle"
+OTHER = "other"  # pursuing something that is none of the candidates
 
 
 @dataclass(frozen=True)
@@ -63,7 +67,7 @@ class Posterior:
         return float(sum(p for c, p in self.probs.items() if c in ids))
 
 
-def candidates(world: World, agent: str, *, idle: bool = True) -> list[Candidate]:
+def candidates(world: World, agent: str, *, idle: bool = True, other: bool = True) -> list[Candidate]:
     """The sub-tasks the agent could be pursuing: available now (including its current one).
 
     While the agent is in the middle of a sub-task (it has done some of its actions) that one is
@@ -87,6 +91,8 @@ def candidates(world: World, agent: str, *, idle: bool = True) -> list[Candidate
                              startable))
     if idle:
         out.append(Candidate(IDLE, IDLE, None))
+    if other:
+        out.append(Candidate(OTHER, OTHER, None))
     return out
 
 
@@ -133,6 +139,8 @@ class Inference:
 
     def likelihood(self, cand: Candidate, obs: np.ndarray) -> float:
         """log p(observed window | candidate): a mixture over sampled trajectories, DTW energies."""
+        if cand.id == OTHER:
+            return -self.params.other_energy / self.params.temperature
         start = obs[0]
         if cand.station is None:
             samples = [(np.repeat(start[None, :], len(obs), axis=0), 1.0)]
@@ -159,12 +167,13 @@ class Inference:
         log_miss = float(np.log(self.params.action_likelihood))
         log_lambda = float(np.log(self.params.explanation_weight))
         log_dwell = float(np.log(self.params.dwell_likelihood))
-        memo: dict[str | None, float] = {}
+        memo: dict[str, float] = {}  # candidates with the same target share the likelihood
         for c in cands:
             if len(obs) >= 2:
-                if c.station not in memo:
-                    memo[c.station] = self.likelihood(c, obs)
-                logp[c.id] += memo[c.station]
+                key = c.station if c.station is not None else f"@{c.id}"
+                if key not in memo:
+                    memo[key] = self.likelihood(c, obs)
+                logp[c.id] += memo[key]
             if action is not None:
                 logp[c.id] += 0.0 if action in c.terminals else log_miss
             elif c.startable:

@@ -13,8 +13,8 @@ Replanning is needed when
   plan does not expect of it now (the robot's, or a later one of its own), or the robot's next
   sub-task was taken or became impossible;
 * ``intent`` - the human is inferred (posterior >= ``replan_confidence``) to pursue another sub-task
-  than planned for ``replan_patience`` seconds (an idle human is not replanned around: it is
-  explained to).
+  than planned for ``replan_patience`` seconds (an idle human, or one pursuing none of the
+  possible sub-tasks, is not replanned around: it is explained to).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from xcook.compiler import ir
-from xcook.runtime.inference import IDLE, Posterior
+from xcook.runtime.inference import IDLE, OTHER, Posterior
 from xcook.runtime.params import Params
 from xcook.runtime.world import Event, World
 from xcook.solvers.schedule import Schedule, Slot
@@ -155,7 +155,7 @@ class RobotMind:
         if post is None:
             return None, None
         best = post.best()
-        if best == IDLE or best in expected or post.probs[best] < self.params.replan_confidence:
+        if best in (IDLE, OTHER) or best in expected or post.probs[best] < self.params.replan_confidence:
             self._diverge = None
             return None, None
         if self._diverge is None or self._diverge[0] != best:
@@ -180,12 +180,12 @@ class RobotMind:
                 committed.add(owner)
         if inferred is not None and self.human not in committed and inferred not in done:
             commitments.append(Commitment(agent=self.human, subtask=inferred, start=w.t))
-        choices = {o: c for o, c in self.choices.items() if not self._contradicted(o, c)}
+        # the first plan's forced choices are not kept: the planner may switch an Or alternative
+        # that nothing has started yet (it keeps the ones started sub-tasks decided)
         state = WorldState(
             time=w.t, done=done,
             positions={a: w.cell(a) for a in w.bodies},
             holding={a: w.held(a) for a in w.bodies},
-            choices=choices,
         )
         pairs = tuple((c.agent, c.subtask) for c in commitments)
         try:
@@ -198,17 +198,6 @@ class RobotMind:
         self.replans.append(Replan(w.t, reason, pairs, True, schedule.makespan))
         self._walking_to = None
         return True
-
-    def _contradicted(self, or_id: str, child: str) -> bool:
-        w = self.world
-        node = w.aog.node(or_id)
-        if not isinstance(node, ir.OrNode):
-            return True
-        return any(
-            w.tasks.started(s, w.done)
-            for other in node.children if other != child
-            for s in w.tasks.subtasks_under(other)
-        )
 
     def _act(self) -> None:
         w = self.world

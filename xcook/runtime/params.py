@@ -51,6 +51,10 @@ class Params(BaseModel):
         description="per-tick likelihood of standing idle at a candidate's station although its next "
         "action could start (a person pursuing it would act)",
     )
+    other_candidate: bool = Field(default=True, description="include 'other' (none of the sub-tasks)")
+    other_energy: float = Field(
+        default=0.8, gt=0, description="'other': the DTW energy (cells) its likelihood corresponds to",
+    )
     idle_candidate: bool = Field(default=True, description="include 'idle' (no sub-task) as a candidate")
     sampler: Literal["grid", "rrtstar"] = Field(
         default="grid", description="trajectory sampler: noisy shortest paths on the grid, or RRT* (OMPL)"

@@ -1,0 +1,208 @@
+"""Episodes: the three explanation conditions, the robot mind's replanning (the paper's salad
+example), precision and recall of mind-modelling explanations, the run command and its files."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from functools import lru_cache
+from pathlib import Path
+
+import pytest
+
+from xcook.cli import main
+from xcook.compiler.ir import AoG
+from xcook.compiler.pipeline import compile_file
+from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
+from xcook.runtime.explain import Heuristic, Mind, Signals
+from xcook.runtime.humans import HumanTraits, sample_population
+from xcook.runtime.logs import read_log
+from xcook.runtime.mind import default_planner
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+SALAD = str(SPECS / "salad.xcook")
+JUICE = str(SPECS / "apple_juice.xcook")
+
+
+@lru_cache(maxsize=None)
+def aog_of(path: str) -> AoG:
+    return compile_file(path).aog
+
+
+# -- timing policies ------------------------------------------------------------------------------
+
+
+def test_heuristic_fires_exactly_after_9_3_seconds_without_a_human_action() -> None:
+    h = Heuristic(idle=9.3, cooldown=8.0)
+    fired = []
+    for i in range(0, 400):
+        t = round(i * 0.1, 9)
+        last = 2.0 if t < 25.0 else 25.0  # the human acts at 2.0 s and at 25.0 s
+        if h.decide(Signals(t, last, False, 1.0)) is not None:
+            h.fired(t)
+            fired.append(t)
+    # 9.3 s after 2.0, 9.3 s after that explanation, then 9.3 s after the action at 25.0
+    assert fired == [11.3, 20.6, 34.3]
+    busy = Heuristic()
+    assert all(busy.decide(Signals(t, 0.0, True, 1.0)) is None for t in (10.0, 50.0))  # acting is activity
+
+
+def test_mind_policy_needs_disparity_for_its_patience_and_respects_the_cooldown() -> None:
+    m = Mind(tau=0.35, patience=1.0, cooldown=8.0)
+    fired = []
+    for i in range(0, 200):
+        t = round(i * 0.1, 9)
+        p = 0.1 if 5.0 <= t < 15.0 else 0.9
+        if m.decide(Signals(t, 0.0, False, p)) is not None:
+            m.fired(t)
+            fired.append(t)
+    assert fired == [6.0, 14.0]
+
+
+def _heuristic_gaps(log_path: Path) -> list[float]:
+    """For each explanation of a log: seconds since the later of the human's last action event and
+    the previous explanation."""
+    log = read_log(log_path, strict=True)
+    gaps = []
+    last_expl = float("-inf")
+    for m in log.messages:
+        events = [tk.t for tk in log.ticks if tk.t <= m.t and tk.agents["human"].event is not None]
+        quiet_since = max(events[-1] if events else 0.0, last_expl)
+        gaps.append(round(m.t - quiet_since, 6))
+        last_expl = m.t
+    return gaps
+
+
+def test_heuristic_episode_explains_exactly_after_9_3_s_of_inactivity(tmp_path: Path) -> None:
+    traits = HumanTraits(error="assignment", patience=1e9, retention=0.0)  # stays idle, never listens
+    log = tmp_path / "h.jsonl"
+    summary = run_episode(aog_of(SALAD), EpisodeConfig(condition="heuristic", seed=1, traits=traits), log=log)
+    assert summary.explanations, "the idle human should have drawn an explanation"
+    assert all(e.trigger.startswith("heuristic") for e in summary.explanations)
+    assert _heuristic_gaps(log) == [9.3] * len(summary.explanations)
+
+
+def test_control_never_explains() -> None:
+    for error in ("none", "assignment", "precondition"):
+        s = run_episode(aog_of(SALAD), EpisodeConfig(condition="control", seed=2, traits=HumanTraits(error=error)))
+        assert s.explanations == []
+        assert s.success
+
+
+# -- mind modelling: precision and recall ---------------------------------------------------------
+
+
+def test_mind_explains_wrong_beliefs_and_rarely_right_ones() -> None:
+    """Over seeded simulated participants: precision = explanations given while the human's belief
+    misled it / all explanations; recall = episodes where the belief misled the human that got an
+    explanation while it did / all such episodes; false alarms = explanations per episode of a
+    human with the right belief."""
+    population = sample_population(6, seed=11)
+    given = warranted = misled = caught = 0
+    right_belief_explanations = 0
+    for error in ("none", "order", "assignment", "precondition"):
+        for i, traits in enumerate(population):
+            s = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error)))
+            assert s.success
+            if error == "none":
+                right_belief_explanations += len(s.explanations)
+                continue
+            given += len(s.explanations)
+            warranted += sum(e.human_erring for e in s.explanations)
+            if s.erring_time > 0:
+                misled += 1
+                caught += any(e.human_erring for e in s.explanations)
+    precision, recall = warranted / given, caught / misled
+    print(f"\nmind explanations: precision {precision:.2f} ({warranted}/{given}), recall {recall:.2f} "
+          f"({caught}/{misled}), right-belief explanations {right_belief_explanations}/6 episodes")
+    assert misled >= 10
+    assert precision >= 0.8
+    assert recall >= 0.8
+    assert right_belief_explanations <= 1
+
+
+def test_explanations_help_a_confused_human() -> None:
+    """An idle, confused human (believes its sub-task is the robot's, slow to work it out alone)
+    finishes sooner when the robot explains on mind disparity than without explanations."""
+    traits = HumanTraits(error="assignment", patience=60.0, retention=1.0)
+    ctl = run_episode(aog_of(SALAD), EpisodeConfig(condition="control", seed=4, traits=traits))
+    mind = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=4, traits=traits))
+    assert mind.explanations and mind.success and ctl.success
+    assert mind.total_time < ctl.total_time
+
+
+# -- the robot mind -------------------------------------------------------------------------------
+
+
+def test_salad_human_insists_on_the_lettuce_robot_replans_and_expects_the_plate_later() -> None:
+    """The paper's example: the plan has the human fetch the plate first; the human takes a
+    lettuce instead. The robot replans with the human committed to that lettuce, the plate is
+    expected later, and the salad is served."""
+    aog = aog_of(SALAD)
+    config = EpisodeConfig(condition="mind", seed=0, traits=HumanTraits(error="order"), choices={"n20": "n21"})
+    ep = Episode(aog, config, default_planner())
+    first = ep.mind.schedule
+    assert first.agents["human"][0].subtask == "n21"  # human-fetches-plate comes first
+    assert ep.human.belief.queue[0] in ("n2", "n8", "n14")  # but the human believes: lettuce first
+    while not ep.done():
+        ep.tick()
+    assert ep.world.finished()
+    replan = ep.mind.replans[0]
+    assert replan.ok and "prepare-lettuce" in replan.reason
+    lettuce = ep.world.tasks.subtask_of[next(t for t, who in ep.world.performer.items() if who == "human")]
+    assert ("human", lettuce) in replan.commitments
+    second = ep.mind.history[1]
+    assert second.agents["human"][0].subtask == lettuce
+    plate = [s for a in second.agents.values() for s in a if s.subtask in ("n21", "n24")]
+    assert len(plate) == 1 and plate[0].start > replan.t  # the plate, later
+    assert ep.summary().replans >= 1
+
+
+def test_apple_juice_two_orders_with_a_correct_human() -> None:
+    s = run_episode(aog_of(JUICE), EpisodeConfig(condition="mind", seed=0))
+    assert s.success
+    assert len(s.order_times) == 2 and s.order_times[0] < s.order_times[1] == s.total_time
+    assert s.explanations == []
+    assert s.inference_ms < 5.0
+
+
+def test_episodes_are_deterministic_for_a_seed() -> None:
+    traits = sample_population(1, 7)[0]
+    a = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=7, traits=replace(traits, error="precondition")))
+    b = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=7, traits=replace(traits, error="precondition")))
+    strip = {"inference_ms"}
+    assert a.model_dump(exclude=strip) == b.model_dump(exclude=strip)
+
+
+# -- the command ----------------------------------------------------------------------------------
+
+
+def test_run_command_json_log_and_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log, report = tmp_path / "ep.jsonl", tmp_path / "report"
+    code = main(["run", SALAD, "--condition", "mind", "--human", "simulated", "--seed", "3",
+                 "--belief", "precondition", "--json", "--log", str(log), "--report", str(report)])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"order_times", "total_time", "explanations", "replans", "idle_time"} <= set(out)
+    assert len(out["order_times"]) == 1 and out["order_times"][0] == out["total_time"]
+    assert out["explanations"] and {"time", "level", "text", "trigger"} <= set(out["explanations"][0])
+    parsed = read_log(log, strict=True)
+    assert parsed.header.condition == "mind" and parsed.header.seed == 3
+    assert len(parsed.messages) == len(out["explanations"])
+    assert parsed.outcome is not None and parsed.outcome.order_times == out["order_times"]
+    assert parsed.ticks[-1].t == pytest.approx(out["total_time"])
+    index = json.loads((report / "explanations.json").read_text())
+    assert len(index["explanations"]) == len(out["explanations"])
+    assert (report / "explanation-01-diff.dot").read_text().startswith("digraph")
+    assert (report / "explanation-01-fluents.dot").read_text().startswith("digraph")
+
+
+def test_run_command_rejects_bad_parameters(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "params.json"
+    bad.write_text('{\n  "tau": 2.0,\n  "nonsense": 1\n}\n')
+    assert main(["run", SALAD, "--params", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}:2:3: error: tau" in err and "nonsense" in err and "Traceback" not in err
+    with pytest.raises(SystemExit) as exc:
+        main(["run", SALAD, "--condition", "sometimes"])
+    assert exc.value.code == 2
