@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -24,7 +24,7 @@ SALAD = str(SPECS / "salad.xcook")
 JUICE = str(SPECS / "apple_juice.xcook")
 
 
-@lru_cache(maxsize=None)
+@cache
 def aog_of(path: str) -> AoG:
     return compile_file(path).aog
 
@@ -167,9 +167,9 @@ def test_apple_juice_two_orders_with_a_correct_human() -> None:
 
 
 def test_episodes_are_deterministic_for_a_seed() -> None:
-    traits = sample_population(1, 7)[0]
-    a = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=7, traits=replace(traits, error="precondition")))
-    b = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=7, traits=replace(traits, error="precondition")))
+    traits = replace(sample_population(1, 7)[0], error="precondition")
+    a = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=7, traits=traits))
+    b = run_episode(aog_of(SALAD), EpisodeConfig(condition="mind", seed=7, traits=traits))
     strip = {"inference_ms"}
     assert a.model_dump(exclude=strip) == b.model_dump(exclude=strip)
 

@@ -3,7 +3,7 @@ samplers."""
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +20,7 @@ from xcook.runtime.world import World
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
 
-@lru_cache(maxsize=None)
+@cache
 def aog_of(name: str) -> AoG:
     return compile_file(SPECS / name).aog
 
@@ -49,8 +49,8 @@ def test_identifies_true_goal_before_arrival(spec: str) -> None:
     """A simulated human walking a Boltzmann-noisy path to one station, never changing its goal:
     the posterior puts >= 0.6 on the true goal, and keeps it there, before it arrives in >= 90% of
     seeded walks of at least 3 cells (the bound: the walk's duration), typically within the first
-    85% of the walk (the apple-juice workspace is 4 x 3 cells: paths share most of their length). (Stations side by side, like salad's board and plate rack, are told
-    apart late.)"""
+    85% of the walk (the apple-juice workspace is 4 x 3 cells: paths share most of their length;
+    stations side by side, like salad's board and plate rack, are told apart late)."""
     aog = aog_of(spec)
     identified = walks = 0
     latencies = []
