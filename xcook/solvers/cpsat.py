@@ -85,6 +85,19 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     for a in agents:
         ivs = agent_iv[a]
         m.add_no_overlap([iv for _, iv in ivs])
+        stations = {problem.origin[a]} | {x for tid, _ in ivs for x in (problem.task(tid).start_station,
+                                                                       problem.task(tid).end_station)}
+        if all(problem.travel_time(a, x, y) == 0 for x in stations for y in stations):
+            # no travel: the no-overlap is the whole sequencing constraint (no circuit needed)
+            for tid, _ in ivs:
+                if tid == fixed_on.get(a):
+                    continue
+                x = choose[tid, a]
+                if a in fixed_on:
+                    m.add(start[tid] >= end[fixed_on[a]]).only_enforce_if(x)
+                else:
+                    m.add(start[tid] >= problem.agent_release(a)).only_enforce_if(x)
+            continue
         arcs: list[tuple[int, int, cp_model.LiteralT]] = []
         idle = m.new_bool_var(f"idle[{a}]")
         arcs.append((0, 0, idle))
@@ -138,6 +151,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     solver.parameters.max_time_in_seconds = options.time_limit
     solver.parameters.num_workers = options.workers
     solver.parameters.random_seed = options.seed
+    solver.parameters.linearization_level = 2  # measured: tighter bounds on the random benchmark family
     status = solver.solve(m)
     if status == cp_model.INFEASIBLE:
         raise XcookError(f"{problem.name}: no feasible schedule (CP-SAT proved it infeasible)", Kind.PLAN)

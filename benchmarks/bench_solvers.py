@@ -1,0 +1,157 @@
+"""Scaling of the planners on seeded random instances, beside their baselines (medians).
+
+Instances: two agents, a random precedence DAG (edge probability 0.15), a quarter of the sub-tasks
+restricted to one agent, durations 1-20 ticks of 0.1 s, no travel, no resources (the family of the
+issue's reference figures). Columns:
+- cpsat: the CP-SAT model with its redundant constraints (per-agent load <= makespan, cumulative);
+  cpsat-plain: the same model without them (the baseline);
+- dp: the exact DP with dominance, bounds and symmetry pruning; dijkstra: a plain Dijkstra over
+  (done set, agents' running tasks), time-driven, without pruning (the baseline);
+- the two apple-juice rows: the paper's two-order task, both solvers.
+"optimal" counts the instances proven optimal within the time limit; times are medians in seconds
+(an unproven instance counts its full time limit). Usage:
+    .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import itertools
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from xcook.compiler.pipeline import compile_file
+from xcook.diagnostics import XcookError
+from xcook.solvers import Problem, SolveOptions, problem_from_aog, random_problem, validate_schedule
+from xcook.solvers.cpsat import solve_cpsat
+from xcook.solvers.dp import solve_dp
+
+
+def dijkstra(problem: Problem, time_limit: float) -> tuple[int | None, bool]:
+    """Plain Dijkstra over (time, done set, each agent's running task): the baseline (no travel)."""
+    tasks = list(problem.tasks)
+    idx = {t.id: i for i, t in enumerate(tasks)}
+    agents = list(problem.agents)
+    preds = [0] * len(tasks)
+    for a, b in problem.precedences:
+        preds[idx[b]] |= 1 << idx[a]
+    full = (1 << len(tasks)) - 1
+    deadline = time.monotonic() + time_limit
+    start: tuple[int, int, int, tuple[tuple[int, int], ...]] = (problem.t0, 0, 0, tuple((-1, 0) for _ in agents))
+    heap = [start]
+    seen = set()
+    while heap:
+        if time.monotonic() > deadline:
+            return None, False
+        t, done, started, running = heapq.heappop(heap)
+        if (t, done, started, running) in seen:
+            continue
+        seen.add((t, done, started, running))
+        if done == full:
+            return t, True
+        idle = [k for k, (task, _) in enumerate(running) if task < 0]
+        ready = [j for j in range(len(tasks)) if not started >> j & 1 and preds[j] & ~done == 0]
+        options = [[-1] + [j for j in ready if agents[k] in tasks[j].duration] for k in idle]
+        for pick in itertools.product(*options):
+            chosen = [j for j in pick if j >= 0]
+            if len(set(chosen)) < len(chosen):
+                continue
+            run = list(running)
+            st = started
+            for k, j in zip(idle, pick, strict=True):
+                if j >= 0:
+                    run[k] = (j, t + tasks[j].duration[agents[k]])
+                    st |= 1 << j
+            busy = [e for task, e in run if task >= 0]
+            if not busy:
+                continue
+            nxt = min(busy)
+            d = done
+            for k, (task, e) in enumerate(run):
+                if task >= 0 and e == nxt:
+                    d |= 1 << task
+                    run[k] = (-1, 0)
+            heapq.heappush(heap, (nxt, d, st, tuple(run)))
+    return None, True
+
+
+def _median(xs: list[float]) -> float:
+    return statistics.median(xs) if xs else float("nan")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--time-limit", type=float, default=20.0)
+    ap.add_argument("--quick", action="store_true", help="small sizes only")
+    args = ap.parse_args(argv)
+    opts = SolveOptions(time_limit=args.time_limit, seed=0, workers=2)
+    cp_sizes = [5, 10, 20] if args.quick else [5, 10, 20, 30, 50, 100]
+    dp_sizes = [5, 10, 14] if args.quick else [5, 10, 14, 18, 22]
+    print(f"{'n':>4} {'solver':<12} {'optimal':>8} {'median s':>9} {'baseline':<12} {'optimal':>8} {'median s':>9}"
+          f" {'ratio':>7}")
+
+    def row(n: int, name: str, ok: int, secs: list[float], base: str, bok: int, bsecs: list[float]) -> None:
+        m, bm = _median(secs), _median(bsecs)
+        print(f"{n:>4} {name:<12} {ok:>4}/{len(secs):<3} {m:>9.3f} {base:<12} {bok:>4}/{len(bsecs):<3} {bm:>9.3f}"
+              f" {bm / m if m > 0 else float('inf'):>6.1f}x", flush=True)
+
+    for n in dp_sizes:
+        ok = bok = 0
+        secs, bsecs = [], []
+        for seed in range(args.seeds):
+            p = random_problem(n, seed, stations=0, resources=0)
+            print(f"  dp n={n} seed={seed} ...", file=sys.stderr)
+            s = solve_dp(p, opts)
+            assert validate_schedule(p, s) is None
+            ok += s.optimal
+            secs.append(s.seconds)
+            t = time.monotonic()
+            value, proved = dijkstra(p, args.time_limit)
+            bsecs.append(time.monotonic() - t)
+            bok += proved and value is not None
+            if value is not None and s.optimal:
+                assert value == round(s.makespan * p.ticks_per_second), (n, seed, value, s.makespan)
+        row(n, "dp", ok, secs, "dijkstra", bok, bsecs)
+    for n in cp_sizes:
+        ok = bok = 0
+        secs, bsecs = [], []
+        for seed in range(args.seeds):
+            p = random_problem(n, seed, stations=0, resources=0)
+            print(f"  cpsat n={n} seed={seed} ...", file=sys.stderr)
+            s = solve_cpsat(p, opts)
+            assert validate_schedule(p, s) is None
+            ok += s.optimal
+            secs.append(s.seconds)
+            b = solve_cpsat(p, opts, redundant=False)
+            bok += b.optimal
+            bsecs.append(b.seconds)
+        row(n, "cpsat", ok, secs, "cpsat-plain", bok, bsecs)
+    spec = Path(__file__).parent.parent / "specs" / "apple_juice.xcook"
+    aog = compile_file(spec).aog
+    problem = problem_from_aog(aog)
+    n = len(problem.tasks)
+    dp = solve_dp(problem, opts)
+    cp = solve_cpsat(problem, opts)
+    for s in (dp, cp):
+        assert validate_schedule(problem, s, aog) is None
+    print(f"apple juice (two orders, {n} sub-tasks): dp {dp.makespan:g} s in {dp.seconds:.3f} s "
+          f"(optimal {dp.optimal}), cpsat {cp.makespan:g} s in {cp.seconds:.3f} s (optimal {cp.optimal}), "
+          f"agree {dp.makespan == cp.makespan}")
+    t = time.monotonic()
+    try:
+        plain = solve_dp(problem, opts, prune=False)
+        result = f"{plain.makespan:g} s (optimal {plain.optimal})"
+    except XcookError:
+        result = "no schedule"
+    took = time.monotonic() - t
+    print(f"apple juice, DP without pruning: {result} in {took:.3f} s; "
+          f"pruning speed-up >= {took / max(dp.seconds, 1e-4):.0f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
