@@ -1,0 +1,119 @@
+"""The kitchen world, the sub-task model, explanation content and the parse-graph diff pictures."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+from xcook.compiler.ir import AoG
+from xcook.compiler.pipeline import compile_file
+from xcook.diagnostics import XcookError
+from xcook.render.diff import fluent_change_dot, parse_graph_diff_dot
+from xcook.runtime.explain import content, human_parse_graph, subtask_phrase
+from xcook.runtime.humans import sample_population
+from xcook.runtime.params import load_params
+from xcook.runtime.world import World
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+
+@cache
+def aog_of(name: str) -> AoG:
+    return compile_file(SPECS / name).aog
+
+
+def test_agents_move_at_their_speed_around_counters() -> None:
+    w = World(aog_of("salad.xcook"))
+    path = w.kitchen.shortest_path(w.cell("robot"), "plate-rack")
+    assert path == [(2, 7), (2, 8)]
+    w.command_go("robot", "plate-rack")
+    for _ in range(10):  # 1 s at 0.8 cells/s
+        w.step()
+    assert w.bodies["robot"].pos.tolist() == pytest.approx([2.0, 7.8])
+    for _ in range(3):
+        w.step()
+    assert w.at_station("robot", "plate-rack")
+    assert all(w.kitchen.is_floor(c) for c in w.kitchen.shortest_path((1, 1), "serve") or [])
+
+
+def test_actions_take_their_duration_and_change_fluents() -> None:
+    w = World(aog_of("salad.xcook"))
+    assert not w.can_start("human", "n3")  # not at the basket yet
+    w.place_agent("human", (1.0, 3.0))
+    assert not w.can_start("human", "n4")  # out of order: place before pick
+    assert w.can_start("human", "n3")
+    w.start("human", "n3")  # pick lettuce1: 1.0 s
+    assert "(at lettuce1 basket)" not in w.fluents  # deleted at the start
+    assert not w.can_start("robot", "n3")
+    for _ in range(9):
+        w.step()
+    assert "(holding human lettuce1)" not in w.fluents and w.bodies["human"].busy
+    events = w.step()
+    assert [(e.kind, e.terminal) for e in events] == [("finish", "n3")]
+    assert "(holding human lettuce1)" in w.fluents and w.held("human") == "lettuce1"
+    assert w.t == pytest.approx(1.0)
+    # the robot cannot continue the human's sub-task, and the plate sub-tasks exclude each other
+    w.place_agent("robot", (1.0, 8.0))
+    assert not w.can_start("robot", "n4")
+    w.place_agent("robot", (2.0, 8.0))
+    w.start("robot", "n25")
+    assert w.tasks.dead("n21", w.begun)
+    assert "n21" not in w.tasks.available("human", w.done, None, w.begun)
+
+
+def test_task_model_readiness_follows_the_temporal_order() -> None:
+    w = World(aog_of("apple_juice.xcook"))
+    tasks = w.tasks
+    assert tasks.subtasks["n2"].agents == frozenset({"human"})  # slice-and-pass: only the human slices
+    assert tasks.subtasks["n20"].agents == frozenset({"robot"})
+    assert tasks.ready("n2", w.done) and not tasks.ready("n20", w.done) and not tasks.ready("n34", w.done)
+    done = set(tasks.subtasks["n2"].terminals)
+    assert tasks.ready("n20", done)
+    assert tasks.order_roots() == ["n1", "n33"]
+
+
+def test_explanation_content_levels() -> None:
+    w = World(aog_of("salad.xcook"))
+    c = content(w.tasks, "n2", "n3", "n21", "n22")
+    assert c.text(1) == ("My current goal is preparing the lettuce. "
+                         "Meanwhile, your expected goal is fetching the plate.")
+    assert c.text(2) == ("I am picking up the lettuce at the basket. "
+                         "Next, you are expected to be picking up the plate at the plate rack.")
+    assert "plate1 at plate-rack" in c.text(3) and "human holding plate1" in c.text(3)
+    assert c.after_add == ["(holding human plate1)"] and "(at plate1 plate-rack)" in c.before
+    assert content(w.tasks, None, None, "n21", None).text(1).startswith("I am waiting.")
+    assert subtask_phrase(w.tasks, "n27") == "serving the plate"
+
+
+def test_parse_graph_diff_highlights_the_disparity() -> None:
+    aog = aog_of("salad.xcook")
+    w = World(aog)
+    pg_r = {"n0", "n1", "n2", "n8", "n14", "n20", "n21", "n27", *[f"n{i}" for i in (3, 4, 5, 6, 7, 22, 23, 28)]}
+    pg_h = human_parse_graph(w.tasks, pg_r, expected="n21", inferred="n2")
+    assert "n21" not in pg_h and "n22" not in pg_h and "n2" in pg_h
+    dot = parse_graph_diff_dot(aog, pg_r, pg_h)
+    assert dot.startswith("digraph")
+    robot_only = [line for line in dot.splitlines() if "#1f6fd1" in line]
+    assert {line.split()[0] for line in robot_only} == {"n21", "n22", "n23"}
+    switched = human_parse_graph(w.tasks, pg_r, expected="n2", inferred="n24")  # the robot's plate branch
+    assert "n24" in switched and "n21" not in switched
+    pic = fluent_change_dot({"(a)", "(b)"}, {"(b)", "(c)"}, "act")
+    assert "#c0392b" in pic and "#1e8449" in pic  # deleted and added
+
+
+def test_params_file_and_population(tmp_path: Path) -> None:
+    good = tmp_path / "p.json"
+    good.write_text('{"tau": 0.5, "window": 2.0}')
+    p = load_params(good)
+    assert p.tau == 0.5 and p.window == 2.0 and p.temperature == 0.3
+    bad = tmp_path / "bad.json"
+    bad.write_text("[1, 2]")
+    with pytest.raises(XcookError):
+        load_params(bad)
+    pop = sample_population(200, 1)
+    kinds = {t.error for t in pop}
+    assert kinds == {"none", "order", "assignment", "precondition"}
+    assert 0.3 < sum(t.error == "none" for t in pop) / 200 < 0.5
+    assert sample_population(5, 9) == sample_population(5, 9)
