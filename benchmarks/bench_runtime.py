@@ -73,7 +73,8 @@ def main() -> int:
         dtw_numpy(a, b)
     np_time = (time.perf_counter() - t0) / len(pairs) * 1e6
     print("\nDTW of two 16-point 2-D trajectories (us per call)")
-    print(f"{'dtaidistance C':<16} {c_time:>8.1f}   {'numpy baseline':<16} {np_time:>8.1f}   speed-up {np_time / c_time:>6.1f}x")
+    print(f"{'dtaidistance C':<16} {c_time:>8.1f}   {'numpy baseline':<16} {np_time:>8.1f}   "
+          f"speed-up {np_time / c_time:>6.1f}x")
 
     aog = compile_file(ROOT / "specs" / "salad.xcook").aog
     k = World(aog).kitchen
@@ -88,7 +89,8 @@ def main() -> int:
 
     juice = compile_file(ROOT / "specs" / "apple_juice.xcook").aog
     print("\nfull simulated two-order apple-juice episode (wall s; target 10 s)")
-    print(f"{'condition':<10} {'belief':<13} {'sampler':<8} {'sim s':>7} {'wall s':>7} {'ratio':>7} {'expl':>5} {'replans':>7}")
+    print(f"{'condition':<10} {'belief':<13} {'sampler':<8} {'sim s':>7} {'wall s':>7} {'ratio':>7} "
+          f"{'expl':>5} {'replans':>7}")
     for condition, error, sampler in [("control", "none", "grid"), ("mind", "none", "grid"),
                                       ("mind", "precondition", "grid"), ("heuristic", "assignment", "grid"),
                                       ("mind", "none", "rrtstar")]:
