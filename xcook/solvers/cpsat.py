@@ -26,6 +26,16 @@ def _max_travel(problem: Problem, agent: str) -> int:
     return max((t for row in problem.travel.get(agent, {}).values() for t in row.values()), default=0)
 
 
+def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
+    """Whether the agent ever needs time to walk between (or to) these sub-tasks."""
+    ends = {problem.origin[agent]} | {problem.task(t).end_station for t in task_ids}
+    starts = {problem.task(t).start_station for t in task_ids}
+    try:
+        return any(problem.travel_time(agent, x, y) > 0 for x in ends for y in starts)
+    except KeyError:
+        return True
+
+
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline."""
     options = options or SolveOptions()
@@ -85,9 +95,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     for a in agents:
         ivs = agent_iv[a]
         m.add_no_overlap([iv for _, iv in ivs])
-        stations = {problem.origin[a]} | {x for tid, _ in ivs for x in (problem.task(tid).start_station,
-                                                                       problem.task(tid).end_station)}
-        if all(problem.travel_time(a, x, y) == 0 for x in stations for y in stations):
+        if not _travels(problem, a, [tid for tid, _ in ivs]):
             # no travel: the no-overlap is the whole sequencing constraint (no circuit needed)
             for tid, _ in ivs:
                 if tid == fixed_on.get(a):
