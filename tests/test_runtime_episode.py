@@ -18,6 +18,7 @@ from xcook.runtime.explain import Heuristic, Mind, Signals
 from xcook.runtime.humans import HumanTraits, sample_population
 from xcook.runtime.logs import read_log
 from xcook.runtime.mind import default_planner
+from xcook.runtime.params import Params
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 SALAD = str(SPECS / "salad.xcook")
@@ -76,8 +77,9 @@ def _heuristic_gaps(log_path: Path) -> list[float]:
 def test_heuristic_episode_explains_exactly_after_9_3_s_of_inactivity(tmp_path: Path) -> None:
     traits = HumanTraits(error="assignment", patience=1e9, retention=0.0)  # stays idle, never listens
     log = tmp_path / "h.jsonl"
-    summary = run_episode(aog_of(SALAD), EpisodeConfig(condition="heuristic", seed=1, traits=traits), log=log)
-    assert summary.explanations, "the idle human should have drawn an explanation"
+    config = EpisodeConfig(condition="heuristic", seed=1, traits=traits, params=Params(max_time=80.0))
+    summary = run_episode(aog_of(SALAD), config, log=log)
+    assert len(summary.explanations) >= 2, "the idle human should have drawn explanations"
     assert all(e.trigger.startswith("heuristic") for e in summary.explanations)
     assert _heuristic_gaps(log) == [9.3] * len(summary.explanations)
 
