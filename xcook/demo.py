@@ -59,7 +59,25 @@ def plan_both(spec: Path, aog: AoG, out: Path) -> list[str]:
     return lines
 
 
-STEPS: list[Step] = [compile_and_render, plan_both]
+def mind_episode(spec: Path, aog: AoG, out: Path) -> list[str]:
+    """One simulated mind-modelling episode (apple juice only: it is the paper's experiment task)."""
+    if spec.stem != "apple_juice":
+        return []
+    from xcook.runtime.episode import EpisodeConfig, run_episode
+    from xcook.runtime.humans import HumanTraits
+
+    config = EpisodeConfig(condition="mind", seed=1, traits=HumanTraits(error="assignment"))
+    log, report = out / f"{spec.stem}.mind.log.jsonl", out / f"{spec.stem}.mind.report"
+    summary = run_episode(aog, config, spec=str(spec), log=str(log), report=str(report), progress=False)
+    write_atomic(out / f"{spec.stem}.mind.summary.json", summary.model_dump_json(indent=2))
+    orders = ", ".join(f"{t:.1f} s" for t in summary.order_times)
+    return [f"run (mind, simulated human with a wrong belief): orders at {orders}, "
+            f"{len(summary.explanations)} explanations, {summary.replans} replans",
+            *[f"  {e.time:6.1f} s  {e.text}" for e in summary.explanations[:3]],
+            f"-> {log.name}, {spec.stem}.mind.summary.json, {report.name}/"]
+
+
+STEPS: list[Step] = [compile_and_render, plan_both, mind_episode]
 
 
 def main(argv: list[str] | None = None) -> int:
