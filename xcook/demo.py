@@ -12,7 +12,7 @@ from pathlib import Path
 
 from xcook.compiler import compile_file
 from xcook.compiler.emit import aog_json
-from xcook.compiler.ir import AoG
+from xcook.compiler.ir import AndNode, AoG
 from xcook.diagnostics import XcookError
 from xcook.fileio import write_atomic
 from xcook.render.aog import aog_dot
@@ -26,7 +26,7 @@ def compile_and_render(spec: Path, aog: AoG, out: Path) -> list[str]:
     write_atomic(out / f"{spec.stem}.aog.json", aog_json(aog))
     write_picture(aog_dot(aog, title=aog.name), str(out / f"{spec.stem}.aog.svg"))
     write_picture(layout_dot(aog), str(out / f"{spec.stem}.layout.svg"))
-    subtasks = sum(1 for n in aog.nodes if n.kind == "and" and n.subtask)  # type: ignore[union-attr]
+    subtasks = sum(1 for n in aog.nodes if isinstance(n, AndNode) and n.subtask)
     return [f"AoG: {len(aog.nodes)} nodes, {subtasks} sub-tasks, {len(aog.terminals())} actions "
             f"-> {spec.stem}.aog.json, {spec.stem}.aog.svg, {spec.stem}.layout.svg"]
 
