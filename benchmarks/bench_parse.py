@@ -90,7 +90,10 @@ def main() -> int:
     pddl_files = [(CLASSICAL / "visitall-sat14-strips" / "domain.pddl", CLASSICAL / "visitall-sat14-strips" /
                    "pfile65.pddl"), (CLASSICAL / "nomystery-sat11-strips" / "domain.pddl",
                                      CLASSICAL / "nomystery-sat11-strips" / "p09.pddl")]
-    hddl_files = [(p.parent / "domain.hddl", p) for p in sorted(HDDL.glob("*/*/*.hddl")) if p.name != "domain.hddl"]
+    hddl_files = [(p.parent / "domain.hddl", p) for p in sorted(HDDL.glob("*/*/*.hddl")) if p.name != "domain.hddl"
+                  and (p.parent / "domain.hddl").exists()]
+    hddl_files += [(d, d.with_name(d.name.replace("-domain", ""))) for d in sorted(HDDL.glob("tests/*/*-domain.hddl"))
+                   if d.with_name(d.name.replace("-domain", "")).exists()]
     if args.hddl_limit:
         hddl_files = hddl_files[:args.hddl_limit]
     xcook_parse(*pddl_files[0])()  # build the parser once, as every run after the first does
