@@ -24,15 +24,21 @@ def test_readme_has_examples() -> None:
     assert "make demo" in README and "make test" in README
 
 
+@pytest.fixture(scope="module")
+def build(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One build/ directory for all the README's commands: later examples use earlier outputs."""
+    return tmp_path_factory.mktemp("readme")
+
+
 @pytest.mark.parametrize("command", console_commands())
-def test_readme_command(command: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_readme_command(command: str, build: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     argv = shlex.split(command)
     assert argv[0] == "xcook"
     # run from the repository root, but write outputs into a temporary build/ directory
-    argv = [str(tmp_path / a) if a.startswith("build/") else a for a in argv[1:]]
+    argv = [str(build / a) if a.startswith("build/") else a for a in argv[1:]]
     monkeypatch.chdir(ROOT)
     assert main(argv) == 0
-    for out in [a for a in argv if a.startswith(str(tmp_path))]:
+    for out in [a for a in argv if a.startswith(str(build))]:
         assert Path(out).stat().st_size > 0
 
 
