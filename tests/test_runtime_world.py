@@ -85,6 +85,9 @@ def test_explanation_content_levels() -> None:
     assert c.after_add == ["(holding human plate1)"] and "(at plate1 plate-rack)" in c.before
     assert content(w.tasks, None, None, "n21", None).text(1).startswith("I am waiting.")
     assert subtask_phrase(w.tasks, "n27") == "serving the plate"
+    alike = content(w.tasks, "n2", "n3", "n8", "n9")  # two lettuces: the text says which is which
+    assert alike.text(1) == ("My current goal is preparing the lettuce (lettuce1). "
+                             "Meanwhile, your expected goal is preparing the lettuce (lettuce2).")
 
 
 def test_parse_graph_diff_highlights_the_disparity() -> None:

@@ -244,13 +244,25 @@ def content(tasks: TaskModel, robot_sub: str | None, robot_tid: str | None, huma
         before = sorted(ir.bind_agent(a, human) for a in term.pre)
         add = sorted(ir.bind_agent(a, human) for a in term.add)
         delete = sorted(ir.bind_agent(a, human) for a in term.delete)
+    robot_goal, human_goal = subtask_phrase(tasks, robot_sub), subtask_phrase(tasks, human_sub)
+    if robot_goal == human_goal and robot_sub != human_sub:  # "the lettuce" twice: say which one
+        robot_goal, human_goal = _qualified(tasks, robot_sub, robot_goal), _qualified(tasks, human_sub, human_goal)
     return Content(
         robot_subtask=robot_sub, human_subtask=human_sub,
-        robot_goal=subtask_phrase(tasks, robot_sub), human_goal=subtask_phrase(tasks, human_sub),
+        robot_goal=robot_goal, human_goal=human_goal,
         robot_action=robot_tid, human_action=human_tid,
         robot_action_text=action_phrase(tasks, robot_tid), human_action_text=action_phrase(tasks, human_tid),
         before=before, after_add=add, after_delete=delete,
     )
+
+
+def _qualified(tasks: TaskModel, sid: str | None, phrase: str) -> str:
+    """``preparing the lettuce (lettuce2)``: the sub-task's own objects, to tell two alike apart."""
+    if sid is None or sid not in tasks.subtasks:
+        return phrase
+    aog = tasks.aog
+    names = [a for a in aog.node(sid).label.split()[1:] if aog.objects.get(a) not in (None, "agent", "station")]
+    return f"{phrase} ({', '.join(names)})" if names else phrase
 
 
 def human_parse_graph(tasks: TaskModel, pg_robot: set[str], expected: str | None, inferred: str | None) -> set[str]:
