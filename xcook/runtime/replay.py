@@ -61,6 +61,7 @@ class Template:
     label: str
     steps: tuple[Step, ...]
     terminals: frozenset[str] = frozenset()
+    agents: frozenset[str] = frozenset()  # who can carry it out (the AoG's agents of its actions)
 
 
 def templates(aog: ir.AoG, station_kinds: dict[str, str]) -> list[Template]:
@@ -87,7 +88,10 @@ def templates(aog: ir.AoG, station_kinds: dict[str, str]) -> list[Template]:
         if key not in seen:
             stations = ">".join(s.station for s in steps)
             seen[key] = Template(f"{method}[{stations}]", f"{method} ({stations})", tuple(steps),
-                                 frozenset(st.terminals))
+                                 frozenset(st.terminals), frozenset(st.agents))
+        else:
+            old = seen[key]
+            seen[key] = Template(old.id, old.label, old.steps, old.terminals, old.agents | st.agents)
     return list(seen.values())
 
 
@@ -98,11 +102,14 @@ class TemplateCandidates:
     templates: list[Template]
     station_cells: dict[str, list[tuple[int, int]]]
 
-    def __call__(self, held: str | None, objects: dict[str, str]) -> tuple[list[Candidate], set[str]]:
+    def __call__(self, held: str | None, objects: dict[str, str],
+                 agent: str | None = None) -> tuple[list[Candidate], set[str]]:
         """The candidates, and the ids of those whose step's precondition does not hold yet (a
         person often walks to the pot before the soup is on: they stay candidates, down-weighted)."""
         out, blocked = [], set()
         for tpl in self.templates:
+            if agent is not None and tpl.agents and agent not in tpl.agents:
+                continue  # the layout keeps this player from it (forced coordination)
             for k, step in enumerate(tpl.steps):
                 if step.held == held:
                     out.append(Candidate(tpl.id, tpl.label, step.station, tpl.terminals))
@@ -292,7 +299,7 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
                     world.place_agent(name, (float(other.pos[0]), float(other.pos[1])))
             cands = candidates(world, player, idle=params.idle_candidate)
         else:
-            cands, engine.blocked = source(track.held[i], track.objects[i])
+            cands, engine.blocked = source(track.held[i], track.objects[i], player)
             engine.faced = _faced(st, cell_station) if st is not None else None
         action = st.action if (st is not None and world is not None and st.action in aog.index) else None
         post = engine.observe(tk.t, pos, cands, action) if cands else None
@@ -380,6 +387,8 @@ class MindPredictor:
         self.seed = seed
         self.caches: dict[tuple[str, str, int], dict[tuple[int, str], np.ndarray]] = {}
         self.weights: dict[str, dict[str, float]] = {}
+        self.blocked_by_layout: dict[str, float] = {}
+        self.fit_blocked = True
         self.facing = facing
         self.blocked = blocked
         self.seconds = 0.0
@@ -396,7 +405,11 @@ class MindPredictor:
             if aog is None:
                 continue
             kinds = dict(self.logs[group[0].log].header.layout.station_kinds)
-            self.weights[lay] = fit_weights(templates(aog, kinds), group)
+            tpls = templates(aog, kinds)
+            self.weights[lay] = fit_weights(tpls, group)
+            if self.fit_blocked:
+                cells = {st.name: [(int(c[0]), int(c[1])) for c in st.cells] for st in aog.layout.stations}
+                self.blocked_by_layout[lay] = fit_blocked(TemplateCandidates(tpls, cells), group)
 
     def predict(self, track: Track) -> np.ndarray:
         aog = self.aogs.get(track.layout)
@@ -404,7 +417,8 @@ class MindPredictor:
             raise XcookError(f"no spec for layout {track.layout!r}", Kind.IO)
         key = (track.log, track.player, _window_ticks(self.params, self.logs[track.log].header.tick))
         cache = self.caches.setdefault(key, {})
-        ev = Evidence(self.weights.get(track.layout, {}), self.blocked, self.facing)
+        ev = Evidence(self.weights.get(track.layout, {}), self.blocked_by_layout.get(track.layout, self.blocked),
+                      self.facing)
         res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track, cache=cache,
                      evidence=ev)
         self.seconds += res.seconds
@@ -435,6 +449,35 @@ def fit_weights(tpls: list[Template], tracks: list[Track], alpha: float = 1.0) -
             last = station_kind
     total = sum(counts.values()) + alpha * len(counts)
     return {tid: (c + alpha) * len(counts) / total for tid, c in counts.items()}
+
+
+def fit_blocked(source: TemplateCandidates, tracks: list[Track], lo: float = 0.02) -> float:
+    """How much less often people pursue a candidate whose step cannot happen yet: at the start of
+    every segment (after each interaction), the rate at which blocked candidates turn out to be the
+    one taken, relative to the rate of unblocked ones (credit shared among candidates whose target
+    kind is the kind actually interacted with next). Clipped to [lo, 1]."""
+    kind_of = {name: name for name in source.station_cells}
+    for tpl in source.templates:
+        for step in tpl.steps:
+            kind_of[step.station] = step.kind
+    offered = [0.0, 0.0]  # unblocked, blocked
+    chosen = [0.0, 0.0]
+    for tr in tracks:
+        starts = [0] + [i + 1 for i, _k, _s in tr.events if i + 1 < len(tr.ticks)]
+        for i in starts:
+            if tr.target[i] is None:
+                continue
+            cands, blocked = source(tr.held[i], tr.objects[i], tr.player)
+            match = [c for c in cands if kind_of.get(c.station or "", "") == tr.target[i]]
+            for c in cands:
+                b = int(c.id in blocked)
+                offered[b] += 1
+                if c in match:
+                    chosen[b] += 1.0 / len(match)
+    if offered[1] == 0 or chosen[0] == 0:
+        return 1.0
+    rate = ((chosen[1] + 0.5) / offered[1]) / (chosen[0] / offered[0])
+    return float(min(1.0, max(lo, rate)))
 
 
 def _window_ticks(params: Params, tick: float) -> int:
