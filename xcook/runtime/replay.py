@@ -103,10 +103,12 @@ class TemplateCandidates:
     station_cells: dict[str, list[tuple[int, int]]]
 
     def __call__(self, held: str | None, objects: dict[str, str],
-                 agent: str | None = None) -> tuple[list[Candidate], set[str]]:
-        """The candidates, and the ids of those whose step's precondition does not hold yet (a
-        person often walks to the pot before the soup is on: they stay candidates, down-weighted)."""
-        out, blocked = [], set()
+                 agent: str | None = None) -> tuple[list[Candidate], dict[str, str]]:
+        """The candidates, and for those whose step's precondition does not hold yet, why (the
+        blocked action: a person often walks to the pot before the soup is on, so they stay
+        candidates, down-weighted)."""
+        out: list[Candidate] = []
+        blocked: dict[str, str] = {}
         for tpl in self.templates:
             if agent is not None and tpl.agents and agent not in tpl.agents:
                 continue  # the layout keeps this player from it (forced coordination)
@@ -115,9 +117,10 @@ class TemplateCandidates:
                     out.append(Candidate(tpl.id, tpl.label, step.station, tpl.terminals))
                     nxt = tpl.steps[k + 1] if k + 1 < len(tpl.steps) else None
                     # blocked: this step cannot happen yet, or the pot step after it cannot
-                    if not self._allowed(step, nxt, objects) or (
-                            nxt is not None and nxt.kind == "pot" and not self._allowed(nxt, None, objects)):
-                        blocked.add(tpl.id)
+                    if not self._allowed(step, nxt, objects):
+                        blocked[tpl.id] = step.action
+                    elif nxt is not None and nxt.kind == "pot" and not self._allowed(nxt, None, objects):
+                        blocked[tpl.id] = nxt.action
                     break
         return out, blocked
 
@@ -147,12 +150,14 @@ class Evidence:
 
     ``weights``: prior weight of each template (the AoG's Or-branch probabilities, refitted per
     layout on train logs by :func:`fit_weights`): new and switching mass goes to candidates in
-    proportion to them. ``blocked``: factor for a candidate whose step cannot happen yet.
+    proportion to them. ``blocked``: factor for a candidate whose step cannot happen yet
+    (``blocked_by``: per blocked action, fitted per layout by :func:`fit_blocked`).
     ``facing``: likelihood factor for the candidate whose target station the player stands next to
     and faces (the recorded orientation is evidence of the coming interaction)."""
 
     weights: dict[str, float] = field(default_factory=dict)
     blocked: float = 0.3
+    blocked_by: dict[str, float] = field(default_factory=dict)
     facing: float = 4.0
 
 
@@ -168,11 +173,14 @@ class CachedInference(Inference):
         self.evidence = evidence or Evidence()
         self.tick_index = 0
         self.faced: str | None = None
-        self.blocked: set[str] = set()
+        self.blocked: dict[str, str] = {}
 
     def _weight(self, cid: str) -> float:
         w = self.evidence.weights.get(cid, 1.0)
-        return w * (self.evidence.blocked if cid in self.blocked else 1.0)
+        why = self.blocked.get(cid)
+        if why is None:
+            return w
+        return w * self.evidence.blocked_by.get(why, self.evidence.blocked)
 
     def _prior(self, cands: list[Candidate]) -> dict[str, float]:
         """As the engine's, with new and switching mass shared by weight instead of uniformly."""
@@ -387,7 +395,7 @@ class MindPredictor:
         self.seed = seed
         self.caches: dict[tuple[str, str, int], dict[tuple[int, str], np.ndarray]] = {}
         self.weights: dict[str, dict[str, float]] = {}
-        self.blocked_by_layout: dict[str, float] = {}
+        self.blocked_by_layout: dict[str, dict[str, float]] = {}
         self.fit_blocked = True
         self.facing = facing
         self.blocked = blocked
@@ -417,7 +425,7 @@ class MindPredictor:
             raise XcookError(f"no spec for layout {track.layout!r}", Kind.IO)
         key = (track.log, track.player, _window_ticks(self.params, self.logs[track.log].header.tick))
         cache = self.caches.setdefault(key, {})
-        ev = Evidence(self.weights.get(track.layout, {}), self.blocked_by_layout.get(track.layout, self.blocked),
+        ev = Evidence(self.weights.get(track.layout, {}), self.blocked, self.blocked_by_layout.get(track.layout, {}),
                       self.facing)
         res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track, cache=cache,
                      evidence=ev)
@@ -451,17 +459,18 @@ def fit_weights(tpls: list[Template], tracks: list[Track], alpha: float = 1.0) -
     return {tid: (c + alpha) * len(counts) / total for tid, c in counts.items()}
 
 
-def fit_blocked(source: TemplateCandidates, tracks: list[Track], lo: float = 0.02) -> float:
-    """How much less often people pursue a candidate whose step cannot happen yet: at the start of
-    every segment (after each interaction), the rate at which blocked candidates turn out to be the
-    one taken, relative to the rate of unblocked ones (credit shared among candidates whose target
-    kind is the kind actually interacted with next). Clipped to [lo, 1]."""
+def fit_blocked(source: TemplateCandidates, tracks: list[Track], lo: float = 0.02) -> dict[str, float]:
+    """How much less often people pursue a candidate whose step cannot happen yet, per blocked
+    action: at the start of every segment (after each interaction), the rate at which blocked
+    candidates turn out to be the one taken, relative to the rate of unblocked ones (credit shared
+    among candidates whose target kind is the kind actually interacted with next). Clipped to
+    [lo, 1]."""
     kind_of = {name: name for name in source.station_cells}
     for tpl in source.templates:
         for step in tpl.steps:
             kind_of[step.station] = step.kind
-    offered = [0.0, 0.0]  # unblocked, blocked
-    chosen = [0.0, 0.0]
+    offered: dict[str, float] = {}  # "" = unblocked, else the blocked action
+    chosen: dict[str, float] = {}
     for tr in tracks:
         starts = [0] + [i + 1 for i, _k, _s in tr.events if i + 1 < len(tr.ticks)]
         for i in starts:
@@ -470,14 +479,15 @@ def fit_blocked(source: TemplateCandidates, tracks: list[Track], lo: float = 0.0
             cands, blocked = source(tr.held[i], tr.objects[i], tr.player)
             match = [c for c in cands if kind_of.get(c.station or "", "") == tr.target[i]]
             for c in cands:
-                b = int(c.id in blocked)
-                offered[b] += 1
+                b = blocked.get(c.id, "")
+                offered[b] = offered.get(b, 0.0) + 1
                 if c in match:
-                    chosen[b] += 1.0 / len(match)
-    if offered[1] == 0 or chosen[0] == 0:
-        return 1.0
-    rate = ((chosen[1] + 0.5) / offered[1]) / (chosen[0] / offered[0])
-    return float(min(1.0, max(lo, rate)))
+                    chosen[b] = chosen.get(b, 0.0) + 1.0 / len(match)
+    base = chosen.get("", 0.0) / offered[""] if offered.get("") else 0.0
+    if base <= 0:
+        return {}
+    return {why: float(min(1.0, max(lo, ((chosen.get(why, 0.0) + 0.5) / n) / base)))
+            for why, n in offered.items() if why}
 
 
 def _window_ticks(params: Params, tick: float) -> int:
