@@ -5,6 +5,11 @@
 
 xcook's time includes the checks (names, arity, types, requirements); `pddl` parses the domain and the
 problem (it cannot read HDDL); unified-planning's PDDLReader reads both PDDL and HDDL.
+
+Two xcook columns: "cold" parses and checks the domain and the problem on every run (the domain cache
+switched off, as the baselines do); "cached" reuses the parsed and checked domain (xcook keeps error-free
+domains per (path, text) within a process), so only the problem is parsed and checked. The ratios
+against the baselines are computed on the cold times; the cached ratio is shown for HDDL only.
 """
 
 from __future__ import annotations
@@ -35,12 +40,17 @@ def median_time(fn: Callable[[], object], repeat: int) -> float | None:
     return statistics.median(times)
 
 
-def xcook_parse(domain: Path, problem: Path) -> Callable[[], object]:
-    from xcook.compiler.pddl import load
+def xcook_parse(domain: Path, problem: Path, cached: bool = False) -> Callable[[], object]:
+    from xcook.compiler.pddl import load, pipeline
 
     def run() -> object:
+        pipeline.use_domain_cache = cached
+        if not cached:
+            pipeline.clear_domain_cache()
         return load(str(domain), str(problem))
 
+    if cached:
+        run()  # fill the cache, as the first problem of a domain does
     return run
 
 
@@ -96,26 +106,37 @@ def main() -> int:
                    if d.with_name(d.name.replace("-domain", "")).exists()]
     if args.hddl_limit:
         hddl_files = hddl_files[:args.hddl_limit]
-    xcook_parse(*pddl_files[0])()  # build the parser once, as every run after the first does
+    xcook_parse(*pddl_files[0])()  # import and warm up once, as every run after the first does
 
-    head = f"{'file':44} {'KB':>6} {'xcook s':>8} {'pddl s':>8} {'pddl/xc':>8} {'UP s':>8} {'UP/xc':>7}"
+    head = (f"{'file':44} {'KB':>6} {'xc cold':>8} {'xc cach':>8} {'pddl s':>8} {'pddl/xc':>8} {'UP s':>8} "
+            f"{'UP/cold':>8} {'UP/cach':>8}")
     print(head)
     print("-" * len(head))
     hddl_ratios: list[float] = []
+    cached_ratios: list[float] = []
+    cold_times: list[float] = []
     for i, (domain, problem) in enumerate(pddl_files + hddl_files):
         is_pddl = i < len(pddl_files)
         ours = median_time(xcook_parse(domain, problem), args.repeat)
+        warm = None if is_pddl else median_time(xcook_parse(domain, problem, cached=True), args.repeat)
         theirs = median_time(pddl_parse(domain, problem), args.repeat) if is_pddl else None
         skip_up = is_pddl and args.no_up_pddl
         up_t = None if skip_up else median_time(up_parse(domain, problem), args.up_repeat)
-        if not is_pddl and up_t and ours:
+        if not is_pddl and up_t and ours and warm:
             hddl_ratios.append(up_t / ours)
+            cached_ratios.append(up_t / warm)
+            cold_times.append(ours)
         name = str(problem.relative_to(DATA))[-44:]
-        print(f"{name:44} {problem.stat().st_size / 1024:6.0f} {fmt(ours):>8} {fmt(theirs):>8} "
-              f"{ratio(theirs, ours):>8} {fmt(up_t):>8} {ratio(up_t, ours):>7}", flush=True)
+        print(f"{name:44} {problem.stat().st_size / 1024:6.0f} {fmt(ours):>8} {fmt(warm):>8} {fmt(theirs):>8} "
+              f"{ratio(theirs, ours):>8} {fmt(up_t):>8} {ratio(up_t, ours):>8} {ratio(up_t, warm):>8}", flush=True)
     if hddl_ratios:
-        print(f"\nHDDL: unified-planning / xcook over {len(hddl_ratios)} problems: min {min(hddl_ratios):.1f}x, "
-              f"median {statistics.median(hddl_ratios):.1f}x, max {max(hddl_ratios):.1f}x")
+        n = len(hddl_ratios)
+        print(f"\nHDDL, unified-planning / xcook cold over {n} problems: min {min(hddl_ratios):.1f}x, "
+              f"median {statistics.median(hddl_ratios):.1f}x, max {max(hddl_ratios):.1f}x; "
+              f"{sum(r >= 20 for r in hddl_ratios)} of {n} at >= 20x")
+        print(f"HDDL, unified-planning / xcook cached over {n} problems: min {min(cached_ratios):.1f}x, "
+              f"median {statistics.median(cached_ratios):.1f}x, max {max(cached_ratios):.1f}x")
+        print(f"HDDL, xcook cold: {min(cold_times) * 1000:.1f}-{max(cold_times) * 1000:.1f} ms")
     return 0
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from xcook.compiler.pddl import model as M
-from xcook.diagnostics import Diagnostics, Kind, Span
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span
 
 SUPPORTED = {":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
              ":existential-preconditions", ":universal-preconditions", ":quantified-preconditions",
@@ -62,6 +62,13 @@ class Symbols:
 
     def reset_objects(self) -> None:
         self._of_type.clear()
+
+    def for_problem(self) -> Symbols:
+        """A copy whose problem-dependent tables (objects, requirements, uses) can grow independently;
+        the domain's tables (types, predicates, actions, tasks, methods) are shared, never changed."""
+        return Symbols(self.domain, self.parents, self.ancestors, self.predicates, self.functions, self.actions,
+                       self.tasks, self.methods, dict(self.objects), dict(self.spelling), set(self.declared),
+                       dict(self.used))
 
 
 class _Checker:
@@ -452,8 +459,33 @@ def check_domain(domain: M.Domain, diags: Diagnostics) -> Symbols:
 
 def check_pair(domain: M.Domain, problem: M.Problem, diags: Diagnostics) -> Symbols:
     """Check a domain and one of its problems; the symbols include the problem's objects."""
-    c = _Checker(domain, diags)
-    c.domain()
+    return check_problem(check_domain_part(domain), problem, diags)
+
+
+@dataclass(frozen=True)
+class DomainCheck:
+    """A domain checked on its own, reusable for each of its problems (see ``pipeline.load``'s cache)."""
+
+    symbols: Symbols
+    diagnostics: tuple[Diagnostic, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not any(d.severity == "error" for d in self.diagnostics)
+
+
+def check_domain_part(domain: M.Domain) -> DomainCheck:
+    """The domain half of :func:`check_pair` (without the final undeclared-requirement warnings)."""
+    diags = Diagnostics()
+    sym = _Checker(domain, diags).domain()
+    return DomainCheck(sym, tuple(diags.items))
+
+
+def check_problem(dc: DomainCheck, problem: M.Problem, diags: Diagnostics) -> Symbols:
+    """Check a problem against a checked domain; report the domain's diagnostics first, as check_pair does."""
+    diags.extend(list(dc.diagnostics))
+    c = _Checker(dc.symbols.domain, diags)
+    c.sym = dc.symbols.for_problem()
     c.problem(problem)
     c.warn_undeclared()
     return c.sym

@@ -17,6 +17,7 @@ from lark.exceptions import UnexpectedInput, VisitError
 
 from xcook.compiler.parse import syntax_diagnostic
 from xcook.compiler.pddl import model as M
+from xcook.compiler.pddl.fastparse import Bail, Prop, read_fast
 from xcook.diagnostics import Diagnostics, Kind, Span, XcookError
 
 
@@ -37,9 +38,7 @@ _GOAL_ATOM = re.compile(r"\s++|;[^\n]*+|\(\s*+([^\s();]++)((?:\s++[^\s();]++)*+)
 _NAME = re.compile(r"[a-z][a-z0-9_\-]*\Z", re.I)
 
 
-class _Prop:
-    def __init__(self, key: str, value: Any, span: Span) -> None:
-        self.key, self.value, self.span = key, value, span
+_Prop = Prop
 
 
 @v_args(meta=True)
@@ -406,8 +405,22 @@ class _ToModel(Transformer[Token, Any]):
         return c[0]
 
 
-def parse_pddl(text: str, path: str, diags: Diagnostics | None = None) -> M.Domain | M.Problem:
-    """Parse one PDDL/HDDL file (a domain or a problem). Raises :class:`XcookError` on syntax errors."""
+def parse_pddl(text: str, path: str, diags: Diagnostics | None = None, fast: bool = True) -> M.Domain | M.Problem:
+    """Parse one PDDL/HDDL file (a domain or a problem). Raises :class:`XcookError` on syntax errors.
+
+    The recursive-descent reader (:mod:`~xcook.compiler.pddl.fastparse`) is tried first; when it gives up
+    - on any error or construct outside its subset - the file is parsed with the reference LALR grammar,
+    which reports the diagnostics. ``fast=False`` uses only the reference grammar.
+    """
+    if fast:
+        quiet = Diagnostics()
+        try:
+            got = read_fast(text, path, _ToModel(path, text, quiet))
+        except Bail:
+            pass
+        else:
+            if not quiet.items:
+                return got
     own = diags is None
     diags = diags if diags is not None else Diagnostics()
     try:

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass, field
 
 from xcook.compiler.pddl import model as M
-from xcook.compiler.pddl.check import Symbols, check_domain, check_pair
+from xcook.compiler.pddl.check import DomainCheck, Symbols, check_domain, check_domain_part, check_problem
 from xcook.compiler.pddl.ground import ground
 from xcook.compiler.pddl.lower import lower
 from xcook.compiler.pddl.parse import parse_pddl
@@ -23,19 +23,54 @@ class Checked:
     warnings: list[Diagnostic] = field(default_factory=list)
 
 
-def read(path: str, diags: Diagnostics) -> M.Domain | M.Problem | None:
+def read(path: str, diags: Diagnostics, text: str | None = None) -> M.Domain | M.Problem | None:
     """Parse one file; syntax errors are added to ``diags`` (None is returned)."""
-    text = read_text(path)
+    text = read_text(path) if text is None else text
     try:
         return parse_pddl(text, path, diags)
     except XcookError:
         return None
 
 
+# Parsed and checked domains, keyed by (path, full text): a process that reads many problems of one domain
+# (the benchmark, `xcook check DOMAIN P1 P2 ...`, tests) parses and checks the domain once. Keying on the
+# text, not on mtime, cannot serve a stale entry. Only error-free domains are kept; bounded FIFO.
+_DOMAIN_CACHE: dict[tuple[str, str], tuple[M.Domain, DomainCheck]] = {}
+_DOMAIN_CACHE_SIZE = 16
+use_domain_cache = True  # benchmarks switch it off to measure cold loads
+
+
+def clear_domain_cache() -> None:
+    _DOMAIN_CACHE.clear()
+
+
+def _cached_domain(path: str, text: str) -> tuple[M.Domain, DomainCheck] | None:
+    return _DOMAIN_CACHE.get((path, text)) if use_domain_cache else None
+
+
+def _remember(path: str, text: str, domain: M.Domain, dc: DomainCheck) -> None:
+    if not use_domain_cache or not dc.ok:
+        return
+    while len(_DOMAIN_CACHE) >= _DOMAIN_CACHE_SIZE:
+        del _DOMAIN_CACHE[next(iter(_DOMAIN_CACHE))]
+    _DOMAIN_CACHE[(path, text)] = (domain, dc)
+
+
 def load(domain_path: str, problem_path: str | None = None) -> Checked:
     """Parse and check a domain (and a problem); raise :class:`XcookError` with every error found."""
     diags = Diagnostics()
-    domain = read(domain_path, diags)
+    domain_text = read_text(domain_path)
+    hit = _cached_domain(domain_path, domain_text) if problem_path is not None else None
+    if hit is not None:
+        problem = read(problem_path, diags) if problem_path is not None else None
+        if isinstance(problem, M.Domain):
+            diags.error(Kind.SYNTAX, f"{problem_path} is a domain, expected a problem", Span(problem.path, 1, 1))
+        diags.check()
+        assert isinstance(problem, M.Problem)
+        sym = check_problem(hit[1], problem, diags)
+        diags.check()
+        return Checked(hit[0], problem, sym, diags.warnings)
+    domain = read(domain_path, diags, domain_text)
     problem = read(problem_path, diags) if problem_path is not None else None
     if isinstance(domain, M.Problem):
         diags.error(Kind.SYNTAX, f"{domain_path} is a problem, expected a domain first", Span(domain_path, 1, 1))
@@ -47,7 +82,9 @@ def load(domain_path: str, problem_path: str | None = None) -> Checked:
     assert isinstance(domain, M.Domain)
     if problem is not None:
         assert isinstance(problem, M.Problem)
-        sym = check_pair(domain, problem, diags)
+        dc = check_domain_part(domain)
+        sym = check_problem(dc, problem, diags)
+        _remember(domain_path, domain_text, domain, dc)
     else:
         sym = check_domain(domain, diags)
     diags.check()
