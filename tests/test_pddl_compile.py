@@ -88,3 +88,56 @@ def test_classical_pddl_is_not_compiled() -> None:
     with pytest.raises(XcookError) as err:
         compile_hddl(str(DATA / "move-domain.pddl"), str(DATA / "move-problem.pddl"))
     assert err.value.kinds == [Kind.MISSING_SECTION]
+
+
+def test_unvalidated_nodes_equal_validated_ones() -> None:
+    """lower.py builds IR nodes without pydantic validation; re-validating every node changes nothing."""
+    aog = compile_hddl(*ROUTE).aog
+    again = ir.AoG.model_validate_json(aog.model_dump_json())
+    assert again == aog and again.model_dump() == aog.model_dump()
+    for n in aog.nodes:
+        assert type(n).model_validate(n.model_dump()) == n
+
+
+DEAD = """(define (domain dead) (:requirements :typing :hierarchy)
+ (:types place box)
+ (:predicates (at ?b - box ?p - place) (road ?a ?b - place) (held ?b - box))
+ (:task deliver :parameters (?b - box ?p - place))
+ (:task put :parameters (?b - box ?p - place))
+ (:method via :parameters (?b - box ?p ?q - place) :task (deliver ?b ?p)
+   :ordered-subtasks (and (pick ?b ?q) (put ?b ?p)))
+ (:method put-down :parameters (?b - box ?p ?r - place) :task (put ?b ?p)
+   :ordered-subtasks (drop ?b ?p ?r))
+ (:action pick :parameters (?b - box ?q - place) :precondition (at ?b ?q) :effect (held ?b))
+ (:action drop :parameters (?b - box ?p ?r - place) :precondition (and (held ?b) (road ?r ?p))
+   :effect (and (at ?b ?p) (not (held ?b)))))"""
+
+DEAD_PROBLEM = """(define (problem d1) (:domain dead)
+ (:objects p1 p2 p3 - place b - box)
+ (:htn :ordered-subtasks (and (deliver b p2) (deliver b p3)))
+ (:init (road p1 p2) (at b p1)))"""
+
+
+def test_dead_decompositions_are_pruned_without_changing_the_aog(tmp_path: Path) -> None:
+    """(put b p3) cannot decompose: no road leads to p3 (static), so the lookahead drops every binding of
+    'via' for (deliver b p3) and the root reports it; (deliver b p2) keeps one Or over ?q."""
+    from xcook.compiler.pddl import ground as G
+
+    (tmp_path / "d.hddl").write_text(DEAD)
+    (tmp_path / "p.hddl").write_text(DEAD_PROBLEM.replace("(deliver b p3)", ""))
+    aog = compile_hddl(str(tmp_path / "d.hddl"), str(tmp_path / "p.hddl")).aog
+    check_aog(aog)
+    deliver = next(n for n in aog.nodes if n.label == "deliver b p2")
+    assert isinstance(deliver, ir.OrNode)  # ?q in {p1, p2, p3}: pick is possible anywhere (at is fluent)
+    assert sorted(aog.node(c).label for c in deliver.children) == ["via b p2 p1", "via b p2 p2", "via b p2 p3"]
+    old = G.LOOKAHEAD
+    try:
+        G.LOOKAHEAD = 0
+        without = compile_hddl(str(tmp_path / "d.hddl"), str(tmp_path / "p.hddl")).aog
+    finally:
+        G.LOOKAHEAD = old
+    assert without.model_dump() == aog.model_dump()
+    (tmp_path / "p.hddl").write_text(DEAD_PROBLEM)
+    with pytest.raises(XcookError) as err:
+        compile_hddl(str(tmp_path / "d.hddl"), str(tmp_path / "p.hddl"))
+    assert [d.kind.value for d in err.value.diagnostics if d.severity == "error"] == ["no-method"]

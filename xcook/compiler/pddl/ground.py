@@ -20,7 +20,8 @@ from xcook.compiler.pddl.check import Symbols
 from xcook.compiler.pddl.semantics import Env, literals
 from xcook.diagnostics import Diagnostics, Kind
 
-MAX_METHOD_INSTANCES = 400_000
+MAX_METHOD_INSTANCES = 1_000_000
+LOOKAHEAD = 2  # levels of compound subtasks checked for a possible decomposition while binding a method
 
 Key = tuple[str, tuple[str, ...]]  # (task or action key, argument keys)
 
@@ -46,6 +47,18 @@ class Grounding:
 _Template = tuple[str, tuple[str, ...], bool]  # (pred or "=" / "sortof", term keys, negated)
 
 
+@dataclass(frozen=True)
+class _MethodPlan:
+    method: M.Method
+    head: tuple[tuple[str, bool, frozenset[str] | None], ...]  # task args: (key, is variable, allowed objects)
+    order: tuple[str, ...]  # free variables, smallest domain first
+    choices: tuple[tuple[str, ...], ...]
+    at_level: tuple[tuple[_Template, ...], ...]  # templates checkable once order[:i] is bound
+    children: tuple[tuple[str, tuple[str, ...], bool], ...]  # subtasks: (name, term keys, is an action)
+    primitive_first: tuple[int, ...]
+    lookahead: tuple[tuple[tuple[str, tuple[str, ...]], ...], ...]  # compound subtasks checkable at level i
+
+
 class _Grounder:
     def __init__(self, sym: Symbols, init: set[str], diags: Diagnostics) -> None:
         self.sym, self.init, self.diags = sym, init, diags
@@ -55,6 +68,8 @@ class _Grounder:
         self.action_cache: dict[Key, bool] = {}
         self.action_templates = {k: self._action_templates(a) for k, a in sym.actions.items()}
         self.too_big = False
+        self.plans: dict[int, _MethodPlan | None] = {}
+        self.feasible_cache: dict[Key, bool] = {}
 
     # -- which ground atoms can change --------------------------------------------------------------
     def _signatures(self) -> dict[str, list[tuple[tuple[str, ...] | str, ...]]]:
@@ -142,23 +157,24 @@ class _Grounder:
         return got
 
     # -- methods ------------------------------------------------------------------------------------
-    def bindings(self, m: M.Method, args: tuple[str, ...]) -> list[Env]:
+    def plan(self, m: M.Method) -> _MethodPlan | None:
+        """What a method's bindings need, computed once per method: the head's terms, the domains of the
+        free variables (objects fitting every slot they fill), the static-literal templates checked as
+        soon as their variables are bound, and the subtasks as (name, term keys). None: no binding."""
+        got = self.plans.get(id(m), False)
+        if got is not False:
+            return got  # type: ignore[return-value]
         sym = self.sym
         assert m.task is not None
         types = {p.name.key: p.type_keys for p in m.params}
-        env: Env = {}
-        for term, value in zip(m.task.args, args, strict=True):
-            if term.is_variable:
-                if env.get(term.key, value) != value or value not in sym.objects_of(types.get(term.key, ("object",))):
-                    return []
-                env[term.key] = value
-            elif term.key != value:
-                return []
-        # the domain of each free variable: objects fitting every slot it fills
-        domains: dict[str, set[str]] = {k: set(sym.objects_of(t)) for k, t in types.items() if k not in env}
+        head = tuple((t.key, t.is_variable, sym.objects_of(types.get(t.key, ("object",))) if t.is_variable else None)
+                     for t in m.task.args)
+        bound = {t.key for t in m.task.args if t.is_variable}
+        domains: dict[str, set[str]] = {k: set(sym.objects_of(t)) for k, t in types.items() if k not in bound}
         templates: list[_Template] = []
         self._templates(m.precondition, templates)
         self._templates(m.network.constraints, templates)
+        children: list[tuple[str, tuple[str, ...], bool]] = []
         for st in m.network.subtasks:
             target = sym.actions.get(st.call.name.key)
             params = target.params if target is not None else sym.tasks[st.call.name.key].params
@@ -169,27 +185,92 @@ class _Grounder:
                 names, acts = self.action_templates[st.call.name.key]
                 rename = {n: t.key for n, t in zip(names, st.call.args, strict=True)}
                 templates.extend((pred, tuple(rename.get(x, x) for x in terms), neg) for pred, terms, neg in acts)
-        if not all(domains.values()) and domains:
+            children.append((st.call.name.key, tuple(a.key for a in st.call.args), target is not None))
+        plan: _MethodPlan | None = None
+        if all(domains.values()) or not domains:
+            order = sorted(domains, key=lambda k: len(domains[k]))
+            position = {k: i for i, k in enumerate(order)}
+            at_level: list[list[_Template]] = [[] for _ in range(len(order) + 1)]
+            for t in templates:
+                vars_ = [x for x in t[1] if x in position]
+                at_level[max((position[x] + 1 for x in vars_), default=0)].append(t)
+            # primitive subtasks first: a binding whose action cannot apply is dropped before any compound
+            # subtask is queued for expansion
+            ordered_children = sorted(range(len(children)), key=lambda i: not children[i][2])
+            # compound subtasks are looked ahead (is any decomposition possible at all?) as soon as their
+            # variables are bound
+            lookahead: list[list[tuple[str, tuple[str, ...]]]] = [[] for _ in range(len(order) + 1)]
+            for name, terms, is_action in children:
+                if not is_action:
+                    lookahead[max((position[x] + 1 for x in terms if x in position), default=0)].append((name, terms))
+            plan = _MethodPlan(m, head, tuple(order), tuple(tuple(sorted(domains[k])) for k in order),
+                               tuple(tuple(x) for x in at_level), tuple(children), tuple(ordered_children),
+                               tuple(tuple(x) for x in lookahead))
+        self.plans[id(m)] = plan
+        return plan
+
+    def feasible(self, key: Key, depth: int) -> bool:
+        """False only when no method of the task instance has a binding that passes the static checks
+        and whose actions can apply (looked ahead ``LOOKAHEAD`` levels; deeper, or on a recursive cycle,
+        it answers True). Sound: a task found infeasible is never productive, so pruning a binding for
+        it changes nothing in the result - it only avoids enumerating and storing dead instances."""
+        if depth >= LOOKAHEAD:
+            return True
+        got = self.feasible_cache.get(key)
+        if got is None:
+            self.feasible_cache[key] = True  # on a cycle: optimistic
+            got = False
+            for m in self.sym.methods.get(key[0], []):
+                plan = self.plan(m)
+                if plan is None:
+                    continue
+                for env in self.bindings(m, key[1], depth + 1):
+                    get = env.get
+                    if all(self.action_ok((name, tuple([get(a, a) for a in terms])))
+                           for name, terms, is_action in plan.children if is_action):
+                        got = True
+                        break
+                if got:
+                    break
+            self.feasible_cache[key] = got
+        return got
+
+    def bindings(self, m: M.Method, args: tuple[str, ...], depth: int = 0) -> list[Env]:
+        plan = self.plan(m)
+        if plan is None:
             return []
-        order = sorted(domains, key=lambda k: len(domains[k]))
-        position = {k: i for i, k in enumerate(order)}
-        at_level: list[list[_Template]] = [[] for _ in range(len(order) + 1)]
-        for t in templates:
-            vars_ = [x for x in t[1] if x in position]
-            at_level[max((position[x] + 1 for x in vars_), default=0)].append(t)
-        if not all(self.template_ok(t, env) for t in at_level[0]):
+        env: Env = {}
+        for (term, is_var, allowed), value in zip(plan.head, args, strict=True):
+            if is_var:
+                if env.get(term, value) != value or value not in allowed:  # type: ignore[operator]
+                    return []
+                env[term] = value
+            elif term != value:
+                return []
+        ok = self.template_ok
+        feasible = self.feasible
+        look = plan.lookahead
+
+        def ahead(i: int) -> bool:
+            get = env.get
+            return all(feasible((name, tuple([get(a, a) for a in terms])), depth) for name, terms in look[i])
+
+        if not all(ok(t, env) for t in plan.at_level[0]) or (look[0] and not ahead(0)):
             return []
         out: list[Env] = []
-        choices = [sorted(domains[k]) for k in order]
+        order, choices, at_level = plan.order, plan.choices, plan.at_level
+        n = len(order)
 
         def extend(i: int) -> None:
-            if i == len(order):
+            if i == n:
                 out.append(dict(env))
                 return
             k = order[i]
+            level = at_level[i + 1]
+            check = bool(look[i + 1])
             for v in choices[i]:
                 env[k] = v
-                if all(self.template_ok(t, env) for t in at_level[i + 1]):
+                if all(ok(t, env) for t in level) and (not check or ahead(i + 1)):
                     extend(i + 1)
             env.pop(k, None)
 
@@ -220,10 +301,13 @@ class _Grounder:
         while queue:
             k = queue.popleft()
             for m in sym.methods.get(k[0], []):
+                plan = self.plan(m)
+                if plan is None:
+                    continue
                 for env in self.bindings(m, k[1]):
-                    children = [(st.call.name.key, tuple(env.get(a.key, a.key) for a in st.call.args))
-                                for st in m.network.subtasks]
-                    if all(visit(c) for c in children):
+                    get = env.get
+                    children = [(name, tuple([get(a, a) for a in terms])) for name, terms, _ in plan.children]
+                    if all(visit(children[i]) for i in plan.primitive_first):
                         explored[k].append(MethodInstance(m, env, children, k))
                         n_methods += 1
                 if n_methods > MAX_METHOD_INSTANCES:
