@@ -49,6 +49,7 @@ class Track:
     ahead: list[int | None]  # ticks until it
     events: list[tuple[int, str, str]]  # (tick index, event kind, station kind)
     objects: list[dict[str, str]]
+    faced: list[str | None] = field(default_factory=list)  # kind of the station the player faces, if any
     dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(cell) per tick
     start_dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(segment start)
 
@@ -94,16 +95,20 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
     header = log.header
     layout = header.layout.name or header.source.layout or "?"
     dists = kind_distances(log)
+    lay = header.layout
+    cell_kind = {(int(c[0]), int(c[1])): lay.station_kinds.get(st, st) for st, cs in lay.stations.items() for c in cs}
     out = []
     for player in players or header.agent_names():
         n = len(log.ticks)
         cells: list[Cell] = []
         pos: list[tuple[float, float]] = []
         held: list[str | None] = []
+        faced: list[str | None] = []
         events: list[tuple[int, str, str]] = []
         for i, tk in enumerate(log.ticks):
             st = tk.agents.get(player)
             if st is None:  # the agent is absent from this tick: keep the previous state
+                faced.append(None)
                 pos.append(pos[-1] if pos else (0.0, 0.0))
                 cells.append(cells[-1] if cells else (0, 0))
                 held.append(held[-1] if held else None)
@@ -111,6 +116,11 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
             pos.append((float(st.pos[0]), float(st.pos[1])))
             cells.append((int(round(st.pos[0])), int(round(st.pos[1]))))
             held.append(st.held)
+            if st.facing is not None:
+                fc = (int(round(st.pos[0] + st.facing[0])), int(round(st.pos[1] + st.facing[1])))
+                faced.append(cell_kind.get(fc))
+            else:
+                faced.append(None)
             ev = st.event
             if ev is not None and ev.kind not in NOT_INTERACTIONS and ev.station_kind:
                 events.append((i, ev.kind, ev.station_kind))
@@ -140,7 +150,7 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
                    ticks=[t.tick for t in log.ticks], times=[t.t for t in log.ticks],
                    source_steps=[t.source_step for t in log.ticks], cells=cells, positions=pos, held=held,
                    last=last, seg_start=seg, target=target, ahead=ahead, events=events,
-                   objects=[dict(t.extra.get("objects", {})) for t in log.ticks])
+                   objects=[dict(t.extra.get("objects", {})) for t in log.ticks], faced=faced)
         big = 1e3
         for kd in kinds:
             d = dists[kd]

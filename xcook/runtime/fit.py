@@ -24,9 +24,9 @@ from xcook.runtime.params import Params
 from xcook.runtime.replay import MindPredictor
 
 GRIDS: dict[str, tuple[float, ...]] = {
-    "window": (0.75, 1.5, 2.5, 4.0),
+    "window": (0.45, 0.75, 1.5, 2.5, 4.0),
     "temperature": (0.6, 1.0, 2.0, 3.5, 6.0),
-    "switch_probability": (0.05, 0.2, 0.4, 0.6, 0.8, 0.9),
+    "switch_probability": (0.05, 0.2, 0.4, 0.6, 0.8, 0.9, 0.97),
 }
 
 
