@@ -50,6 +50,7 @@ class Track:
     events: list[tuple[int, str, str]]  # (tick index, event kind, station kind)
     objects: list[dict[str, str]]
     faced: list[str | None] = field(default_factory=list)  # kind of the station the player faces, if any
+    coming: list[int] = field(default_factory=list)  # onions the other players hold
     dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(cell) per tick
     start_dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(segment start)
 
@@ -150,7 +151,9 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
                    ticks=[t.tick for t in log.ticks], times=[t.t for t in log.ticks],
                    source_steps=[t.source_step for t in log.ticks], cells=cells, positions=pos, held=held,
                    last=last, seg_start=seg, target=target, ahead=ahead, events=events,
-                   objects=[dict(t.extra.get("objects", {})) for t in log.ticks], faced=faced)
+                   objects=[dict(t.extra.get("objects", {})) for t in log.ticks], faced=faced,
+                   coming=[sum(1 for a, s in t.agents.items() if a != player and s.held == "onion")
+                           for t in log.ticks])
         big = 1e3
         for kd in kinds:
             d = dists[kd]

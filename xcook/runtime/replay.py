@@ -102,8 +102,8 @@ class TemplateCandidates:
     templates: list[Template]
     station_cells: dict[str, list[tuple[int, int]]]
 
-    def __call__(self, held: str | None, objects: dict[str, str],
-                 agent: str | None = None) -> tuple[list[Candidate], dict[str, str]]:
+    def __call__(self, held: str | None, objects: dict[str, str], agent: str | None = None,
+                 coming: int = 0) -> tuple[list[Candidate], dict[str, str]]:
         """The candidates, and for those whose step's precondition does not hold yet, why (the
         blocked action: a person often walks to the pot before the soup is on, so they stay
         candidates, down-weighted)."""
@@ -117,23 +117,25 @@ class TemplateCandidates:
                     out.append(Candidate(tpl.id, tpl.label, step.station, tpl.terminals))
                     nxt = tpl.steps[k + 1] if k + 1 < len(tpl.steps) else None
                     # blocked: this step cannot happen yet, or the pot step after it cannot
-                    if not self._allowed(step, nxt, objects):
+                    if not self._allowed(step, nxt, objects, coming):
                         blocked[tpl.id] = step.action
-                    elif nxt is not None and nxt.kind == "pot" and not self._allowed(nxt, None, objects):
+                    elif nxt is not None and nxt.kind == "pot" and not self._allowed(nxt, None, objects, coming):
                         blocked[tpl.id] = nxt.action
                     break
         return out, blocked
 
-    def _allowed(self, step: Step, nxt: Step | None, objects: dict[str, str]) -> bool:
+    def _allowed(self, step: Step, nxt: Step | None, objects: dict[str, str], coming: int = 0) -> bool:
+        """``coming``: onions the other players carry, counted as on their way into the pot (the
+        partner's held object is part of the joint state a person plans with)."""
         cells = [f"{r},{c}" for r, c in self.station_cells.get(step.station, [])]
         if step.action == "pick" and step.kind == "counter":  # something of the right type lies there
             want = {"put-in-pot": "onion", "scoop": "dish"}.get(nxt.action if nxt else "")
             return want is None or any(objects.get(c, "").split(":")[0] == want for c in cells)
         soups = [_soup(objects.get(c)) for c in cells]
         if step.action == "put-in-pot":  # a pot with room for an onion
-            return any(s is None or s[0] < 3 for s in soups)
-        if step.action == "scoop":  # a soup that cooks or is ready
-            return any(s is not None and s[1] in ("cooking", "ready") for s in soups)
+            return any(s is None or (s[1] == "idle" and s[0] + coming < 3) for s in soups)
+        if step.action == "scoop":  # a soup that cooks or is ready, or will once the partner's onions are in
+            return any(s is not None and (s[1] in ("cooking", "ready") or s[0] + coming >= 3) for s in soups)
         return True
 
 
@@ -307,7 +309,7 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
                     world.place_agent(name, (float(other.pos[0]), float(other.pos[1])))
             cands = candidates(world, player, idle=params.idle_candidate)
         else:
-            cands, engine.blocked = source(track.held[i], track.objects[i], player)
+            cands, engine.blocked = source(track.held[i], track.objects[i], player, track.coming[i])
             engine.faced = _faced(st, cell_station) if st is not None else None
         action = st.action if (st is not None and world is not None and st.action in aog.index) else None
         post = engine.observe(tk.t, pos, cands, action) if cands else None
@@ -476,7 +478,7 @@ def fit_blocked(source: TemplateCandidates, tracks: list[Track], lo: float = 0.0
         for i in starts:
             if tr.target[i] is None:
                 continue
-            cands, blocked = source(tr.held[i], tr.objects[i], tr.player)
+            cands, blocked = source(tr.held[i], tr.objects[i], tr.player, tr.coming[i])
             match = [c for c in cands if kind_of.get(c.station or "", "") == tr.target[i]]
             for c in cands:
                 b = blocked.get(c.id, "")
