@@ -83,6 +83,13 @@ COMPILE = [(d, p) for d, p in HDDL_PAIRS if FULL or p.stat().st_size <= SMALL]
 
 @pytest.mark.parametrize("domain,problem", COMPILE, ids=[str(p.relative_to(HDDL)) for _, p in COMPILE])
 def test_hddl_problem_compiles(domain: Path, problem: Path) -> None:
+    if problem.parent.name == "Depots" and int(problem.stem[1:]) >= 24:  # documented: too large to ground
+        from xcook.diagnostics import Kind, XcookError
+
+        with pytest.raises(XcookError) as err:
+            compile_hddl(str(domain), str(problem))
+        assert [d.kind for d in err.value.diagnostics if d.severity == "error"] == [Kind.UNSUPPORTED]
+        return
     aog = compile_hddl(str(domain), str(problem)).aog
     assert aog.root == "n0" and isinstance(aog.node("n0"), ir.AndNode)
     for n in aog.nodes:
