@@ -160,3 +160,32 @@ def test_gantt_svg(aogs: dict) -> None:
     for agent in s.agents:
         assert f">{agent}</text>" in svg
     assert "time (s)" in svg
+
+
+HDDL_DOMAIN = """(define (domain lights) (:requirements :typing :hierarchy)
+  (:types lamp) (:predicates (on ?l - lamp))
+  (:task light :parameters (?l - lamp))
+  (:method switch :parameters (?l - lamp) :task (light ?l) :subtasks (and (press ?l)))
+  (:action press :parameters (?l - lamp) :precondition (not (on ?l)) :effect (on ?l)))"""
+HDDL_PROBLEM = """(define (problem two) (:domain lights) (:objects a b - lamp)
+  (:htn :ordered-subtasks (and (light a) (light b))) (:init))"""
+
+
+def test_hddl_input_plans_without_a_layout_and_refuses_shared_or_recursive_aogs(tmp_path: Path) -> None:
+    from xcook.compiler.pddl import compile_hddl
+    from xcook.diagnostics import Kind
+
+    data = Path(__file__).parent / "data" / "pddl"
+    recursive = compile_hddl(str(data / "route-domain.hddl"), str(data / "route-problem.hddl")).aog
+    with pytest.raises(XcookError) as info:
+        problem_from_aog(recursive)
+    assert info.value.kinds == [Kind.UNSUPPORTED]
+    (tmp_path / "d.hddl").write_text(HDDL_DOMAIN)
+    (tmp_path / "p.hddl").write_text(HDDL_PROBLEM.replace("(:init)", "(:init)"))
+    aog = compile_hddl(str(tmp_path / "d.hddl"), str(tmp_path / "p.hddl")).aog
+    assert not aog.layout.rows
+    problem = problem_from_aog(aog)
+    for name in ("dp", "cpsat"):
+        schedule = solve(problem, name, SolveOptions(time_limit=5))
+        assert validate_schedule(problem, schedule, aog) is None
+        assert schedule.makespan == 2.0  # one agent, two 1-second presses in order

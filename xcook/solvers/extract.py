@@ -177,9 +177,27 @@ def _origin_travel(aog: ir.AoG, agent: ir.Agent, cell: tuple[int, int], scale: i
     return out
 
 
+def _require_tree(aog: ir.AoG) -> None:
+    """The planner reads the AoG as a tree. HDDL input may share task instances between parents and
+    close recursion with back-edges; unrolling those for planning is not implemented."""
+    parents: set[str] = set()
+    for n in aog.nodes:
+        for child in getattr(n, "children", []):
+            if child in parents:
+                raise XcookError(f"{aog.name}: planning needs a tree-shaped AoG, but node {child} has several "
+                                 "parents (HDDL task instances are shared); unrolling them is not supported yet",
+                                 Kind.UNSUPPORTED)
+            parents.add(child)
+    if aog.back_edges:
+        a, b = aog.back_edges[0]
+        raise XcookError(f"{aog.name}: planning over a recursive AoG (back-edge {a} -> {b}) is not supported yet; "
+                         "the planner needs a finite tree of sub-tasks", Kind.UNSUPPORTED)
+
+
 def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: Sequence[Commitment] = (),
                      scale: int = TICKS_PER_SECOND) -> Problem:
     """The scheduling problem of ``aog`` from ``state`` (default: the initial state) with commitments."""
+    _require_tree(aog)
     state = state or WorldState()
     walk = _Walk(aog, scale)
     walk.visit(aog.root, None, ())
@@ -253,6 +271,8 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
         rows = aog.layout.distances.get(ag.name, {})
         travel[ag.name] = {src: {dst: ticks(steps / ag.speed, scale) for dst, steps in row.items()}
                            for src, row in rows.items()}
+        if not aog.layout.rows:  # no kitchen (HDDL input): nothing to walk, every action is station-less
+            travel[ag.name].setdefault("@start", {})
         pos = state.positions.get(ag.name, "@start")
         if isinstance(pos, str):
             if pos not in travel[ag.name]:
