@@ -31,8 +31,22 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("xcook")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="xcook", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = argparse.ArgumentParser(
+        prog="xcook",
+        description="xcook: compile recipe specs into And-Or graphs, plan who does what, run the robot's mind.",
+        epilog="exit codes: 0 success, 1 bad input (diagnostics on stderr), 2 bad command line",
+    )
+    parser.add_argument("--version", action="version", version=f"xcook {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
