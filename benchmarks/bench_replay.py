@@ -36,7 +36,9 @@ TARGET_SECONDS = 5.0
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--params", default=None)
+    fitted = Path(__file__).resolve().parent.parent / "params" / "overcooked-2019-train.json"
+    ap.add_argument("--params", default=str(fitted) if fitted.is_file() else None,
+                    help="inference parameters (default: the committed fit, params/overcooked-2019-train.json)")
     ap.add_argument("--per-layout", type=int, default=0, help="only N train trials per layout in the table (0 = all)")
     ap.add_argument("--skip-table", action="store_true")
     args = ap.parse_args()

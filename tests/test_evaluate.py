@@ -143,3 +143,51 @@ def test_evaluate_and_fit_commands_on_imported_trials(tmp_path: Path, capsys: py
     assert again["params"]["temperature"] == fitted.temperature
     # the fitted parameters are at least as likely as the defaults on the logs they were fitted on
     assert again["results"]["xcook"]["overall"]["mean_ll"] >= res["xcook"]["overall"]["mean_ll"] - 1e-9
+
+
+def test_progress_evidence_counts_each_step_once_and_facing_is_not_accumulated() -> None:
+    from xcook.runtime.inference import Candidate
+    from xcook.runtime.params import Params
+    from xcook.runtime.replay import CachedInference
+
+    # corridor cells (1,1)..(1,5); station a next to column 1, b next to column 5
+    dist = {"a": {(1, c): c - 1 for c in range(1, 6)}, "b": {(1, c): 5 - c for c in range(1, 6)}}
+    params = Params(evidence="progress", progress_beta=1.0, facing_likelihood=4.0, switch_probability=0.0,
+                    redecide_probability=1.0)
+    eng = CachedInference(None, None, params, speed=1.0, tick=0.2)  # type: ignore[arg-type]
+    eng.distances = dist
+    cands = [Candidate("ta", "ta", "a"), Candidate("tb", "tb", "b")]
+    post = eng.observe(0.0, (1.0, 3.0), cands)
+    assert post.probs["ta"] == pytest.approx(0.5)
+    post = eng.observe(0.2, (1.0, 4.0), cands)  # one step toward b: likelihood ratio e^(2 beta)
+    assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0))
+    for k in range(3):  # standing still: no new evidence, however many ticks
+        post = eng.observe(0.4 + 0.2 * k, (1.0, 4.0), cands)
+        assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0))
+    eng.faced = "a"
+    for k in range(3):  # facing a: a factor 4 on the prediction, the same on every tick
+        post = eng.observe(1.2 + 0.2 * k, (1.0, 4.0), cands)
+        assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0) / 4.0)
+    eng.faced = None
+    eng.redecide = True  # an interaction: the goal is re-drawn from the prior
+    post = eng.observe(2.0, (1.0, 4.0), cands)
+    assert post.probs["ta"] == pytest.approx(0.5)
+
+
+def test_progress_fit_is_per_layout_and_improves_the_likelihood(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    import_overcooked(DATA / "train_2019_sample.pickle", tmp_path)
+    args = ["--specs", str(tmp_path / "specs"), "--logs", str(tmp_path / "logs")]
+    start = tmp_path / "start.json"
+    start.write_text('{"evidence": "progress"}')
+    assert main(["evaluate", *args, "--params", str(start), "--json", "--baselines", "frequent"]) == 0
+    before = json.loads(capsys.readouterr().out)["results"]["xcook"]["overall"]["mean_ll"]
+    out = tmp_path / "params.json"
+    assert main(["fit", *args, "--params", str(start), "-o", str(out), "--rounds", "1"]) == 0
+    fitted = load_params(out)
+    assert set(fitted.by_layout) == {"cramped_room", "random0"}
+    assert set(fitted.by_layout["random0"]) >= {"progress_beta", "facing_likelihood"}
+    capsys.readouterr()
+    assert main(["evaluate", *args, "--params", str(out), "--json", "--baselines", "frequent"]) == 0
+    after = json.loads(capsys.readouterr().out)["results"]["xcook"]["overall"]["mean_ll"]
+    assert after >= before - 1e-9

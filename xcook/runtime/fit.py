@@ -30,6 +30,15 @@ GRIDS: dict[str, tuple[float, ...]] = {
 }
 
 
+# evidence "progress": fitted per layout (Params.by_layout)
+PROGRESS_GRIDS: dict[str, tuple[float, ...]] = {
+    "progress_beta": (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0),
+    "facing_likelihood": (1.0, 2.0, 4.0, 8.0, 16.0, 32.0),
+    "redecide_probability": (0.5, 0.8, 0.95, 1.0),
+    "switch_probability": (0.0, 0.005, 0.02, 0.05, 0.1),
+}
+
+
 @dataclass
 class FitResult:
     params: Params
@@ -51,6 +60,8 @@ def score(mind: MindPredictor, tracks: list[Track]) -> Score:
 def fit_params(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[Track], start: Params | None = None,
                *, rounds: int = 2, progress: Callable[[int, int, str], None] | None = None) -> FitResult:
     params = start or Params()
+    if params.evidence == "progress":
+        return _fit_per_layout(aogs, logs, tracks, params, rounds=rounds, progress=progress)
     mind = MindPredictor(aogs, logs, params)
     mind.fit(tracks)
     trace: list[dict[str, float]] = []
@@ -89,6 +100,61 @@ def fit_params(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[Track
         notes.append(f"lambda kept at {params.explanation_weight:g}: the logs have no explanation messages")
     return FitResult(params=params, mean_ll=best.ll / max(best.n, 1), top1=best.correct / max(best.n, 1),
                      ticks=best.n, evaluations=len(seen), trace=trace, notes=notes)
+
+
+def _fit_per_layout(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[Track], params: Params, *,
+                    rounds: int, progress: Callable[[int, int, str], None] | None) -> FitResult:
+    """Evidence "progress": a coordinate search per layout over ``PROGRESS_GRIDS`` (maximum
+    likelihood of the next interactions of that layout's tracks); the result's ``by_layout``."""
+    mind = MindPredictor(aogs, logs, params)
+    mind.fit(tracks)
+    groups: dict[str, list[Track]] = {}
+    for tr in tracks:
+        groups.setdefault(tr.layout, []).append(tr)
+    budget = rounds * len(groups) * sum(len(g) for g in PROGRESS_GRIDS.values())
+    done, evaluations = 0, 0
+    trace: list[dict[str, float]] = []
+    by_layout: dict[str, dict[str, float]] = {}
+    total = Score()
+    for lay, group in sorted(groups.items()):
+        cur = {k: float(getattr(params.for_layout(lay), k)) for k in PROGRESS_GRIDS}
+        seen: dict[tuple[float, ...], Score] = {}
+
+        def value(over: dict[str, float], lay: str = lay, group: list[Track] = group,
+                  seen: dict[tuple[float, ...], Score] = seen) -> Score:
+            nonlocal done, evaluations
+            key = tuple(over[k] for k in PROGRESS_GRIDS)
+            if key not in seen:
+                mind.params = params.model_copy(update={"by_layout": {**params.by_layout, lay: dict(over)}})
+                seen[key] = score(mind, group)
+                evaluations += 1
+                s = seen[key]
+                trace.append({"layout": lay, **over, "mean_ll": s.ll / max(s.n, 1),  # type: ignore[dict-item]
+                              "top1": s.correct / max(s.n, 1)})
+            done += 1
+            if progress:
+                progress(done, budget, f"{lay} " + " ".join(f"{k[:8]}={v:g}" for k, v in over.items()))
+            return seen[key]
+
+        best = value(cur)
+        for _ in range(rounds):
+            improved = False
+            for name, grid in PROGRESS_GRIDS.items():
+                for v in grid:
+                    cand = {**cur, name: v}
+                    s = value(cand)
+                    if s.ll > best.ll + 1e-9:
+                        best, cur, improved = s, cand, True
+            if not improved:
+                break
+        by_layout[lay] = cur
+        total.merge(best)
+    fitted = params.model_copy(update={"by_layout": {**params.by_layout, **by_layout}})
+    notes = [f"fitted per layout (by_layout): {', '.join(PROGRESS_GRIDS)}"]
+    if not any(log.messages for log in logs.values()):
+        notes.append(f"lambda kept at {params.explanation_weight:g}: the logs have no explanation messages")
+    return FitResult(params=fitted, mean_ll=total.ll / max(total.n, 1), top1=total.correct / max(total.n, 1),
+                     ticks=total.n, evaluations=evaluations, trace=trace, notes=notes)
 
 
 def print_progress(done: int, total: int, what: str) -> None:

@@ -51,6 +51,27 @@ class Params(BaseModel):
         description="per-tick likelihood of standing idle at a candidate's station although its next "
         "action could start (a person pursuing it would act)",
     )
+    evidence: Literal["window", "progress"] = Field(
+        default="window",
+        description="trajectory evidence per tick: 'window' = the paper's DTW of the last window against "
+        "sampled trajectories (windows overlap, so evidence is counted again every tick); 'progress' = "
+        "incremental, the log-likelihood of the newest step only, -progress_beta (d(now) - d(previous)) "
+        "with d the shortest-path distance to the candidate's target (summed over a segment it is the "
+        "Masters & Sardina cost difference). Replay of imported logs only; simulation uses 'window'",
+    )
+    progress_beta: float = Field(
+        default=1.0, ge=0, description="evidence 'progress': rationality of each step toward the target",
+    )
+    facing_likelihood: float = Field(
+        default=4.0, ge=1.0,
+        description="evidence 'progress': likelihood factor of the candidate whose target station the player "
+        "faces, applied to the current tick's prediction only (not accumulated while standing)",
+    )
+    by_layout: dict[str, dict[str, float]] = Field(
+        default_factory=dict,
+        description="per-layout overrides of numeric inference fields (layout name -> {field: value}); "
+        "xcook fit writes them",
+    )
     other_candidate: bool = Field(default=True, description="include 'other' (none of the sub-tasks)")
     other_energy: float = Field(
         default=0.8, gt=0, description="'other': the DTW energy (cells) its likelihood corresponds to",
@@ -83,6 +104,12 @@ class Params(BaseModel):
         default=0.6, gt=0, le=1, description="posterior mass needed to commit the human to a sub-task"
     )
     max_time: float = Field(default=600.0, gt=0, description="an episode stops after this many seconds")
+
+
+    def for_layout(self, layout: str | None) -> Params:
+        """These parameters with the overrides of ``layout`` (``by_layout``) applied."""
+        over = self.by_layout.get(layout or "")
+        return self.model_copy(update=over) if over else self
 
 
 DEFAULT = Params()

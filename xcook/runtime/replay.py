@@ -22,8 +22,9 @@ each station kind being the target of the player's next interaction.
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,10 +34,10 @@ from scipy.special import logsumexp
 from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import Kind, XcookError
-from xcook.runtime.baselines import EPS, Track, tracks_of
+from xcook.runtime.baselines import EPS, Markov, Track, kind_distances, tracks_of
 from xcook.runtime.dtw import dtw_energy
 from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
-from xcook.runtime.inference import Candidate, Inference, Posterior, candidates
+from xcook.runtime.inference import IDLE, Candidate, Inference, Posterior, candidates
 from xcook.runtime.logs import AgentState, Log
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import make_sampler, timed
@@ -139,6 +140,13 @@ class TemplateCandidates:
         return True
 
 
+def _lse(values: Iterable[float]) -> float:
+    """log sum exp of a few floats (scipy's is slow for short lists, and this runs every tick)."""
+    vals = list(values)
+    m = max(vals)
+    return m + math.log(sum(math.exp(v - m) for v in vals))
+
+
 def _soup(thing: str | None) -> tuple[int, str] | None:
     if not thing or not thing.startswith("soup:"):
         return None
@@ -166,7 +174,15 @@ class Evidence:
 class CachedInference(Inference):
     """The inference engine with the DTW energies memoised per (tick, station), so that parameters
     that do not change the energies (T, switching) can be refitted without recomputing DTW; with
-    the prior weights and facing evidence of :class:`Evidence`."""
+    the prior weights and facing evidence of :class:`Evidence`.
+
+    With ``params.evidence == "progress"`` the filter is an HMM over the candidates: the goal is
+    re-drawn from the weighted prior with probability ``redecide_probability`` on the tick after
+    each of the player's interactions (a transition of the AoG: which sub-task step follows, given
+    what is held; ``kind_prior`` makes it conditional on the last interaction too) and with
+    ``switch_probability`` on other ticks; the evidence of a tick is that of the newest step only
+    (``-progress_beta (d(now) - d(previous))``, ``distances``), and facing multiplies the current
+    prediction without being accumulated."""
 
     def __init__(self, *args: object, cache: dict[tuple[int, str], np.ndarray] | None = None,
                  evidence: Evidence | None = None, **kwargs: object) -> None:
@@ -176,6 +192,11 @@ class CachedInference(Inference):
         self.tick_index = 0
         self.faced: str | None = None
         self.blocked: dict[str, str] = {}
+        self.redecide = False  # the player interacted on the previous tick
+        self.kind_prior: dict[str, float] | None = None  # P(next kind | held, last kind) on this tick
+        self.station_kind: dict[str, str] = {}
+        self.distances: dict[str, dict[tuple[int, int], int]] | None = None  # station -> cell -> steps
+        self.prev_cell: tuple[int, int] | None = None
 
     def _weight(self, cid: str) -> float:
         w = self.evidence.weights.get(cid, 1.0)
@@ -184,18 +205,63 @@ class CachedInference(Inference):
             return w
         return w * self.evidence.blocked_by.get(why, self.evidence.blocked)
 
+    def _weights(self, cands: list[Candidate]) -> np.ndarray:
+        w = np.array([self._weight(c.id) for c in cands], dtype=float)
+        if self.kind_prior is not None:  # P(kind | context), shared within a kind by template weight
+            kinds = [self.station_kind.get(c.station or "", c.station or "") for c in cands]
+            tw = np.array([self.evidence.weights.get(c.id, 1.0) for c in cands], dtype=float)
+            total: dict[str, float] = {}
+            for k, x in zip(kinds, tw, strict=True):
+                total[k] = total.get(k, 0.0) + x
+            w = w * np.array([self.kind_prior.get(k, 0.0) / total[k] for k in kinds])
+        return w / w.sum() if w.sum() > 0 else np.full(len(cands), 1.0 / len(cands))
+
     def _prior(self, cands: list[Candidate]) -> dict[str, float]:
         """As the engine's, with new and switching mass shared by weight instead of uniformly."""
-        w = np.array([self._weight(c.id) for c in cands], dtype=float)
-        w = w / w.sum() if w.sum() > 0 else np.full(len(cands), 1.0 / len(cands))
+        return self._mix(cands, self.params.switch_probability)
+
+    def _mix(self, cands: list[Candidate], eps: float) -> dict[str, float]:
+        w = self._weights(cands)
         old = {c.id: self.logp[c.id] for c in cands if c.id in self.logp}
-        lost = max(0.0, 1.0 - float(np.exp(logsumexp(list(old.values()))))) if old else 1.0
-        eps = self.params.switch_probability
+        lost = max(0.0, 1.0 - float(np.exp(_lse(old.values())))) if old else 1.0
         prior = {}
         for c, wc in zip(cands, w, strict=True):
             p = (float(np.exp(old[c.id])) if c.id in old else 0.0) + lost * wc
             prior[c.id] = float(np.log((1 - eps) * p + eps * wc + 1e-300))
         return prior
+
+    def observe(self, t: float, pos: tuple[float, float] | np.ndarray, cands: list[Candidate],
+                action: str | None = None) -> Posterior:
+        if self.params.evidence != "progress" or self.distances is None:
+            return super().observe(t, pos, cands, action)
+        self.t = t
+        p = self.params
+        logp = self._mix(cands, p.redecide_probability if (self.redecide or not self.logp) else p.switch_probability)
+        self.cands = {c.id: c for c in cands}
+        cell = (int(round(float(pos[0]))), int(round(float(pos[1]))))
+        prev = self.prev_cell
+        if prev is not None and cell != prev and p.progress_beta > 0:
+            for c in cands:
+                d = self.distances.get(c.station or "")
+                if d is not None and cell in d and prev in d:
+                    logp[c.id] -= p.progress_beta * (d[cell] - d[prev])
+        self.prev_cell = cell
+        z = _lse(logp.values())
+        self.logp = {c: v - z for c, v in logp.items()}
+        return self.posterior()
+
+    def posterior(self) -> Posterior:
+        if self.params.evidence != "progress" or self.faced is None:
+            return super().posterior()
+        bonus = float(np.log(self.params.facing_likelihood))
+        logp = {c: v + (bonus if self.cands[c].station == self.faced else 0.0) for c, v in self.logp.items()}
+        z = _lse(logp.values())
+        probs = {c: float(np.exp(v - z)) for c, v in logp.items()}
+        stations: dict[str, float] = {}
+        for cid, pr in probs.items():
+            key = self.cands[cid].station or IDLE
+            stations[key] = stations.get(key, 0.0) + pr
+        return Posterior(self.t, probs, stations, {c: self.cands[c].label for c in probs})
 
     def likelihood(self, cand: Candidate, obs: np.ndarray) -> float:
         bonus = float(np.log(self.evidence.facing)) if cand.station is not None and cand.station == self.faced else 0.0
@@ -266,9 +332,12 @@ def _uses_terminals(log: Log) -> bool:
 
 def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | None = None, *, seed: int = 0,
            track: Track | None = None, cache: dict[tuple[int, str], np.ndarray] | None = None,
-           evidence: Evidence | None = None, policy: str = "mind") -> ReplayResult:
-    """Run the human mind inference over the recorded trajectory of ``player``."""
-    params = params or Params()
+           evidence: Evidence | None = None, policy: str = "mind",
+           kind_prior: np.ndarray | None = None) -> ReplayResult:
+    """Run the human mind inference over the recorded trajectory of ``player``. ``kind_prior``:
+    per tick, P(next interaction's station kind) over ``track.kinds`` given the context (evidence
+    "progress": the transition prior the goal is re-drawn from after each interaction)."""
+    params = (params or Params()).for_layout(log.header.layout.name)
     names = log.header.agent_names()
     humans = [a.name for a in log.header.agents if a.role == "human"]
     player = player or (humans[0] if humans else names[0])
@@ -288,6 +357,9 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     engine = CachedInference(kitchen, sampler, params, speed=speed, tick=log.header.tick, cache=cache,
                              evidence=evidence)
     terminal_mode = _uses_terminals(log)
+    if params.evidence == "progress" and not terminal_mode:
+        engine.distances = kind_distances(log, by_station=True)
+        engine.station_kind = station_kinds
     world = World(aog, tick=log.header.tick) if terminal_mode else None
     cells = {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations}
     cell_station = {c: name for name, cs in cells.items() for c in cs}
@@ -311,6 +383,10 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
         else:
             cands, engine.blocked = source(track.held[i], track.objects[i], player, track.coming[i])
             engine.faced = _faced(st, cell_station) if st is not None else None
+            prev = log.ticks[i - 1].agents.get(player) if i else None
+            engine.redecide = prev is not None and prev.event is not None and prev.event.kind != "noop"
+            if kind_prior is not None:
+                engine.kind_prior = dict(zip(kinds, (float(x) for x in kind_prior[i]), strict=True))
         action = st.action if (st is not None and world is not None and st.action in aog.index) else None
         post = engine.observe(tk.t, pos, cands, action) if cands else None
         if st is not None and (st.event is not None and st.event.kind != "noop"):
@@ -399,6 +475,8 @@ class MindPredictor:
         self.weights: dict[str, dict[str, float]] = {}
         self.blocked_by_layout: dict[str, dict[str, float]] = {}
         self.fit_blocked = True
+        self.transition = True  # evidence "progress": condition the prior on the last interaction
+        self.markov = Markov()
         self.facing = facing
         self.blocked = blocked
         self.seconds = 0.0
@@ -407,6 +485,7 @@ class MindPredictor:
     def fit(self, tracks: list[Track]) -> None:
         """Per layout, the templates' prior weights (the AoG's Or-branch probabilities) from the
         train tracks; T, switching and window come from ``xcook fit`` (``--params``)."""
+        self.markov.fit(tracks)
         groups: dict[str, list[Track]] = {}
         for tr in tracks:
             groups.setdefault(tr.layout, []).append(tr)
@@ -425,12 +504,14 @@ class MindPredictor:
         aog = self.aogs.get(track.layout)
         if aog is None:
             raise XcookError(f"no spec for layout {track.layout!r}", Kind.IO)
-        key = (track.log, track.player, _window_ticks(self.params, self.logs[track.log].header.tick))
+        params = self.params.for_layout(track.layout)
+        key = (track.log, track.player, _window_ticks(params, self.logs[track.log].header.tick))
         cache = self.caches.setdefault(key, {})
         ev = Evidence(self.weights.get(track.layout, {}), self.blocked, self.blocked_by_layout.get(track.layout, {}),
                       self.facing)
+        table = self.markov.table(track) if params.evidence == "progress" and self.transition else None
         res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track, cache=cache,
-                     evidence=ev)
+                     evidence=ev, kind_prior=table)
         self.seconds += res.seconds
         self.ticks += len(res.ticks)
         probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in res.ticks])
