@@ -9,6 +9,8 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from xcook.cli import main
 from xcook.compiler import ir
@@ -168,3 +170,19 @@ def test_a_large_aog_renders_to_svg_as_a_summary(tmp_path: Path, capsys: pytest.
 
     write_picture(write.read_text(), str(out))
     assert out.read_text().count('class="node"') == 7
+
+
+@settings(max_examples=25, deadline=None)
+@given(tasks=st.integers(1, 12), methods=st.integers(1, 7), depth=st.integers(0, 3))
+def test_summaries_and_subtrees_account_for_every_node_and_edge(tasks: int, methods: int, depth: int) -> None:
+    aog = synthetic(tasks, methods)
+    s = summarise(aog)
+    assert sum(g.count for g in s.groups) == len(aog.nodes)
+    child_edges = sum(len(n.children) for n in aog.nodes if not isinstance(n, ir.Terminal))
+    assert sum(e.count for e in s.edges if e.kind == "child") == child_edges
+    assert sum(e.count for e in s.edges if e.kind == "back") == len(aog.back_edges) == tasks * (methods // 2)
+    assert len(s.groups) == 3 + min(methods, 3) + 1  # root, carry, lift, drop + by-m0..by-m2
+    sub = subtree(aog, None, depth)
+    sizes = [1, 1 + tasks, 1 + tasks * (1 + methods), len(aog.nodes)]
+    assert len(sub.nodes) == sizes[depth]
+    assert all(c in sub.index for n in sub.nodes if not isinstance(n, ir.Terminal) for c in n.children)
