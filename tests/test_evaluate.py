@@ -186,7 +186,7 @@ def test_progress_fit_is_per_layout_and_improves_the_likelihood(tmp_path: Path,
     assert main(["fit", *args, "--params", str(start), "-o", str(out), "--rounds", "1"]) == 0
     fitted = load_params(out)
     assert set(fitted.by_layout) == {"cramped_room", "random0"}
-    assert set(fitted.by_layout["random0"]) >= {"progress_beta", "facing_likelihood"}
+    assert set(fitted.by_layout["random0"]) >= {"progress_beta", "facing_likelihood", "off_task"}
     capsys.readouterr()
     assert main(["evaluate", *args, "--params", str(out), "--json", "--baselines", "frequent"]) == 0
     after = json.loads(capsys.readouterr().out)["results"]["xcook"]["overall"]["mean_ll"]

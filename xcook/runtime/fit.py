@@ -32,10 +32,12 @@ GRIDS: dict[str, tuple[float, ...]] = {
 
 # evidence "progress": fitted per layout (Params.by_layout)
 PROGRESS_GRIDS: dict[str, tuple[float, ...]] = {
-    "progress_beta": (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0),
+    "progress_beta": (0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0),
     "facing_likelihood": (1.0, 2.0, 4.0, 8.0, 16.0, 32.0),
+    "off_task": (0.0, 0.02, 0.05, 0.1, 0.2, 0.35),
+    "blocked_floor": (0.0, 0.1, 0.3, 1.0),
     "redecide_probability": (0.5, 0.8, 0.95, 1.0),
-    "switch_probability": (0.0, 0.005, 0.02, 0.05, 0.1),
+    "switch_probability": (0.0, 0.02, 0.05, 0.1, 0.2, 0.4),
 }
 
 

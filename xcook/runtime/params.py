@@ -67,6 +67,17 @@ class Params(BaseModel):
         description="evidence 'progress': likelihood factor of the candidate whose target station the player "
         "faces, applied to the current tick's prediction only (not accumulated while standing)",
     )
+    off_task: float = Field(
+        default=0.0, ge=0, lt=1,
+        description="evidence 'progress': prior mass of 'off-task' candidates, one per station kind, for an "
+        "interaction outside the AoG's sub-tasks (e.g. a soup put down on a counter), shared by "
+        "P(kind | held, last); 0 = none",
+    )
+    blocked_floor: float = Field(
+        default=0.0, ge=0, le=1,
+        description="replay of imported logs: the factor of a candidate whose step cannot happen yet is at "
+        "least this (the per-action factors are fitted on train logs; 0 = as fitted)",
+    )
     by_layout: dict[str, dict[str, float]] = Field(
         default_factory=dict,
         description="per-layout overrides of numeric inference fields (layout name -> {field: value}); "

@@ -46,6 +46,7 @@ from xcook.runtime.world import Kitchen, World
 
 HOLD_AFTER = {"place": None, "put-in-pot": None, "deliver": None, "scoop": "soup"}
 NOT_INTERACTIVE = frozenset({"cook"})  # 2019 rules: the pot starts cooking by itself
+OFF = "off:"  # off-task candidates (Params.off_task): an interaction with a station kind outside the sub-tasks
 
 
 @dataclass(frozen=True)
@@ -206,6 +207,16 @@ class CachedInference(Inference):
         return w * self.evidence.blocked_by.get(why, self.evidence.blocked)
 
     def _weights(self, cands: list[Candidate]) -> np.ndarray:
+        off = np.array([c.id.startswith(OFF) for c in cands])
+        if off.any() and not off.all():
+            on = [c for c in cands if not c.id.startswith(OFF)]
+            rest = [c for c in cands if c.id.startswith(OFF)]
+            kp = self.kind_prior or {}
+            r = np.array([kp.get(self.station_kind.get(c.station or "", ""), 1.0) for c in rest], dtype=float)
+            r = r / r.sum() if r.sum() > 0 else np.full(len(rest), 1.0 / len(rest))
+            mass = self.params.off_task
+            wo, wr = iter((1 - mass) * self._weights(on)), iter(mass * r)
+            return np.array([next(wr) if o else next(wo) for o in off])
         w = np.array([self._weight(c.id) for c in cands], dtype=float)
         if self.kind_prior is not None:  # P(kind | context), shared within a kind by template weight
             kinds = [self.station_kind.get(c.station or "", c.station or "") for c in cands]
@@ -242,7 +253,7 @@ class CachedInference(Inference):
         prev = self.prev_cell
         if prev is not None and cell != prev and p.progress_beta > 0:
             for c in cands:
-                d = self.distances.get(c.station or "")
+                d = self.distances.get(c.id) or self.distances.get(c.station or "")
                 if d is not None and cell in d and prev in d:
                     logp[c.id] -= p.progress_beta * (d[cell] - d[prev])
         self.prev_cell = cell
@@ -357,9 +368,17 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     engine = CachedInference(kitchen, sampler, params, speed=speed, tick=log.header.tick, cache=cache,
                              evidence=evidence)
     terminal_mode = _uses_terminals(log)
+    off_task: list[Candidate] = []
     if params.evidence == "progress" and not terminal_mode:
         engine.distances = kind_distances(log, by_station=True)
         engine.station_kind = station_kinds
+        if params.off_task > 0:  # one per reachable kind, at its first station, its distance the kind's
+            by_kind = kind_distances(log)
+            for kind in kinds:
+                rep = next((s for s, k in station_kinds.items() if k == kind and s in engine.distances), None)
+                if rep is not None:
+                    off_task.append(Candidate(f"{OFF}{kind}", f"other ({kind})", rep))
+                    engine.distances[f"{OFF}{kind}"] = by_kind[kind]
     world = World(aog, tick=log.header.tick) if terminal_mode else None
     cells = {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations}
     cell_station = {c: name for name, cs in cells.items() for c in cs}
@@ -382,6 +401,7 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
             cands = candidates(world, player, idle=params.idle_candidate)
         else:
             cands, engine.blocked = source(track.held[i], track.objects[i], player, track.coming[i])
+            cands = cands + off_task
             engine.faced = _faced(st, cell_station) if st is not None else None
             prev = log.ticks[i - 1].agents.get(player) if i else None
             engine.redecide = prev is not None and prev.event is not None and prev.event.kind != "noop"
@@ -507,8 +527,9 @@ class MindPredictor:
         params = self.params.for_layout(track.layout)
         key = (track.log, track.player, _window_ticks(params, self.logs[track.log].header.tick))
         cache = self.caches.setdefault(key, {})
-        ev = Evidence(self.weights.get(track.layout, {}), self.blocked, self.blocked_by_layout.get(track.layout, {}),
-                      self.facing)
+        floor = params.blocked_floor
+        blocked_by = {k: max(v, floor) for k, v in self.blocked_by_layout.get(track.layout, {}).items()}
+        ev = Evidence(self.weights.get(track.layout, {}), max(self.blocked, floor), blocked_by, self.facing)
         table = self.markov.table(track) if params.evidence == "progress" and self.transition else None
         res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track, cache=cache,
                      evidence=ev, kind_prior=table)
