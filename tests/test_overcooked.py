@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from tests.shared_data import SHARED_DATA
 from xcook.cli import main
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
@@ -19,7 +20,7 @@ from xcook.runtime.overcooked import fetch
 from xcook.runtime.overcooked.importer import import_overcooked
 
 DATA = Path(__file__).parent / "data" / "overcooked"
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "overcooked"
+SHARED = SHARED_DATA / "overcooked"
 FIXTURES = {
     "train_2019_sample.pickle": ("2019", "workerid_num"),
     "hh_2020_sample.csv": ("2020", "trial_id"),

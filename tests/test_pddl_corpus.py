@@ -12,11 +12,12 @@ from pathlib import Path
 
 import pytest
 
+from tests.shared_data import SHARED_DATA
 from xcook.commands.validate import validate_plan_files
 from xcook.compiler import ir
 from xcook.compiler.pddl import compile_hddl, load
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = SHARED_DATA
 HDDL = DATA / "hddl" / "ipc2020"
 CLASSICAL = DATA / "pddl" / "classical"
 FEATURES = HDDL / "tests" / "ipc2020-feature-tests"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.shared_data import SHARED_DATA
 from xcook.compiler.pddl import load, parse_pddl, pipeline
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.fastparse import Bail, read_fast
@@ -16,7 +17,7 @@ from xcook.compiler.pddl.parse import _ToModel
 from xcook.diagnostics import Diagnostics, Kind, XcookError
 
 FIXTURES = Path(__file__).parent / "data" / "pddl"
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = SHARED_DATA
 
 DOMAIN = """(define (domain D) (:requirements :typing :hierarchy :negative-preconditions :equality
   :universal-preconditions :conditional-effects :action-costs :method-preconditions)

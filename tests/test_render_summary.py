@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.shared_data import SHARED_DATA
 from xcook.cli import main
 from xcook.compiler import ir
 from xcook.compiler.pddl.pipeline import compile_hddl
@@ -23,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SALAD = str(ROOT / "specs" / "salad.xcook")
 FIX = ROOT / "tests" / "data" / "pddl"
 ROUTE = (str(FIX / "route-domain.hddl"), str(FIX / "route-problem.hddl"))
-DATA = ROOT.parent / "shared" / "data"
+DATA = SHARED_DATA
 TRANSPORT = DATA / "hddl" / "ipc2020" / "total-order" / "Transport"
 HAS_DOT = shutil.which("dot") is not None
 
