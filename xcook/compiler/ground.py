@@ -160,7 +160,7 @@ class _Grounder:
         free = [p for p in m.parameters if key(p.name) not in env]
         domains: list[list[str]] = []
         for p in free:
-            if self.sym.is_subtype(key(p.type), "agent") and key(p.type) == "agent":
+            if key(p.type) == "agent":  # left to the planner (a subtype of agent is enumerated)
                 domains.append([AGENT])
             else:
                 domains.append(self.sym.objects_of(key(p.type)))
@@ -207,11 +207,8 @@ class _Grounder:
         if failed is False:
             return None
         station = self._bind(action.location, env) if action.location is not None else None
-        duration = {key(a): action.duration.get(a, action.duration.get("*", 0.0)) for a in agents}
-        for a in agents:
-            for given, seconds in action.duration.items():
-                if key(given) == key(a):
-                    duration[key(a)] = seconds
+        given = {key(name): seconds for name, seconds in action.duration.items()}
+        duration = {key(a): given.get(key(a), given.get("*", 0.0)) for a in agents}
         return GTerminal(action=key(action.name), args=args, agents=[key(a) for a in agents], duration=duration,
                          station=station, pre=pre, pre_not=pre_not, add=add, delete=delete, span=span)
 
