@@ -17,37 +17,39 @@ def _source(span: Span | None) -> ir.Source | None:
 class _Lowerer:
     def __init__(self, grid: Grid, reach: dict[str, set[tuple[int, int]]], access: dict[str, list[tuple[int, int]]],
                  diags: Diagnostics) -> None:
-        self.nodes: list[ir.Terminal | ir.AndNode | ir.OrNode] = []
+        self.by_id: dict[int, ir.Terminal | ir.AndNode | ir.OrNode] = {}  # numbered in pre-order
         self.back_edges: list[tuple[str, str]] = []
         self.grid, self.reach, self.access, self.diags = grid, reach, access, diags
         self.counter = 0
 
-    def new_id(self) -> str:
+    def new_id(self) -> tuple[int, str]:
         self.counter += 1
-        return f"n{self.counter - 1}"
+        return self.counter - 1, f"n{self.counter - 1}"
+
+    @property
+    def nodes(self) -> list[ir.Terminal | ir.AndNode | ir.OrNode]:
+        return [self.by_id[i] for i in range(self.counter)]
 
     def lower(self, node: GNode, parent: str, ancestors: dict[tuple[str, tuple[str, ...]], str]) -> str | None:
         if isinstance(node, GRef):
             self.back_edges.append((parent, ancestors[node.instance]))
             return None
-        node_id = self.new_id()
-        slot = len(self.nodes)
-        self.nodes.append(None)  # type: ignore[arg-type]  # keep pre-order ids, filled below
+        slot, node_id = self.new_id()
         if isinstance(node, GTerminal):
-            self.nodes[slot] = self.terminal(node_id, node)
+            self.by_id[slot] = self.terminal(node_id, node)
             return node_id
         if isinstance(node, GOr):
             ancestors = {**ancestors, node.instance: node_id}
             kids = [self.lower(c, node_id, ancestors) for c in node.children]
             children = [k for k in kids if k is not None]
             probs = [p for k, p in zip(kids, node.probabilities, strict=True) if k is not None]
-            self.nodes[slot] = ir.OrNode(id=node_id, label=node.label, task=node.task, children=children,
+            self.by_id[slot] = ir.OrNode(id=node_id, label=node.label, task=node.task, children=children,
                                          probabilities=probs, source=_source(node.span))
             return node_id
         kids = [self.lower(c, node_id, ancestors) for c in node.children]
         ids = {i: k for i, k in enumerate(kids) if k is not None}
         order = [(ids[a], ids[b]) for a, b in node.order if a in ids and b in ids]
-        self.nodes[slot] = ir.AndNode(id=node_id, label=node.label, task=node.task, method=node.method,
+        self.by_id[slot] = ir.AndNode(id=node_id, label=node.label, task=node.task, method=node.method,
                                       children=list(ids.values()), order=order, pre=node.pre,
                                       pre_not=node.pre_not, subtask=node.subtask, source=_source(node.span))
         if node.subtask:
@@ -99,8 +101,9 @@ def lower(spec: S.Spec, sym: Symbols, grounding: Grounding, diags: Diagnostics) 
     distances = {a: _distances(grid, start_cell[a], access, reach[a]) for a in sorted(start_cell)}
     agents = [ir.Agent(name=key(ag.name), speed=ag.speed, start=start_cell.get(key(ag.name), (0, 0)))
               for ag in p.agents]
-    fluents = _fluents(lw.nodes, grounding)
-    aog = ir.AoG(name=key(p.name), domain=key(spec.domain.name), root=root, nodes=lw.nodes,
+    nodes = lw.nodes
+    fluents = _fluents(nodes, grounding)
+    aog = ir.AoG(name=key(p.name), domain=key(spec.domain.name), root=root, nodes=nodes,
                  back_edges=lw.back_edges, types=dict(sorted(sym.parents.items())),
                  objects=dict(sorted(sym.objects.items())), fluents=fluents, init=grounding.init,
                  goal=grounding.goal, goal_not=grounding.goal_not, agents=agents,

@@ -14,7 +14,7 @@ from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
 
 from xcook.compiler import spec as S
-from xcook.diagnostics import Diagnostics, Kind, Span, XcookError
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 # What a terminal means, in words, for "expected ..." messages.
 TERMINAL_WORDS = {
@@ -336,9 +336,7 @@ class _ToSpec(Transformer[Token, Any]):
 
     def layout(self, meta: Any, c: list[Token]) -> _Prop:
         rows = [str(t)[1:-1] for t in c]
-        prop = _Prop("layout", rows, self._span(meta))
-        prop.value_spans = [self._tok(t) for t in c]  # type: ignore[attr-defined]
-        return prop
+        return _Prop("layout", rows, self._span(meta), {f"layout.{i}": self._tok(t) for i, t in enumerate(c)})
 
     def station(self, meta: Any, c: list[S.Term]) -> S.StationDecl:
         return S.StationDecl(symbol=c[0].name, name=c[1].name, span=self._span(meta),
@@ -369,8 +367,7 @@ class _ToSpec(Transformer[Token, Any]):
             fields[item.key] = item.value
             if item.span:
                 spans[item.key] = item.span
-            for i, row_span in enumerate(getattr(item, "value_spans", [])):
-                spans[f"layout.{i}"] = row_span
+            spans.update(item.parts)
         if "domain" not in fields:
             self.diags.error(Kind.MISSING_SECTION, f"problem '{name.name}' has no '(:domain ...)'", name.span)
             fields["domain"] = "?"
@@ -414,13 +411,7 @@ def parse_tree(text: str, path: str, start: str = "file") -> Tree[Token]:
         return _parser().parse(text, start=start)
     except UnexpectedInput as err:
         kind, message, span = syntax_diagnostic(path, text, err)
-        raise XcookError([_diag(kind, message, span)]) from None
-
-
-def _diag(kind: Kind, message: str, span: Span) -> Any:
-    from xcook.diagnostics import Diagnostic
-
-    return Diagnostic(kind, message, span)
+        raise XcookError([Diagnostic(kind, message, span)]) from None
 
 
 def parse_spec(text: str, path: str = "<string>") -> S.Spec:
@@ -453,7 +444,7 @@ def parse_fragment(text: str, rule: str, span: Span | None) -> Any:
     except UnexpectedInput as err:
         kind, message, err_span = syntax_diagnostic(path, text, err)
         shifted = Span(path, err_span.line + line_offset, err_span.col + col_offset)
-        raise XcookError([_diag(kind, f"in {text!r}: {message}", shifted)]) from None
+        raise XcookError([Diagnostic(kind, f"in {text!r}: {message}", shifted)]) from None
     diags = Diagnostics()
     result = _ToSpec(path, diags, line_offset, col_offset).transform(tree)
     diags.check()
