@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     logs = load_logs(args.logs, strict=args.strict)
     check_train(logs)
     if args.per_layout > 0:
-        kept, count = [], {}  # type: ignore[var-annotated]
+        kept, count = [], dict[str | None, int]()
         for log in logs:
             lay = log.header.layout.name
             if count.get(lay, 0) < args.per_layout:
@@ -49,10 +49,13 @@ def run(args: argparse.Namespace) -> int:
     result = fit_params(aogs, by_name, tracks, start, rounds=args.rounds,
                         progress=print_progress if sys.stderr.isatty() else None)
     emit(json.dumps(result.params.model_dump(), indent=2), args.out)
-    print(f"fitted on {len(logs)} logs, {result.ticks} ticks, {result.evaluations} evaluations: "
-          f"T={result.params.temperature:g} switch={result.params.switch_probability:g} "
-          f"window={result.params.window:g} s; mean log-likelihood {result.mean_ll:.4f}, top-1 {result.top1:.4f}",
-          file=sys.stderr)
+    fitted = result.params
+    if fitted.evidence == "progress":
+        what = f"per-layout parameters for {', '.join(sorted(fitted.by_layout)) or 'no layout'}"
+    else:
+        what = f"T={fitted.temperature:g} switch={fitted.switch_probability:g} window={fitted.window:g} s"
+    print(f"fitted on {len(logs)} logs, {result.ticks} ticks, {result.evaluations} evaluations: {what}; "
+          f"mean log-likelihood {result.mean_ll:.4f}, top-1 {result.top1:.4f}", file=sys.stderr)
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     return 0
