@@ -73,7 +73,7 @@ def mind_episode(spec: Path, aog: AoG, out: Path) -> list[str]:
     orders = ", ".join(f"{t:.1f} s" for t in summary.order_times)
     return [f"run (mind, simulated human with a wrong belief): orders at {orders}, "
             f"{len(summary.explanations)} explanations, {summary.replans} replans",
-            *[f"  {e.time:6.1f} s  {e.text}" for e in summary.explanations[:3]],
+            *[f"  at {e.time:.1f} s: {e.text}" for e in summary.explanations[:3]],
             f"-> {log.name}, {spec.stem}.mind.summary.json, {report.name}/"]
 
 
@@ -99,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {spec.name} ({time.perf_counter() - t0:.1f} s)")
         for line in lines:
             print(f"    {line}")
+    if not failed:
+        print(f"done: {len(list(out.iterdir()))} files in {out}/ (pictures: {out}/*.svg)")
     return 1 if failed else 0
 
 
