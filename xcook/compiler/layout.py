@@ -8,6 +8,7 @@ from a floor cell next to it (4-neighbourhood).
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 Cell = tuple[int, int]  # (row, col)
@@ -59,17 +60,23 @@ def read_grid(rows: list[str], station_symbols: set[str], start_symbols: set[str
     return grid
 
 
-def bfs(grid: Grid, sources: list[Cell]) -> dict[Cell, int]:
-    """Steps from the nearest source to every reachable floor cell."""
-    dist = {s: 0 for s in sources if grid.is_floor(s)}
+def flood(sources: Iterable[Cell], neighbours: Callable[[Cell], list[Cell]],
+          is_floor: Callable[[Cell], bool]) -> dict[Cell, int]:
+    """Breadth-first steps from the nearest source (a floor cell) to every reachable floor cell."""
+    dist = {s: 0 for s in sources if is_floor(s)}
     queue = deque(dist)
     while queue:
         cell = queue.popleft()
-        for n in grid.floor_neighbours(cell):
+        for n in neighbours(cell):
             if n not in dist:
                 dist[n] = dist[cell] + 1
                 queue.append(n)
     return dist
+
+
+def bfs(grid: Grid, sources: list[Cell]) -> dict[Cell, int]:
+    """Steps from the nearest source to every reachable floor cell of the grid."""
+    return flood(sources, grid.floor_neighbours, grid.is_floor)
 
 
 def reachable_floor(grid: Grid, start: Cell) -> set[Cell]:

@@ -23,7 +23,7 @@ from functools import cached_property
 import numpy as np
 
 from xcook.compiler import ir
-from xcook.compiler.layout import Cell
+from xcook.compiler.layout import Cell, flood
 from xcook.runtime.tasks import TaskModel, build_task_model
 
 COUNTER = frozenset("X#")
@@ -115,15 +115,7 @@ class Kitchen:
         """BFS steps from every floor cell to the nearest goal cell (cached)."""
         key = tuple(sorted(goals))
         if key not in self._dist:
-            dist = {g: 0 for g in key if self.is_floor(g)}
-            queue = deque(dist)
-            while queue:
-                cell = queue.popleft()
-                for n in self.neighbours(cell):
-                    if n not in dist:
-                        dist[n] = dist[cell] + 1
-                        queue.append(n)
-            self._dist[key] = dist
+            self._dist[key] = flood(key, self.neighbours, self.is_floor)
         return self._dist[key]
 
     def station_distances(self, station: str) -> dict[Cell, int]:
