@@ -189,3 +189,67 @@ def test_hddl_input_plans_without_a_layout_and_refuses_shared_or_recursive_aogs(
         schedule = solve(problem, name, SolveOptions(time_limit=5))
         assert validate_schedule(problem, schedule, aog) is None
         assert schedule.makespan == 2.0  # one agent, two 1-second presses in order
+
+
+# --- a commitment whose sub-task still needs something (the human holds a lettuce, no plate yet) ----
+
+def _lettuce_picked(aog: object, **update: object) -> tuple[WorldState, list[Commitment]]:
+    """The human picked lettuce1 at 1 s (committed to prepare-lettuce n2); the plate is still on its rack."""
+    fluents = set(aog.init) - {"(at lettuce1 basket)", "(hand-empty human)"} | {"(holding human lettuce1)"}
+    state = WorldState(time=2.0, positions={"human": "basket"}, fluents=sorted(fluents)).model_copy(update=update)
+    return state, [Commitment(agent="human", subtask="n2", start=1.0)]
+
+
+def test_commitment_waits_for_plate_forced_human_branch_is_infeasible(aogs: dict) -> None:
+    aog = aogs["salad"]
+    state, commits = _lettuce_picked(aog, choices={"n20": "n21"})  # the human must fetch the plate
+    problem = problem_from_aog(aog, state, commits)
+    assert [(w.task, w.fluent, w.producers) for w in problem.waits] == [("n2", "(at plate1 serve)", ("n21",))]
+    for name in SOLVERS:
+        with pytest.raises(XcookError) as err:
+            plan(aog, name, state, commits)
+        msg = str(err.value)
+        assert "no feasible schedule" in msg and "(n2)" in msg and "(at plate1 serve)" in msg and "busy" in msg
+
+
+def test_commitment_waits_for_plate_robot_fetches_it(aogs: dict) -> None:
+    aog = aogs["salad"]
+    # now = 15 s: the robot cannot bring the plate before the human's put-on-plate (due at 1 + 16 s)
+    state, commits = _lettuce_picked(aog, time=15.0)
+    problem = problem_from_aog(aog, state, commits)
+    (wait,) = problem.waits
+    assert wait.lag == 100  # put-on-plate, 1 s, is the part of prepare-lettuce that needs the plate
+    spans = set()
+    for name in SOLVERS:
+        s = plan(aog, name, state, commits)
+        assert s.choices == {"n20": "n24"}
+        assert validate_schedule(problem, s, aog) is None and validate_schedule(problem, s) is None
+        who, prep = s.slot("n2")  # type: ignore[misc]
+        _, fetch = s.slot("n24")  # type: ignore[misc]
+        assert who == "human" and prep.start == 1.0
+        assert prep.end == pytest.approx(fetch.end + 1.0) and prep.end > 1.0 + 17.0  # it waited for the plate
+        assert all(sl.start >= prep.end for sl in s.agents["human"][1:])  # holding the lettuce until then
+        spans.add(s.makespan)
+        # hand-broken: the human's prepare ends as if the plate were there
+        rows = {a: [sl.model_copy(update={"end": 18.0}) if sl.subtask == "n2" else sl for sl in r]
+                for a, r in s.agents.items()}
+        broken = s.model_copy(update={"agents": rows})
+        for v in (validate_schedule(problem, broken), validate_schedule(problem, broken, aog)):
+            assert v is not None and v.kind == "commitment" and "(at plate1 serve)" in v.message
+    assert len(spans) == 1
+    # un-forced with the plate arriving in time: nothing waits longer than its duration
+    early, commits = _lettuce_picked(aog)
+    s = plan(aog, "dp", early, commits)
+    assert s.slot("n2")[1].end == 18.0  # type: ignore[index]
+    assert validate_schedule(problem_from_aog(aog, early, commits), s, aog) is None
+
+
+def test_commitment_need_nothing_can_make_names_it(aogs: dict) -> None:
+    aog = aogs["salad"]
+    # the robot's plate branch is done, yet the plate is not at the serving counter (someone took it)
+    state, commits = _lettuce_picked(aog, done=["n24"])
+    state = state.model_copy(update={"fluents": [f for f in state.fluents or [] if "plate1" not in f]})
+    with pytest.raises(XcookError) as err:
+        problem_from_aog(aog, state, commits)
+    assert "(n2)" in str(err.value) and "(at plate1 serve)" in str(err.value)
+    assert err.value.diagnostics[0].kind.name == "PLAN"

@@ -145,3 +145,74 @@ def test_dp_exact_medium(n: int) -> None:
     dp = solve_dp(p, OPTS)
     cp = solve_cpsat(p, OPTS)
     assert dp.optimal and cp.optimal and dp.makespan == cp.makespan
+
+
+# --- commitments that wait for a need (a committed sub-task's end follows its producers) -----------
+
+@st.composite
+def waiting_problems(draw: st.DrawFn) -> Problem:
+    """A random instance with one committed task (started at 0, now = t0) that waits for 1-2 producers."""
+    from dataclasses import replace
+
+    from xcook.solvers.problem import Wait
+
+    n = draw(st.integers(2, 8))
+    stations = draw(st.sampled_from([0, 2]))
+    p = random_problem(n, draw(st.integers(0, 10**6)), edge_p=draw(st.sampled_from([0.05, 0.2])),
+                       only_p=draw(st.floats(0, 0.6)), resources=draw(st.integers(0, 1)), stations=stations,
+                       max_duration=draw(st.sampled_from([5, 20])))
+    c = p.tasks[0]  # t0 has no predecessors in random_problem's DAG
+    agent = draw(st.sampled_from(sorted(c.duration)))
+    others = [t.id for t in p.tasks[1:]]
+    producers = tuple(draw(st.lists(st.sampled_from(others), min_size=1, max_size=2, unique=True)))
+    lag = draw(st.integers(0, c.duration[agent]))
+    t0 = draw(st.integers(0, c.duration[agent]))
+    return replace(p, fixed={c.id: (agent, 0)}, t0=t0, release={a: t0 for a in p.agents},
+                   waits=(Wait(task=c.id, fluent="(made x)", value=True, producers=producers, lag=lag),))
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(waiting_problems())
+def test_waiting_commitment_dp_and_cpsat_agree(problem: Problem) -> None:
+    from xcook.diagnostics import XcookError
+
+    outcomes = []
+    for solver in (solve_dp, solve_cpsat):
+        try:
+            outcomes.append(solver(problem, OPTS))
+        except XcookError:
+            outcomes.append(None)
+    dp, cp = outcomes
+    if dp is None or cp is None:
+        assert dp is None and cp is None  # both infeasible (the committed agent must make what it waits for)
+        return
+    for s in (dp, cp):
+        assert validate_schedule(problem, s) is None
+        (w,) = problem.waits
+        agent, slot = s.slot(w.task)  # type: ignore[misc]
+        for prod in w.producers:
+            assert slot.end >= s.slot(prod)[1].end + w.lag / problem.ticks_per_second - 1e-9  # type: ignore[index]
+            assert s.slot(prod)[0] != agent  # type: ignore[index]
+    assert dp.makespan == cp.makespan
+
+
+def test_validator_rejects_committed_task_ending_before_its_need() -> None:
+    from dataclasses import replace
+
+    from xcook.solvers.problem import Wait
+
+    p = random_problem(2, 5, edge_p=0.0, only_p=0.0, resources=0, stations=0)
+    d0, d1 = p.task("t0").duration["a0"], p.task("t1").duration["a1"]
+    p = replace(p, fixed={"t0": ("a0", 0)},
+                waits=(Wait(task="t0", fluent="(at plate serve)", value=True, producers=("t1",), lag=1),))
+    scale = p.ticks_per_second
+    rows = {"a0": [Slot(subtask="t0", label="", start=0, end=d0 / scale)],
+            "a1": [Slot(subtask="t1", label="", start=d0 / scale, end=(d0 + d1) / scale)]}
+    bad = Schedule(solver="hand", agents=rows, makespan=(d0 + d1) / scale, optimal=False, bound=0, seconds=0,
+                   ticks_per_second=scale)
+    v = validate_schedule(p, bad)
+    assert v is not None and v.kind == "commitment" and "(at plate serve)" in v.message and v.subtask == "t0"
+    good = solve_dp(p, OPTS)
+    assert validate_schedule(p, good) is None
+    t1_end = round(good.slot("t1")[1].end * scale)  # type: ignore[index]
+    assert round(good.slot("t0")[1].end * scale) == max(d0, t1_end + 1)  # type: ignore[index]

@@ -59,20 +59,27 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     start, end, choose = {}, {}, {}
     agent_iv: dict[str, list[tuple[str, cp_model.IntervalVar]]] = {a: [] for a in agents}
     task_iv = []
+    waiting = {w.task for w in problem.waits}  # committed tasks whose end waits for a producer
     for t in tasks:
         lo = problem.fixed[t.id][1] if t.id in problem.fixed else problem.t0
         s = m.new_int_var(lo, horizon, f"s[{t.id}]")
         e = m.new_int_var(lo, horizon, f"e[{t.id}]")
-        size = m.new_int_var(0, max(t.duration.values()), f"d[{t.id}]")
+        size = m.new_int_var(0, horizon if t.id in waiting else max(t.duration.values()), f"d[{t.id}]")
         start[t.id], end[t.id] = s, e
         lits = []
         for a, d in t.duration.items():
             x = m.new_bool_var(f"x[{t.id},{a}]")
             choose[t.id, a] = x
             lits.append((x, d))
-            agent_iv[a].append((t.id, m.new_optional_fixed_size_interval_var(s, d, x, f"iv[{t.id},{a}]")))
+            if t.id in waiting:  # busy (holding its object) until it ends
+                agent_iv[a].append((t.id, m.new_optional_interval_var(s, size, e, x, f"iv[{t.id},{a}]")))
+            else:
+                agent_iv[a].append((t.id, m.new_optional_fixed_size_interval_var(s, d, x, f"iv[{t.id},{a}]")))
         m.add(sum(x for x, _ in lits) == present[t.id])
-        m.add(size == sum(d * x for x, d in lits))
+        if t.id in waiting:
+            m.add(size >= sum(d * x for x, d in lits))
+        else:
+            m.add(size == sum(d * x for x, d in lits))
         m.add(e == s + size)
         task_iv.append(m.new_optional_interval_var(s, size, e, present[t.id], f"task[{t.id}]"))
         if t.id in problem.fixed:
@@ -83,6 +90,9 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     for a, b in problem.precedences:
         if a in start and b in start:
             m.add(end[a] <= start[b]).only_enforce_if([present[a], present[b]])
+    for (p, c), lag in problem.lags().items():
+        if p in end and c in end:  # a committed task ends after what it waits for is made
+            m.add(end[c] >= end[p] + lag).only_enforce_if(present[p])
     for c, producers in problem.requires:
         if c in present:
             ps = [present[p] for p in producers if p in present]
@@ -125,9 +135,8 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                     continue
                 lit = m.new_bool_var(f"next[{a},{ti},{tj}]")
                 arcs.append((i, j, lit))
-                gap = problem.task(ti).duration[a] + problem.travel_time(
-                    a, problem.task(ti).end_station, problem.task(tj).start_station)
-                m.add(start[tj] >= start[ti] + gap).only_enforce_if(lit)
+                gap = problem.travel_time(a, problem.task(ti).end_station, problem.task(tj).start_station)
+                m.add(start[tj] >= end[ti] + gap).only_enforce_if(lit)
         m.add_circuit(arcs)
 
     resources = sorted({r for t in tasks for r in t.resources})
@@ -162,7 +171,9 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     solver.parameters.linearization_level = 2  # measured: tighter bounds on the random benchmark family
     status = solver.solve(m)
     if status == cp_model.INFEASIBLE:
-        raise XcookError(f"{problem.name}: no feasible schedule (CP-SAT proved it infeasible)", Kind.PLAN)
+        why = problem.blocked_waits()
+        raise XcookError(f"{problem.name}: no feasible schedule (CP-SAT proved it infeasible"
+                         f"{': ' + why if why else ''})", Kind.PLAN)
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         raise XcookError(f"{problem.name}: CP-SAT found no schedule within {options.time_limit:g} s", Kind.PLAN)
     chosen = frozenset(o for o, lit in opt_lit.items() if solver.value(lit))

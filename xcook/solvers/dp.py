@@ -65,9 +65,13 @@ class _Model:
     tail: list[int]
     min_dur: list[int]
     only: list[int]  # the single capable agent, or -1
-    res_users: list[int]  # resource -> bitmask of tasks
+    res_users: list[int]  # resource -> bitmask of tasks (not the committed ones)
     t0: int
     full: int
+    lag: list[dict[int, int]]  # producer -> {waiting committed task: lag}; end(task) >= end(producer) + lag
+    pending: int  # bitmask: committed tasks that wait for a producer (appended when their producers are)
+    fixed_at: list[int]  # pending task -> its committed start (else -1)
+    agent_block: list[int]  # agent -> bitmask of its pending committed task (it is busy until that ends)
     init: _Node = field(init=False)
 
 
@@ -93,6 +97,29 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
         if a in pos_of and b in pos_of:
             preds[pos_of[b]] |= 1 << pos_of[a]
             succs[pos_of[a]] |= 1 << pos_of[b]
+    lag: list[dict[int, int]] = [{} for _ in range(m)]
+    pending = 0
+    for (p, c), wait in problem.lags().items():
+        if p in pos_of and c in pos_of:
+            i, j = pos_of[p], pos_of[c]
+            lag[i][j] = wait
+            preds[j] |= 1 << i
+            succs[i] |= 1 << j
+            pending |= 1 << j
+    fixed_at = [-1] * m
+    agent_block = [0] * len(agents)
+    for tid, (agent, at) in problem.fixed.items():
+        j = pos_of[tid]
+        if pending >> j & 1:
+            fixed_at[j] = at
+            agent_block[a_idx[agent]] |= 1 << j
+            for k, t in enumerate(tasks):  # its tools stay busy until it ends
+                if k != j and t.id not in problem.fixed and t.resources & tasks[j].resources:
+                    preds[k] |= 1 << j
+                    succs[j] |= 1 << k
+    for tid, (agent, _) in problem.fixed.items():  # a committed task is done by its agent only
+        j = pos_of[tid]
+        dur[j] = [d if a == agent else BIG for a, d in zip(agents, dur[j], strict=True)]
     chain_prev = [-1] * m
     if prune:
         for chain in chains:
@@ -105,9 +132,12 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
     if order is None:
         return None
     for j in reversed(order):
-        tail[j] = min_dur[j] + max((tail[s] for s in range(m) if succs[j] >> s & 1), default=0)
+        tail[j] = min_dur[j] + max((tail[s] if s not in lag[j] else lag[j][s] + tail[s] - min_dur[s]
+                                    for s in range(m) if succs[j] >> s & 1), default=0)
     res_users = [0] * len(res_names)
     for j, t in enumerate(tasks):
+        if t.id in problem.fixed:
+            continue
         for r in t.resources:
             res_users[r_idx[r]] |= 1 << j
     model = _Model(ids=ids, n_agents=len(agents), dur=dur,
@@ -119,7 +149,8 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
                    chain_prev=chain_prev, travel=travel, tail=tail, min_dur=min_dur,
                    only=[row[0] if len(row) == 1 else -1
                          for row in ([i for i, d in enumerate(r) if d < BIG] for r in dur)],
-                   res_users=res_users, t0=problem.t0, full=(1 << m) - 1)
+                   res_users=res_users, t0=problem.t0, full=(1 << m) - 1, lag=lag, pending=pending,
+                   fixed_at=fixed_at, agent_block=agent_block)
     # the initial state: commitments already appended
     avail = [problem.agent_release(a) for a in agents]
     pos = [l_idx[problem.origin[a]] for a in agents]
@@ -130,15 +161,22 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
     for tid, (agent, at) in problem.fixed.items():
         j, v = pos_of[tid], a_idx[agent]
         end = at + dur[j][v]
-        done |= 1 << j
         avail[v] = end
         pos[v] = model.end_loc[j]
         for ri in model.res[j]:
             rfree[ri] = max(rfree[ri], end)
-        for k in range(m):
-            if succs[j] >> k & 1:
-                ready[k] = max(ready[k], end)
+        if pending >> j & 1:  # appended later, once its producers are: it ends at ready[j]
+            ready[j] = max(ready[j], end)
+            continue
+        done |= 1 << j
         moves.append((j, v, at))
+    for tid in problem.fixed:
+        j = pos_of[tid]
+        if done >> j & 1:
+            end = problem.fixed[tid][1] + min_dur[j]
+            for k in range(m):
+                if succs[j] >> k & 1:
+                    ready[k] = max(ready[k], end + lag[j].get(k, 0))
     vec = _normalise(model, done, avail, rfree, ready, 0)
     node: _Node | None = None
     for mv in moves:
@@ -182,10 +220,15 @@ def _normalise(model: _Model, done: int, avail: list[int], rfree: list[int], rea
     rd = [0] * len(ready)
     for j in range(len(ready)):
         if rest >> j & 1:
+            if model.pending >> j & 1:  # a waiting committed task: ready is its end so far
+                rd[j] = ready[j]
+                continue
             r = max(ready[j], floor[j])
             for p in model.pred_list[j]:
-                if rest >> p & 1 and floor[p] + model.min_dur[p] > r:
-                    r = floor[p] + model.min_dur[p]
+                if rest >> p & 1:
+                    least = ready[p] if model.pending >> p & 1 else floor[p] + model.min_dur[p]
+                    if least > r:
+                        r = least
             rd[j] = r
     rf = [0] * len(rfree)
     for r, users in enumerate(model.res_users):
@@ -211,6 +254,9 @@ def _lower_bound(model: _Model, node: _Node) -> int:
     earliest_agent = min(avail)
     for j in range(len(model.ids)):
         if not rest >> j & 1:
+            continue
+        if model.pending >> j & 1:  # its duration is already in its agent's free time
+            lb = max(lb, ready[j] + model.tail[j] - model.min_dur[j])
             continue
         only = model.only[j]
         est = max(model.t0, ready[j], earliest_agent if only < 0 else avail[only])
@@ -242,6 +288,9 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
             continue
         if model.chain_prev[j] >= 0 and not done >> model.chain_prev[j] & 1:
             continue
+        if model.pending >> j & 1:
+            out.append(_append_committed(model, node, j))
+            continue
         ready = max(model.t0, ready_vec[j])
         for r in model.res[j]:
             if rfree[r] > ready:
@@ -249,6 +298,8 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
         new_done = done | 1 << j
         succ = model.succs[j]
         for v in model.capable[j]:
+            if model.agent_block[v] & ~done:
+                continue  # busy with its committed sub-task until that ends
             here, there = node.pos[v], model.start_loc[j]
             arrive = avail[v] + (model.travel[v][here][there] if there >= 0 and here >= 0 and here != there else 0)
             if arrive >= BIG:
@@ -264,9 +315,10 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
                 new_rfree[r] = end
             new_ready = list(ready_vec)
             if succ:
+                lag = model.lag[j]
                 for k in range(len(new_ready)):
-                    if succ >> k & 1 and new_ready[k] < end:
-                        new_ready[k] = end
+                    if succ >> k & 1 and new_ready[k] < end + lag.get(k, 0):
+                        new_ready[k] = end + lag.get(k, 0)
             pos = node.pos  # after a task without a station the agent is "anywhere" (-1: no travel)
             if model.end_loc[j] != pos[v]:
                 pos = (*pos[:v], model.end_loc[j], *pos[v + 1:])
@@ -276,6 +328,29 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
             child.lb = _lower_bound(model, child) if prune else max(new_avail)
             out.append(child)
     return out
+
+
+def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
+    """Append the waiting committed task j (all its producers assigned): it ends at its ready time."""
+    a_n, n_res = model.n_agents, len(model.res_users)
+    vec = node.vec
+    avail, rfree, ready = list(vec[:a_n]), list(vec[a_n:a_n + n_res]), list(vec[a_n + n_res:-1])
+    v = model.capable[j][0]
+    end = ready[j]
+    avail[v] = end
+    for r in model.res[j]:
+        rfree[r] = max(rfree[r], end)
+    for k in range(len(ready)):
+        if model.succs[j] >> k & 1 and ready[k] < end + model.lag[j].get(k, 0):
+            ready[k] = end + model.lag[j].get(k, 0)
+    pos = node.pos
+    if model.end_loc[j] != pos[v]:
+        pos = (*pos[:v], model.end_loc[j], *pos[v + 1:])
+    done = node.done | 1 << j
+    child = _Node(done=done, pos=pos, vec=_normalise(model, done, avail, rfree, ready, vec[-1]), lb=0,
+                  parent=node, move=(j, v, model.fixed_at[j]))
+    child.lb = _lower_bound(model, child)
+    return child
 
 
 def _greedy(model: _Model) -> _Node | None:
@@ -384,8 +459,8 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
 
         if timed_out:
             raise XcookError(f"{problem.name}: the DP found no schedule within {options.time_limit:g} s", Kind.PLAN)
-        raise XcookError(f"{problem.name}: no feasible schedule (cyclic order, or a need nothing produces)",
-                         Kind.PLAN)
+        why = problem.blocked_waits() or "cyclic order, or a need nothing produces"
+        raise XcookError(f"{problem.name}: no feasible schedule ({why})", Kind.PLAN)
     chosen, model, node = best
     LAST_STATS.clear()
     LAST_STATS.update(self_stats)

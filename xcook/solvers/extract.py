@@ -11,7 +11,8 @@ one sub-task at a time per agent). A needed fluent that does not hold yet orders
 every sub-task producing it (and requires one of them); a sub-task that would undo a fluent another
 one needs is ordered after that one (conservative). Temporal ``order`` edges between two nodes order
 every sub-task below the first before every sub-task below the second. Exclusive resources are the
-*tools* of a sub-task: objects its actions mention but never change (``knife1``).
+*tools* of a sub-task: objects its actions mention but never change (``knife1``). A committed
+sub-task's need that does not hold now becomes a :class:`Wait`: its end waits for the producers.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from collections.abc import Sequence
 from xcook.compiler import ir
 from xcook.compiler.layout import Grid, bfs
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.solvers.problem import TICKS_PER_SECOND, Option, Problem, Task, ticks
+from xcook.solvers.problem import TICKS_PER_SECOND, Option, Problem, Task, Wait, ticks
 from xcook.solvers.state import Commitment, WorldState
 
 Literal = tuple[str, bool]
@@ -48,6 +49,8 @@ class _Walk:
         self.options: list[Option] = []
         self.order: list[tuple[str, str]] = []
         self.below: dict[str, list[str]] = {}
+        self.terms: dict[str, list[ir.Terminal]] = {}
+        self.inherited: dict[str, tuple[str, ...]] = {}
 
     def visit(self, node_id: str, option: str | None, inherited: tuple[str, ...]) -> list[str]:
         node = self.aog.node(node_id)
@@ -128,7 +131,41 @@ class _Walk:
                                end_station=stations[-1] if stations else None, resources=tools,
                                option=option, key=key, nodes=nodes))
         self.needs[node.id], self.effects[node.id] = needs, effects
+        self.terms[node.id], self.inherited[node.id] = terms, inherited
         return node.id
+
+    def tail(self, task_id: str, v: str, atom: str, value: bool) -> int:
+        """Ticks from the start of the first action of ``task_id`` that needs ``atom`` = ``value`` (for
+        agent v, not made earlier by the sub-task itself) to the sub-task's end, travel between those
+        actions' stations included; the whole duration for a need inherited from above."""
+        terms = self.terms[task_id]
+        dist = self.aog.layout.distances.get(v, {})
+        first = 0
+        if atom not in self.inherited[task_id]:
+            made: set[str] = set()
+            for i, t in enumerate(terms):
+                wanted = t.pre if value else t.pre_not
+                if any(ir.bind_agent(a, v) == atom for a in wanted) and atom not in made:
+                    first = i
+                    break
+                made |= {ir.bind_agent(a, v) for a in [*t.add, *t.delete]}
+        total, here = 0, None
+        for t in terms[first:]:
+            if t.station is not None:
+                if here is not None and here != t.station:
+                    total += ticks(dist[here][t.station] / self.speed[v], self.scale)
+                here = t.station
+            total += ticks(t.duration[v], self.scale)
+        return total
+
+    def undoes(self, task_id: str, v: str, atom: str, value: bool) -> bool:
+        """Whether the sub-task's own actions set ``atom`` away from ``value`` (pick removes the lettuce
+        from the basket): then a need that no longer holds was used by the part already done."""
+        for t in self.terms[task_id]:
+            gone = t.delete if value else t.add
+            if any(ir.bind_agent(a, v) == atom for a in gone):
+                return True
+        return False
 
     def simulate(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal],
                  v: str) -> tuple[int | None, dict[str, bool], dict[str, bool]]:
@@ -242,6 +279,15 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
         fixed[com.subtask] = (com.agent, ticks(com.start, scale))
         force(index[com.subtask].option)
 
+    def compatible(opt: str | None) -> bool:
+        """No option of the same Or node as ``opt`` or of its ancestors' is decided otherwise."""
+        while opt is not None:
+            o = option_of[opt]
+            if opt not in forced and any(f != opt and option_of[f].or_node == o.or_node for f in forced):
+                return False
+            opt = o.parent
+        return True
+
     open_ids = [t.id for t in walk.tasks if t.id not in done]
     producers: dict[Literal, list[str]] = {}
     for tid in open_ids:
@@ -249,18 +295,30 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
             producers.setdefault((a, val), []).append(tid)
     precedences: set[tuple[str, str]] = {(a, b) for a, b in walk.order if a not in done and b not in done}
     requires: list[tuple[str, tuple[str, ...]]] = []
+    waits: list[Wait] = []
     for c in open_ids:
         for a, val in walk.needs[c].items():
             for d in producers.get((a, not val), []):
                 if d != c:
                     precedences.add((c, d))
-            if c in fixed or (a in fluents) == val:
+            if (a in fluents) == val:
                 continue
             ps = tuple(p for p in producers.get((a, val), []) if p != c)
-            if not ps and index[c].option is None:
+            if c in fixed:
+                agent = fixed[c][0]
+                if walk.undoes(c, agent, a, val):
+                    continue  # used by the part of the committed sub-task that is already done
+                ps = tuple(p for p in ps if compatible(index[p].option))
+                if not ps:
+                    raise XcookError(f"committed sub-task '{index[c].label}' ({c}) needs "
+                                     f"{'' if val else 'not '}{a}, which does not hold and no open sub-task "
+                                     "makes true", Kind.PLAN)
+                waits.append(Wait(task=c, fluent=a, value=val, producers=ps, lag=walk.tail(c, agent, a, val)))
+            elif not ps and index[c].option is None:
                 raise XcookError(f"sub-task '{index[c].label}' needs {'' if val else 'not '}{a}, which no open "
                                  "sub-task makes true", Kind.PLAN)
-            precedences.update((p, c) for p in ps)
+            if c not in fixed:
+                precedences.update((p, c) for p in ps)
             if (c, ps) not in requires:
                 requires.append((c, ps))
     precedences = {(a, b) for a, b in precedences if b not in fixed}
@@ -286,7 +344,7 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     tree = {n.id: tuple(n.children) for n in aog.nodes if not isinstance(n, ir.Terminal)}
     return Problem(name=aog.name, agents=tuple(a.name for a in aog.agents),
                    tasks=tuple(index[t] for t in open_ids), travel=travel, origin=origin,
-                   precedences=tuple(sorted(precedences)), requires=tuple(requires),
+                   precedences=tuple(sorted(precedences)), requires=tuple(requires), waits=tuple(waits),
                    options=tuple(walk.options), forced=frozenset(forced), fixed=fixed,
                    t0=ticks(state.time, scale), ticks_per_second=scale,
                    objects=frozenset(o for o, ty in aog.objects.items() if ty not in ("agent", "station")),

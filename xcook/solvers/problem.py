@@ -18,6 +18,10 @@ Semantics (shared by both solvers and the validator):
   is chosen; a task is present iff its ``option`` is chosen (or it has none); ``forced`` options are
   chosen;
 - ``fixed`` tasks (commitments) keep their agent and start; every other task starts at or after ``t0``;
+  a fixed task ends at ``start + duration`` unless it ``waits``: then it ends at
+  ``max(start + duration, end(p) + lag)`` over the present producers p of each of its waits (a need
+  that did not hold when it was committed; ``lag`` = the part of it from the first action needing
+  the fluent to its end), and its agent and its resources are busy until that end;
 - the makespan is the latest end (at least ``t0``), minimised.
 """
 
@@ -53,6 +57,22 @@ class Task:
 
 
 @dataclass(frozen=True)
+class Wait:
+    """Committed ``task`` needs ``fluent`` = ``value``, which did not hold when it was committed: it ends
+    no earlier than ``lag`` ticks after every present producer ends."""
+
+    task: str
+    fluent: str
+    value: bool
+    producers: tuple[str, ...]
+    lag: int
+
+    @property
+    def literal(self) -> str:
+        return self.fluent if self.value else f"(not {self.fluent})"
+
+
+@dataclass(frozen=True)
 class Option:
     id: str  # "<or node id>/<child id>"
     or_node: str
@@ -69,6 +89,7 @@ class Problem:
     origin: dict[str, str]  # agent -> location key in travel ("@start", a station, "@r,c")
     precedences: tuple[tuple[str, str], ...] = ()
     requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    waits: tuple[Wait, ...] = ()  # committed tasks that must wait for a need (see Wait)
     options: tuple[Option, ...] = ()
     forced: frozenset[str] = frozenset()  # option ids already decided
     fixed: dict[str, tuple[str, int]] = field(default_factory=dict)  # task -> (agent, start tick)
@@ -101,6 +122,58 @@ class Problem:
 
     def agent_release(self, agent: str) -> int:
         return self.release.get(agent, self.t0)
+
+    def lags(self) -> dict[tuple[str, str], int]:
+        """(producer, committed task) -> the largest lag of the committed task's waits on it."""
+        out: dict[tuple[str, str], int] = {}
+        for w in self.waits:
+            for p in w.producers:
+                out[p, w.task] = max(out.get((p, w.task), 0), w.lag)
+        return out
+
+    def fixed_ends(self, ends: dict[str, int]) -> dict[str, int]:
+        """The end of every fixed task, given the ends of the other scheduled tasks (absent ones left
+        out): ``max(start + duration, end(p) + lag)`` over its present producers."""
+        lags = self.lags()
+        out: dict[str, int] = {}
+
+        def end_of(tid: str, seen: frozenset[str]) -> int | None:
+            if tid not in self.fixed:
+                return ends.get(tid)
+            if tid in out:
+                return out[tid]
+            agent, at = self.fixed[tid]
+            e = at + self.task(tid).duration[agent]
+            for (p, c), lag in lags.items():
+                if c == tid and p not in seen:
+                    pe = end_of(p, seen | {tid})
+                    if pe is not None:
+                        e = max(e, pe + lag)
+            out[tid] = e
+            return e
+
+        for tid in self.fixed:
+            end_of(tid, frozenset({tid}))
+        return out
+
+    def blocked_waits(self) -> str:
+        """Why the commitments make the problem infeasible, when they do for a simple reason: in every
+        feasible choice of methods, what a committed sub-task waits for can only be made by its own
+        agent, who is busy with it until it ends. Empty when there is no such reason."""
+        choices = [c for c in self.choice_sets() if self.feasible_choice(c)]
+        for w in self.waits:
+            agent = self.fixed[w.task][0]
+            stuck = []
+            for chosen in choices:
+                present = {t.id for t in self.present(chosen)}
+                makers = [p for p in w.producers if p in present]
+                if makers and all(set(self.task(p).duration) == {agent} for p in makers):
+                    stuck.append(makers)
+            if choices and len(stuck) == len(choices):
+                by = ", ".join(sorted({f"'{self.task(p).label}' ({p})" for ms in stuck for p in ms}))
+                return (f"committed sub-task '{self.task(w.task).label}' ({w.task}) of {agent} needs {w.literal}, "
+                        f"which only {agent} can make ({by}), but {agent} is busy with it until it ends")
+        return ""
 
     def option(self, option_id: str) -> Option:
         for o in self.options:

@@ -63,9 +63,12 @@ def build_schedule(problem: Problem, solver: str, assignment: dict[str, tuple[st
     scale = problem.ticks_per_second
     rows: dict[str, list[tuple[int, Slot]]] = {a: [] for a in problem.agents}
     end_max = problem.t0
+    ends = {tid: start + problem.task(tid).duration[agent] for tid, (agent, start) in assignment.items()
+            if tid not in problem.fixed}
+    ends.update(problem.fixed_ends(ends))  # a committed sub-task waiting for a need ends later
     for task_id, (agent, start) in assignment.items():
         t = problem.task(task_id)
-        end = start + t.duration[agent]
+        end = ends[task_id]
         end_max = max(end_max, end)
         rows[agent].append((start, Slot(subtask=t.id, label=t.label, start=start / scale, end=end / scale)))
     agents = {a: [s for _, s in sorted(r, key=lambda x: (x[0], x[1].subtask))] for a, r in rows.items()}

@@ -76,11 +76,14 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
         if c in present and not any(p in present for p in producers):
             return Violation("choice", f"'{c}' needs one of {list(producers)}, none is chosen", c)
 
+    waiting = {w.task for w in problem.waits}
     for tid, (agent, start, end, _) in placed.items():
         t = problem.task(tid)
         if agent not in t.duration:
             return Violation("capability", f"{agent} cannot do '{tid}' ({t.label})", tid)
-        if end - start != t.duration[agent]:
+        if tid in waiting and end - start >= t.duration[agent]:
+            pass  # a committed sub-task that waits for a need may last longer (see the waits below)
+        elif end - start != t.duration[agent]:
             return Violation("duration", f"'{tid}' lasts {(end - start) / scale:g} s, "
                                          f"{agent} needs {t.duration[agent] / scale:g} s", tid)
         if tid in problem.fixed:
@@ -112,6 +115,15 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
                                            f"{start / scale:g} s (earliest {(free + walk) / scale:g} s)", tid)
             here, free = t.end_station, placed[tid][2]
 
+    for w in problem.waits:  # a committed sub-task's part needing the fluent runs after it is made
+        if w.task not in placed:
+            continue
+        end = placed[w.task][2]
+        for p in w.producers:
+            if p in placed and end < placed[p][2] + w.lag:
+                return Violation("commitment", f"committed '{w.task}' ends at {end / scale:g} s, but its last "
+                                               f"{w.lag / scale:g} s need {w.literal}, which '{p}' makes only at "
+                                               f"{placed[p][2] / scale:g} s", w.task)
     for a, b in problem.precedences:
         if a in placed and b in placed and placed[b][1] < placed[a][2]:
             return Violation("precedence", f"'{b}' starts at {placed[b][1] / scale:g} s before '{a}' ends at "
@@ -137,17 +149,26 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
 def _simulate(problem: Problem, placed: dict[str, tuple[str, int, int, Slot]], aog: ir.AoG) -> Violation | None:
     """Fluents through the IR's terminals: pre-conditions at each start, effects at each end."""
     state = set(problem.fluents)
-    events: list[tuple[int, int, str]] = []  # (time, 0 = end / 1 = start, sub-task)
+    events: list[tuple[int, int, str, int]] = []  # (time, 0 = end / 1 = wait check / 2 = start, sub-task, wait)
     for tid, (_, start, end, _) in placed.items():
-        events.append((start, 1, tid))
-        events.append((end, 0, tid))
+        events.append((start, 2, tid, -1))
+        events.append((end, 0, tid, -1))
+    for k, w in enumerate(problem.waits):
+        if w.task in placed:
+            events.append((placed[w.task][2] - w.lag, 1, w.task, k))
     pending: dict[str, tuple[set[str], set[str]]] = {}
-    for _, kind, tid in sorted(events):
+    for at, kind, tid, k in sorted(events):
         agent = placed[tid][0]
         if kind == 0:
             adds, dels = pending.pop(tid)
             state -= dels
             state |= adds
+            continue
+        if kind == 1:
+            w = problem.waits[k]
+            if (w.fluent in state) != w.value:
+                return Violation("precondition", f"committed '{tid}' by {agent} needs {w.literal} at "
+                                                 f"{at / problem.ticks_per_second:g} s, which does not hold", tid)
             continue
         terms = [aog.node(n) for n in problem.task(tid).nodes]
         local = set(state)
