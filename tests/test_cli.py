@@ -118,3 +118,8 @@ def test_render_schedule_from_a_saved_plan(tmp_path: Path) -> None:
     assert svg.lstrip().startswith("<svg") or "<svg" in svg[:200]
     assert "human" in svg and "robot" in svg and "prepare-lettuce" in svg
     assert main(["render", SALAD, "--view", "schedule", "-o", str(tmp_path / "gantt.png")]) == 1
+
+
+def test_file_errors_name_the_file_first(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["compile", "/nonexistent/x.xcook"]) == 1
+    assert capsys.readouterr().err.startswith("/nonexistent/x.xcook: error: cannot read")

@@ -6,6 +6,7 @@ so the user sees every mistake at once. Tests assert on ``kind``, not on message
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -22,7 +23,7 @@ class Span:
     end_col: int = 0
 
     def __str__(self) -> str:
-        return f"{self.path}:{self.line}:{self.col}"
+        return f"{self.path}:{self.line}:{self.col}" if self.line > 0 else self.path
 
 
 class Kind(StrEnum):
@@ -134,12 +135,23 @@ def sorted_diagnostics(items: list[Diagnostic]) -> list[Diagnostic]:
     return sorted(items, key=key)
 
 
+_PATH_PREFIX = re.compile(r"^([^\s:]*[./][^\s:]*): (.+)$", re.S)
+
+
+def _from_message(message: str, kind: Kind) -> Diagnostic:
+    """``"file.jsonl: cannot read"`` -> a diagnostic located at that file (printed ``file.jsonl: error: ...``)."""
+    m = _PATH_PREFIX.match(message)
+    if m:
+        return Diagnostic(kind, m.group(2), Span(m.group(1), 0, 0))
+    return Diagnostic(kind, message)
+
+
 class XcookError(Exception):
     """The only error type xcook raises for bad input. Carries every diagnostic."""
 
     def __init__(self, diagnostics: list[Diagnostic] | Diagnostic | str, kind: Kind = Kind.BAD_VALUE) -> None:
         if isinstance(diagnostics, str):
-            diagnostics = [Diagnostic(kind, diagnostics)]
+            diagnostics = [_from_message(diagnostics, kind)]
         elif isinstance(diagnostics, Diagnostic):
             diagnostics = [diagnostics]
         self.diagnostics: list[Diagnostic] = diagnostics
