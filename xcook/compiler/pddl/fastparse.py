@@ -16,12 +16,15 @@ them) leaves about 3 ms for the domain, the problem and the checks together.
 from __future__ import annotations
 
 import re
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from lark import Token
 
 from xcook.compiler.pddl import model as M
 from xcook.diagnostics import Span
+
+T = TypeVar("T")
 
 
 class Bail(Exception):
@@ -298,7 +301,8 @@ class FastReader:
         c = self.call()
         return M.Subtask(None, c, c.span)
 
-    def tasklist(self) -> tuple[M.Subtask, ...]:
+    def _conjunction(self, item: Callable[[], T]) -> tuple[T, ...]:
+        """``()``, one item, or ``(and item ...)``."""
         if self.i + 1 >= len(self.toks):
             raise Bail
         nxt = self.i + 1
@@ -309,26 +313,16 @@ class FastReader:
             self.i += 2
             out = []
             while not self.at_close():
-                out.append(self.subtask())
+                out.append(item())
             self.close()
             return tuple(out)
-        return (self.subtask(),)
+        return (item(),)
+
+    def tasklist(self) -> tuple[M.Subtask, ...]:
+        return self._conjunction(self.subtask)
 
     def order_list(self) -> tuple[M.Order, ...]:
-        if self.i + 1 >= len(self.toks):
-            raise Bail
-        nxt = self.i + 1
-        if self.kinds[nxt] == _PUNCT and self.toks[nxt] == ")":
-            self.i += 2
-            return ()
-        if self.kinds[nxt] == 4 and self.lower[nxt] == "and":
-            self.i += 2
-            out = []
-            while not self.at_close():
-                out.append(self.order())
-            self.close()
-            return tuple(out)
-        return (self.order(),)
+        return self._conjunction(self.order)
 
     def order(self) -> M.Order:
         first = self.open()
