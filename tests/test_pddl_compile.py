@@ -120,7 +120,7 @@ DEAD_PROBLEM = """(define (problem d1) (:domain dead)
 
 def test_dead_decompositions_are_pruned_without_changing_the_aog(tmp_path: Path) -> None:
     """(put b p3) cannot decompose: no road leads to p3 (static), so the lookahead drops every binding of
-    'via' for (deliver b p3) and the root reports it; (deliver b p2) keeps one Or over ?q."""
+    'via' for (deliver b p3) and the root reports it; (deliver b p2) keeps one Or over the reachable ?q."""
     from xcook.compiler.pddl import ground as G
 
     (tmp_path / "d.hddl").write_text(DEAD)
@@ -128,8 +128,8 @@ def test_dead_decompositions_are_pruned_without_changing_the_aog(tmp_path: Path)
     aog = compile_hddl(str(tmp_path / "d.hddl"), str(tmp_path / "p.hddl")).aog
     check_aog(aog)
     deliver = next(n for n in aog.nodes if n.label == "deliver b p2")
-    assert isinstance(deliver, ir.OrNode)  # ?q in {p1, p2, p3}: pick is possible anywhere (at is fluent)
-    assert sorted(aog.node(c).label for c in deliver.children) == ["via b p2 p1", "via b p2 p2", "via b p2 p3"]
+    assert isinstance(deliver, ir.OrNode)  # ?q in {p1, p2}: b is at p1, and only ever dropped at p2
+    assert sorted(aog.node(c).label for c in deliver.children) == ["via b p2 p1", "via b p2 p2"]
     old = G.LOOKAHEAD
     try:
         G.LOOKAHEAD = 0

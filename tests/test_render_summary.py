@@ -150,7 +150,7 @@ def test_render_root_and_depth_on_the_command_line(tmp_path: Path, capsys: pytes
 @pytest.mark.skipif(not HAS_DOT, reason="Graphviz 'dot' is not installed")
 def test_a_large_aog_renders_to_svg_as_a_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A corpus problem of >= 5,000 nodes when the corpus is there (its compile takes < 1 s), else synthetic."""
-    problem = TRANSPORT / "pfile25.hddl"
+    problem = TRANSPORT / "pfile30.hddl"
     out = tmp_path / "big.svg"
     if problem.exists():
         t0 = time.perf_counter()

@@ -5,23 +5,34 @@ unifies with it. A method's other parameters range over the objects that fit eve
 (type-correct bindings only), and a binding is dropped as soon as a *static* literal fails: one that no
 action can change for objects of those types (decided per ground atom, so ``(at hoist0 depot0)`` is
 static in Depots although ``at`` is not) - from the method's preconditions and constraints and from the
-preconditions of its primitive subtasks. Task instances are shared (one per name and arguments) and a
-least fixpoint keeps only the *productive* ones (some method whose subtasks are all productive), so
-recursion such as Transport's ``get-to`` stays finite.
+preconditions of its primitive subtasks. A positive literal that actions can change must be
+*reachable* (``reach.py``: true initially or added by an action the grounding accepted, deletes
+ignored); the grounder repeats its top-down pass until no atom found late could have changed an earlier
+answer, which gives the least fixpoint of hierarchy and relaxed reachability together. Task instances
+are shared (one per name and arguments) and a least fixpoint keeps only the *productive* ones (some
+method whose subtasks are all productive), so recursion such as Transport's ``get-to`` stays finite.
+
+Free variables are bound by joins: a variable that fills the last open slot of a positive literal
+takes its values from the reachable atoms (``(on ?c ?s)`` with ``?c`` bound gives the surfaces ``?c``
+can be on), otherwise from its type. A compound subtask contributes the literals every one of its
+methods requires over the task's own arguments (``do_load_truck ?c ?s ?p ?t`` needs ``(on ?c ?s)``).
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.check import Symbols
-from xcook.compiler.pddl.semantics import Env, literals
+from xcook.compiler.pddl.reach import Reachable, closure
+from xcook.compiler.pddl.semantics import Env, bindings_of, effect_literals, ground_atom, literals
 from xcook.diagnostics import Diagnostics, Kind
 
 MAX_METHOD_INSTANCES = 1_000_000
 LOOKAHEAD = 2  # levels of compound subtasks checked for a possible decomposition while binding a method
+REACHABILITY = True  # prune by relaxed reachability (False: static literals only, as before; for comparisons)
 
 Key = tuple[str, tuple[str, ...]]  # (task or action key, argument keys)
 
@@ -42,17 +53,22 @@ class Grounding:
     actions: set[Key] = field(default_factory=set)
     explored_tasks: int = 0
     explored_methods: int = 0
+    passes: int = 0
 
 
 _Template = tuple[str, tuple[str, ...], bool]  # (pred or "=" / "sortof", term keys, negated)
+# a variable's values from the reachable atoms: (pred, bound positions, their term keys, free position)
+_Generator = tuple[str, tuple[int, ...], tuple[str, ...], int]
 
 
 @dataclass(frozen=True)
 class _MethodPlan:
     method: M.Method
     head: tuple[tuple[str, bool, frozenset[str] | None], ...]  # task args: (key, is variable, allowed objects)
-    order: tuple[str, ...]  # free variables, smallest domain first
-    choices: tuple[tuple[str, ...], ...]
+    order: tuple[str, ...]  # free variables, in binding order
+    choices: tuple[tuple[str, ...], ...]  # their type-correct values
+    allowed: tuple[frozenset[str], ...]
+    generators: tuple[_Generator | None, ...]  # where a variable's values come from (None: its type)
     at_level: tuple[tuple[_Template, ...], ...]  # templates checkable once order[:i] is bound
     children: tuple[tuple[str, tuple[str, ...], bool], ...]  # subtasks: (name, term keys, is an action)
     primitive_first: tuple[int, ...]
@@ -63,13 +79,21 @@ class _Grounder:
     def __init__(self, sym: Symbols, init: set[str], diags: Diagnostics) -> None:
         self.sym, self.init, self.diags = sym, init, diags
         self.init_keys = {(a[1:-1].split(" ")[0], tuple(a[1:-1].split(" ")[1:])) for a in init}
+        self.reach = Reachable(self.init_keys)
+        self.first: dict[int, int | None] = {}
+        self.starts: dict[int, list[_Template]] = {}
+        self.start_needs: dict[str, tuple[_Template, ...] | None] = {}
         self.signatures = self._signatures()
         self.static_cache: dict[tuple[str, tuple[str, ...]], bool] = {}
-        self.action_cache: dict[Key, bool] = {}
-        self.action_templates = {k: self._action_templates(a) for k, a in sym.actions.items()}
-        self.too_big = False
-        self.plans: dict[int, _MethodPlan | None] = {}
+        self.action_cache: dict[Key, bool] = {}  # these two depend on the reachable atoms
         self.feasible_cache: dict[Key, bool] = {}
+        self.action_templates = {k: self._action_templates(a) for k, a in sym.actions.items()}
+        self.adds: dict[Key, list[tuple[str, tuple[str, ...]]]] = {}
+        self.too_big = False
+        self.relaxed_methods = 0
+        self.own: dict[int, list[_Template]] = {}
+        self.needs: dict[str, tuple[_Template, ...]] = {}
+        self.plans: dict[tuple[int, bool], _MethodPlan | None] = {}
 
     # -- which ground atoms can change --------------------------------------------------------------
     def _signatures(self) -> dict[str, list[tuple[tuple[str, ...] | str, ...]]]:
@@ -103,6 +127,13 @@ class _Grounder:
             self.static_cache[k] = got
         return got
 
+    def possible(self, pred: str, args: tuple[str, ...], negated: bool) -> bool:
+        """Can the literal hold at some point? Static atoms: as initially; others: a positive literal
+        must be reachable, a negative one always can."""
+        if self.is_static(pred, args):
+            return ((pred, args) in self.init_keys) != negated
+        return negated or not REACHABILITY or self.reach.has(pred, args)
+
     def template_ok(self, t: _Template, env: Env) -> bool:
         pred, terms, negated = t
         args = tuple(env.get(x, x) for x in terms)
@@ -110,16 +141,7 @@ class _Grounder:
             return (args[0] == args[1]) != negated
         if pred == "sortof":
             return self.sym.is_subtype(self.sym.objects.get(args[0], "object"), (terms[1],)) != negated
-        if not self.is_static(pred, args):
-            return True
-        return ((pred, args) in self.init_keys) != negated
-
-    def _true(self, ground: str) -> bool | None:
-        """The truth of a ground atom when it is static, None when actions may change it."""
-        pred, *args = ground[1:-1].split(" ")
-        if not self.is_static(pred, tuple(args)):
-            return None
-        return ground in self.init
+        return self.possible(pred, args, negated)
 
     # -- templates: the literals a binding must not violate -----------------------------------------
     def _templates(self, f: M.Formula | None, out: list[_Template], negated: bool = False) -> None:
@@ -149,19 +171,97 @@ class _Grounder:
             got = all(o in self.sym.objects_of(p.type_keys) for o, p in zip(key[1], a.params, strict=True)) and \
                 all(self.template_ok(t, env) for t in templates)
             lits = literals(a.precondition, env, self.sym) if got else None
-            if lits is not None:  # quantifiers expanded: their static literals decide too
+            if lits is not None:  # quantifiers expanded: their literals decide too
                 pos, neg, ok = lits
-                got = ok and all(self._true(x) is not False for x in pos) and \
-                    all(self._true(x) is not True for x in neg)
+                got = ok and all(self.possible(*_split(x), False) for x in pos) and \
+                    all(self.possible(*_split(x), True) for x in neg)
             self.action_cache[key] = got
         return got
 
+    def preconditions(self, key: Key) -> list[tuple[str, tuple[str, ...]]]:
+        """The positive ground literals of an action's precondition (none when it is not a conjunction)."""
+        a = self.sym.actions[key[0]]
+        env = dict(zip(self.action_templates[key[0]][0], key[1], strict=True))
+        lits = literals(a.precondition, env, self.sym)
+        return [_split(x) for x in lits[0]] if lits is not None else []
+
+    def additions(self, key: Key) -> list[tuple[str, tuple[str, ...]]]:
+        """The atoms an action adds (under any condition)."""
+        adds = self.adds.get(key)
+        if adds is None:
+            a = self.sym.actions[key[0]]
+            env = dict(zip(self.action_templates[key[0]][0], key[1], strict=True))
+            lits = effect_literals(a.effect, env, self.sym)
+            if lits is not None:
+                atoms = lits[0]
+            else:  # conditional effects: everything it may add (lowering rejects them anyway)
+                atoms = sorted(_may_add(a.effect, env, self.sym))
+            adds = self.adds[key] = [_split(x) for x in atoms]
+        return adds
+
     # -- methods ------------------------------------------------------------------------------------
-    def plan(self, m: M.Method) -> _MethodPlan | None:
+    def own_templates(self, m: M.Method) -> list[_Template]:
+        """The literals every binding of a method must make possible: its precondition and constraints
+        and the preconditions of its primitive subtasks (in the method's variables)."""
+        got = self.own.get(id(m))
+        if got is None:
+            got = []
+            self._templates(m.precondition, got)
+            self._templates(m.network.constraints, got)
+            for st in m.network.subtasks:
+                if st.call.name.key in self.sym.actions:
+                    got.extend(self._call_templates(st.call))
+            self.own[id(m)] = got
+        return got
+
+    def _call_templates(self, call: M.Call) -> list[_Template]:
+        names, acts = self.action_templates[call.name.key]
+        rename = {n: t.key for n, t in zip(names, call.args, strict=True)}
+        return [(pred, tuple(rename.get(x, x) for x in terms), neg) for pred, terms, neg in acts]
+
+    def start_templates(self, m: M.Method) -> list[_Template]:
+        """The literals that must hold before the first action below a method binding: its precondition
+        and constraints and, when one subtask comes first, that subtask's own start literals."""
+        got = self.starts.get(id(m))
+        if got is None:
+            got = []
+            self._templates(m.precondition, got)
+            self._templates(m.network.constraints, got)
+            first = _first_subtask(m.network)
+            if first is not None:
+                call = m.network.subtasks[first].call
+                if call.name.key in self.sym.actions:
+                    got.extend(self._call_templates(call))
+                else:
+                    got.extend(_substitute(self.task_start_needs(call.name.key), tuple(a.key for a in call.args)))
+            self.starts[id(m)] = got
+        return got
+
+    def task_needs(self, task: str) -> tuple[_Template, ...]:
+        """The literals every method of a compound task requires over the task's own arguments, with
+        terms ``#i`` for argument i - a necessary condition for any instance to decompose."""
+        got = self.needs.get(task)
+        if got is None:
+            got = self.needs[task] = _common(self.sym.methods.get(task, []), self.own_templates)
+        return got
+
+    def task_start_needs(self, task: str) -> tuple[_Template, ...]:
+        """Like :meth:`task_needs`, for the literals that hold before the task's first action."""
+        got = self.start_needs.get(task, False)
+        if got is None:  # asked again while computing it (a task that starts with itself): no literals
+            return ()
+        if got is False:
+            self.start_needs[task] = None
+            got = self.start_needs[task] = _common(self.sym.methods.get(task, []), self.start_templates)
+        return got  # type: ignore[return-value]
+
+    def plan(self, m: M.Method, full: bool = True) -> _MethodPlan | None:
         """What a method's bindings need, computed once per method: the head's terms, the domains of the
-        free variables (objects fitting every slot they fill), the static-literal templates checked as
-        soon as their variables are bound, and the subtasks as (name, term keys). None: no binding."""
-        got = self.plans.get(id(m), False)
+        free variables (objects fitting every slot they fill), the literal templates checked as soon as
+        their variables are bound, where each free variable's values come from, and the subtasks as
+        (name, term keys). ``full``: every literal any subtask needs (for a fixed set of reachable atoms);
+        otherwise only the start literals (while the reachable atoms grow). None: no binding."""
+        got = self.plans.get((id(m), full), False)
         if got is not False:
             return got  # type: ignore[return-value]
         sym = self.sym
@@ -171,9 +271,7 @@ class _Grounder:
                      for t in m.task.args)
         bound = {t.key for t in m.task.args if t.is_variable}
         domains: dict[str, set[str]] = {k: set(sym.objects_of(t)) for k, t in types.items() if k not in bound}
-        templates: list[_Template] = []
-        self._templates(m.precondition, templates)
-        self._templates(m.network.constraints, templates)
+        templates = list(self.own_templates(m) if full else self.start_templates(m))
         children: list[tuple[str, tuple[str, ...], bool]] = []
         for st in m.network.subtasks:
             target = sym.actions.get(st.call.name.key)
@@ -181,17 +279,16 @@ class _Grounder:
             for term, p in zip(st.call.args, params, strict=True):
                 if term.key in domains:
                     domains[term.key] &= sym.objects_of(p.type_keys)
-            if target is not None:
-                names, acts = self.action_templates[st.call.name.key]
-                rename = {n: t.key for n, t in zip(names, st.call.args, strict=True)}
-                templates.extend((pred, tuple(rename.get(x, x) for x in terms), neg) for pred, terms, neg in acts)
-            children.append((st.call.name.key, tuple(a.key for a in st.call.args), target is not None))
+            terms = tuple(a.key for a in st.call.args)
+            if target is None and full:
+                templates.extend(_substitute(self.task_needs(st.call.name.key), terms))
+            children.append((st.call.name.key, terms, target is not None))
         plan: _MethodPlan | None = None
         if all(domains.values()) or not domains:
-            order = sorted(domains, key=lambda k: len(domains[k]))
+            order, generators = _binding_order(domains, bound, templates if REACHABILITY else [])
             position = {k: i for i, k in enumerate(order)}
             at_level: list[list[_Template]] = [[] for _ in range(len(order) + 1)]
-            for t in templates:
+            for t in dict.fromkeys(templates):
                 vars_ = [x for x in t[1] if x in position]
                 at_level[max((position[x] + 1 for x in vars_), default=0)].append(t)
             # primitive subtasks first: a binding whose action cannot apply is dropped before any compound
@@ -201,17 +298,18 @@ class _Grounder:
             # variables are bound
             lookahead: list[list[tuple[str, tuple[str, ...]]]] = [[] for _ in range(len(order) + 1)]
             for name, terms, is_action in children:
-                if not is_action:
+                if not is_action and full:
                     lookahead[max((position[x] + 1 for x in terms if x in position), default=0)].append((name, terms))
-            plan = _MethodPlan(m, head, tuple(order), tuple(tuple(sorted(domains[k])) for k in order),
+            plan = _MethodPlan(m, head, order, tuple(tuple(sorted(domains[k])) for k in order),
+                               tuple(frozenset(domains[k]) for k in order), generators,
                                tuple(tuple(x) for x in at_level), tuple(children), tuple(ordered_children),
                                tuple(tuple(x) for x in lookahead))
-        self.plans[id(m)] = plan
+        self.plans[(id(m), full)] = plan
         return plan
 
     def feasible(self, key: Key, depth: int) -> bool:
-        """False only when no method of the task instance has a binding that passes the static checks
-        and whose actions can apply (looked ahead ``LOOKAHEAD`` levels; deeper, or on a recursive cycle,
+        """False only when no method of the task instance has a binding that passes the checks and
+        whose actions can apply (looked ahead ``LOOKAHEAD`` levels; deeper, or on a recursive cycle,
         it answers True). Sound: a task found infeasible is never productive, so pruning a binding for
         it changes nothing in the result - it only avoids enumerating and storing dead instances."""
         if depth >= LOOKAHEAD:
@@ -235,8 +333,8 @@ class _Grounder:
             self.feasible_cache[key] = got
         return got
 
-    def bindings(self, m: M.Method, args: tuple[str, ...], depth: int = 0) -> list[Env]:
-        plan = self.plan(m)
+    def bindings(self, m: M.Method, args: tuple[str, ...], depth: int = 0, full: bool = True) -> list[Env]:
+        plan = self.plan(m, full)
         if plan is None:
             return []
         env: Env = {}
@@ -249,6 +347,7 @@ class _Grounder:
                 return []
         ok = self.template_ok
         feasible = self.feasible
+        values = self.reach.values
         look = plan.lookahead
 
         def ahead(i: int) -> bool:
@@ -258,7 +357,8 @@ class _Grounder:
         if not all(ok(t, env) for t in plan.at_level[0]) or (look[0] and not ahead(0)):
             return []
         out: list[Env] = []
-        order, choices, at_level = plan.order, plan.choices, plan.at_level
+        order, choices, allowed_, generators, at_level = plan.order, plan.choices, plan.allowed, plan.generators, \
+            plan.at_level
         n = len(order)
 
         def extend(i: int) -> None:
@@ -268,7 +368,15 @@ class _Grounder:
             k = order[i]
             level = at_level[i + 1]
             check = bool(look[i + 1])
-            for v in choices[i]:
+            gen = generators[i]
+            if gen is None:
+                candidates: Iterable[str] = choices[i]
+            else:
+                pred, positions, terms, free = gen
+                allowed = allowed_[i]
+                candidates = sorted(v for v in values(pred, positions, tuple([env.get(x, x) for x in terms]), free)
+                                    if v in allowed)
+            for v in candidates:
                 env[k] = v
                 if all(ok(t, env) for t in level) and (not check or ahead(i + 1)):
                     extend(i + 1)
@@ -278,6 +386,76 @@ class _Grounder:
         return out
 
     def ground(self, net: M.Network) -> Grounding:
+        """Grow the reachable atoms (:meth:`relax`), ground against them (:meth:`_pass`), and ground again
+        while the atoms the kept actions can reach are fewer than those it was ground against."""
+        if REACHABILITY:
+            self.relax(net)
+        passes = 0
+        while True:
+            passes += 1
+            got = self._pass(net)
+            if self.too_big or not REACHABILITY:
+                return got
+            kept = set(got.root) | {c for insts in got.methods.values() for mi in insts for c in mi.children}
+            atoms = closure(self.init_keys, [(self.preconditions(k), self.additions(k))
+                                             for k in sorted(got.actions & kept)])
+            if atoms == self.reach.atoms:
+                got.passes = passes
+                return got
+            self.reach = Reachable(atoms)
+            self.action_cache.clear()
+            self.feasible_cache.clear()
+
+    def relax(self, net: M.Network) -> None:
+        """The first over-approximation of the reachable atoms: explore top-down, keeping a binding when
+        its start literals are reachable (what holds before the first action below it), and add what
+        every reachable action adds. A "no" waits for the atom that would change it (``Reachable.woken``),
+        so this is the least fixpoint: every atom some execution of a decomposition reaches is in it."""
+        sym, reach = self.sym, self.reach
+        seen: set[Key] = set()
+        accepted: set[Key] = set()
+        queue: deque[Key] = deque()
+
+        def visit(k: Key) -> None:
+            if k[0] in sym.actions:
+                if k not in accepted:
+                    reach.asker, asker = k, reach.asker
+                    self.action_cache.pop(k, None)
+                    if self.action_ok(k):
+                        accepted.add(k)
+                        for pred, args in self.additions(k):
+                            reach.add(pred, args)
+                    reach.asker = asker
+            elif k not in seen:
+                seen.add(k)
+                queue.append(k)
+
+        for st in net.subtasks:
+            visit((st.call.name.key, tuple(a.key for a in st.call.args)))
+        n_methods = 0
+        while queue:
+            while queue:
+                k = queue.popleft()
+                reach.asker = k
+                for m in sym.methods.get(k[0], []):
+                    plan = self.plan(m, full=False)
+                    if plan is None:
+                        continue
+                    for env in self.bindings(m, k[1], full=False):
+                        n_methods += 1
+                        get = env.get
+                        for name, terms, _ in plan.children:
+                            visit((name, tuple([get(a, a) for a in terms])))
+            reach.asker = None
+            for w in sorted(reach.take_woken(), key=repr):
+                if w in seen:
+                    queue.append(w)
+                else:
+                    visit(w)  # type: ignore[arg-type]
+        self.action_cache.clear()
+        self.relaxed_methods = n_methods
+
+    def _pass(self, net: M.Network) -> Grounding:
         sym = self.sym
         root: list[Key] = [(st.call.name.key, tuple(a.key for a in st.call.args)) for st in net.subtasks]
         explored: dict[Key, list[MethodInstance]] = {}
@@ -287,6 +465,8 @@ class _Grounder:
 
         def visit(k: Key) -> bool:
             if k[0] in sym.actions:
+                if k in actions:
+                    return True
                 if self.action_ok(k):
                     actions.add(k)
                     return True
@@ -321,6 +501,94 @@ class _Grounder:
                    for k, insts in explored.items() if k in productive}
         return Grounding(root=root, root_network=net, methods=methods, actions=actions,
                          explored_tasks=len(explored), explored_methods=n_methods)
+
+
+def _split(ground: str) -> tuple[str, tuple[str, ...]]:
+    pred, *args = ground[1:-1].split(" ")
+    return pred, tuple(args)
+
+
+def _may_add(f: M.Formula | None, env: Env, sym: Symbols) -> set[str]:
+    """Every atom an effect adds under some condition."""
+    if isinstance(f, M.Atom):
+        return {ground_atom(f, env)}
+    if isinstance(f, M.Compound) and f.op in ("and", "when"):
+        return set().union(*(_may_add(p, env, sym) for p in (f.parts[1:] if f.op == "when" else f.parts)))
+    if isinstance(f, M.Quantified) and f.op == "forall":
+        return set().union(*(_may_add(f.body, e, sym) for e in bindings_of(f.variables, sym, env)))
+    return set()
+
+
+def _first_subtask(net: M.Network) -> int | None:
+    """The subtask every other one comes after, if any."""
+    n = len(net.subtasks)
+    if n == 1 or (n and net.ordered):
+        return 0
+    index = {st.id.key: i for i, st in enumerate(net.subtasks) if st.id is not None}
+    after: dict[int, set[int]] = {}
+    for o in net.ordering:
+        if o.before.key in index and o.after.key in index:
+            after.setdefault(index[o.before.key], set()).add(index[o.after.key])
+    for i in range(n):
+        seen, todo = {i}, [i]
+        while todo:
+            for j in after.get(todo.pop(), ()):
+                if j not in seen:
+                    seen.add(j)
+                    todo.append(j)
+        if len(seen) == n:
+            return i
+    return None
+
+
+def _common(methods: list[M.Method], templates: Callable[[M.Method], list[_Template]]) -> tuple[_Template, ...]:
+    """The templates over a task's arguments (``#i``) that every one of its methods has."""
+    common: set[_Template] | None = None
+    for m in methods:
+        assert m.task is not None
+        position: dict[str, str] = {}
+        for i, t in enumerate(m.task.args):
+            if t.is_variable:
+                position.setdefault(t.key, f"#{i}")
+        mine = {(pred, tuple(position.get(x, x) for x in terms), neg) for pred, terms, neg in templates(m)
+                if pred != "sortof" and all(x in position or not x.startswith("?") for x in terms)}
+        common = mine if common is None else common & mine
+    return tuple(sorted(common or ()))
+
+
+def _substitute(templates: tuple[_Template, ...], terms: tuple[str, ...]) -> list[_Template]:
+    return [(pred, tuple(terms[int(x[1:])] if x.startswith("#") else x for x in ts), neg)
+            for pred, ts, neg in templates]
+
+
+def _binding_order(domains: dict[str, set[str]], bound: set[str],
+                   templates: list[_Template]) -> tuple[tuple[str, ...], tuple[_Generator | None, ...]]:
+    """Bind next a variable that fills the last open slot of a positive literal (its values come from
+    the reachable atoms), the one with the fewest type-correct objects first; otherwise the variable
+    with the fewest objects."""
+    atoms = [(pred, terms) for pred, terms, neg in templates if not neg and pred not in ("=", "sortof")]
+    known = set(bound)
+    order: list[str] = []
+    generators: list[_Generator | None] = []
+    left = sorted(domains, key=lambda k: (len(domains[k]), k))
+    while left:
+        pick: tuple[str, _Generator | None] | None = None
+        for v in left:
+            for pred, terms in atoms:
+                if v in terms and all(x == v or x in known or not x.startswith("?") for x in terms):
+                    free = terms.index(v)
+                    positions = tuple(i for i, x in enumerate(terms) if x != v)
+                    pick = (v, (pred, positions, tuple(terms[i] for i in positions), free))
+                    break
+            if pick is not None:
+                break
+        if pick is None:
+            pick = (left[0], None)
+        order.append(pick[0])
+        generators.append(pick[1])
+        known.add(pick[0])
+        left.remove(pick[0])
+    return tuple(order), tuple(generators)
 
 
 def _productive(explored: dict[Key, list[MethodInstance]], actions: set[Key]) -> set[Key]:

@@ -21,7 +21,7 @@ def _values(a: M.Atom, env: Env) -> list[str]:
     return [env.get(x.key, x.key) if x.is_variable else x.key for x in a.args]
 
 
-def _bindings(variables: tuple[M.Typed, ...], sym: Symbols, env: Env) -> list[Env]:
+def bindings_of(variables: tuple[M.Typed, ...], sym: Symbols, env: Env) -> list[Env]:
     out = [env]
     for v in variables:
         out = [{**e, v.name.key: o} for e in out for o in sorted(sym.objects_of(v.type_keys))]
@@ -67,7 +67,7 @@ def failures(f: M.Formula | None, state: set[str] | frozenset[str], env: Env, sy
     if isinstance(f, M.Quantified):
         conj = (f.op == "forall") != negated
         out = []
-        for e in _bindings(f.variables, sym, env):
+        for e in bindings_of(f.variables, sym, env):
             got = failures(f.body, state, e, sym, first, negated)
             if conj and got:
                 out.extend(got)
@@ -101,7 +101,7 @@ def effects(f: M.Formula | None, state: set[str] | frozenset[str], env: Env, sym
         elif f.op == "when" and holds(f.parts[0], state, env, sym):
             effects(f.parts[1], state, env, sym, adds, dels)
     elif isinstance(f, M.Quantified) and f.op == "forall":
-        for e in _bindings(f.variables, sym, env):
+        for e in bindings_of(f.variables, sym, env):
             effects(f.body, state, e, sym, adds, dels)
 
 
@@ -142,7 +142,7 @@ def _literals(f: M.Formula | None, env: Env, sym: Symbols, pos: list[str], neg: 
         return None
     if isinstance(f, M.Quantified) and f.op == "forall" and not negated:
         ok = True
-        for e in _bindings(f.variables, sym, env):
+        for e in bindings_of(f.variables, sym, env):
             got = _literals(f.body, e, sym, pos, neg, False)
             if got is None:
                 return None
@@ -174,7 +174,7 @@ def effect_literals(f: M.Formula | None, env: Env, sym: Symbols) -> tuple[list[s
             else:
                 return False
         elif isinstance(g, M.Quantified) and g.op == "forall":
-            return all(walk(g.body, b) for b in _bindings(g.variables, sym, e))
+            return all(walk(g.body, b) for b in bindings_of(g.variables, sym, e))
         elif not isinstance(g, M.Numeric):
             return False
         return True
