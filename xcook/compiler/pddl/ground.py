@@ -88,6 +88,7 @@ class _Grounder:
         self.action_cache: dict[Key, bool] = {}  # these two depend on the reachable atoms
         self.feasible_cache: dict[Key, bool] = {}
         self.action_templates = {k: self._action_templates(a) for k, a in sym.actions.items()}
+        self.action_types = {k: tuple(sym.objects_of(p.type_keys) for p in a.params) for k, a in sym.actions.items()}
         self.adds: dict[Key, list[tuple[str, tuple[str, ...]]]] = {}
         self.too_big = False
         self.relaxed_methods = 0
@@ -128,20 +129,34 @@ class _Grounder:
         return got
 
     def possible(self, pred: str, args: tuple[str, ...], negated: bool) -> bool:
-        """Can the literal hold at some point? Static atoms: as initially; others: a positive literal
-        must be reachable, a negative one always can."""
-        if self.is_static(pred, args):
-            return ((pred, args) in self.init_keys) != negated
-        return negated or not REACHABILITY or self.reach.has(pred, args)
+        """Can the literal hold at some point? A positive literal must be reachable (a static atom is
+        reachable when it holds initially: no action adds it); a negative one can unless it is static
+        and its atom holds initially."""
+        if negated:
+            return not self.is_static(pred, args) or (pred, args) not in self.init_keys
+        if REACHABILITY:
+            return self.reach.has(pred, args)
+        return not self.is_static(pred, args) or (pred, args) in self.init_keys
 
     def template_ok(self, t: _Template, env: Env) -> bool:
         pred, terms, negated = t
-        args = tuple(env.get(x, x) for x in terms)
-        if pred == "=":
-            return (args[0] == args[1]) != negated
-        if pred == "sortof":
+        args = tuple([env.get(x, x) for x in terms])
+        if pred in _SPECIAL:
+            if pred == "static":  # see _where_static
+                pred, args = args[0], args[1:]
+                return not self.is_static(pred, args) or ((pred, args) in self.init_keys) != negated
+            if pred == "=":
+                return (args[0] == args[1]) != negated
             return self.sym.is_subtype(self.sym.objects.get(args[0], "object"), (terms[1],)) != negated
         return self.possible(pred, args, negated)
+
+    def _where_static(self, t: _Template) -> _Template:
+        """A literal checked only for atoms no action changes (they hold at any time, so this is sound
+        while the reachable atoms are still growing): ``("static", (pred, *terms), negated)``."""
+        pred, terms, negated = t
+        if pred in ("=", "sortof", "static") or pred not in self.signatures:
+            return t
+        return ("static", (pred, *terms), negated)
 
     # -- templates: the literals a binding must not violate -----------------------------------------
     def _templates(self, f: M.Formula | None, out: list[_Template], negated: bool = False) -> None:
@@ -168,7 +183,7 @@ class _Grounder:
             a = self.sym.actions[key[0]]
             params, templates = self.action_templates[key[0]]
             env = dict(zip(params, key[1], strict=True))
-            got = all(o in self.sym.objects_of(p.type_keys) for o, p in zip(key[1], a.params, strict=True)) and \
+            got = all(o in allowed for o, allowed in zip(key[1], self.action_types[key[0]], strict=True)) and \
                 all(self.template_ok(t, env) for t in templates)
             lits = literals(a.precondition, env, self.sym) if got else None
             if lits is not None:  # quantifiers expanded: their literals decide too
@@ -271,7 +286,7 @@ class _Grounder:
                      for t in m.task.args)
         bound = {t.key for t in m.task.args if t.is_variable}
         domains: dict[str, set[str]] = {k: set(sym.objects_of(t)) for k, t in types.items() if k not in bound}
-        templates = list(self.own_templates(m) if full else self.start_templates(m))
+        later = list(self.own_templates(m))  # with ``full``, all of them; else only where they cannot change
         children: list[tuple[str, tuple[str, ...], bool]] = []
         for st in m.network.subtasks:
             target = sym.actions.get(st.call.name.key)
@@ -280,9 +295,10 @@ class _Grounder:
                 if term.key in domains:
                     domains[term.key] &= sym.objects_of(p.type_keys)
             terms = tuple(a.key for a in st.call.args)
-            if target is None and full:
-                templates.extend(_substitute(self.task_needs(st.call.name.key), terms))
+            if target is None:
+                later.extend(_substitute(self.task_needs(st.call.name.key), terms))
             children.append((st.call.name.key, terms, target is not None))
+        templates = later if full else self.start_templates(m) + [self._where_static(t) for t in later]
         plan: _MethodPlan | None = None
         if all(domains.values()) or not domains:
             order, generators = _binding_order(domains, bound, templates if REACHABILITY else [])
@@ -396,15 +412,33 @@ class _Grounder:
             got = self._pass(net)
             if self.too_big or not REACHABILITY:
                 return got
-            kept = set(got.root) | {c for insts in got.methods.values() for mi in insts for c in mi.children}
-            atoms = closure(self.init_keys, [(self.preconditions(k), self.additions(k))
-                                             for k in sorted(got.actions & kept)])
-            if atoms == self.reach.atoms:
+            kept = sorted(got.actions & ({c for insts in got.methods.values() for mi in insts for c in mi.children}
+                                         | set(got.root)))
+            atoms = closure(self.init_keys, [(self.preconditions(k), self.additions(k)) for k in kept])
+            if not self._uses(got, kept, self.reach.atoms - atoms):  # grounding again would give the same
                 got.passes = passes
                 return got
             self.reach = Reachable(atoms)
             self.action_cache.clear()
             self.feasible_cache.clear()
+
+    def _uses(self, got: Grounding, actions: list[Key], atoms: set[tuple[str, tuple[str, ...]]]) -> bool:
+        """Does a kept action or method instance need one of these atoms? If not, grounding against the
+        reachable atoms without them keeps exactly the same instances."""
+        if not atoms:
+            return False
+        if any(a in atoms for k in actions for a in self.preconditions(k)):
+            return True
+        for insts in got.methods.values():
+            for mi in insts:
+                plan = self.plan(mi.method)
+                assert plan is not None
+                get = mi.env.get
+                for level in plan.at_level:
+                    for pred, terms, negated in level:
+                        if not negated and (pred, tuple([get(x, x) for x in terms])) in atoms:
+                            return True
+        return False
 
     def relax(self, net: M.Network) -> None:
         """The first over-approximation of the reachable atoms: explore top-down, keeping a binding when
@@ -416,15 +450,19 @@ class _Grounder:
         accepted: set[Key] = set()
         queue: deque[Key] = deque()
 
+        rejected: set[Key] = set()  # actions asked again only when woken
+
         def visit(k: Key) -> None:
             if k[0] in sym.actions:
-                if k not in accepted:
+                if k not in accepted and k not in rejected:
                     reach.asker, asker = k, reach.asker
                     self.action_cache.pop(k, None)
                     if self.action_ok(k):
                         accepted.add(k)
                         for pred, args in self.additions(k):
                             reach.add(pred, args)
+                    else:
+                        rejected.add(k)
                     reach.asker = asker
             elif k not in seen:
                 seen.add(k)
@@ -447,11 +485,19 @@ class _Grounder:
                         for name, terms, _ in plan.children:
                             visit((name, tuple([get(a, a) for a in terms])))
             reach.asker = None
-            for w in sorted(reach.take_woken(), key=repr):
-                if w in seen:
-                    queue.append(w)
-                else:
-                    visit(w)  # type: ignore[arg-type]
+            # woken actions first, until they wake no more actions: the tasks then ask again only once,
+            # with everything those actions add
+            tasks: set[Key] = set()
+            woken = reach.take_woken()
+            while woken:
+                for w in sorted(woken, key=repr):
+                    if w in seen:
+                        tasks.add(w)
+                    else:
+                        rejected.discard(w)
+                        visit(w)  # type: ignore[arg-type]
+                woken = reach.take_woken()
+            queue.extend(sorted(tasks))
         self.action_cache.clear()
         self.relaxed_methods = n_methods
 
@@ -501,6 +547,9 @@ class _Grounder:
                    for k, insts in explored.items() if k in productive}
         return Grounding(root=root, root_network=net, methods=methods, actions=actions,
                          explored_tasks=len(explored), explored_methods=n_methods)
+
+
+_SPECIAL = frozenset(("=", "sortof", "static"))
 
 
 def _split(ground: str) -> tuple[str, tuple[str, ...]]:
@@ -566,7 +615,7 @@ def _binding_order(domains: dict[str, set[str]], bound: set[str],
     """Bind next a variable that fills the last open slot of a positive literal (its values come from
     the reachable atoms), the one with the fewest type-correct objects first; otherwise the variable
     with the fewest objects."""
-    atoms = [(pred, terms) for pred, terms, neg in templates if not neg and pred not in ("=", "sortof")]
+    atoms = [(pred, terms) for pred, terms, neg in templates if not neg and pred not in ("=", "sortof", "static")]
     known = set(bound)
     order: list[str] = []
     generators: list[_Generator | None] = []

@@ -34,7 +34,8 @@ class Reachable:
     def has(self, pred: str, args: Args) -> bool:
         if (pred, args) in self.atoms:
             return True
-        self._ask(pred, tuple(range(len(args))), args)
+        if self.asker is not None:
+            self._ask(pred, tuple(range(len(args))), args)
         return False
 
     def values(self, pred: str, positions: Positions, bound: Args, free: int) -> set[str]:
