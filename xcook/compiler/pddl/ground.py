@@ -301,7 +301,7 @@ class _Grounder:
         templates = later if full else self.start_templates(m) + [self._where_static(t) for t in later]
         plan: _MethodPlan | None = None
         if all(domains.values()) or not domains:
-            order, generators = _binding_order(domains, bound, templates if REACHABILITY else [])
+            order, generators = _binding_order(domains, bound, templates if REACHABILITY else [], self.reach.fanout)
             position = {k: i for i, k in enumerate(order)}
             at_level: list[list[_Template]] = [[] for _ in range(len(order) + 1)]
             for t in dict.fromkeys(templates):
@@ -610,33 +610,35 @@ def _substitute(templates: tuple[_Template, ...], terms: tuple[str, ...]) -> lis
             for pred, ts, neg in templates]
 
 
-def _binding_order(domains: dict[str, set[str]], bound: set[str],
-                   templates: list[_Template]) -> tuple[tuple[str, ...], tuple[_Generator | None, ...]]:
-    """Bind next a variable that fills the last open slot of a positive literal (its values come from
-    the reachable atoms), the one with the fewest type-correct objects first; otherwise the variable
-    with the fewest objects."""
-    atoms = [(pred, terms) for pred, terms, neg in templates if not neg and pred not in ("=", "sortof", "static")]
+def _binding_order(domains: dict[str, set[str]], bound: set[str], templates: list[_Template],
+                   fanout: Callable[[str, tuple[int, ...], int], float]) -> tuple[tuple[str, ...],
+                                                                                  tuple[_Generator | None, ...]]:
+    """Bind next the variable with the fewest expected values: one that fills the last open slot of a
+    positive literal takes its values from the reachable atoms (``fanout``: how many per binding of the
+    other slots, on average), any other one ranges over the objects of its type."""
+    atoms = [(pred, terms) for pred, terms, neg in templates if not neg and pred not in _SPECIAL]
     known = set(bound)
     order: list[str] = []
     generators: list[_Generator | None] = []
-    left = sorted(domains, key=lambda k: (len(domains[k]), k))
+    left = sorted(domains)
     while left:
-        pick: tuple[str, _Generator | None] | None = None
+        best: tuple[float, str, _Generator | None] | None = None
         for v in left:
+            pick: tuple[float, str, _Generator | None] = (float(len(domains[v])), v, None)
             for pred, terms in atoms:
                 if v in terms and all(x == v or x in known or not x.startswith("?") for x in terms):
                     free = terms.index(v)
                     positions = tuple(i for i, x in enumerate(terms) if x != v)
-                    pick = (v, (pred, positions, tuple(terms[i] for i in positions), free))
-                    break
-            if pick is not None:
-                break
-        if pick is None:
-            pick = (left[0], None)
-        order.append(pick[0])
-        generators.append(pick[1])
-        known.add(pick[0])
-        left.remove(pick[0])
+                    cost = fanout(pred, positions, free)
+                    if cost < pick[0] or pick[2] is None:
+                        pick = (cost, v, (pred, positions, tuple(terms[i] for i in positions), free))
+            if best is None or pick[:2] < best[:2]:
+                best = pick
+        assert best is not None
+        order.append(best[1])
+        generators.append(best[2])
+        known.add(best[1])
+        left.remove(best[1])
     return tuple(order), tuple(generators)
 
 

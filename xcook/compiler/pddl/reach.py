@@ -38,9 +38,7 @@ class Reachable:
             self._ask(pred, tuple(range(len(args))), args)
         return False
 
-    def values(self, pred: str, positions: Positions, bound: Args, free: int) -> set[str]:
-        """The values at position ``free`` of the reachable ``pred`` atoms with ``bound`` at ``positions``."""
-        self._ask(pred, positions, bound)
+    def _index(self, pred: str, positions: Positions, free: int) -> dict[Args, set[str]]:
         by_key = self._indexes.setdefault(pred, {})
         index = by_key.get((positions, free))
         if index is None:
@@ -48,7 +46,17 @@ class Reachable:
             for args in self.by_pred.get(pred, ()):
                 index.setdefault(tuple([args[i] for i in positions]), set()).add(args[free])
             by_key[(positions, free)] = index
-        return index.get(bound, _EMPTY)
+        return index
+
+    def values(self, pred: str, positions: Positions, bound: Args, free: int) -> set[str]:
+        """The values at position ``free`` of the reachable ``pred`` atoms with ``bound`` at ``positions``."""
+        self._ask(pred, positions, bound)
+        return self._index(pred, positions, free).get(bound, _EMPTY)
+
+    def fanout(self, pred: str, positions: Positions, free: int) -> float:
+        """How many values :meth:`values` gives on average (over the bindings that have any)."""
+        index = self._index(pred, positions, free)
+        return sum(len(v) for v in index.values()) / len(index) if index else 0.0
 
     def add(self, pred: str, args: Args) -> None:
         if (pred, args) in self.atoms:
