@@ -89,6 +89,8 @@ class _Grounder:
         self.feasible_cache: dict[Key, bool] = {}
         self.action_templates = {k: self._action_templates(a) for k, a in sym.actions.items()}
         self.action_types = {k: tuple(sym.objects_of(p.type_keys) for p in a.params) for k, a in sym.actions.items()}
+        # actions whose precondition is a conjunction of literals: their templates say everything
+        self.plain = {k for k, a in sym.actions.items() if _conjunction_of_literals(a.precondition)}
         self.adds: dict[Key, list[tuple[str, tuple[str, ...]]]] = {}
         self.too_big = False
         self.relaxed_methods = 0
@@ -185,7 +187,7 @@ class _Grounder:
             env = dict(zip(params, key[1], strict=True))
             got = all(o in allowed for o, allowed in zip(key[1], self.action_types[key[0]], strict=True)) and \
                 all(self.template_ok(t, env) for t in templates)
-            lits = literals(a.precondition, env, self.sym) if got else None
+            lits = literals(a.precondition, env, self.sym) if got and key[0] not in self.plain else None
             if lits is not None:  # quantifiers expanded: their literals decide too
                 pos, neg, ok = lits
                 got = ok and all(self.possible(*_split(x), False) for x in pos) and \
@@ -195,9 +197,12 @@ class _Grounder:
 
     def preconditions(self, key: Key) -> list[tuple[str, tuple[str, ...]]]:
         """The positive ground literals of an action's precondition (none when it is not a conjunction)."""
-        a = self.sym.actions[key[0]]
-        env = dict(zip(self.action_templates[key[0]][0], key[1], strict=True))
-        lits = literals(a.precondition, env, self.sym)
+        params, templates = self.action_templates[key[0]]
+        env = dict(zip(params, key[1], strict=True))
+        if key[0] in self.plain:
+            return [(pred, tuple([env.get(x, x) for x in terms])) for pred, terms, negated in templates
+                    if not negated and pred not in _SPECIAL]
+        lits = literals(self.sym.actions[key[0]].precondition, env, self.sym)
         return [_split(x) for x in lits[0]] if lits is not None else []
 
     def additions(self, key: Key) -> list[tuple[str, tuple[str, ...]]]:
@@ -550,6 +555,16 @@ class _Grounder:
 
 
 _SPECIAL = frozenset(("=", "sortof", "static"))
+
+
+def _conjunction_of_literals(f: M.Formula | None) -> bool:
+    if f is None or isinstance(f, M.Atom):
+        return True
+    if isinstance(f, M.Compound):
+        if f.op == "not":
+            return isinstance(f.parts[0], M.Atom)
+        return f.op == "and" and all(_conjunction_of_literals(p) for p in f.parts)
+    return False
 
 
 def _split(ground: str) -> tuple[str, tuple[str, ...]]:
