@@ -1,8 +1,9 @@
 """Corpus tests: every IPC 2020 HDDL and classical PDDL file parses and checks; the feature tests' plans
 validate as the corpus says; HDDL problems compile to AoGs whose Or probabilities sum to 1.
 
-Compiling the largest Transport/Depots problems takes from seconds to minutes each (see docs/pddl.md),
-so by default only problems up to SMALL bytes are compiled; XCOOK_CORPUS_FULL=1 compiles all of them.
+Compiling the largest Transport/Depots problems takes 1-23 s each (see docs/pddl.md), so by default only
+problems up to SMALL bytes are compiled, plus Depots p24 (the smallest of those the previous grounder
+could not ground); XCOOK_CORPUS_FULL=1 compiles all of them.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ DATA = SHARED_DATA
 HDDL = DATA / "hddl" / "ipc2020"
 CLASSICAL = DATA / "pddl" / "classical"
 FEATURES = HDDL / "tests" / "ipc2020-feature-tests"
-SMALL = 2500
+SMALL = 8000  # 92 of the 119 problems, about 6 s in all
 FULL = os.environ.get("XCOOK_CORPUS_FULL") == "1"
 
 pytestmark = pytest.mark.corpus
@@ -79,18 +80,11 @@ def test_classical_solutions_validate() -> None:
         assert validate_plan_files(str(soln.parent / "domain.pddl"), str(problem), str(soln)) == 0
 
 
-COMPILE = [(d, p) for d, p in HDDL_PAIRS if FULL or p.stat().st_size <= SMALL]
+COMPILE = [(d, p) for d, p in HDDL_PAIRS if FULL or p.stat().st_size <= SMALL or p.name == "p24.hddl"]
 
 
 @pytest.mark.parametrize("domain,problem", COMPILE, ids=[str(p.relative_to(HDDL)) for _, p in COMPILE])
 def test_hddl_problem_compiles(domain: Path, problem: Path) -> None:
-    if problem.parent.name == "Depots" and int(problem.stem[1:]) >= 24:  # documented: too large to ground
-        from xcook.diagnostics import Kind, XcookError
-
-        with pytest.raises(XcookError) as err:
-            compile_hddl(str(domain), str(problem))
-        assert [d.kind for d in err.value.diagnostics if d.severity == "error"] == [Kind.UNSUPPORTED]
-        return
     aog = compile_hddl(str(domain), str(problem)).aog
     assert aog.root == "n0" and isinstance(aog.node("n0"), ir.AndNode)
     for n in aog.nodes:
