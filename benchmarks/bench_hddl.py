@@ -37,7 +37,7 @@ def one(mode: str, domain: str, problem: str) -> None:
     try:
         nodes: int | str = len(compile_hddl(domain, problem).aog.nodes)
     except XcookError as err:
-        nodes = "fails: " + str(err).splitlines()[0].split("error: ")[-1][:40]
+        nodes = "over limit" if "exceeds" in str(err) else "error"
     print(json.dumps({"nodes": nodes, "s": time.perf_counter() - t,
                       "mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024}))
 
