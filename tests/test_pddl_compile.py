@@ -141,3 +141,45 @@ def test_dead_decompositions_are_pruned_without_changing_the_aog(tmp_path: Path)
     with pytest.raises(XcookError) as err:
         compile_hddl(str(tmp_path / "d.hddl"), str(tmp_path / "p.hddl"))
     assert [d.kind.value for d in err.value.diagnostics if d.severity == "error"] == ["no-method"]
+
+
+WEIGHTED = str(DATA / "route-weighted-domain.hddl")
+
+
+def test_probability_annotations_weight_the_methods() -> None:
+    """`:probability 0.8` on already-there: drive-last gets the remaining 0.2; renormalised over the
+    methods that apply to an instance (get-to a can only be already-there: a is where we start)."""
+    aog = compile_hddl(WEIGHTED, ROUTE[1]).aog
+    check_aog(aog)
+    get_b = next(n for n in aog.nodes if n.label == "get-to b")
+    assert isinstance(get_b, ir.OrNode)
+    shares = {aog.node(c).label: p for c, p in zip(get_b.children, get_b.probabilities, strict=True)}
+    assert shares == pytest.approx({"already-there b": 0.8, "drive-last b a": 0.2})
+    plain = compile_hddl(*ROUTE).aog
+    assert next(n for n in plain.nodes if n.label == "get-to b").probabilities == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("given,kind,message", [
+    ("1.5", Kind.PROBABILITY_RANGE, "probability 1.5 of method 'already-there' is outside [0, 1]"),
+    ("high", Kind.SYNTAX, None),
+])
+def test_probability_annotation_errors(tmp_path: Path, given: str, kind: Kind, message: str | None) -> None:
+    dom = tmp_path / "d.hddl"
+    dom.write_text(Path(WEIGHTED).read_text().replace(":probability 0.8", f":probability {given}"))
+    with pytest.raises(XcookError) as err:
+        compile_hddl(str(dom), ROUTE[1])
+    found = [d for d in err.value.diagnostics if d.severity == "error"]
+    assert found[0].kind == kind and found[0].span is not None and found[0].span.line == 9
+    if message is not None:
+        assert found[0].message == message and found[0].span.col == 18
+
+
+def test_probabilities_of_a_task_must_not_exceed_one(tmp_path: Path) -> None:
+    dom = tmp_path / "d.hddl"
+    dom.write_text(Path(WEIGHTED).read_text().replace(":ordered-subtasks (and (get-to ?q)",
+                                                      ":probability 0.3 :ordered-subtasks (and (get-to ?q)"))
+    with pytest.raises(XcookError) as err:
+        compile_hddl(str(dom), ROUTE[1])
+    (d,) = [d for d in err.value.diagnostics if d.severity == "error"]
+    assert d.kind == Kind.PROBABILITY_SUM and "'get-to' sum to 1.1, not 1" in d.message
+    assert d.span is not None and (d.span.line, d.span.col) == (9, 18)

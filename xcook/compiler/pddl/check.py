@@ -256,7 +256,25 @@ class _Checker:
                 self.diags.error(Kind.DUPLICATE, f"method '{m.name.text}' declared twice", m.name.span)
             names.add(m.name.key)
             self.method(m)
+        self.probabilities()
         return sym
+
+    def probabilities(self) -> None:
+        """xcook's `:probability` on methods: each in [0, 1]; a task's given ones sum to 1 when every
+        method has one, to at most 1 otherwise (the others share the rest)."""
+        for methods in self.sym.methods.values():
+            given = [m for m in methods if m.probability is not None]
+            bad = [m for m in given if not 0.0 <= (m.probability or 0.0) <= 1.0]
+            for m in bad:
+                self.diags.error(Kind.PROBABILITY_RANGE, f"probability {m.probability:g} of method '{m.name.text}' "
+                                 "is outside [0, 1]", m.probability_span)
+            if not given or bad:
+                continue
+            total = sum(m.probability or 0.0 for m in given)
+            if (len(given) == len(methods) and abs(total - 1.0) > 1e-6) or total > 1.0 + 1e-6:
+                task = methods[0].task.name.text if methods[0].task is not None else "?"
+                self.diags.error(Kind.PROBABILITY_SUM, f"the probabilities of the methods of '{task}' sum to "
+                                 f"{total:g}, not 1", given[0].probability_span)
 
     def type_graph(self, types: tuple[M.Typed, ...]) -> None:
         sym = self.sym

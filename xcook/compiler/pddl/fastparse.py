@@ -237,6 +237,11 @@ class FastReader:
         elif owner in (":method", ":htn") and kw == ":ordering":
             value = self.order_list()
             key = "ordering"
+        elif owner == ":method" and kw == ":probability" and self.is_word() and \
+                _NUMBER.match(self.toks[self.i]) is not None:
+            value = (float(self.toks[self.i]), self.name(self.i).span)
+            self.i += 1
+            key = "probability"
         else:
             raise Bail
         if owner == ":action" and key not in ("parameters", "precondition", "effect"):

@@ -188,7 +188,7 @@ class _Lowerer:
                 self.nodes[kslot] = self.method(kid, mi)
                 kids.append(kid)
             self.nodes[slot] = _construct(ir.OrNode, id=node_id, label=_label(key), task=key[0], children=kids,
-                                          probabilities=_probabilities(insts))
+                                          probabilities=_probabilities(insts, self.sym.methods[key[0]]))
         del self.active[key]
         self.done[key] = node_id
         return node_id
@@ -278,13 +278,20 @@ def _reach(after: dict[int, set[int]], i: int) -> set[int]:
     return seen
 
 
-def _probabilities(insts: list[MethodInstance]) -> list[float]:
-    """HDDL has no probabilities: uniform over the methods, each share split over its bindings."""
+def _probabilities(insts: list[MethodInstance], methods: list[M.Method]) -> list[float]:
+    """A method's share: its `:probability` (xcook's extension) or, without one, an equal part of what the
+    task's given ones leave (HDDL has none: uniform). Renormalised over the methods that have an instance
+    here, each share split evenly over its bindings."""
+    given = [m.probability for m in methods if m.probability is not None]
+    rest = (1.0 - sum(given)) / (len(methods) - len(given)) if len(given) < len(methods) else 0.0
     counts: dict[str, int] = {}
     for mi in insts:
         counts[mi.method.name.key] = counts.get(mi.method.name.key, 0) + 1
-    raw = [1.0 / len(counts) / counts[mi.method.name.key] for mi in insts]
+    raw = [(rest if mi.method.probability is None else mi.method.probability) / counts[mi.method.name.key]
+           for mi in insts]
     total = sum(raw)
+    if total <= 0.0:  # only methods given probability 0 apply here: uniform over them
+        raw, total = [1.0 / counts[mi.method.name.key] for mi in insts], float(len(counts))
     return [r / total for r in raw]
 
 

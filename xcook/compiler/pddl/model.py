@@ -160,6 +160,8 @@ class Method:
     network: Network
     span: Span
     unsupported: tuple[Unsupported, ...] = ()
+    probability: float | None = None  # xcook's `:probability` extension (HDDL has none)
+    probability_span: Span | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -173,6 +173,9 @@ class _ToModel(Transformer[Token, Any]):
     def constraints(self, meta: Any, c: list[Any]) -> _Prop:
         return _Prop("constraints", c[0], self._span(meta))
 
+    def probability(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("probability", (float(c[0]), self._name(c[0]).span), self._span(meta))
+
     def tasklist_empty(self, meta: Any, c: list[Any]) -> tuple[M.Subtask, ...]:
         return ()
 
@@ -258,14 +261,16 @@ class _ToModel(Transformer[Token, Any]):
     def method(self, meta: Any, c: list[Any]) -> M.Method:
         name, *props = c
         owner = f"method '{name}'"
-        allowed = {"parameters", "task", "precondition", "subtasks", "ordered-subtasks", "ordering", "constraints"}
+        allowed = {"parameters", "task", "precondition", "subtasks", "ordered-subtasks", "ordering", "constraints",
+                   "probability"}
         values, unsupported = self._props(owner, props, allowed)
         span = self._span(meta)
         if "task" not in values:
             self.diags.error(Kind.MISSING_SECTION, f"{owner} has no ':task'", self._name(name).span)
         network = self._network(values, owner, span)
+        probability, probability_span = values.get("probability", (None, None))
         return M.Method(self._name(name), values.get("parameters", ()), values.get("task"),
-                        values.get("precondition"), network, span, tuple(unsupported))
+                        values.get("precondition"), network, span, tuple(unsupported), probability, probability_span)
 
     def domain(self, meta: Any, c: list[Any]) -> M.Domain:
         name, *items = c
