@@ -1,4 +1,10 @@
-"""``xcook plan SPEC --solver dp|cpsat|both [--time-limit S] [--json] [-o FILE]``: the joint schedule."""
+"""``xcook plan SPEC --solver dp|cpsat|both|htn [--time-limit S] [--json] [-o FILE]``: the joint schedule.
+
+For an HDDL domain and problem whose AoG shares task instances or recurses (the IPC problems), dp and
+cpsat cannot plan (they need a tree of sub-tasks): the default is then ``htn``, a progression search over
+the grounding (:mod:`xcook.solvers.htn`) whose plan, in the IPC 2020 format, is checked by the plan
+validator; ``--ipc-plan FILE`` writes it.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +13,17 @@ import json
 import sys
 
 from xcook.compiler.pipeline import compile_paths
+from xcook.diagnostics import Diagnostics, Kind, XcookError
 from xcook.fileio import emit
 from xcook.solvers import SOLVERS, SolveOptions, problem_from_aog, solve, validate_schedule
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", nargs="+", metavar="SPEC", help="a spec, or an HDDL domain and problem")
-    p.add_argument("--solver", choices=[*SOLVERS, "both"], default="dp",
-                   help="which solver; 'both' runs all and exits 1 when their makespans differ")
+    p.add_argument("--solver", choices=[*SOLVERS, "both", "htn"], default=None,
+                   help="which solver (default dp; htn for HDDL problems dp cannot plan); 'both' runs dp and cpsat "
+                        "and exits 1 when their makespans differ; htn: HDDL only")
+    p.add_argument("--ipc-plan", metavar="FILE", help="htn: write the plan in the IPC 2020 format here")
     p.add_argument("--time-limit", type=float, default=10.0, metavar="S", help="seconds per solver (default 10)")
     p.add_argument("--seed", type=int, default=0, help="CP-SAT random seed (default 0)")
     p.add_argument("--workers", type=int, default=2, help="CP-SAT workers (default 2)")
@@ -30,8 +39,22 @@ def run(args: argparse.Namespace) -> int:
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
     aog = compiled.aog
-    problem = problem_from_aog(aog)
-    names = list(SOLVERS) if args.solver == "both" else [args.solver]
+    hddl = compiled.spec is None and len(args.spec) == 2
+    if args.solver == "htn" or args.ipc_plan:
+        if not hddl:
+            print("xcook plan: error: --solver htn and --ipc-plan need an HDDL domain and problem", file=sys.stderr)
+            return 2
+        return _htn(args)
+    try:
+        problem = problem_from_aog(aog)
+    except XcookError as err:
+        if hddl and args.solver is None and err.kinds == [Kind.UNSUPPORTED]:
+            print(f"{aog.name}: the AoG shares task instances or recurses, which dp and cpsat cannot plan; "
+                  "searching with htn", file=sys.stderr)
+            return _htn(args)
+        raise
+    solver = args.solver or "dp"
+    names = list(SOLVERS) if solver == "both" else [solver]
     options = SolveOptions(time_limit=args.time_limit, seed=args.seed, workers=args.workers)
     doc: dict[str, object] = {}
     code = 0
@@ -62,3 +85,40 @@ def run(args: argparse.Namespace) -> int:
     else:
         emit("\n".join(texts) + (f"\nagree: {str(doc['agree']).lower()}" if "agree" in doc else ""), None)
     return code
+
+
+def _htn(args: argparse.Namespace) -> int:
+    from xcook.compiler.pddl.pipeline import ground_hddl
+    from xcook.compiler.pddl.plan import parse_hddl_plan, validate_hddl_plan
+    from xcook.solvers.htn import search
+
+    g = ground_hddl(args.spec[0], args.spec[1])
+    sym, problem = g.checked.symbols, g.checked.problem
+    assert problem is not None
+    print(f"planning {problem.name.text} with htn ...", file=sys.stderr)
+    try:
+        plan = search(sym, g.grounding, g.init, time_limit=args.time_limit)
+    except TimeoutError as err:
+        print(f"error: {err}; raise --time-limit", file=sys.stderr)
+        return 1
+    if plan is None:
+        print(f"error: {problem.name.text} has no plan: every decomposition the search tries fails", file=sys.stderr)
+        return 1
+    diags = Diagnostics()
+    validate_hddl_plan(sym, problem, g.init, parse_hddl_plan(plan.text, "<htn plan>", diags), diags)
+    problems = [d.render() for d in diags.items if d.severity == "error"]
+    for line in problems:
+        print(f"error: htn plan is invalid: {line}", file=sys.stderr)
+    doc = {"htn": {"actions": len(plan.steps), "makespan": float(len(plan.steps)), "nodes": plan.nodes,
+                   "seconds": plan.seconds, "valid": not problems, "plan": plan.text}}
+    text = json.dumps(doc, indent=2)
+    if args.output:
+        emit(text, args.output)
+    if args.ipc_plan:
+        emit(plan.text, args.ipc_plan)
+    if args.json:
+        emit(text, None)
+    else:
+        emit(f"htn: {len(plan.steps)} actions (one agent, 1 s each: makespan {len(plan.steps)} s), "
+             f"{plan.nodes} search nodes, {plan.seconds:.2f} s, {'valid' if not problems else 'INVALID'}", None)
+    return 1 if problems else 0

@@ -221,14 +221,16 @@ def _require_tree(aog: ir.AoG) -> None:
     for n in aog.nodes:
         for child in getattr(n, "children", []):
             if child in parents:
-                raise XcookError(f"{aog.name}: planning needs a tree-shaped AoG, but node {child} has several "
-                                 "parents (HDDL task instances are shared); unrolling them is not supported yet",
+                raise XcookError(f"{aog.name}: dp and cpsat need a tree-shaped AoG, but node {child} has several "
+                                 "parents (HDDL task instances are shared; for an HDDL problem, "
+                                 "`xcook plan --solver htn` searches its grounding instead)",
                                  Kind.UNSUPPORTED)
             parents.add(child)
     if aog.back_edges:
         a, b = aog.back_edges[0]
-        raise XcookError(f"{aog.name}: planning over a recursive AoG (back-edge {a} -> {b}) is not supported yet; "
-                         "the planner needs a finite tree of sub-tasks", Kind.UNSUPPORTED)
+        raise XcookError(f"{aog.name}: dp and cpsat cannot plan over a recursive AoG (back-edge {a} -> {b}): they "
+                         "need a finite tree of sub-tasks (for an HDDL problem, `xcook plan --solver htn` searches its "
+                         "grounding instead)", Kind.UNSUPPORTED)
 
 
 def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: Sequence[Commitment] = (),

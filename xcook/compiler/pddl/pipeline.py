@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.check import DomainCheck, Symbols, check_domain, check_domain_part, check_problem
-from xcook.compiler.pddl.ground import ground
+from xcook.compiler.pddl.ground import Grounding, ground
 from xcook.compiler.pddl.lower import lower
 from xcook.compiler.pddl.parse import parse_pddl
 from xcook.compiler.pipeline import Compiled, read_text
@@ -96,9 +96,16 @@ def initial_state(problem: M.Problem) -> set[str]:
             if f.value is None}
 
 
-def compile_hddl(domain_path: str, problem_path: str) -> Compiled:
-    """Compile an HDDL domain and problem to the STC-AoG IR (``spec`` is None)."""
-    t0 = time.perf_counter()
+@dataclass
+class Grounded:
+    checked: Checked
+    init: set[str]
+    grounding: Grounding
+    diags: Diagnostics  # the warnings so far
+
+
+def ground_hddl(domain_path: str, problem_path: str) -> Grounded:
+    """Parse, check and ground an HDDL domain and problem (raises :class:`XcookError` on errors)."""
     checked = load(domain_path, problem_path)
     problem = checked.problem
     assert problem is not None
@@ -111,6 +118,16 @@ def compile_hddl(domain_path: str, problem_path: str) -> Compiled:
     init = initial_state(problem)
     grounding = ground(checked.symbols, problem, init, diags)
     diags.check()
+    return Grounded(checked, init, grounding, diags)
+
+
+def compile_hddl(domain_path: str, problem_path: str) -> Compiled:
+    """Compile an HDDL domain and problem to the STC-AoG IR (``spec`` is None)."""
+    t0 = time.perf_counter()
+    g = ground_hddl(domain_path, problem_path)
+    checked, init, grounding, diags = g.checked, g.init, g.grounding, g.diags
+    problem = checked.problem
+    assert problem is not None
     aog = lower(checked.symbols, problem, grounding, sorted(init), diags)
     diags.check()
     elapsed = time.perf_counter() - t0
