@@ -21,10 +21,12 @@ import sys
 import time
 from dataclasses import dataclass
 
+import networkx as nx
+
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.check import Symbols
 from xcook.compiler.pddl.ground import Grounding, Key, MethodInstance
-from xcook.compiler.pddl.semantics import effects, holds
+from xcook.compiler.pddl.semantics import effect_literals, effects, holds, literals
 
 
 @dataclass
@@ -79,7 +81,8 @@ class _Search:
         self.decompositions: list[tuple[int, Key, str, list[int]]] = []
         self.active: set[tuple[Key, frozenset[str]]] = set()
         self.dead: set[tuple[frozenset[str], tuple[object, ...]]] = set()
-        self.effects: dict[Key, tuple[frozenset[str], frozenset[str]] | None] = {}
+        self.effects_cache: dict[Key, tuple[frozenset[str], frozenset[str], frozenset[str]] | None] = {}
+        self.changed: dict[Key, frozenset[str] | None] | None = None
 
     def fresh(self) -> int:
         self.next_id += 1
@@ -101,8 +104,77 @@ class _Search:
 
     def applicable(self, mi: MethodInstance, state: frozenset[str]) -> bool:
         m = mi.method
-        return holds(m.precondition, state, mi.env, self.sym) and holds(m.network.constraints, state, mi.env,
-                                                                         self.sym)
+        if not (holds(m.precondition, state, mi.env, self.sym) and holds(m.network.constraints, state, mi.env,
+                                                                          self.sym)):
+            return False
+        return self.early(mi, state)
+
+    def literals(self, key: Key) -> tuple[frozenset[str], frozenset[str], frozenset[str]] | None:
+        """An action's conjunctive precondition (positive, negative) and every atom it may change."""
+        if key not in self.effects_cache:
+            a = self.sym.actions[key[0]]
+            env = self.env(key)
+            pre = literals(a.precondition, env, self.sym)
+            eff = effect_literals(a.effect, env, self.sym)
+            self.effects_cache[key] = None if pre is None or eff is None or not pre[2] else \
+                (frozenset(pre[0]), frozenset(pre[1]), frozenset(eff[0]) | frozenset(eff[1]))
+        return self.effects_cache[key]
+
+    def changes(self, key: Key) -> frozenset[str] | None:
+        """Every atom the actions below a task instance may change (None: unknown)."""
+        if key[0] in self.sym.actions:
+            lits = self.literals(key)
+            return None if lits is None else lits[2]
+        if self.changed is None:
+            self.changed = self._all_changes()
+        return self.changed.get(key)
+
+    def _all_changes(self) -> dict[Key, frozenset[str] | None]:
+        """Per task instance, over the decomposition graph's strongly connected components (recursion),
+        children first."""
+        graph = nx.DiGraph()
+        for key, insts in self.g.methods.items():
+            graph.add_node(key)
+            for mi in insts:
+                for c in mi.children:
+                    if c[0] not in self.sym.actions:
+                        graph.add_edge(key, c)
+        dag = nx.condensation(graph)
+        out: dict[Key, frozenset[str] | None] = {}
+        for scc in reversed(list(nx.topological_sort(dag))):
+            members = dag.nodes[scc]["members"]
+            atoms: set[str] = set()
+            known = True
+            for c in {c for key in members for mi in self.g.methods.get(key, []) for c in mi.children} - members:
+                ch = self.changes(c) if c[0] in self.sym.actions else out[c]
+                if ch is None:
+                    known = False
+                    break
+                atoms |= ch
+            got = frozenset(atoms) if known else None
+            for key in members:
+                out[key] = got
+        return out
+
+    def early(self, mi: MethodInstance, state: frozenset[str]) -> bool:
+        """A primitive subtask's precondition literals that nothing before it can change must hold now
+        (in Transport: the package must already be where the truck will load it)."""
+        changed: set[str] = set()
+        for i in _linear(mi.method.network):
+            c = mi.children[i]
+            if c[0] in self.sym.actions:
+                lits = self.literals(c)
+                if lits is None:
+                    return True
+                pos, neg, _ = lits
+                if any(x not in state and x not in changed for x in pos) or \
+                        any(x in state and x not in changed for x in neg):
+                    return False
+            ch = self.changes(c)
+            if ch is None:
+                return True
+            changed |= ch
+        return True
 
     def run(self, state: frozenset[str], agenda: _Agenda) -> tuple[bool, bool]:
         """(found, clean): clean when no loop pruning decided the failure (so it may be remembered)."""
