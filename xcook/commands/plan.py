@@ -102,7 +102,8 @@ def _htn(args: argparse.Namespace) -> int:
         print(f"error: {err}; raise --time-limit", file=sys.stderr)
         return 1
     if plan is None:
-        print(f"error: {problem.name.text} has no plan: every decomposition the search tries fails", file=sys.stderr)
+        print(f"error: {problem.name.text} has no plan: every decomposition the search tries fails (partial orders "
+              "are tried in one linearisation each, so there a plan may still exist)", file=sys.stderr)
         return 1
     diags = Diagnostics()
     validate_hddl_plan(sym, problem, g.init, parse_hddl_plan(plan.text, "<htn plan>", diags), diags)
