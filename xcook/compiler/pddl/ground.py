@@ -5,12 +5,13 @@ unifies with it. A method's other parameters range over the objects that fit eve
 (type-correct bindings only), and a binding is dropped as soon as a *static* literal fails: one that no
 action can change for objects of those types (decided per ground atom, so ``(at hoist0 depot0)`` is
 static in Depots although ``at`` is not) - from the method's preconditions and constraints and from the
-preconditions of its primitive subtasks. A positive literal that actions can change must be
-*reachable* (``reach.py``: true initially or added by an action the grounding accepted, deletes
-ignored); the grounder repeats its top-down pass until no atom found late could have changed an earlier
-answer, which gives the least fixpoint of hierarchy and relaxed reachability together. Task instances
-are shared (one per name and arguments) and a least fixpoint keeps only the *productive* ones (some
-method whose subtasks are all productive), so recursion such as Transport's ``get-to`` stays finite.
+preconditions of its primitive subtasks. A positive literal must be *reachable* (``reach.py``: true
+initially or added by an action the hierarchy reaches, deletes ignored). Phase 1 (``relax``) computes
+those atoms as a least fixpoint, checking only what holds before a binding's first action; phase 2
+(``_pass``) grounds against them with every literal, again while a kept instance needs an atom the kept
+actions cannot reach. Task instances are shared (one per name and arguments) and a least fixpoint keeps
+only the *productive* ones (some method whose subtasks are all productive), so recursion such as
+Transport's ``get-to`` stays finite.
 
 Free variables are bound by joins: a variable that fills the last open slot of a positive literal
 takes its values from the reachable atoms (``(on ?c ?s)`` with ``?c`` bound gives the surfaces ``?c``
@@ -93,7 +94,6 @@ class _Grounder:
         self.plain = {k for k, a in sym.actions.items() if _conjunction_of_literals(a.precondition)}
         self.adds: dict[Key, list[tuple[str, tuple[str, ...]]]] = {}
         self.too_big = False
-        self.relaxed_methods = 0
         self.own: dict[int, list[_Template]] = {}
         self.needs: dict[str, tuple[_Template, ...]] = {}
         self.plans: dict[tuple[int, bool], _MethodPlan | None] = {}
@@ -475,7 +475,6 @@ class _Grounder:
 
         for st in net.subtasks:
             visit((st.call.name.key, tuple(a.key for a in st.call.args)))
-        n_methods = 0
         while queue:
             while queue:
                 k = queue.popleft()
@@ -485,7 +484,6 @@ class _Grounder:
                     if plan is None:
                         continue
                     for env in self.bindings(m, k[1], full=False):
-                        n_methods += 1
                         get = env.get
                         for name, terms, _ in plan.children:
                             visit((name, tuple([get(a, a) for a in terms])))
@@ -504,7 +502,6 @@ class _Grounder:
                 woken = reach.take_woken()
             queue.extend(sorted(tasks))
         self.action_cache.clear()
-        self.relaxed_methods = n_methods
 
     def _pass(self, net: M.Network) -> Grounding:
         sym = self.sym

@@ -133,5 +133,6 @@ def compile_hddl(domain_path: str, problem_path: str) -> Compiled:
     elapsed = time.perf_counter() - t0
     if elapsed > 2.0:
         print(f"{problem_path}: grounded {grounding.explored_tasks} task and {grounding.explored_methods} method "
-              f"instances into {len(aog.nodes)} nodes in {elapsed:.1f} s", file=sys.stderr)
+              f"instances ({grounding.passes} pass{'es' if grounding.passes > 1 else ''}) into {len(aog.nodes)} nodes "
+              f"in {elapsed:.1f} s", file=sys.stderr)
     return Compiled(aog=aog, spec=None, warnings=diags.warnings)
