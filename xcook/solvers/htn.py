@@ -81,8 +81,9 @@ class _Search:
         self.decompositions: list[tuple[int, Key, str, list[int]]] = []
         self.active: set[tuple[Key, frozenset[str]]] = set()
         self.dead: set[tuple[frozenset[str], tuple[object, ...]]] = set()
-        self.effects_cache: dict[Key, tuple[frozenset[str], frozenset[str], frozenset[str]] | None] = {}
-        self.changed: dict[Key, frozenset[str] | None] | None = None
+        self.effects_cache: dict[Key, tuple[frozenset[str], frozenset[str], frozenset[str], frozenset[str]] | None] = {}
+        self.changed: dict[Key, frozenset[str] | None] = {}
+        self.graph: nx.DiGraph | None = None
 
     def fresh(self) -> int:
         self.next_id += 1
@@ -93,14 +94,20 @@ class _Search:
         return {p.name.key: v for p, v in zip(a.params, key[1], strict=True)}
 
     def apply(self, key: Key, state: frozenset[str]) -> frozenset[str] | None:
+        lits = self.literals(key)
+        if lits is not None:  # a conjunctive precondition and unconditional effects: set operations
+            pos, neg, adds, dels = lits
+            if pos <= state and state.isdisjoint(neg):
+                return (state - dels) | adds
+            return None
         a = self.sym.actions[key[0]]
         env = self.env(key)
         if not holds(a.precondition, state, env, self.sym):
             return None
-        adds: set[str] = set()
-        dels: set[str] = set()
-        effects(a.effect, state, env, self.sym, adds, dels)
-        return frozenset((state - dels) | adds)
+        added: set[str] = set()
+        deleted: set[str] = set()
+        effects(a.effect, state, env, self.sym, added, deleted)
+        return frozenset((state - deleted) | added)
 
     def applicable(self, mi: MethodInstance, state: frozenset[str]) -> bool:
         m = mi.method
@@ -109,52 +116,46 @@ class _Search:
             return False
         return self.early(mi, state)
 
-    def literals(self, key: Key) -> tuple[frozenset[str], frozenset[str], frozenset[str]] | None:
-        """An action's conjunctive precondition (positive, negative) and every atom it may change."""
+    def literals(self, key: Key) -> tuple[frozenset[str], frozenset[str], frozenset[str], frozenset[str]] | None:
+        """An action's conjunctive precondition (positive, negative) and its unconditional (adds, deletes);
+        None when it has other formulas."""
         if key not in self.effects_cache:
             a = self.sym.actions[key[0]]
             env = self.env(key)
             pre = literals(a.precondition, env, self.sym)
             eff = effect_literals(a.effect, env, self.sym)
             self.effects_cache[key] = None if pre is None or eff is None or not pre[2] else \
-                (frozenset(pre[0]), frozenset(pre[1]), frozenset(eff[0]) | frozenset(eff[1]))
+                (frozenset(pre[0]), frozenset(pre[1]), frozenset(eff[0]), frozenset(eff[1]))
         return self.effects_cache[key]
 
     def changes(self, key: Key) -> frozenset[str] | None:
-        """Every atom the actions below a task instance may change (None: unknown)."""
+        """Every atom the actions below a task instance may change (None: unknown); computed for the task
+        and what lies below it only, over the strongly connected components (recursion), children first."""
         if key[0] in self.sym.actions:
             lits = self.literals(key)
-            return None if lits is None else lits[2]
-        if self.changed is None:
-            self.changed = self._all_changes()
-        return self.changed.get(key)
-
-    def _all_changes(self) -> dict[Key, frozenset[str] | None]:
-        """Per task instance, over the decomposition graph's strongly connected components (recursion),
-        children first."""
-        graph = nx.DiGraph()
-        for key, insts in self.g.methods.items():
-            graph.add_node(key)
-            for mi in insts:
-                for c in mi.children:
-                    if c[0] not in self.sym.actions:
-                        graph.add_edge(key, c)
-        dag = nx.condensation(graph)
-        out: dict[Key, frozenset[str] | None] = {}
-        for scc in reversed(list(nx.topological_sort(dag))):
-            members = dag.nodes[scc]["members"]
-            atoms: set[str] = set()
-            known = True
-            for c in {c for key in members for mi in self.g.methods.get(key, []) for c in mi.children} - members:
-                ch = self.changes(c) if c[0] in self.sym.actions else out[c]
-                if ch is None:
-                    known = False
-                    break
-                atoms |= ch
-            got = frozenset(atoms) if known else None
-            for key in members:
-                out[key] = got
-        return out
+            return None if lits is None else lits[2] | lits[3]
+        if key not in self.changed:
+            if self.graph is None:
+                self.graph = nx.DiGraph()
+                for k, insts in self.g.methods.items():
+                    self.graph.add_node(k)
+                    self.graph.add_edges_from((k, c) for mi in insts for c in mi.children
+                                              if c[0] not in self.sym.actions)
+            below = self.graph.subgraph((nx.descendants(self.graph, key) | {key}) - self.changed.keys())
+            dag = nx.condensation(below)
+            for scc in reversed(list(nx.topological_sort(dag))):
+                members = dag.nodes[scc]["members"]
+                atoms: set[str] = set()
+                known = True
+                for c in {c for k in members for mi in self.g.methods.get(k, []) for c in mi.children} - members:
+                    ch = self.changes(c) if c[0] in self.sym.actions else self.changed[c]
+                    if ch is None:
+                        known = False
+                        break
+                    atoms |= ch
+                for k in members:
+                    self.changed[k] = frozenset(atoms) if known else None
+        return self.changed[key]
 
     def early(self, mi: MethodInstance, state: frozenset[str]) -> bool:
         """A primitive subtask's precondition literals that nothing before it can change must hold now
@@ -166,7 +167,7 @@ class _Search:
                 lits = self.literals(c)
                 if lits is None:
                     return True
-                pos, neg, _ = lits
+                pos, neg, _, _ = lits
                 if any(x not in state and x not in changed for x in pos) or \
                         any(x in state and x not in changed for x in neg):
                     return False
