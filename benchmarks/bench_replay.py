@@ -19,17 +19,17 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from xcook.runtime.evaluate import (  # noqa: E402
+from xcook.evaluation.evaluate import (  # noqa: E402
     all_tracks,
     baseline_predictors,  # noqa: E402
     evaluate,
     load_logs,
 )
-from xcook.runtime.logs import read_log  # noqa: E402
-from xcook.runtime.overcooked import fetch  # noqa: E402
-from xcook.runtime.overcooked.importer import import_overcooked  # noqa: E402
+from xcook.evaluation.replay import MindPredictor, load_aog, replay  # noqa: E402
+from xcook.logs.overcooked import fetch  # noqa: E402
+from xcook.logs.overcooked.importer import import_overcooked  # noqa: E402
+from xcook.logs.schema import read_log  # noqa: E402
 from xcook.runtime.params import Params, load_params  # noqa: E402
-from xcook.runtime.replay import MindPredictor, load_aog, replay  # noqa: E402
 
 TARGET_SECONDS = 5.0
 

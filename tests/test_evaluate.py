@@ -10,10 +10,10 @@ import pytest
 
 from xcook.cli import main
 from xcook.diagnostics import XcookError
-from xcook.runtime import logs as L
-from xcook.runtime.baselines import Frequent, GoalRecogniser, Markov, Nearest, Product, tracks_of
-from xcook.runtime.evaluate import Score, check_train, evaluate
-from xcook.runtime.overcooked.importer import import_overcooked
+from xcook.evaluation.baselines import Frequent, GoalRecogniser, Markov, Nearest, Product, tracks_of
+from xcook.evaluation.evaluate import Score, check_train, evaluate
+from xcook.logs import schema as L
+from xcook.logs.overcooked.importer import import_overcooked
 from xcook.runtime.params import load_params
 
 DATA = Path(__file__).parent / "data" / "overcooked"
@@ -146,9 +146,9 @@ def test_evaluate_and_fit_commands_on_imported_trials(tmp_path: Path, capsys: py
 
 
 def test_progress_evidence_counts_each_step_once_and_facing_is_not_accumulated() -> None:
+    from xcook.evaluation.replay import CachedInference
     from xcook.runtime.inference import Candidate
     from xcook.runtime.params import Params
-    from xcook.runtime.replay import CachedInference
 
     # corridor cells (1,1)..(1,5); station a next to column 1, b next to column 5
     dist = {"a": {(1, c): c - 1 for c in range(1, 6)}, "b": {(1, c): 5 - c for c in range(1, 6)}}

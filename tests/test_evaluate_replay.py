@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from xcook.cli import main
-from xcook.runtime.logs import read_log
-from xcook.runtime.replay import load_aog, replay
+from xcook.evaluation.replay import load_aog, replay
+from xcook.logs.schema import read_log
 from xcook.runtime.tasks import build_task_model
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "salad.xcook"

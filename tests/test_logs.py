@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from xcook.cli import main
 from xcook.diagnostics import Kind, XcookError
-from xcook.runtime import logs as L
+from xcook.logs import schema as L
 
 
 def header() -> L.Header:
@@ -109,7 +109,7 @@ def test_bad_header_is_always_an_error(tmp_path: Path, text: str, what: str) -> 
 
 
 def test_commands_warn_about_skipped_lines_and_strict_fails(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from xcook.runtime.overcooked.importer import import_overcooked
+    from xcook.logs.overcooked.importer import import_overcooked
 
     data = Path(__file__).parent / "data" / "overcooked" / "hh_2019_json_sample.pickle"
     res = import_overcooked(data, tmp_path / "imp")

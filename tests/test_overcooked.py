@@ -15,9 +15,9 @@ from tests.shared_data import SHARED_DATA
 from xcook.cli import main
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
-from xcook.runtime.logs import read_log
-from xcook.runtime.overcooked import fetch
-from xcook.runtime.overcooked.importer import import_overcooked
+from xcook.logs.overcooked import fetch
+from xcook.logs.overcooked.importer import import_overcooked
+from xcook.logs.schema import read_log
 
 DATA = Path(__file__).parent / "data" / "overcooked"
 SHARED = SHARED_DATA / "overcooked"

@@ -13,10 +13,10 @@ import pytest
 from xcook.cli import main
 from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
+from xcook.logs.schema import read_log
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
 from xcook.runtime.explain import Heuristic, Mind, Signals
 from xcook.runtime.humans import HumanTraits, sample_population
-from xcook.runtime.logs import read_log
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from xcook.runtime.overcooked import fetch as F
+from xcook.logs.overcooked import fetch as F
 
 
 def configure(p: argparse.ArgumentParser) -> None:

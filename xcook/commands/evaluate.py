@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 from xcook.diagnostics import Kind, XcookError
-from xcook.runtime.baselines import BASELINES, Track
-from xcook.runtime.evaluate import (
+from xcook.evaluation.baselines import BASELINES, Track
+from xcook.evaluation.evaluate import (
     all_tracks,
     baseline_predictors,
     check_train,
@@ -18,9 +18,9 @@ from xcook.runtime.evaluate import (
     print_progress,
     table,
 )
-from xcook.runtime.logs import Log
+from xcook.evaluation.replay import MindPredictor, load_aog
+from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
-from xcook.runtime.replay import MindPredictor, load_aog
 
 
 def configure(p: argparse.ArgumentParser) -> None:

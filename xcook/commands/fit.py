@@ -8,11 +8,11 @@ import sys
 from pathlib import Path
 
 from xcook.commands.evaluate import spec_for
+from xcook.evaluation.evaluate import all_tracks, check_train, load_logs
+from xcook.evaluation.fit import fit_params, print_progress
+from xcook.evaluation.replay import load_aog
 from xcook.fileio import emit
-from xcook.runtime.evaluate import all_tracks, check_train, load_logs
-from xcook.runtime.fit import fit_params, print_progress
 from xcook.runtime.params import Params, load_params
-from xcook.runtime.replay import load_aog
 
 
 def configure(p: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from xcook.runtime.overcooked.importer import import_overcooked, print_progress
+from xcook.logs.overcooked.importer import import_overcooked, print_progress
 
 
 def configure(p: argparse.ArgumentParser) -> None:

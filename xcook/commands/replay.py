@@ -6,10 +6,10 @@ import argparse
 import json
 import sys
 
-from xcook.runtime.baselines import tracks_of
-from xcook.runtime.logs import problems_summary, read_log
+from xcook.evaluation.baselines import tracks_of
+from xcook.evaluation.replay import iter_json, load_aog, replay
+from xcook.logs.schema import problems_summary, read_log
 from xcook.runtime.params import Params, load_params
-from xcook.runtime.replay import iter_json, load_aog, replay
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     aog = load_aog(args.spec)
     result = replay(aog, log, args.player, params, seed=args.seed, policy=args.policy)
     if args.report:
-        from xcook.runtime.replay_report import write_report
+        from xcook.evaluation.report import write_report
 
         track = tracks_of(log, [result.player])[0]
         write_report(result, track, aog, args.report)

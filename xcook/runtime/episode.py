@@ -16,7 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from xcook.compiler import ir
-from xcook.runtime import logs
+from xcook.logs import schema as logs
 from xcook.runtime.explain import Content, content, human_parse_graph, make_policy
 from xcook.runtime.explain import Signals as ExplainSignals
 from xcook.runtime.humans import HumanTraits, SimulatedHuman, make_belief

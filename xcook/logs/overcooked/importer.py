@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from xcook.fileio import write_atomic
-from xcook.runtime import logs as L
-from xcook.runtime.overcooked.source import Row, State, Trial, read_trials
-from xcook.runtime.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
+from xcook.logs import schema as L
+from xcook.logs.overcooked.source import Row, State, Trial, read_trials
+from xcook.logs.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
 
 TICK = 0.15  # seconds per Overcooked step in the human trials (~6.6 steps/s)
 AGENTS = ("p0", "p1")

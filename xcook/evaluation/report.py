@@ -16,10 +16,10 @@ import numpy as np
 
 from xcook.compiler import ir
 from xcook.diagnostics import XcookError
+from xcook.evaluation.baselines import Track
+from xcook.evaluation.evaluate import Score
+from xcook.evaluation.replay import ReplayResult
 from xcook.fileio import write_atomic
-from xcook.runtime.baselines import Track
-from xcook.runtime.evaluate import Score
-from xcook.runtime.replay import ReplayResult
 
 
 def _png(fig: object) -> bytes:

@@ -34,11 +34,11 @@ from scipy.special import logsumexp
 from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import Kind, XcookError
-from xcook.runtime.baselines import EPS, Markov, Track, kind_distances, tracks_of
+from xcook.evaluation.baselines import EPS, Markov, Track, kind_distances, tracks_of
+from xcook.logs.schema import AgentState, Log
 from xcook.runtime.dtw import dtw_energy
 from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
 from xcook.runtime.inference import IDLE, Candidate, Inference, Posterior, candidates
-from xcook.runtime.logs import AgentState, Log
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import make_sampler, timed
 from xcook.runtime.tasks import build_task_model

@@ -17,11 +17,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from xcook.compiler import ir
-from xcook.runtime.baselines import Track
-from xcook.runtime.evaluate import Score
-from xcook.runtime.logs import Log
+from xcook.evaluation.baselines import Track
+from xcook.evaluation.evaluate import Score
+from xcook.evaluation.replay import MindPredictor
+from xcook.logs.schema import Log
 from xcook.runtime.params import Params
-from xcook.runtime.replay import MindPredictor
 
 GRIDS: dict[str, tuple[float, ...]] = {
     "window": (0.45, 0.75, 1.5, 2.5, 4.0),

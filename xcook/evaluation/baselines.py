@@ -23,7 +23,7 @@ from typing import Protocol
 
 import numpy as np
 
-from xcook.runtime.logs import Log
+from xcook.logs.schema import Log
 
 EPS = 1e-3  # every prediction is mixed with this much of the uniform distribution
 NOT_INTERACTIONS = frozenset({"noop"})

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from xcook.diagnostics import Kind, XcookError
-from xcook.runtime.baselines import BASELINES, EPS, Predictor, Track, tracks_of
-from xcook.runtime.logs import Log, problems_summary, read_log
+from xcook.evaluation.baselines import BASELINES, EPS, Predictor, Track, tracks_of
+from xcook.logs.schema import Log, problems_summary, read_log
 
 AHEAD_BINS: tuple[tuple[int, int], ...] = ((0, 0), (1, 2), (3, 5), (6, 10), (11, 20), (21, 40), (41, 10**9))
 
