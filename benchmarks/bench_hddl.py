@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-DATA = Path(os.environ.get("XCOOK_SHARED_DATA") or Path(__file__).resolve().parents[2] / "shared" / "data")
+DATA = Path(__file__).resolve().parents[1] / "tests" / "corpus"
 HDDL = DATA / "hddl" / "ipc2020"
 SELECTION = [("total-order/Transport", f"pfile{n:02d}") for n in (10, 20, 30, 35, 38, 40)] + \
     [("total-order/Depots", f"p{n:02d}") for n in (5, 10, 15, 20, 22, 23, 24, 26, 28, 30)]

@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+DATA = Path(__file__).resolve().parents[1] / "tests" / "corpus"
 CLASSICAL = DATA / "pddl" / "classical"
 HDDL = DATA / "hddl" / "ipc2020"
 

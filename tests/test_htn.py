@@ -8,14 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from tests.shared_data import SHARED_DATA
 from tests.test_pddl_compile import ROUTE
 from xcook.cli import main
 from xcook.commands.validate import validate_plan_files
 from xcook.compiler.pddl.pipeline import ground_hddl
 from xcook.solvers.htn import search
 
-IPC = SHARED_DATA / "hddl" / "ipc2020"
+IPC = Path(__file__).parent / "corpus" / "hddl" / "ipc2020"
 
 
 def test_route_plan_is_valid_and_written_in_the_ipc_format(tmp_path: Path,
@@ -68,8 +67,6 @@ CASES = [("total-order/Depots", f"p{n:02d}") for n in (1, 5, 10, 15, 20, 24)] + 
 @pytest.mark.corpus
 @pytest.mark.parametrize("folder,name", CASES, ids=[f"{f}/{n}" for f, n in CASES])
 def test_ipc_plans_validate(folder: str, name: str, tmp_path: Path) -> None:
-    if not IPC.exists():
-        pytest.skip(f"corpus folder {IPC} is absent")
     domain, problem = str(IPC / folder / "domain.hddl"), str(IPC / folder / f"{name}.hddl")
     out = tmp_path / "p.plan"
     assert main(["plan", domain, problem, "--ipc-plan", str(out), "--time-limit", "60"]) == 0

@@ -11,7 +11,6 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.shared_data import SHARED_DATA
 from xcook.cli import main
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
@@ -20,7 +19,7 @@ from xcook.logs.overcooked.importer import import_overcooked
 from xcook.logs.schema import read_log
 
 DATA = Path(__file__).parent / "data" / "overcooked"
-SHARED = SHARED_DATA / "overcooked"
+SAMPLES = Path(__file__).parent / "corpus" / "overcooked"  # the samples overcooked_ai ships
 FIXTURES = {
     "train_2019_sample.pickle": ("2019", "workerid_num"),
     "hh_2020_sample.csv": ("2020", "trial_id"),
@@ -153,11 +152,9 @@ def test_fetch_extracts_then_is_a_no_op(tmp_path: Path, monkeypatch: pytest.Monk
 
 
 @pytest.mark.corpus
-def test_shared_samples_import(tmp_path: Path) -> None:
-    if not SHARED.is_dir():
-        pytest.skip(f"{SHARED} is absent")
+def test_upstream_samples_import(tmp_path: Path) -> None:
     for f in ("dummy_2020_hh_trials.csv", "dummy_2019_hh_trials_all.pickle"):
-        res = import_overcooked(SHARED / f, tmp_path / f)
+        res = import_overcooked(SAMPLES / f, tmp_path / f)
         assert len(res.logs) == 3
         for spec in res.specs:
             compile_file(spec)

@@ -13,12 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from tests.shared_data import SHARED_DATA
 from xcook.commands.validate import validate_plan_files
 from xcook.compiler import ir
 from xcook.compiler.pddl import compile_hddl, load
 
-DATA = SHARED_DATA
+DATA = Path(__file__).parent / "corpus"
 HDDL = DATA / "hddl" / "ipc2020"
 CLASSICAL = DATA / "pddl" / "classical"
 FEATURES = HDDL / "tests" / "ipc2020-feature-tests"
@@ -41,14 +40,8 @@ def _pairs() -> list[tuple[Path, Path | None]]:
     return pairs
 
 
-PAIRS = _pairs() if DATA.exists() else []
+PAIRS = _pairs()
 HDDL_PAIRS = [(d, p) for d, p in PAIRS if p is not None and p.suffix == ".hddl"]
-
-
-@pytest.fixture(autouse=True)
-def _needs_data() -> None:
-    if not DATA.exists():
-        pytest.skip(f"corpus folder {DATA} is absent")
 
 
 def test_corpus_is_there() -> None:

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 
-from tests.shared_data import SHARED_DATA
 from xcook.compiler.pddl import load, parse_pddl, pipeline
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.fastparse import Bail, read_fast
@@ -17,7 +16,7 @@ from xcook.compiler.pddl.parse import _ToModel
 from xcook.diagnostics import Diagnostics, Kind, XcookError
 
 FIXTURES = Path(__file__).parent / "data" / "pddl"
-DATA = SHARED_DATA
+DATA = Path(__file__).parent / "corpus"
 
 DOMAIN = """(define (domain D) (:requirements :typing :hierarchy :negative-preconditions :equality
   :universal-preconditions :conditional-effects :action-costs :method-preconditions)
@@ -104,8 +103,6 @@ def test_errors_come_from_the_reference_grammar() -> None:
 
 @pytest.mark.corpus
 def test_corpus_files_equal_reference() -> None:
-    if not DATA.exists():
-        pytest.skip(f"corpus folder {DATA} is absent")
     files = sorted((DATA / "hddl" / "ipc2020").glob("**/*.hddl"))
     files = [f for f in files if f.parent.name != "plans"]
     files += sorted((DATA / "pddl" / "classical").glob("*/domain.pddl"))

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import pytest
 
-from tests.shared_data import SHARED_DATA
 from tests.test_pddl_compile import DEAD, DEAD_PROBLEM, ROUTE, check_aog
 from xcook.compiler import ir
 from xcook.compiler.pddl import compile_hddl, load
@@ -175,7 +174,7 @@ def test_reachable_atoms_wake_who_asked() -> None:
         {("at", ("a",)), ("at", ("b",))}
 
 
-IPC = SHARED_DATA / "hddl" / "ipc2020" / "total-order"
+IPC = Path(__file__).parent / "corpus" / "hddl" / "ipc2020" / "total-order"
 # (domain, problem, action bound): every solution up to the bound, 0.03-2.5 s each
 SMALL_IPC = [("Depots", "p01.hddl", 30), ("Depots", "p02.hddl", 30), ("Depots", "p03.hddl", 50),
              ("Transport", "pfile01.hddl", 8)]
@@ -184,6 +183,4 @@ SMALL_IPC = [("Depots", "p01.hddl", 30), ("Depots", "p02.hddl", 30), ("Depots", 
 @pytest.mark.corpus
 @pytest.mark.parametrize("domain,problem,steps", SMALL_IPC, ids=[f"{d}/{p}" for d, p, _ in SMALL_IPC])
 def test_ipc_solutions_stay_in_the_aog(domain: str, problem: str, steps: int) -> None:
-    if not IPC.exists():
-        pytest.skip(f"corpus folder {IPC} is absent")
     assert_sound(str(IPC / domain / "domain.hddl"), str(IPC / domain / problem), steps)

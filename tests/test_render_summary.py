@@ -12,7 +12,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.shared_data import SHARED_DATA
 from xcook.cli import main
 from xcook.compiler import ir
 from xcook.compiler.pddl.pipeline import compile_hddl
@@ -24,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SALAD = str(ROOT / "specs" / "salad.xcook")
 FIX = ROOT / "tests" / "data" / "pddl"
 ROUTE = (str(FIX / "route-domain.hddl"), str(FIX / "route-problem.hddl"))
-DATA = SHARED_DATA
+DATA = Path(__file__).parent / "corpus"
 TRANSPORT = DATA / "hddl" / "ipc2020" / "total-order" / "Transport"
 HAS_DOT = shutil.which("dot") is not None
 
@@ -149,7 +148,7 @@ def test_render_root_and_depth_on_the_command_line(tmp_path: Path, capsys: pytes
 
 @pytest.mark.skipif(not HAS_DOT, reason="Graphviz 'dot' is not installed")
 def test_a_large_aog_renders_to_svg_as_a_summary(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A corpus problem of >= 5,000 nodes when the corpus is there (its compile takes < 1 s), else synthetic."""
+    """A corpus problem of >= 5,000 nodes (its compile takes < 1 s; on a machine where it takes > 5 s, synthetic)."""
     problem = TRANSPORT / "pfile30.hddl"
     out = tmp_path / "big.svg"
     if problem.exists():

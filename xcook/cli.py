@@ -1,7 +1,10 @@
 """The command line: thin, it parses arguments and calls library functions.
 
 Exit codes: 0 success; 1 the input is wrong (diagnostics printed); 2 the command line is wrong.
-Each command is a module in ``xcook.commands`` with ``configure(parser)`` and ``run(args) -> int``.
+Each command is a module in ``xcook.commands`` with ``configure(parser)`` and ``run(args) -> int``. Only the
+module of the command that runs is imported (``xcook --version`` and ``xcook --help`` import none), and the
+command modules import heavy libraries (OR-Tools, SciPy, pandas) only inside the functions that use them,
+so start-up costs what the command needs.
 """
 
 from __future__ import annotations
@@ -40,24 +43,41 @@ def _version() -> str:
         return "unknown"
 
 
-def build_parser() -> argparse.ArgumentParser:
+class _Version(argparse.Action):
+    """``--version``: like argparse's, but looks the version up only when asked (importlib.metadata is slow)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        print(f"xcook {_version()}")
+        parser.exit()
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser; only ``command``'s own options are configured (None: every command's)."""
     parser = argparse.ArgumentParser(
         prog="xcook",
         description="xcook: compile recipe specs into And-Or graphs, plan who does what, run the robot's mind.",
         epilog="exit codes: 0 success, 1 bad input (diagnostics on stderr), 2 bad command line",
     )
-    parser.add_argument("--version", action="version", version=f"xcook {_version()}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show program's version number and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        mod = importlib.import_module(f"xcook.commands.{module}")
-        mod.configure(p)
-        p.set_defaults(_run=mod.run)
+        if command is None or command == name:
+            mod = importlib.import_module(f"xcook.commands.{module}")
+            mod.configure(p)
+            p.set_defaults(_run=mod.run)
     return parser
 
 
+def _command(argv: Sequence[str]) -> str:
+    """The command named on the command line: its first argument that is not an option ('' if none)."""
+    return next((a for a in argv if not a.startswith("-")), "")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
     try:
         code: int = args._run(args)

@@ -8,10 +8,12 @@ left to the planner, the agent appears as the placeholder ``?agent``.
 from __future__ import annotations
 
 from functools import cached_property
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
-import networkx as nx
 from pydantic import BaseModel, ConfigDict, Field
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 AGENT = "?agent"
 
@@ -130,6 +132,8 @@ class AoG(Frozen):
 
     def graph(self) -> nx.DiGraph:
         """A networkx view: ``child`` edges (with Or probabilities), ``order`` and ``back`` edges."""
+        import networkx as nx
+
         g = nx.DiGraph()
         for n in self.nodes:
             g.add_node(n.id, kind=n.kind, label=n.label)

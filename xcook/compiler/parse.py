@@ -1,19 +1,19 @@
 """Pass 1 for the text format: ``.xcook`` source -> :class:`~xcook.compiler.spec.Spec` (spans kept).
 
-The LALR parser is built once from ``xcook.lark`` (package data) and reused.
+The LALR parser is built once from ``xcook.lark`` (package data; :mod:`xcook.compiler.grammar`) and reused.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from functools import cache
-from importlib.resources import files
 from typing import Any
 
 from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
 
 from xcook.compiler import spec as S
+from xcook.compiler.grammar import load_parser
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 # What a terminal means, in words, for "expected ..." messages.
@@ -54,9 +54,8 @@ def describe_expected(expected: Iterable[str]) -> str:
 
 @cache
 def _parser() -> Lark:
-    grammar = files("xcook.compiler").joinpath("xcook.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", start=["file", "literal", "call"], propagate_positions=True,
-                maybe_placeholders=False)
+    return load_parser("xcook.compiler", "xcook.lark", start=["file", "literal", "call"], propagate_positions=True,
+                       maybe_placeholders=False)
 
 
 def token_span(path: str, tok: Token) -> Span:

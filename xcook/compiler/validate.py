@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-import networkx as nx
-
 from xcook.compiler import spec as S
+from xcook.compiler.graphs import find_cycle, on_cycles
 from xcook.compiler.layout import COUNTER, FLOOR, reachable_floor, read_grid
 from xcook.compiler.resolve import Symbols, key
 from xcook.diagnostics import Diagnostics, Kind, Span
@@ -168,16 +167,13 @@ def network(owner: str, subtasks: list[S.Subtask], ordering: list[S.Ordering], s
             if key(st.id) in ids:
                 diags.error(Kind.DUPLICATE, f"subtask id '{st.id}' is used twice in {owner}", st.at("id"))
             ids[key(st.id)] = st
-    g = nx.DiGraph()
     for o in ordering:
         for which in ("before", "after"):
             name = getattr(o, which)
             if key(name) not in ids:
                 diags.error(Kind.UNKNOWN_SUBTASK_ID, f"the ordering names unknown subtask id '{name}'", o.at(which))
-        g.add_edge(key(o.before), key(o.after))
-    try:
-        cycle = nx.find_cycle(g)
-    except nx.NetworkXNoCycle:
+    cycle = find_cycle((key(o.before), key(o.after)) for o in ordering)
+    if cycle is None:
         return
     names = " < ".join([a for a, _ in cycle] + [cycle[0][0]])
     where = next((o.span for o in ordering if key(o.before) == cycle[0][0]), None)
@@ -285,15 +281,9 @@ def _termination(spec: S.Spec, sym: Symbols, diags: Diagnostics) -> None:
             if name not in done and any(all(key(s.task.name) in done for s in m.subtasks) for m in methods):
                 done.add(name)
                 changed = True
-    uses = nx.DiGraph()
-    for task_key, methods in sym.methods.items():
-        for m in methods:
-            for s in m.subtasks:
-                if key(s.task.name) in sym.tasks:
-                    uses.add_edge(task_key, key(s.task.name))
-    stuck = uses.subgraph([t for t in uses if t not in done])
-    on_cycle = {t for comp in nx.strongly_connected_components(stuck) for t in comp
-                if len(comp) > 1 or stuck.has_edge(t, t)}
+    on_cycle = on_cycles((task_key, key(s.task.name)) for task_key, methods in sym.methods.items()
+                         for m in methods for s in m.subtasks
+                         if key(s.task.name) in sym.tasks and task_key not in done and key(s.task.name) not in done)
     for task_key, task in sym.tasks.items():
         if task_key in done:
             continue

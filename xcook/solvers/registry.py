@@ -6,7 +6,6 @@ from collections.abc import Callable, Sequence
 
 from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
-from xcook.solvers.cpsat import solve_cpsat
 from xcook.solvers.dp import solve_dp
 from xcook.solvers.extract import problem_from_aog
 from xcook.solvers.options import SolveOptions
@@ -15,6 +14,14 @@ from xcook.solvers.schedule import Schedule
 from xcook.solvers.state import Commitment, WorldState
 
 Solver = Callable[[Problem, SolveOptions], Schedule]
+
+
+def solve_cpsat(problem: Problem, options: SolveOptions) -> Schedule:
+    """:func:`xcook.solvers.cpsat.solve_cpsat`, importing OR-Tools (about 0.4 s) only when CP-SAT runs."""
+    from xcook.solvers.cpsat import solve_cpsat as cpsat
+
+    return cpsat(problem, options)
+
 
 SOLVERS: dict[str, Solver] = {
     "dp": solve_dp,

@@ -1,20 +1,21 @@
 """Pass 1 for PDDL/HDDL: source text -> :class:`~xcook.compiler.pddl.model.Domain` or ``Problem``.
 
-The LALR parser is built once from ``pddl.lark`` (package data). A flat ``:init`` section arrives as a
-single token and is scanned here with one regular expression (the large IPC problems are almost all
-``:init``); facts keep only their text offset, turned into a line and column when a diagnostic needs it.
+The LALR parser is built once from ``pddl.lark`` (package data; :mod:`xcook.compiler.grammar`). A flat
+``:init`` section arrives as a single token and is scanned here with one regular expression (the large IPC
+problems are almost all ``:init``); facts keep only their text offset, turned into a line and column when a
+diagnostic needs it.
 """
 
 from __future__ import annotations
 
 import re
 from functools import cache
-from importlib.resources import files
 from typing import Any
 
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
+from xcook.compiler.grammar import load_parser
 from xcook.compiler.parse import syntax_diagnostic
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.fastparse import Bail, Prop, read_fast
@@ -23,8 +24,7 @@ from xcook.diagnostics import Diagnostics, Kind, Span, XcookError
 
 @cache
 def _parser() -> Lark:
-    grammar = files("xcook.compiler.pddl").joinpath("pddl.lark").read_text(encoding="utf-8")
-    return Lark(grammar, parser="lalr", propagate_positions=True, maybe_placeholders=False)
+    return load_parser("xcook.compiler.pddl", "pddl.lark", propagate_positions=True, maybe_placeholders=False)
 
 
 _FACT = re.compile(
