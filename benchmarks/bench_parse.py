@@ -2,6 +2,7 @@
 (1.3.0), in the same run on the same files; print medians and ratios.
 
     .venv/bin/python benchmarks/bench_parse.py [--repeat N] [--up-repeat M] [--no-up-pddl] [--hddl-limit K]
+                                               [--proc-repeat P]
 
 xcook's time includes the checks (names, arity, types, requirements); `pddl` parses the domain and the
 problem (it cannot read HDDL); unified-planning's PDDLReader reads both PDDL and HDDL.
@@ -10,12 +11,19 @@ Two xcook columns: "cold" parses and checks the domain and the problem on every 
 switched off, as the baselines do); "cached" reuses the parsed and checked domain (xcook keeps error-free
 domains per (path, text) within a process), so only the problem is parsed and checked. The ratios
 against the baselines are computed on the cold times; the cached ratio is shown for HDDL only.
+
+A second table times the two large PDDL problems end to end, as a user meets them: a fresh process each
+(``python -m xcook check -q DOMAIN PROBLEM`` beside ``python -c "parse_domain(...); parse_problem(...)"``
+with `pddl`), Python's start-up and the imports included, runs alternating, median of ``--proc-repeat``
+(bytecode caching on in the children, as after any ``pip install``).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -72,6 +80,34 @@ def up_parse(domain: Path, problem: Path) -> Callable[[], object]:
     return run
 
 
+def process_time(cmd: list[str]) -> float:
+    """Wall-clock seconds of one fresh process, from spawn to exit."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    seconds = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed: {proc.stderr.decode()[-500:]}")
+    return seconds
+
+
+def whole_process(files: list[tuple[Path, Path]], repeat: int) -> None:
+    head = f"{'whole process':44} {'KB':>6} {'xcook s':>8} {'pddl s':>8} {'pddl/xc':>8}"
+    print(f"\n{head}\n{'-' * len(head)}")
+    for domain, problem in files:
+        ours_cmd = [sys.executable, "-m", "xcook", "check", "-q", str(domain), str(problem)]
+        theirs_cmd = [sys.executable, "-c", "import sys; from pddl import parse_domain, parse_problem; "
+                      "parse_domain(sys.argv[1]); parse_problem(sys.argv[2])", str(domain), str(problem)]
+        process_time(ours_cmd), process_time(theirs_cmd)  # warm the file and bytecode caches
+        ours, theirs = [], []
+        for _ in range(repeat):
+            ours.append(process_time(ours_cmd))
+            theirs.append(process_time(theirs_cmd))
+        o, t = statistics.median(ours), statistics.median(theirs)
+        name = str(problem.relative_to(DATA))[-44:]
+        print(f"{name:44} {problem.stat().st_size / 1024:6.0f} {o:8.3f} {t:8.3f} {ratio(t, o):>8}", flush=True)
+
+
 def fmt(t: float | None) -> str:
     return "-" if t is None else f"{t:.3f}"
 
@@ -86,6 +122,7 @@ def main() -> int:
     ap.add_argument("--up-repeat", type=int, default=1, help="runs per file for unified-planning (median)")
     ap.add_argument("--no-up-pddl", action="store_true", help="skip unified-planning on the two large PDDL files")
     ap.add_argument("--hddl-limit", type=int, default=0, help="only the first K HDDL problems (0 = all)")
+    ap.add_argument("--proc-repeat", type=int, default=5, help="whole-process runs per tool and file (median)")
     args = ap.parse_args()
     if not DATA.exists():
         print(f"no corpus at {DATA}", file=sys.stderr)
@@ -137,6 +174,7 @@ def main() -> int:
         print(f"HDDL, unified-planning / xcook cached over {n} problems: min {min(cached_ratios):.1f}x, "
               f"median {statistics.median(cached_ratios):.1f}x, max {max(cached_ratios):.1f}x")
         print(f"HDDL, xcook cold: {min(cold_times) * 1000:.1f}-{max(cold_times) * 1000:.1f} ms")
+    whole_process(pddl_files, args.proc_repeat)
     return 0
 
 

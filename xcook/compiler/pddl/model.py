@@ -6,6 +6,7 @@ names are case-insensitive while messages quote what the user wrote.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 from xcook.diagnostics import Span
@@ -227,8 +228,6 @@ def line_starts(text: str) -> list[int]:
 
 
 def span_at(path: str, text: str, starts: list[int], offset: int, length: int = 0) -> Span:
-    from bisect import bisect_right
-
     if not starts:
         starts.extend(line_starts(text))
     line = bisect_right(starts, offset)
