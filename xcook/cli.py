@@ -7,11 +7,16 @@ Each command is a module in ``xcook.commands`` with ``configure(parser)`` and ``
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import io
+import math
+import os
 import sys
 from collections.abc import Sequence
 
 from xcook.diagnostics import XcookError
+from xcook.inputs import ENV_LIMIT, set_limit_override
 
 # command name -> (module in xcook.commands, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -47,6 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="exit codes: 0 success, 1 bad input (diagnostics on stderr), 2 bad command line",
     )
     parser.add_argument("--version", action="version", version=f"xcook {_version()}")
+    parser.add_argument("--max-input-mb", type=_megabytes, default=None, metavar="MB",
+                        help=f"raise the size limit of every input file to MB megabytes (also ${ENV_LIMIT}; the "
+                        "defaults are in docs/reliability.md)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -56,11 +64,43 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _megabytes(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of megabytes, not {text[:40]!r}")
+    return value
+
+
+class _ClosedStream(io.TextIOBase):
+    """Stands in for a standard output that was closed before xcook started (``>&-``)."""
+
+    def write(self, s: str) -> int:
+        raise OSError(errno.EBADF, "standard output is closed")
+
+
+def _detach_stdout() -> None:
+    """Point standard output at /dev/null so that the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.close(devnull)
+    except OSError:
+        pass
+    sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    set_limit_override(args.max_input_mb)
+    if sys.stdout is None:
+        sys.stdout = _ClosedStream()
     try:
         code: int = args._run(args)
+        sys.stdout.flush()
         return code
     except XcookError as err:
         print(err.render(), file=sys.stderr)
@@ -69,7 +109,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        _detach_stdout()
         return 0
+    except OSError as err:  # writing to standard output failed: closed, or a full device
+        if err.filename is not None:
+            raise
+        print(f"xcook: error: cannot write to standard output: {err.strerror or err}", file=sys.stderr)
+        _detach_stdout()
+        return 1
 
 
 if __name__ == "__main__":

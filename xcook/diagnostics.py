@@ -9,7 +9,6 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from enum import StrEnum
-from pathlib import Path
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,24 +78,62 @@ class Diagnostic:
     def render(self, sources: dict[str, str] | None = None) -> str:
         """``path:line:col: error: message`` followed by the source line and a caret."""
         where = f"{self.span}: " if self.span else ""
-        text = f"{where}{self.severity}: {self.message}"
+        message = self.message if len(self.message) <= MESSAGE_WIDTH else self.message[:MESSAGE_WIDTH] + " ..."
+        text = f"{where}{self.severity}: {message}"
         if self.span is None or self.span.line <= 0:
             return text
         source = (sources or {}).get(self.span.path)
-        if source is None:
-            try:
-                source = Path(self.span.path).read_text(encoding="utf-8", errors="replace")
-            except OSError:
-                return text
-        lines = source.splitlines()
-        if self.span.line > len(lines):
+        line = _source_line(self.span.path, self.span.line) if source is None else _nth_line(source, self.span.line)
+        if line is None:
             return text
-        line = lines[self.span.line - 1].expandtabs(1)
+        line = line.expandtabs(1)
+        col = self.span.col
+        if len(line) > QUOTE_WIDTH:  # quote a window around the column, never a whole huge line
+            first = max(0, min(col - 1 - QUOTE_WIDTH // 2, len(line) - QUOTE_WIDTH))
+            shown = line[first:first + QUOTE_WIDTH]
+            line = ("..." if first > 0 else "") + shown + ("..." if first + QUOTE_WIDTH < len(line) else "")
+            col = col - first + (3 if first > 0 else 0)
         width = 1
         if self.span.end_line == self.span.line and self.span.end_col > self.span.col:
             width = self.span.end_col - self.span.col
-        caret = " " * (self.span.col - 1) + "^" + "~" * max(0, min(width, len(line) - self.span.col + 1) - 1)
+        caret = " " * max(col - 1, 0) + "^" + "~" * max(0, min(width, len(line) - col + 1) - 1)
         return f"{text}\n  {line}\n  {caret}"
+
+
+QUOTE_WIDTH = 160  # characters of a source line a diagnostic quotes at most
+MESSAGE_WIDTH = 600  # characters of a message (one quoting a huge token is cut)
+_LINE_BREAKS = re.compile(r"\r\n|[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]")
+
+
+def _nth_line(source: str, n: int) -> str | None:
+    """Line ``n`` (1-based) as ``str.splitlines`` counts lines, or None."""
+    if n <= 0:
+        return None
+    start = 0
+    for _ in range(n - 1):
+        m = _LINE_BREAKS.search(source, start)
+        if m is None:
+            return None
+        start = m.end()
+    m = _LINE_BREAKS.search(source, start)
+    if start >= len(source) and m is None:
+        return None
+    return source[start:m.start() if m else len(source)][: 4 * QUOTE_WIDTH + 8 * 1024]
+
+
+def _source_line(path: str, n: int) -> str | None:
+    """Line ``n`` of the file at ``path``, reading at most 16 MB of it (a huge file is not loaded)."""
+    parts: list[str] = []
+    breaks = size = 0
+    try:
+        with open(path, encoding="utf-8", errors="replace", newline="") as f:
+            while breaks < n and size < 16 << 20 and (chunk := f.read(1 << 20)):
+                parts.append(chunk)
+                size += len(chunk)
+                breaks += sum(1 for _ in _LINE_BREAKS.finditer(chunk))
+    except OSError:
+        return None
+    return _nth_line("".join(parts), n)
 
 
 @dataclass

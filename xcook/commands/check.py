@@ -48,7 +48,8 @@ def _groups(paths: list[str]) -> list[tuple[str, list[str]]]:
     groups: list[tuple[str, list[str]]] = []
     for path in paths:
         try:
-            head = Path(path).read_text(encoding="utf-8", errors="replace")[:20000]
+            with open(path, "rb") as f:
+                head = f.read(20000).decode("utf-8", errors="replace")
         except OSError:
             head = ""
         m = _DEFINE.search(_COMMENT.sub("", head))

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from xcook.commands import args as A
 from xcook.commands.evaluate import spec_for
 from xcook.evaluation.evaluate import all_tracks, check_train, load_logs
 from xcook.evaluation.fit import fit_params, print_progress
@@ -20,9 +21,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--logs", required=True, metavar="DIR", help="train logs (test trials are refused)")
     p.add_argument("-o", "--out", default=None, metavar="FILE", help="write the parameters here (default stdout)")
     p.add_argument("--params", default=None, metavar="P", help="start from these parameters")
-    p.add_argument("--per-layout", type=int, default=0, metavar="N",
+    p.add_argument("--per-layout", type=A.integer(0), default=0, metavar="N",
                    help="use only the first N logs of each layout (0 = all; faster)")
-    p.add_argument("--rounds", type=int, default=2, help="coordinate-search rounds")
+    p.add_argument("--rounds", type=A.integer(0, 100), default=2, help="coordinate-search rounds (0-100)")
     p.add_argument("--player", default=None)
     p.add_argument("--strict", action="store_true")
 

@@ -12,6 +12,7 @@ import argparse
 import json
 import sys
 
+from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
 from xcook.diagnostics import Diagnostics, Kind, XcookError
 from xcook.fileio import emit
@@ -24,17 +25,14 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="which solver (default dp; htn for HDDL problems dp cannot plan); 'both' runs dp and cpsat "
                         "and exits 1 when their makespans differ; htn: HDDL only")
     p.add_argument("--ipc-plan", metavar="FILE", help="htn: write the plan in the IPC 2020 format here")
-    p.add_argument("--time-limit", type=float, default=10.0, metavar="S", help="seconds per solver (default 10)")
-    p.add_argument("--seed", type=int, default=0, help="CP-SAT random seed (default 0)")
-    p.add_argument("--workers", type=int, default=2, help="CP-SAT workers (default 2)")
+    p.add_argument("--time-limit", type=A.seconds, default=10.0, metavar="S", help="seconds per solver (default 10)")
+    p.add_argument("--seed", type=A.seed, default=0, help=f"CP-SAT random seed, 0-{A.MAX_SEED} (default 0)")
+    p.add_argument("--workers", type=A.integer(1, 256), default=2, help="CP-SAT workers, 1-256 (default 2)")
     p.add_argument("--json", action="store_true", help="one JSON document on stdout")
     p.add_argument("-o", "--output", metavar="FILE", help="also write the JSON document here")
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.time_limit <= 0:
-        print("xcook plan: error: --time-limit must be positive", file=sys.stderr)
-        return 2
     compiled = compile_paths(args.spec)
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)

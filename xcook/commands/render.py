@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from xcook.commands import args as A
 from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_paths
 from xcook.diagnostics import Kind, XcookError
@@ -23,11 +24,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-fluents", action="store_true", help="aog: leave the fluent changes out")
     p.add_argument("--solver", default="dp", help="parse-graph/schedule: the solver that plans (default: dp)")
     p.add_argument("--schedule", metavar="JSON", help="schedule: draw this schedule instead of planning")
-    p.add_argument("--max-nodes", type=int, default=DEFAULT_MAX_NODES, metavar="N",
+    p.add_argument("--max-nodes", type=A.integer(0), default=DEFAULT_MAX_NODES, metavar="N",
                    help=f"aog: above N nodes draw a summary, one node per task/method/action (default: "
                    f"{DEFAULT_MAX_NODES}; 0: never)")
     p.add_argument("--root", metavar="NODE_ID", help="aog: draw only the sub-tree below this node (e.g. n12)")
-    p.add_argument("--depth", type=int, metavar="K", help="aog: draw only K child levels (below --root or the root)")
+    p.add_argument("--depth", type=A.integer(0), metavar="K",
+                   help="aog: draw only K child levels (below --root or the root)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from xcook.commands import args as A
 from xcook.evaluation.baselines import tracks_of
 from xcook.evaluation.replay import iter_json, load_aog, replay
 from xcook.logs.schema import problems_summary, read_log
@@ -22,7 +23,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report", default=None, metavar="DIR", help="write an HTML report to DIR")
     p.add_argument("--json", action="store_true", help="JSON Lines on stdout: a header, then one record per tick")
     p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=A.seed, default=0, help=f"random seed, 0-{A.MAX_SEED} (default 0)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -7,6 +7,7 @@ import argparse
 import json
 import sys
 
+from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
 from xcook.diagnostics import Kind, XcookError
 from xcook.runtime.explain import CONDITIONS
@@ -18,7 +19,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", nargs="+", metavar="SPEC", help="a spec, or an HDDL domain and problem")
     p.add_argument("--condition", choices=CONDITIONS, default="mind", help="explanation policy (default: mind)")
     p.add_argument("--human", choices=("simulated",), default="simulated", help="who plays the human")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--seed", type=A.seed, default=0, help=f"random seed, 0-{A.MAX_SEED} (default: 0)")
     p.add_argument("--belief", choices=(*ERRORS, "sampled"), default="sampled",
                    help="the simulated human's belief error; 'sampled' draws a participant from the "
                    "population with the seed (default)")

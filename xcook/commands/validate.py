@@ -42,7 +42,7 @@ def validate_plan_files(domain: str, problem: str, plan_path: str) -> int:
     for w in checked.warnings:
         print(w.render(), file=sys.stderr)
     assert checked.problem is not None
-    text = read_text(plan_path)
+    text = read_text(plan_path, "plan")
     diags = Diagnostics()
     init = initial_state(checked.problem)
     if is_hddl_plan(text):

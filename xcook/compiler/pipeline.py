@@ -13,6 +13,7 @@ from xcook.compiler.parse import parse_spec
 from xcook.compiler.resolve import resolve
 from xcook.compiler.validate import validate
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, XcookError
+from xcook.inputs import read_input
 
 SPEC_SUFFIXES = (".xcook", ".yaml", ".yml")
 
@@ -24,11 +25,9 @@ class Compiled:
     warnings: list[Diagnostic] = field(default_factory=list)
 
 
-def read_text(path: str | Path) -> str:
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
+def read_text(path: str | Path, kind: str = "spec") -> str:
+    """The text of an input file, within the size limit of its kind (see :mod:`xcook.inputs`)."""
+    return read_input(path, kind)
 
 
 def load_spec(path: str | Path) -> S.Spec:

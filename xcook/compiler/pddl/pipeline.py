@@ -25,7 +25,7 @@ class Checked:
 
 def read(path: str, diags: Diagnostics, text: str | None = None) -> M.Domain | M.Problem | None:
     """Parse one file; syntax errors are added to ``diags`` (None is returned)."""
-    text = read_text(path) if text is None else text
+    text = read_text(path, "pddl") if text is None else text
     try:
         return parse_pddl(text, path, diags)
     except XcookError:
@@ -59,7 +59,7 @@ def _remember(path: str, text: str, domain: M.Domain, dc: DomainCheck) -> None:
 def load(domain_path: str, problem_path: str | None = None) -> Checked:
     """Parse and check a domain (and a problem); raise :class:`XcookError` with every error found."""
     diags = Diagnostics()
-    domain_text = read_text(domain_path)
+    domain_text = read_text(domain_path, "pddl")
     hit = _cached_domain(domain_path, domain_text) if problem_path is not None else None
     if hit is not None:
         problem = read(problem_path, diags) if problem_path is not None else None
