@@ -117,3 +117,12 @@ def _short(value: float) -> str:
     if isinstance(value, float) or abs(value) < 10**15:
         return f"{value:g}"
     return f"(an integer of about {int(value.bit_length() * math.log10(2)) + 1} digits)"
+
+
+def locate_key(text: str, key: str) -> tuple[int, int]:
+    """The line and column of the first ``"key"`` in a JSON text (1, 1 when it is not there)."""
+    at = text.find(f'"{key}"')
+    if at < 0:
+        return 1, 1
+    line = text.count("\n", 0, at) + 1
+    return line, at - (text.rfind("\n", 0, at) + 1) + 1

@@ -16,17 +16,12 @@ if TYPE_CHECKING:
 
 
 def load_or_plan(aog: ir.AoG, solver: str, schedule_path: str | None) -> Schedule:
-    from pydantic import ValidationError
-
-    from xcook.solvers import SOLVERS, Schedule, plan
+    """The schedule in ``schedule_path`` (checked against ``aog``; the first of ``plan --json``), or a plan."""
+    from xcook.solvers import SOLVERS, plan
+    from xcook.solvers.schedule_file import read_schedules
 
     if schedule_path is not None:
-        try:
-            return Schedule.model_validate_json(Path(schedule_path).read_text(encoding="utf-8"))
-        except OSError as err:
-            raise XcookError(f"{schedule_path}: cannot read: {err.strerror}", Kind.IO) from None
-        except ValidationError as err:
-            raise XcookError(f"{schedule_path}: not a schedule: {err.errors()[0]['msg']}", Kind.BAD_VALUE) from None
+        return read_schedules(schedule_path, aog)[0][1]
     if solver not in SOLVERS:
         raise XcookError(f"unknown solver '{solver}' (choose from {', '.join(SOLVERS)})", Kind.BAD_VALUE)
     return plan(aog, solver=solver)

@@ -3,28 +3,29 @@ loadable from a JSON file (``xcook fit`` writes one)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.inputs import load_json, locate_key, read_input
 
 
 class Params(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
 
     # -- human mind inference (Sec. IV-B) --
     temperature: float = Field(
-        default=0.3, gt=0,
+        default=0.3, gt=0, le=100,
         description="T: DTW distance (cells, averaged over the window) is the energy of exp(-diff / T)",
     )
     idle_temperature: float = Field(
-        default=0.1, gt=0, description="T of the idle candidate (standing still): smaller, an idle person hardly moves",
+        default=0.1, gt=0, le=100,
+        description="T of the idle candidate (standing still): smaller, an idle person hardly moves",
     )
     explanation_weight: float = Field(
-        default=1.5, ge=1.0,
+        default=1.5, ge=1.0, le=100,
         description="lambda > 1: a candidate the robot has explained n times gets the factor lambda^n",
     )
     switch_probability: float = Field(
@@ -35,9 +36,9 @@ class Params(BaseModel):
         default=0.5, ge=0, le=1,
         description="switching probability on a tick when new candidates became available",
     )
-    window: float = Field(default=1.5, gt=0, description="seconds of observed trajectory compared by DTW")
+    window: float = Field(default=1.5, gt=0, le=60, description="seconds of observed trajectory compared by DTW")
     samples: int = Field(
-        default=16, ge=1,
+        default=16, ge=1, le=1000,
         description="sampled trajectories per candidate (identical ones are merged, so a grid costs "
         "only its distinct routes)",
     )
@@ -60,10 +61,10 @@ class Params(BaseModel):
         "Masters & Sardina cost difference). Replay of imported logs only; simulation uses 'window'",
     )
     progress_beta: float = Field(
-        default=1.0, ge=0, description="evidence 'progress': rationality of each step toward the target",
+        default=1.0, ge=0, le=100, description="evidence 'progress': rationality of each step toward the target",
     )
     facing_likelihood: float = Field(
-        default=4.0, ge=1.0,
+        default=4.0, ge=1.0, le=1000,
         description="evidence 'progress': likelihood factor of the candidate whose target station the player "
         "faces, applied to the current tick's prediction only (not accumulated while standing)",
     )
@@ -85,37 +86,54 @@ class Params(BaseModel):
     )
     other_candidate: bool = Field(default=True, description="include 'other' (none of the sub-tasks)")
     other_energy: float = Field(
-        default=0.8, gt=0, description="'other': the DTW energy (cells) its likelihood corresponds to",
+        default=0.8, gt=0, le=1000, description="'other': the DTW energy (cells) its likelihood corresponds to",
     )
     idle_candidate: bool = Field(default=True, description="include 'idle' (no sub-task) as a candidate")
     sampler: Literal["grid", "rrtstar"] = Field(
         default="grid", description="trajectory sampler: noisy shortest paths on the grid, or RRT* (OMPL)"
     )
     sample_noise: float = Field(
-        default=2.0, gt=0, description="grid sampler: Boltzmann rationality of sampled paths (higher = straighter)"
+        default=2.0, gt=0, le=100,
+        description="grid sampler: Boltzmann rationality of sampled paths (higher = straighter)",
     )
-    rrt_iterations: int = Field(default=300, ge=10, description="RRT* iterations per sampled tree")
-    rrt_range: float = Field(default=0.7, gt=0, description="RRT* maximum edge length (cells)")
+    rrt_iterations: int = Field(default=300, ge=10, le=100_000, description="RRT* iterations per sampled tree")
+    rrt_range: float = Field(default=0.7, gt=0, le=100, description="RRT* maximum edge length (cells)")
 
     # -- explanations (Sec. V) --
     tau: float = Field(default=0.35, ge=0, le=1, description="mind: explain when P(pg^h = pg^r) < tau")
-    heuristic_idle: float = Field(default=9.3, gt=0, description="heuristic: seconds without a human action")
-    cooldown: float = Field(default=8.0, ge=0, description="seconds between two explanations")
+    heuristic_idle: float = Field(default=9.3, gt=0, le=3600, description="heuristic: seconds without a human action")
+    cooldown: float = Field(default=8.0, ge=0, le=3600, description="seconds between two explanations")
     mind_patience: float = Field(
-        default=1.0, ge=0, description="mind: P(match) must stay below tau this long before explaining"
+        default=1.0, ge=0, le=3600, description="mind: P(match) must stay below tau this long before explaining"
     )
     level: Literal[1, 2, 3] = Field(default=1, description="content level whose text is shown")
 
     # -- robot mind (Algorithm 1) --
     replan_patience: float = Field(
-        default=1.0, ge=0,
+        default=1.0, ge=0, le=3600,
         description="replan when the human is inferred on another sub-task than planned for this long",
     )
     replan_confidence: float = Field(
         default=0.6, gt=0, le=1, description="posterior mass needed to commit the human to a sub-task"
     )
-    max_time: float = Field(default=600.0, gt=0, description="an episode stops after this many seconds")
+    max_time: float = Field(default=600.0, gt=0, le=86_400, description="an episode stops after this many seconds")
 
+
+    @model_validator(mode="after")
+    def _check_by_layout(self) -> Params:
+        """Each per-layout override names a numeric field and passes that field's own bounds."""
+        numeric = {n for n, f in type(self).model_fields.items() if f.annotation is float}
+        for layout, over in self.by_layout.items():
+            for name in over:
+                if name not in numeric:
+                    raise ValueError(f"by_layout.{layout}: '{name}' is not a real-valued parameter")
+            try:
+                type(self).model_validate({**self.model_dump(exclude={"by_layout"}), **over})
+            except ValidationError as err:
+                first = err.errors()[0]
+                where = ".".join(str(x) for x in first["loc"])
+                raise ValueError(f"by_layout.{layout}.{where}: {first['msg']}") from None
+        return self
 
     def for_layout(self, layout: str | None) -> Params:
         """These parameters with the overrides of ``layout`` (``by_layout``) applied."""
@@ -129,15 +147,8 @@ DEFAULT = Params()
 def load_params(path: str | Path) -> Params:
     """Read parameters from a JSON object; unknown keys and bad values are errors with positions."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        diag = Diagnostic(Kind.BAD_VALUE, f"not valid JSON: {err.msg}", Span(name, err.lineno, err.colno))
-        raise XcookError(diag) from None
+    text = read_input(path, "params")
+    data = load_json(text, name)
     if not isinstance(data, dict):
         raise XcookError(Diagnostic(Kind.BAD_VALUE, "parameters must be a JSON object", Span(name, 1, 1)))
     try:
@@ -146,15 +157,12 @@ def load_params(path: str | Path) -> Params:
         diags = []
         for e in err.errors():
             key = ".".join(str(x) for x in e["loc"])
-            line, col = _locate(text, str(e["loc"][0]) if e["loc"] else "")
-            diags.append(Diagnostic(Kind.BAD_VALUE, f"{key}: {e['msg']}", Span(name, line, col)))
+            if e["type"] == "extra_forbidden":
+                message = f"unknown parameter '{key}'"
+            elif e["type"] == "value_error":  # by_layout, whose message names the field
+                key, message = "by_layout", str(e["msg"]).removeprefix("Value error, ")
+            else:
+                message = f"{key}: {e['msg']}"
+            line, col = locate_key(text, key.split(".")[0])
+            diags.append(Diagnostic(Kind.BAD_VALUE, message, Span(name, line, col)))
         raise XcookError(diags) from None
-
-
-def _locate(text: str, key: str) -> tuple[int, int]:
-    needle = f'"{key}"'
-    for no, line in enumerate(text.splitlines(), start=1):
-        col = line.find(needle)
-        if col >= 0:
-            return no, col + 1
-    return 1, 1

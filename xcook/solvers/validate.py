@@ -9,15 +9,11 @@ at the sub-task's start, effects applied at its end, one object in hand, the goa
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from pydantic import ValidationError
-
 from xcook.compiler import ir
-from xcook.diagnostics import Kind, XcookError
 from xcook.solvers.problem import Problem, ticks
 from xcook.solvers.schedule import Schedule, Slot
 
@@ -204,38 +200,14 @@ def _simulate(problem: Problem, placed: dict[str, tuple[str, int, int, Slot]], a
     return None
 
 
-def _schedules_in(doc: object) -> list[tuple[str, Schedule]]:
-    """The schedules in a JSON document: a bare Schedule, or ``xcook plan --json`` output."""
-    if isinstance(doc, dict) and "agents" in doc and "makespan" in doc:
-        return [("schedule", Schedule.model_validate(doc))]
-    if isinstance(doc, dict):
-        out = []
-        for name, value in doc.items():
-            if isinstance(value, dict) and isinstance(value.get("schedule"), dict):
-                out.append((name, Schedule.model_validate(value["schedule"])))
-        return out
-    return []
-
-
 def validate_schedule_cli(spec_path: str, schedule_path: str) -> int:
     """``xcook validate SPEC SCHEDULE.json``: print the verdict; 0 valid, 1 a violation or bad input."""
-    from xcook.compiler.pipeline import compile_file, read_text
+    from xcook.compiler.pipeline import compile_file
     from xcook.solvers.extract import problem_from_aog
+    from xcook.solvers.schedule_file import read_schedules
 
     aog = compile_file(spec_path).aog
-    text = read_text(schedule_path)
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise XcookError(f"{schedule_path}:{err.lineno}:{err.colno}: not JSON: {err.msg}", Kind.PLAN) from None
-    try:
-        schedules = _schedules_in(doc)
-    except ValidationError as err:
-        first = err.errors()[0]
-        where = ".".join(str(p) for p in first["loc"])
-        raise XcookError(f"{schedule_path}: not a schedule: {where}: {first['msg']}", Kind.PLAN) from None
-    if not schedules:
-        raise XcookError(f"{schedule_path}: no schedule in this JSON document", Kind.PLAN)
+    schedules = read_schedules(schedule_path, aog)
     problem = problem_from_aog(aog)
     code = 0
     for name, schedule in schedules:
