@@ -55,6 +55,11 @@ def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
         if k in declared:
             diags.error(Kind.DUPLICATE, f"type '{t.name}' is declared twice", t.span)
         declared.add(k)
+        if k in BUILTIN_TYPES and key(t.type) != "object":
+            where = "is the root of every type" if k == "object" else "is a direct subtype of object"
+            diags.error(Kind.UNKNOWN_TYPE, f"the built-in type '{t.name}' {where}; it cannot be declared a "
+                        f"subtype of '{t.type}'", t.at("type"))
+            continue
         sym.parents[k] = None if k == "object" else key(t.type)
     for t in d.types:
         if key(t.type) not in sym.parents:

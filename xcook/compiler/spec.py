@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, WithJsonSchema, model_validator
 from pydantic.json_schema import SkipJsonSchema
 
 from xcook.diagnostics import Span
@@ -65,6 +65,16 @@ def _duration(value: Any) -> Any:
     if isinstance(value, dict):  # drop the YAML front end's position keys
         return {k: v for k, v in value.items() if not str(k).startswith("__")}
     return value
+
+
+def _number(value: Any) -> Any:
+    """Numbers are written as numbers: a boolean or a string (YAML ``yes``, ``"1.5"``) is not one."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"expected a number, not {str(value)[:40]!r}")
+    return float(value)
+
+
+Number = Annotated[float, BeforeValidator(_number)]
 
 
 class Term(Node):
@@ -136,7 +146,7 @@ class Action(Node):
         default=None, description="the parameter that is the acting agent; default: the first of type agent"
     )
     agents: list[str] | None = Field(default=None, description="agents allowed to act; default: all")
-    duration: Annotated[dict[str, float], BeforeValidator(_duration)] = Field(
+    duration: Annotated[dict[str, Number], BeforeValidator(_duration)] = Field(
         default_factory=dict, description="seconds per agent, or one number for every agent (key '*')"
     )
     location: Term | None = Field(default=None, description="the station where the agent must stand")
@@ -184,12 +194,12 @@ class Method(Node):
     name: str
     task: CallField
     parameters: list[TypedName] = []
-    probability: float | None = Field(default=None, description="default: uniform among the task's methods")
+    probability: Number | None = Field(default=None, description="default: uniform among the task's methods")
     precondition: list[LiteralField] = []
     subtasks: list[Subtask] = []
-    ordered: bool = Field(default=False, description="true for :ordered-subtasks (a total order)")
+    ordered: StrictBool = Field(default=False, description="true for :ordered-subtasks (a total order)")
     ordering: list[Ordering] = []
-    subtask: bool = Field(default=False, description="mark this method's And node as a schedulable sub-task")
+    subtask: StrictBool = Field(default=False, description="mark this method's And node as a schedulable sub-task")
 
 
 class TaskNetwork(Node):
@@ -197,7 +207,7 @@ class TaskNetwork(Node):
 
     parameters: list[TypedName] = []
     subtasks: list[Subtask] = []
-    ordered: bool = False
+    ordered: StrictBool = False
     ordering: list[Ordering] = []
 
 
@@ -215,7 +225,7 @@ class Domain(Node):
 class AgentDecl(Node):
     name: str
     start: str | None = Field(default=None, description="the layout symbol of the agent's start cell")
-    speed: float = Field(default=1.0, description="grid cells per second")
+    speed: Number = Field(default=1.0, description="grid cells per second")
 
 
 class StationDecl(Node):

@@ -10,6 +10,7 @@ from xcook.compiler import spec as S
 from xcook.compiler.layout import COUNTER, FLOOR, reachable_floor, read_grid
 from xcook.compiler.resolve import Symbols, key
 from xcook.diagnostics import Diagnostics, Kind, Span
+from xcook.inputs import MAX_SECONDS, MAX_SPEED, MIN_SPEED, TICK_SECONDS
 
 PROBABILITY_TOLERANCE = 1e-6
 REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions", ":equality", ":hierarchy",
@@ -115,6 +116,9 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
         if not math.isfinite(seconds) or seconds <= 0:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not positive",
                         where)
+        elif not TICK_SECONDS <= seconds <= MAX_SECONDS:
+            diags.error(Kind.BAD_DURATION, f"duration {seconds:g} s of '{action.name}' for '{name}' is outside "
+                        f"[{TICK_SECONDS:g}, {MAX_SECONDS:g}] s (one planner tick to about 11 days)", where)
     if "*" not in action.duration:
         allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
         given = {key(n) for n in action.duration}
@@ -219,8 +223,11 @@ def _problem(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
     if not p.agents:
         diags.error(Kind.MISSING_SECTION, "the problem declares no agents '(:agents ...)'", p.span)
     for ag in p.agents:
-        if ag.speed <= 0 or not math.isfinite(ag.speed):
+        if ag.speed <= 0:
             diags.error(Kind.BAD_VALUE, f"speed {ag.speed:g} of agent '{ag.name}' is not positive", ag.at("speed"))
+        elif not MIN_SPEED <= ag.speed <= MAX_SPEED:
+            diags.error(Kind.BAD_VALUE, f"speed {ag.speed:g} of agent '{ag.name}' is outside [{MIN_SPEED:g}, "
+                        f"{MAX_SPEED:g}] cells per second", ag.at("speed"))
     _layout(p, sym, diags)
 
 
@@ -245,18 +252,28 @@ def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
         elif len(ag.start) != 1 or ag.start in station_symbols or ag.start in COUNTER:
             diags.error(Kind.AGENT_START, f"start symbol '{ag.start}' of '{ag.name}' must be a free layout character",
                         ag.at("start"))
+        elif ag.start in start_symbols:
+            diags.error(Kind.AGENT_START, f"agents '{start_symbols[ag.start].name}' and '{ag.name}' have the same "
+                        f"start symbol '{ag.start}'", ag.at("start"))
         else:
             start_symbols[ag.start] = ag
     width = len(p.layout[0])
+    first_start: dict[str, tuple[int, int]] = {}
     for i, row in enumerate(p.layout):
         span = row_span[i]
         if len(row) != width:
             diags.error(Kind.LAYOUT_NOT_RECTANGULAR,
                         f"layout row {i + 1} has {len(row)} cells, the first row has {width}", span)
         for c, ch in enumerate(row):
+            at = Span(span.path, span.line, span.col + 1 + c) if span else None
             if ch not in COUNTER and ch not in FLOOR and ch not in station_symbols and ch not in start_symbols:
-                at = Span(span.path, span.line, span.col + 1 + c) if span else None
                 diags.error(Kind.LAYOUT_UNKNOWN_SYMBOL, f"unknown layout symbol '{ch}'", at)
+            elif ch in start_symbols and ch in first_start:
+                r0, c0 = first_start[ch]
+                diags.error(Kind.AGENT_START, f"agent '{start_symbols[ch].name}' has a second start cell '{ch}' "
+                            f"(the first is at row {r0 + 1}, column {c0 + 1}); an agent starts on one cell", at)
+            elif ch in start_symbols:
+                first_start[ch] = (i, c)
     grid = read_grid(p.layout, set(station_symbols), set(start_symbols))
     reach: set[tuple[int, int]] = set()
     for symbol, ag in start_symbols.items():

@@ -7,6 +7,7 @@ the YAML file.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import yaml
@@ -25,8 +26,33 @@ def _span(path: str, node: yaml.Node) -> Span:
     return Span(path, m.line + 1, m.column + 1, e.line + 1, e.column + 1)
 
 
+MAX_DEPTH = 64  # nesting of YAML collections (a spec needs about 6)
+MAX_INT_DIGITS = 30
+
+
 class _Loader(yaml.SafeLoader):
+    """The safe loader with spans, YAML 1.2 booleans (``yes``/``on`` are strings), bounded nesting and integers,
+    duplicate keys refused (a ``<<`` merge may be overridden)."""
+
     path = "<string>"
+    depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_DEPTH} levels",
+                                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        digits = sum(ch.isdigit() for ch in str(node.value))
+        if digits > MAX_INT_DIGITS:
+            raise yaml.constructor.ConstructorError(None, None, f"an integer of {digits} digits is out of range "
+                                                    f"(at most {MAX_INT_DIGITS})", node.start_mark)
+        return super().construct_yaml_int(node)
 
     def construct_yaml_str(self, node: yaml.ScalarNode) -> SpannedStr:
         value = SpannedStr(self.construct_scalar(node))
@@ -37,14 +63,14 @@ class _Loader(yaml.SafeLoader):
         return value
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        mapping = super().construct_mapping(node, deep=True)
-        spans = {str(k.value): _span(self.path, v) for k, v in node.value if isinstance(k, yaml.ScalarNode)}
         seen: set[str] = set()
-        for k, _ in node.value:
-            if isinstance(k, yaml.ScalarNode):
+        for k, _ in node.value:  # the keys written here; merged keys (``<<``) may be overridden
+            if isinstance(k, yaml.ScalarNode) and k.tag != "tag:yaml.org,2002:merge":
                 if k.value in seen:
                     raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{k.value}'", k.start_mark)
                 seen.add(k.value)
+        mapping = super().construct_mapping(node, deep=True)  # flattens merges into node.value, own keys last
+        spans = {str(k.value): _span(self.path, v) for k, v in node.value if isinstance(k, yaml.ScalarNode)}
         mapping["__span__"] = _span(self.path, node)
         mapping["__spans__"] = spans
         return mapping
@@ -52,6 +78,17 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.add_constructor("tag:yaml.org,2002:str", _Loader.construct_yaml_str)
 _Loader.add_constructor("tag:yaml.org,2002:map", _Loader.construct_mapping)
+_Loader.add_constructor("tag:yaml.org,2002:int", _Loader.construct_yaml_int)
+# YAML 1.2 booleans: only true/false; YAML 1.1's yes/no/on/off/y/n stay strings (so `speed: yes` is an error)
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+# YAML 1.2 floats also without a dot: 1e20, 2E-3 (YAML 1.1 reads them as strings)
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"),
+                              list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                              list("tTfF"))
 
 
 def load_yaml(text: str, path: str) -> Any:
@@ -92,7 +129,7 @@ def _schema_message(err: dict[str, Any]) -> str:
         return f"unknown field '{err['loc'][-1]}'"
     if err["type"] == "missing":
         return f"missing field '{field}'"
-    return f"{field}: {err['msg']}"
+    return f"{field}: {str(err['msg']).removeprefix('Value error, ')}"
 
 
 def parse_yaml(text: str, path: str = "<string>") -> S.Spec:

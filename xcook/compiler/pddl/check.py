@@ -282,6 +282,10 @@ class _Checker:
             self.use(":typing", t.name.span)
             if t.name.key in sym.parents and t.name.key != "object":
                 self.diags.error(Kind.DUPLICATE, f"type '{t.name.text}' declared twice", t.name.span)
+            if t.name.key == "object" and any(k != "object" for k in t.type_keys):
+                self.diags.error(Kind.UNKNOWN_TYPE, "the built-in type 'object' is the root of every type; it cannot "
+                                 f"be declared a subtype of '{'/'.join(t.type_keys)}'", t.name.span)
+                continue
             sym.parents.setdefault(t.name.key, set()).update(k for k in t.type_keys if k != t.name.key)
         sym.parents.setdefault("object", set()).discard("object")
         for t in types:
