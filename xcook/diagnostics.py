@@ -7,6 +7,8 @@ so the user sees every mistake at once. Tests assert on ``kind``, not on message
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -194,9 +196,24 @@ class XcookError(Exception):
         self.diagnostics: list[Diagnostic] = diagnostics
         super().__init__("\n".join(d.render() for d in diagnostics))
 
+    def at(self, path: str) -> XcookError:
+        """This error with every diagnostic that has no position placed at the file ``path``."""
+        where = Span(path, 0, 0)
+        return XcookError([d if d.span is not None else Diagnostic(d.kind, d.message, where, d.severity)
+                           for d in self.diagnostics])
+
     @property
     def kinds(self) -> list[Kind]:
         return [d.kind for d in self.diagnostics]
 
     def render(self, sources: dict[str, str] | None = None) -> str:
         return "\n".join(d.render(sources) for d in self.diagnostics)
+
+
+@contextmanager
+def located_at(path: str) -> Iterator[None]:
+    """Errors raised inside (by a solver, say, which knows no file) are reported at the file ``path``."""
+    try:
+        yield
+    except XcookError as err:
+        raise err.at(path) from None

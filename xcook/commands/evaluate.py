@@ -37,12 +37,16 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def spec_for(specs: Path, log: Log) -> Path:
-    names = [log.header.spec, f"{log.header.layout.name}.xcook", f"{log.header.source.layout}.xcook"]
+    if not specs.is_dir():
+        raise XcookError(f"{specs}: --specs names no directory", Kind.IO)
+    layouts = [log.header.layout.name, log.header.source.layout]
+    names = [Path(n).name for n in [log.header.spec, *(f"{x}.xcook" for x in layouts if x)] if n]
+    names = list(dict.fromkeys(names))  # each once, in order
     for n in names:
-        if n and (specs / Path(n).name).is_file():
-            return specs / Path(n).name
-    raise XcookError(f"{log.path}: no spec for it in {specs} (looked for {', '.join(str(n) for n in names if n)})",
-                     Kind.IO)
+        if (specs / n).is_file():
+            return specs / n
+    looked = f"looked for {', '.join(names)}" if names else "its header names no spec and no layout"
+    raise XcookError(f"{log.path}: no spec for it in {specs} ({looked})", Kind.IO)
 
 
 def run(args: argparse.Namespace) -> int:

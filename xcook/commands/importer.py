@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
+from xcook.diagnostics import Kind, XcookError, located_at
 from xcook.logs.overcooked.importer import import_overcooked, print_progress
 
 
@@ -17,7 +19,13 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    result = import_overcooked(args.file, args.out, print_progress if sys.stderr.isatty() else None)
+    source = Path(args.file)
+    if source.is_dir():
+        raise XcookError(f"{source}: is a directory; give one trials file (.pickle or .csv)", Kind.IO)
+    if not source.exists():
+        raise XcookError(f"{source}: no such file", Kind.IO)
+    with located_at(args.file):  # e.g. a layout error of the importer names the trials file
+        result = import_overcooked(args.file, args.out, print_progress if sys.stderr.isatty() else None)
     if args.json:
         print(json.dumps({"specs": [str(p) for p in result.specs], "logs": [str(p) for p in result.logs],
                           "ticks": result.ticks}, indent=2))

@@ -14,7 +14,7 @@ import sys
 
 from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
-from xcook.diagnostics import Diagnostics, Kind, XcookError
+from xcook.diagnostics import Diagnostics, Kind, XcookError, located_at
 from xcook.fileio import emit
 from xcook.solvers import SOLVERS, SolveOptions, problem_from_aog, solve, validate_schedule
 
@@ -43,8 +43,10 @@ def run(args: argparse.Namespace) -> int:
             print("xcook plan: error: --solver htn and --ipc-plan need an HDDL domain and problem", file=sys.stderr)
             return 2
         return _htn(args)
+    where = args.spec[-1]  # the spec, or the HDDL problem: what planner errors are reported at
     try:
-        problem = problem_from_aog(aog)
+        with located_at(where):
+            problem = problem_from_aog(aog)
     except XcookError as err:
         if hddl and args.solver is None and err.kinds == [Kind.UNSUPPORTED]:
             print(f"{aog.name}: the AoG shares task instances or recurses, which dp and cpsat cannot plan; "
@@ -59,10 +61,11 @@ def run(args: argparse.Namespace) -> int:
     texts = []
     for name in names:
         print(f"planning {aog.name} with {name} ...", file=sys.stderr)
-        schedule = solve(problem, name, options)
+        with located_at(where):
+            schedule = solve(problem, name, options)
         violation = validate_schedule(problem, schedule, aog)
         if violation is not None:
-            print(f"error: {name} schedule is invalid: {violation}", file=sys.stderr)
+            print(f"{where}: error: {name} schedule is invalid: {violation}", file=sys.stderr)
             code = 1
         doc[name] = {"makespan": schedule.makespan, "optimal": schedule.optimal, "bound": schedule.bound,
                      "seconds": schedule.seconds, "valid": violation is None,
@@ -72,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         spans = {doc_entry["makespan"] for doc_entry in doc.values() if isinstance(doc_entry, dict)}
         doc["agree"] = len(spans) == 1
         if not doc["agree"]:
-            print("error: the solvers disagree on the makespan: "
+            print(f"{where}: error: the solvers disagree on the makespan: "
                   + ", ".join(f"{n} {doc[n]['makespan']:g} s" for n in names), file=sys.stderr)  # type: ignore[index]
             code = 1
     text = json.dumps(doc, indent=2)
@@ -97,17 +100,17 @@ def _htn(args: argparse.Namespace) -> int:
     try:
         plan = search(sym, g.grounding, g.init, time_limit=args.time_limit)
     except TimeoutError as err:
-        print(f"error: {err}; raise --time-limit", file=sys.stderr)
+        print(f"{args.spec[1]}: error: {err}; raise --time-limit", file=sys.stderr)
         return 1
     if plan is None:
-        print(f"error: {problem.name.text} has no plan: every decomposition the search tries fails (partial orders "
-              "are tried in one linearisation each, so there a plan may still exist)", file=sys.stderr)
+        print(f"{args.spec[1]}: error: {problem.name.text} has no plan: every decomposition the search tries fails "
+              "(partial orders are tried in one linearisation each, so there a plan may still exist)", file=sys.stderr)
         return 1
     diags = Diagnostics()
     validate_hddl_plan(sym, problem, g.init, parse_hddl_plan(plan.text, "<htn plan>", diags), diags)
     problems = [d.render() for d in diags.items if d.severity == "error"]
     for line in problems:
-        print(f"error: htn plan is invalid: {line}", file=sys.stderr)
+        print(f"{args.spec[1]}: error: htn plan is invalid: {line}", file=sys.stderr)
     doc = {"htn": {"actions": len(plan.steps), "makespan": float(len(plan.steps)), "nodes": plan.nodes,
                    "seconds": plan.seconds, "valid": not problems, "plan": plan.text}}
     text = json.dumps(doc, indent=2)

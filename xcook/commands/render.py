@@ -45,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         from xcook.render.plans import render_plan_view
 
-        render_plan_view(aog, args.view, args.output, solver=args.solver, schedule_path=args.schedule)
+        render_plan_view(aog, args.view, args.output, solver=args.solver, schedule_path=args.schedule,
+                         spec_path=args.spec[-1])
     return 0
 
 

@@ -9,7 +9,7 @@ import sys
 
 from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
-from xcook.diagnostics import Kind, XcookError
+from xcook.diagnostics import Kind, XcookError, located_at
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.humans import ERRORS, HumanTraits, sample_population
 from xcook.runtime.params import DEFAULT, load_params
@@ -50,8 +50,9 @@ def run(args: argparse.Namespace) -> int:
     except KeyError:
         raise XcookError(f"unknown solver '{args.solver}'", Kind.BAD_VALUE) from None
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
-    summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
-                          report=args.report, progress=not args.json)
+    with located_at(args.spec[-1]):
+        summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
+                              report=args.report, progress=not args.json)
     if args.json:
         print(json.dumps(summary.model_dump(mode="json"), indent=2))
         return 0

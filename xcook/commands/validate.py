@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from xcook.compiler.pipeline import read_text
-from xcook.diagnostics import Diagnostics, XcookError
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -45,6 +45,12 @@ def validate_plan_files(domain: str, problem: str, plan_path: str) -> int:
     text = read_text(plan_path, "plan")
     diags = Diagnostics()
     init = initial_state(checked.problem)
+    htn = checked.problem.htn
+    if htn is not None and not is_hddl_plan(text):
+        raise XcookError(Diagnostic(
+            Kind.PLAN, "the problem has an initial task network (:htn), so a plan must show how it decomposes: an "
+            "IPC HDDL plan ('==>', its steps, 'root ...', one 'id task args -> method children' line per "
+            "decomposition, '<==')" + ("; this plan is empty" if not text.strip() else ""), Span(plan_path, 1, 1)))
     if is_hddl_plan(text):
         hplan = parse_hddl_plan(text, plan_path, diags)
         diags.check()
@@ -53,6 +59,9 @@ def validate_plan_files(domain: str, problem: str, plan_path: str) -> int:
     else:
         steps = parse_plan(text, plan_path, diags)
         diags.check()
+        if not steps and checked.problem.goal is None:
+            raise XcookError(Diagnostic(Kind.PLAN, "the plan has no steps and the problem no goal: there is nothing "
+                                        "to validate", Span(plan_path, 1, 1)))
         result = validate_pddl_plan(checked.symbols, checked.problem, init, steps, diags)
         kind = "plan"
     if diags.errors:

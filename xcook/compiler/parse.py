@@ -33,14 +33,27 @@ TERMINAL_WORDS = {
     "_NOT": "'not'",
     "_EQ": "'='",
     "_LT": "'<'",
+    "_OR": "'or'",
+    "_IMPLY": "'imply'",
+    "_EXISTS": "'exists'",
+    "_FORALL": "'forall'",
+    "_WHEN": "'when'",
+    "_SORTOF": "'sortof'",
+    "_EITHER": "'either'",
+    "_DOMAIN_KW": "':domain'",
+    "_SUBTASK_FLAG": "':subtask'",
+    "KEYWORD": "a :keyword",
+    "COMPARE": "a comparison (<, <=, =, >=, >)",
+    "ANY": "a name or number",
     "$END": "the end of the file",
 }
 
 
 def _keyword_words(name: str) -> str:
-    if name.startswith("_") and name[1:].isupper():
+    """A grammar terminal in the user's words (a section keyword ``_TYPES`` is ``:types``); never a token name."""
+    if name.startswith("_") and name[1:].replace("_", "").isalpha() and name[1:].isupper():
         return ":" + name[1:].lower().replace("_", "-")
-    return name
+    return "something else"
 
 
 def describe_expected(expected: Iterable[str]) -> str:

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from xcook.compiler import ir
-from xcook.diagnostics import Kind, XcookError
+from xcook.diagnostics import Kind, XcookError, located_at
 from xcook.fileio import write_atomic
 from xcook.render.aog import aog_dot
 from xcook.render.dot import write_picture
@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from xcook.solvers import Schedule
 
 
-def load_or_plan(aog: ir.AoG, solver: str, schedule_path: str | None) -> Schedule:
+def load_or_plan(aog: ir.AoG, solver: str, schedule_path: str | None, spec_path: str = "<spec>") -> Schedule:
     """The schedule in ``schedule_path`` (checked against ``aog``; the first of ``plan --json``), or a plan."""
     from xcook.solvers import SOLVERS, plan
     from xcook.solvers.schedule_file import read_schedules
@@ -24,11 +24,13 @@ def load_or_plan(aog: ir.AoG, solver: str, schedule_path: str | None) -> Schedul
         return read_schedules(schedule_path, aog)[0][1]
     if solver not in SOLVERS:
         raise XcookError(f"unknown solver '{solver}' (choose from {', '.join(SOLVERS)})", Kind.BAD_VALUE)
-    return plan(aog, solver=solver)
+    with located_at(spec_path):
+        return plan(aog, solver=solver)
 
 
-def render_plan_view(aog: ir.AoG, view: str, out: str, *, solver: str = "dp", schedule_path: str | None = None) -> None:
-    schedule = load_or_plan(aog, solver, schedule_path)
+def render_plan_view(aog: ir.AoG, view: str, out: str, *, solver: str = "dp", schedule_path: str | None = None,
+                     spec_path: str = "<spec>") -> None:
+    schedule = load_or_plan(aog, solver, schedule_path, spec_path)
     if view == "parse-graph":
         title = f"{aog.name}: the robot's parse graph pg^r (makespan {schedule.makespan:g} s)"
         write_picture(aog_dot(aog, parse_graph=set(schedule.parse_graph), title=title), out)

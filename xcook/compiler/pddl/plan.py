@@ -92,6 +92,9 @@ def parse_hddl_plan(text: str, path: str, diags: Diagnostics) -> HPlan:
         if not started:
             continue
         words = line.replace("(", " ").replace(")", " ").split()
+        if not words:
+            diags.error(Kind.PLAN, "expected a plan line such as 'id action args'", span)
+            continue
         if words[0].lower() == "root":
             plan.root = tuple(words[1:])
             plan.root_span = span
@@ -201,17 +204,21 @@ class _Decomposer:
             return s.name, s.args
         return None
 
-    def positions(self, node: str, seen: set[str] | None = None) -> list[int]:
-        seen = seen if seen is not None else set()
-        if node in seen:
-            return []
-        seen.add(node)
-        if node in self.position:
-            return [self.position[node]]
-        d = self.plan.decompositions.get(node)
-        if d is None:
-            return []
-        return sorted(p for c in d.children for p in self.positions(c, seen))
+    def positions(self, node: str) -> list[int]:
+        """The plan positions of the primitive steps below ``node`` (iterative: plans may nest deeply)."""
+        seen: set[str] = set()
+        out: list[int] = []
+        todo = [node]
+        while todo:
+            n = todo.pop()
+            if n in seen:
+                continue
+            seen.add(n)
+            if n in self.position:
+                out.append(self.position[n])
+            elif n in self.plan.decompositions:
+                todo.extend(self.plan.decompositions[n].children)
+        return sorted(out)
 
     def claim(self, node: str, parent: str, span: Span) -> bool:
         if self.label(node) is None:
