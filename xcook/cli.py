@@ -10,11 +10,16 @@ so start-up costs what the command needs.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import io
+import math
+import os
 import sys
 from collections.abc import Sequence
 
 from xcook.diagnostics import XcookError
+from xcook.inputs import ENV_LIMIT, set_limit_override
 
 # command name -> (module in xcook.commands, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -60,6 +65,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         epilog="exit codes: 0 success, 1 bad input (diagnostics on stderr), 2 bad command line",
     )
     parser.add_argument("--version", action=_Version, nargs=0, help="show program's version number and exit")
+    parser.add_argument("--max-input-mb", type=_megabytes, default=None, metavar="MB",
+                        help=f"raise the size limit of every input file to MB megabytes (also ${ENV_LIMIT}; the "
+                        "defaults are in docs/reliability.md)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -71,16 +79,55 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def _command(argv: Sequence[str]) -> str:
-    """The command named on the command line: its first argument that is not an option ('' if none)."""
-    return next((a for a in argv if not a.startswith("-")), "")
+    """The command named on the command line: its first argument that is neither an option nor the value of
+    ``--max-input-mb`` ('' if none)."""
+    args = iter(argv)
+    for a in args:
+        if a == "--max-input-mb":
+            next(args, None)
+        elif not a.startswith("-"):
+            return a
+    return ""
+
+
+def _megabytes(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of megabytes, not {text[:40]!r}")
+    return value
+
+
+class _ClosedStream(io.TextIOBase):
+    """Stands in for a standard output that was closed before xcook started (``>&-``)."""
+
+    def write(self, s: str) -> int:
+        raise OSError(errno.EBADF, "standard output is closed")
+
+
+def _detach_stdout() -> None:
+    """Point standard output at /dev/null so that the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.close(devnull)
+    except OSError:
+        pass
+    sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
+    set_limit_override(args.max_input_mb)
+    if sys.stdout is None:
+        sys.stdout = _ClosedStream()
     try:
         code: int = args._run(args)
+        sys.stdout.flush()
         return code
     except XcookError as err:
         print(err.render(), file=sys.stderr)
@@ -89,7 +136,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        _detach_stdout()
         return 0
+    except OSError as err:  # writing to standard output failed: closed, or a full device
+        if err.filename is not None:
+            raise
+        print(f"xcook: error: cannot write to standard output: {err.strerror or err}", file=sys.stderr)
+        _detach_stdout()
+        return 1
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@ import argparse
 import json
 import sys
 
+from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
-from xcook.diagnostics import Kind, XcookError
+from xcook.diagnostics import Kind, XcookError, located_at
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.humans import ERRORS, HumanTraits, sample_population
 from xcook.runtime.params import DEFAULT, load_params
@@ -18,7 +19,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", nargs="+", metavar="SPEC", help="a spec, or an HDDL domain and problem")
     p.add_argument("--condition", choices=CONDITIONS, default="mind", help="explanation policy (default: mind)")
     p.add_argument("--human", choices=("simulated",), default="simulated", help="who plays the human")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--seed", type=A.seed, default=0, help=f"random seed, 0-{A.MAX_SEED} (default: 0)")
     p.add_argument("--belief", choices=(*ERRORS, "sampled"), default="sampled",
                    help="the simulated human's belief error; 'sampled' draws a participant from the "
                    "population with the seed (default)")
@@ -49,8 +50,9 @@ def run(args: argparse.Namespace) -> int:
     except KeyError:
         raise XcookError(f"unknown solver '{args.solver}'", Kind.BAD_VALUE) from None
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
-    summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
-                          report=args.report, progress=not args.json)
+    with located_at(args.spec[-1]):
+        summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
+                              report=args.report, progress=not args.json)
     if args.json:
         print(json.dumps(summary.model_dump(mode="json"), indent=2))
         return 0
