@@ -98,7 +98,8 @@ def test_bad_line_is_skipped_and_counted_or_stops_in_strict_mode(tmp_path: Path,
     ('{"record": "header", "format": "other", "version": 1}', "not an xcook log"),
     ('{"record": "header", "format": "xcook-log", "version": 99, "agents": [], "tick": 0.1}',
      "unsupported log version 99"),
-    ('{"record": "header", "format": "xcook-log", "version": 1, "agents": [], "tick": -1}', "bad header: tick"),
+    ('{"record": "header", "format": "xcook-log", "version": 1, "agents": [{"name": "a"}], "tick": -1}',
+     "bad header: tick"),
 ])
 def test_bad_header_is_always_an_error(tmp_path: Path, text: str, what: str) -> None:
     path = tmp_path / "h.jsonl"

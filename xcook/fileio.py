@@ -1,29 +1,243 @@
-"""Writing files safely: to a temporary file beside the target, then an atomic rename."""
+"""Writing files without losing what was there: a temporary file beside the target, then a rename.
+
+What a write does to the target (docs/reliability-logs.md, "Files xcook writes"):
+
+* a **new file** is created with the mode ``0666`` minus the umask, like any program's output;
+* an **existing regular file** keeps its mode (and its owner where allowed); the new content is
+  written to a temporary file beside it, flushed to disk, and renamed over it, so the path holds the
+  old content or the new one, never half of either;
+* a **symbolic link** is followed: the file it points to is written (the link stays a link);
+* a file with **other hard links** is rewritten in place so that every name sees the new content:
+  the new content is first written beside it (so a full disk is found before the file is touched),
+  then copied into it; if that copy fails, the message names the temporary file that keeps the new
+  content;
+* a **non-regular file** (``/dev/null``, ``/dev/full``, a FIFO, a terminal) is written in place, as
+  the shell's ``>`` would; a write error (``/dev/full``: no space left) is reported.
+
+Temporary files are named ``.<name>.<pid>.<random>.xcook-tmp``. They are removed when the write
+fails, when the process gets SIGTERM or SIGHUP (the handler removes them, then the signal takes its
+usual course), and at exit; a temporary file left by a process that no longer exists (SIGKILL,
+power loss) is removed by the next write beside it.
+"""
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import os
+import secrets
+import signal
+import stat
 import sys
-import tempfile
+import threading
 from pathlib import Path
+from types import FrameType
+from typing import IO, Any
 
 from xcook.diagnostics import Kind, XcookError
 
+SUFFIX = ".xcook-tmp"
+_LIVE: set[str] = set()  # temporary files this process is writing
+_HANDLED: set[int] = set()  # signals whose handler removes them
+
+
+def _cannot(path: str | Path, err: OSError, verb: str = "write") -> XcookError:
+    return XcookError(f"{path}: cannot {verb}: {err.strerror or err}", Kind.IO)
+
+
+def _remove_live() -> None:
+    for tmp in list(_LIVE):
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        _LIVE.discard(tmp)
+
+
+def _on_signal(signum: int, frame: FrameType | None) -> None:
+    _remove_live()
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
+
+
+def _install_handlers() -> None:
+    """Remove this process's temporary files on SIGTERM/SIGHUP (when nobody else handles them)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+        if sig is None or sig in _HANDLED:
+            continue
+        with contextlib.suppress(ValueError, OSError):
+            if signal.getsignal(sig) == signal.SIG_DFL:
+                signal.signal(sig, _on_signal)
+                _HANDLED.add(sig)
+
+
+atexit.register(_remove_live)
+
+
+def _tmp_prefix(target: Path) -> str:
+    return f".{target.name[:100]}."
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+def remove_stale(target: Path) -> list[Path]:
+    """Remove temporary files beside ``target`` left by processes that no longer run."""
+    removed: list[Path] = []
+    prefix = _tmp_prefix(target)
+    try:
+        names = os.listdir(target.parent)
+    except OSError:
+        return removed
+    for name in names:
+        if not (name.startswith(prefix) and name.endswith(SUFFIX)):
+            continue
+        parts = name[len(prefix):-len(SUFFIX)].split(".")
+        if len(parts) != 2 or not parts[0].isdigit():
+            continue
+        pid = int(parts[0])
+        if pid == os.getpid() or _alive(pid):
+            continue
+        with contextlib.suppress(OSError):
+            os.unlink(target.parent / name)
+            removed.append(target.parent / name)
+    return removed
+
+
+def resolve(path: str | Path) -> Path:
+    """The file a write to ``path`` changes: symbolic links followed."""
+    p = Path(path)
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
+class AtomicFile:
+    """An output file being written: ``write`` then ``commit`` (or ``abort`` to leave the target
+    as it was). ``text=True`` writes UTF-8 text with ``\\n`` line ends."""
+
+    def __init__(self, path: str | Path, *, text: bool = False) -> None:
+        self.path = Path(path)
+        self.target = resolve(path)
+        self.tmp: Path | None = None
+        self._in_place = False
+        self._hard_linked = False
+        self._mode: int | None = None
+        self._owner: tuple[int, int] | None = None
+        try:
+            st = os.stat(self.target)
+        except FileNotFoundError:
+            st = None
+        except OSError as err:
+            raise _cannot(path, err) from None
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            raise XcookError(f"{path}: cannot write: it is a directory", Kind.IO)
+        fd: int
+        try:
+            if st is not None and not stat.S_ISREG(st.st_mode):  # a device, a FIFO: in place
+                self._in_place = True
+                fd = os.open(self.target, os.O_WRONLY)
+            else:
+                if st is not None:
+                    self._mode = stat.S_IMODE(st.st_mode)
+                    self._owner = (st.st_uid, st.st_gid)
+                    self._hard_linked = st.st_nlink > 1
+                self.target.parent.mkdir(parents=True, exist_ok=True)
+                remove_stale(self.target)
+                fd = self._create_tmp()
+        except OSError as err:
+            raise _cannot(path, err) from None
+        self._file: IO[Any] = os.fdopen(fd, "w", encoding="utf-8", newline="\n") if text else os.fdopen(fd, "wb")
+
+    def _create_tmp(self) -> int:
+        _install_handlers()
+        for _ in range(100):
+            tmp = self.target.parent / f"{_tmp_prefix(self.target)}{os.getpid()}.{secrets.token_hex(4)}{SUFFIX}"
+            try:
+                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
+            except FileExistsError:
+                continue
+            self.tmp = tmp
+            _LIVE.add(str(tmp))
+            return fd
+        raise FileExistsError(f"no free temporary name beside {self.target}")
+
+    def write(self, data: Any) -> None:
+        try:
+            self._file.write(data)
+        except OSError as err:
+            self.abort()
+            raise _cannot(self.path, err) from None
+
+    def commit(self) -> None:
+        if self._file.closed:
+            return
+        try:
+            self._file.flush()
+            if not self._in_place:
+                os.fsync(self._file.fileno())
+                if self._mode is not None:
+                    os.fchmod(self._file.fileno(), self._mode)
+                if self._owner is not None and hasattr(os, "fchown"):
+                    with contextlib.suppress(OSError):
+                        os.fchown(self._file.fileno(), *self._owner)
+            self._file.close()
+        except OSError as err:
+            self.abort()
+            raise _cannot(self.path, err) from None
+        if self.tmp is None:
+            return
+        if self._hard_linked:
+            self._copy_in_place(self.tmp)
+            return
+        try:
+            os.replace(self.tmp, self.target)
+        except OSError as err:
+            self.abort()
+            raise _cannot(self.path, err) from None
+        _LIVE.discard(str(self.tmp))
+
+    def _copy_in_place(self, tmp: Path) -> None:
+        try:
+            with open(tmp, "rb") as src, open(self.target, "r+b") as dst:
+                dst.truncate(0)
+                while chunk := src.read(1 << 20):
+                    dst.write(chunk)
+                dst.flush()
+                os.fsync(dst.fileno())
+        except OSError as err:
+            _LIVE.discard(str(tmp))  # keep it: it holds the new content
+            raise XcookError(f"{self.path}: cannot write in place (it has other hard links): "
+                             f"{err.strerror or err}; the new content is in {tmp}", Kind.IO) from None
+        tmp.unlink(missing_ok=True)
+        _LIVE.discard(str(tmp))
+
+    def abort(self) -> None:
+        with contextlib.suppress(OSError):
+            self._file.close()
+        if self.tmp is not None:
+            self.tmp.unlink(missing_ok=True)
+            _LIVE.discard(str(self.tmp))
+
+    def __enter__(self) -> AtomicFile:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, *_: object) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.abort()
+
 
 def write_atomic(path: str | Path, data: str | bytes) -> None:
-    target = Path(path)
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(data.encode("utf-8") if isinstance(data, str) else data)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-    except OSError as err:
-        raise XcookError(f"{path}: cannot write: {err.strerror or err}", Kind.IO) from None
+    """Write ``data`` to ``path`` (see the module docstring for what happens to what was there)."""
+    with AtomicFile(path) as f:
+        f.write(data.encode("utf-8") if isinstance(data, str) else data)
 
 
 def emit(text: str, out: str | None) -> None:

@@ -14,31 +14,49 @@ Positions are continuous floats in the layout's cell units, ``(row, col)`` like 
 positions. Orientation is a direction vector ``(drow, dcol)``. The full description is docs/logs.md.
 
 The reader reports each bad line with its line number and what is wrong: ``strict=True`` raises
-at the first bad line; otherwise bad records are skipped and counted (``Log.problems``).
+at the first bad line; otherwise bad records are skipped and counted (``Log.problems``). Lines end
+at ``\n`` only (U+2028, U+0085 ... inside strings are text, and the writer escapes them); numbers
+are finite and bounded (``MAX_TICK``, ``MAX_SECONDS``, ``MAX_COORD``); ticks that are out of order
+are found as the fewest records to drop so that the rest increase, so one wrong tick costs one line.
 """
 
 from __future__ import annotations
 
+import bisect
 import json
-import os
-import tempfile
+import math
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from types import TracebackType
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.fileio import AtomicFile
 
 FORMAT = "xcook-log"
 VERSION = 1
 
 JSON = Any  # a JSON value (kept loose on purpose: importers put source-specific data here)
 
+# bounds on numbers (a record outside them is a bad line, with the bound in the message)
+MAX_TICK = 10**9  # ticks in one episode
+MAX_SECONDS = 1e9  # t, durations (about 31 years)
+MAX_COORD = 1e6  # |row|, |col| of a position when the header has no grid
+MAX_INT = 2**63 - 1  # seed, source_step and other integers
+MIN_TICK_SECONDS, MAX_TICK_SECONDS = 1e-4, 3600.0  # the header's seconds per tick
+MAX_SPEED = 1e6  # cells per second
+
+Tickno = Annotated[int, Field(ge=0, le=MAX_TICK)]
+Seconds = Annotated[float, Field(ge=0, le=MAX_SECONDS)]
+Coord = Annotated[float, Field(ge=-MAX_COORD, le=MAX_COORD)]
+Cell = Annotated[int, Field(ge=-MAX_INT, le=MAX_INT)]
+BoundedInt = Annotated[int, Field(ge=-MAX_INT, le=MAX_INT)]
+
 
 class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 # -- header -------------------------------------------------------------------------------------
@@ -49,8 +67,8 @@ class AgentInfo(_Model):
 
     name: str
     role: Literal["human", "robot", "agent"] = "agent"
-    speed: float | None = Field(default=None, description="cells per second, when known")
-    start: tuple[float, float] | None = Field(default=None, description="(row, col) at tick 0")
+    speed: float | None = Field(default=None, gt=0, le=MAX_SPEED, description="cells per second, when known")
+    start: tuple[Coord, Coord] | None = Field(default=None, description="(row, col) at tick 0")
 
 
 class LayoutInfo(_Model):
@@ -58,10 +76,29 @@ class LayoutInfo(_Model):
 
     name: str | None = None
     rows: list[str] | None = None
-    stations: dict[str, list[tuple[int, int]]] = Field(
+    stations: dict[str, list[tuple[Cell, Cell]]] = Field(
         default={}, description="station name -> its cells (row, col)"
     )
     station_kinds: dict[str, str] = Field(default={}, description="station name -> kind (e.g. 'pot')")
+
+    def size(self) -> tuple[int, int] | None:
+        """(rows, columns) of the grid, when the header has one."""
+        return (len(self.rows), max((len(r) for r in self.rows), default=0)) if self.rows else None
+
+    def on_grid(self, pos: tuple[float, float]) -> bool:
+        """Whether a position lies on the grid (cell centres are integral: a cell spans +-0.5)."""
+        size = self.size()
+        return size is None or (-0.5 <= pos[0] <= size[0] - 0.5 and -0.5 <= pos[1] <= size[1] - 0.5)
+
+    @model_validator(mode="after")
+    def _cells_on_grid(self) -> LayoutInfo:
+        size = self.size()
+        if size is not None:
+            for name, cells in self.stations.items():
+                off = [c for c in cells if not (0 <= c[0] < size[0] and 0 <= c[1] < size[1])]
+                if off:
+                    raise ValueError(f"station {name!r}: cell {list(off[0])} is not on the {size[0]}x{size[1]} grid")
+        return self
 
 
 class Source(_Model):
@@ -75,21 +112,63 @@ class Source(_Model):
     details: dict[str, JSON] = Field(default={}, description="source-specific identity (e.g. workerid_num)")
 
 
+class _PlanSlot(BaseModel):
+    model_config = ConfigDict(extra="allow")
+    subtask: str
+
+
+class _Plan(BaseModel):
+    """The shape replay relies on in ``meta.plan`` (a schedule as ``xcook plan --json`` writes it)."""
+
+    model_config = ConfigDict(extra="allow")
+    agents: dict[str, list[_PlanSlot]] = {}
+    parse_graph: list[str] = []
+
+
 class Header(_Model):
     record: Literal["header"] = "header"
     format: Literal["xcook-log"] = "xcook-log"
     version: int = VERSION
     spec: str | None = Field(default=None, description="path or name of the spec the episode ran on")
+    aog: str | None = Field(default=None, description="'sha256:...' of the spec's compiled AoG (aog_digest)")
     layout: LayoutInfo = LayoutInfo()
-    agents: list[AgentInfo]
-    tick: float = Field(gt=0, description="seconds per tick (nominal; each record carries its own t)")
+    agents: list[AgentInfo] = Field(min_length=1)
+    tick: float = Field(ge=MIN_TICK_SECONDS, le=MAX_TICK_SECONDS,
+                        description="seconds per tick (nominal; each record carries its own t)")
     source: Source = Source(kind="simulation")
     condition: str | None = Field(default=None, description="explanation policy: control|heuristic|mind")
-    seed: int | None = None
+    seed: BoundedInt | None = None
     meta: dict[str, JSON] = {}
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Header:
+        names = self.agent_names()
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"agent {dup[0]!r} is declared twice")
+        for a in self.agents:
+            if a.start is not None and not self.layout.on_grid(a.start):
+                raise ValueError(f"agent {a.name!r}: start {list(a.start)} is off the grid")
+        if "plan" in self.meta:
+            try:
+                _Plan.model_validate(self.meta["plan"])
+            except ValidationError as err:
+                raise ValueError(f"meta.plan is not a schedule: {_describe(err)}") from None
+        return self
 
     def agent_names(self) -> list[str]:
         return [a.name for a in self.agents]
+
+    def default_player(self) -> str:
+        """The agent replay infers when none is named: the first human, else the first agent."""
+        humans = [a.name for a in self.agents if a.role == "human"]
+        return humans[0] if humans else self.agents[0].name
+
+    def planned(self, agent: str) -> list[str]:
+        """The sub-tasks ``meta.plan`` gives ``agent``, in order (none when the log has no plan)."""
+        if "plan" not in self.meta:
+            return []
+        return [s.subtask for s in _Plan.model_validate(self.meta["plan"]).agents.get(agent, [])]
 
 
 # -- records ------------------------------------------------------------------------------------
@@ -101,7 +180,7 @@ class Interaction(_Model):
     kind: str = Field(description="'pickup', 'drop', 'use', 'deliver', 'start', 'finish', 'interact', ...")
     station: str | None = Field(default=None, description="station name in the spec")
     station_kind: str | None = Field(default=None, description="the station's kind, e.g. 'pot', 'counter'")
-    cell: tuple[int, int] | None = Field(default=None, description="(row, col) of the cell interacted with")
+    cell: tuple[Cell, Cell] | None = Field(default=None, description="(row, col) of the cell interacted with")
     object: str | None = Field(default=None, description="object involved (picked up, put down, used)")
     terminal: str | None = Field(default=None, description="the AoG terminal id, when known")
 
@@ -109,8 +188,8 @@ class Interaction(_Model):
 class AgentState(_Model):
     """One agent on one tick."""
 
-    pos: tuple[float, float] = Field(description="(row, col) in cell units, continuous")
-    facing: tuple[float, float] | None = Field(default=None, description="orientation (drow, dcol)")
+    pos: tuple[Coord, Coord] = Field(description="(row, col) in cell units, continuous")
+    facing: tuple[Coord, Coord] | None = Field(default=None, description="orientation (drow, dcol)")
     held: str | None = Field(default=None, description="what the agent holds, None = empty hands")
     action: str | None = Field(default=None, description="this tick: 'move', 'wait', a terminal id")
     event: Interaction | None = None
@@ -118,9 +197,9 @@ class AgentState(_Model):
 
 class Tick(_Model):
     record: Literal["tick"] = "tick"
-    tick: int = Field(ge=0)
-    t: float = Field(ge=0, description="seconds since the start")
-    source_step: int | None = Field(default=None, description="the source's own step index")
+    tick: Tickno
+    t: Seconds = Field(description="seconds since the start")
+    source_step: BoundedInt | None = Field(default=None, description="the source's own step index")
     agents: dict[str, AgentState]
     fluents_added: list[str] = []
     fluents_deleted: list[str] = []
@@ -131,12 +210,12 @@ class Message(_Model):
     """A message shown to an agent, typically an explanation from the robot."""
 
     record: Literal["message"] = "message"
-    tick: int = Field(ge=0)
-    t: float = Field(ge=0)
+    tick: Tickno
+    t: Seconds
     sender: str | None = None
     receiver: str | None = None
     kind: str = "explanation"
-    level: int | None = Field(default=None, description="explanation level 1-3")
+    level: int | None = Field(default=None, ge=1, le=3, description="explanation level 1-3")
     trigger: str | None = Field(default=None, description="why it was shown (policy name, ...)")
     text: str
     data: dict[str, JSON] = {}
@@ -144,11 +223,11 @@ class Message(_Model):
 
 class Outcome(_Model):
     record: Literal["outcome"] = "outcome"
-    tick: int = Field(ge=0)
-    t: float = Field(ge=0)
+    tick: Tickno
+    t: Seconds
     success: bool | None = None
     score: float | None = None
-    order_times: list[float] = []
+    order_times: list[Seconds] = []
     reason: str | None = None
     data: dict[str, JSON] = {}
 
@@ -194,18 +273,32 @@ class Log(_Model):
 
 # -- writing ------------------------------------------------------------------------------------
 
+# characters a line-splitting reader may take for a line end; json.dumps escapes the control ones
+_LINE_BREAKS = {"\u0085": "\\u0085", "\u2028": "\\u2028", "\u2029": "\\u2029"}
+
 
 def dumps(record: Header | Tick | Message | Outcome) -> str:
-    """One record as one JSON line (no newline); defaults are left out to keep lines short."""
+    """One record as one JSON line (no newline); defaults are left out to keep lines short.
+    NaN and infinities are refused (they are not JSON); U+0085, U+2028 and U+2029 are escaped so
+    that the line stays one line for any reader."""
     data = record.model_dump(mode="json", exclude_defaults=True)
     data = {"record": record.record, **data}
     if isinstance(record, Header):
         data["format"], data["version"] = record.format, record.version
-    return json.dumps(data, separators=(",", ":"), ensure_ascii=False)
+    try:
+        text = json.dumps(data, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    except ValueError as err:
+        raise ValueError(f"{record.record} record: {err} (NaN and infinities are not JSON)") from None
+    for ch, esc in _LINE_BREAKS.items():
+        if ch in text:
+            text = text.replace(ch, esc)
+    return text
 
 
 class LogWriter:
-    """A streaming writer: records go to a temporary file beside ``path``, renamed on ``close``.
+    """A streaming writer: records go to a temporary file beside ``path``, renamed on ``close``
+    (:class:`xcook.fileio.AtomicFile`: symlinks followed, the mode kept, temporary files removed
+    on SIGTERM).
 
     Use as a context manager; when the block raises, the temporary file is removed and ``path``
     is left untouched, so a reader never sees half a log.
@@ -215,18 +308,11 @@ class LogWriter:
         self.path = Path(path)
         self._last_tick = -1
         self._agents = set(header.agent_names())
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
-        except OSError as err:
-            raise XcookError(f"{path}: cannot write: {err.strerror or err}", Kind.IO) from None
-        self._tmp = Path(tmp)
-        self._file = os.fdopen(fd, "w", encoding="utf-8")
+        self._file = AtomicFile(self.path, text=True)
         self._write(header)
 
     def _write(self, record: Header | Tick | Message | Outcome) -> None:
-        self._file.write(dumps(record))
-        self._file.write("\n")
+        self._file.write(dumps(record) + "\n")
 
     def write(self, record: Tick | Message | Outcome) -> None:
         if isinstance(record, Tick):
@@ -243,19 +329,10 @@ class LogWriter:
             self.write(r)
 
     def close(self) -> None:
-        if self._file.closed:
-            return
-        self._file.close()
-        try:
-            os.replace(self._tmp, self.path)
-        except OSError as err:
-            self._tmp.unlink(missing_ok=True)
-            raise XcookError(f"{self.path}: cannot write: {err.strerror or err}", Kind.IO) from None
+        self._file.commit()
 
     def abort(self) -> None:
-        if not self._file.closed:
-            self._file.close()
-        self._tmp.unlink(missing_ok=True)
+        self._file.abort()
 
     def __enter__(self) -> LogWriter:
         return self
@@ -286,7 +363,8 @@ def _describe(err: ValidationError) -> str:
     parts = []
     for e in err.errors()[:3]:
         loc = ".".join(str(x) for x in e["loc"])
-        parts.append(f"{loc}: {e['msg']}" if loc else e["msg"])
+        msg = e["msg"].removeprefix("Value error, ")
+        parts.append(f"{loc}: {msg}" if loc else msg)
     more = len(err.errors()) - 3
     return "; ".join(parts) + (f" (and {more} more)" if more > 0 else "")
 
@@ -295,43 +373,119 @@ def _fail(path: str, line: int, message: str, col: int = 1) -> XcookError:
     return XcookError(Diagnostic(Kind.BAD_LOG, message, Span(path, line, col)))
 
 
+def _no_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _finite(text: str) -> float:
+    x = float(text)
+    if not math.isfinite(x):
+        raise ValueError(f"number {text[:20]}{'...' if len(text) > 20 else ''} is out of range")
+    return x
+
+
+def _json(raw: str) -> Any:
+    """Strict JSON: no NaN/Infinity literals, no numbers that overflow a float."""
+    return json.loads(raw, parse_constant=_no_constant, parse_float=_finite)
+
+
 def read_log(path: str | Path, *, strict: bool = False) -> Log:
     """Read a log. A missing or bad header is always an error; other bad lines are skipped and
     recorded in ``Log.problems`` (``strict=True``: the first one raises :class:`XcookError` with its
-    line number)."""
-    name = str(path)
+    line number). Lines are split at ``\\n`` only and decoded one by one, so a line that is not
+    UTF-8 is one bad line."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        data = Path(path).read_bytes()
     except OSError as err:
         raise XcookError(f"{path}: cannot read: {err.strerror or err}", Kind.IO) from None
-    except UnicodeDecodeError as err:
-        raise XcookError(f"{path}: not UTF-8 text: {err}", Kind.BAD_LOG) from None
-    return parse_log(text.splitlines(), path=name, strict=strict)
+    return parse_log(data.split(b"\n"), path=str(path), strict=strict)
 
 
-def parse_log(lines: Iterable[str], *, path: str = "<log>", strict: bool = False) -> Log:
+def _increasing(keys: list[float], *, strictly: bool) -> set[int]:
+    """Indices of a longest (strictly) increasing subsequence of ``keys``."""
+    tails: list[float] = []  # tails[k]: the smallest last key of an increasing run of length k + 1
+    ends: list[int] = []  # the index where that run ends
+    back: list[int] = []
+    for i, k in enumerate(keys):
+        j = bisect.bisect_left(tails, k) if strictly else bisect.bisect_right(tails, k)
+        back.append(ends[j - 1] if j else -1)
+        if j == len(tails):
+            tails.append(k)
+            ends.append(i)
+        else:
+            tails[j], ends[j] = k, i
+    keep: set[int] = set()
+    i = ends[-1] if ends else -1
+    while i >= 0:
+        keep.add(i)
+        i = back[i]
+    return keep
+
+
+def _in_order(ticks: list[tuple[int, Tick]]) -> tuple[list[Tick], list[Problem]]:
+    """The ticks that increase in ``tick`` and do not go back in ``t``: the fewest lines are dropped."""
+    problems = []
+    by_tick = _increasing([tk.tick for _, tk in ticks], strictly=True)
+    kept = []
+    prev: Tick | None = None
+    for n, (no, tk) in enumerate(ticks):
+        if n in by_tick:
+            kept.append((no, tk))
+            prev = tk
+        else:
+            last = f"the previous tick {prev.tick}" if prev is not None else "the ticks after it"
+            word = "after" if prev is not None else "before"
+            problems.append(Problem(line=no, message=f"tick {tk.tick} is not {word} {last} (ticks must increase)"))
+    by_t = _increasing([tk.t for _, tk in kept], strictly=False)
+    out = []
+    prev = None
+    for n, (no, tk) in enumerate(kept):
+        if n in by_t:
+            out.append(tk)
+            prev = tk
+        else:
+            what = f"before t = {prev.t} of tick {prev.tick}" if prev is not None else "after the ticks that follow"
+            problems.append(Problem(line=no, message=f"tick {tk.tick}: t = {tk.t} goes back in time ({what})"))
+    return out, problems
+
+
+def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool = False) -> Log:
     header: Header | None = None
-    ticks: list[Tick] = []
+    ticks: list[tuple[int, Tick]] = []
     messages: list[Message] = []
     outcome: Outcome | None = None
     problems: list[Problem] = []
     agents: set[str] = set()
-    last_tick = -1
 
-    def bad(line: int, message: str, col: int = 1) -> None:
-        if strict:
-            raise _fail(path, line, message, col)
+    def bad(line: int, message: str) -> None:
         problems.append(Problem(line=line, message=message))
 
-    for no, raw in enumerate(lines, start=1):
+    for no, item in enumerate(lines, start=1):
+        if isinstance(item, bytes):
+            try:
+                raw = item.decode("utf-8")
+            except UnicodeDecodeError as err:
+                msg = f"not UTF-8 text: byte 0x{item[err.start]:02x} at column {err.start + 1}"
+                if header is None:
+                    raise _fail(path, no, msg, err.start + 1) from None
+                bad(no, msg)
+                continue
+        else:
+            raw = item
         if not raw.strip():
             continue
         try:
-            data = json.loads(raw)
+            data = _json(raw)
         except json.JSONDecodeError as err:
             if header is None:
                 raise _fail(path, no, f"the header is not valid JSON: {err.msg}", err.colno) from None
-            bad(no, f"not valid JSON: {err.msg} (column {err.colno})", err.colno)
+            bad(no, f"not valid JSON: {err.msg} (column {err.colno})")
+            continue
+        except (ValueError, RecursionError) as err:
+            msg = "nested too deeply" if isinstance(err, RecursionError) else str(err)
+            if header is None:
+                raise _fail(path, no, f"the header is not valid JSON: {msg}") from None
+            bad(no, f"not valid JSON: {msg}")
             continue
         if not isinstance(data, dict):
             if header is None:
@@ -341,40 +495,42 @@ def parse_log(lines: Iterable[str], *, path: str = "<log>", strict: bool = False
         kind = data.get("record")
         if header is None:
             if kind != "header":
-                raise _fail(path, no, f"the first record must be the header, not {kind!r}")
+                raise _fail(path, no, f"the first record must be the header, not {_short(kind)}")
             if data.get("format") != FORMAT:
-                fmt = data.get("format")
-                raise _fail(path, no, f"not an xcook log (format {fmt!r}, expected {FORMAT!r})")
+                raise _fail(path, no, f"not an xcook log (format {_short(data.get('format'))}, expected {FORMAT!r})")
             version = data.get("version")
-            if not isinstance(version, int) or version > VERSION or version < 1:
-                raise _fail(path, no, f"unsupported log version {version!r} (this xcook reads 1..{VERSION})")
+            if not isinstance(version, int) or isinstance(version, bool) or version > VERSION or version < 1:
+                raise _fail(path, no, f"unsupported log version {_short(version)} (this xcook reads 1..{VERSION})")
             try:
                 header = Header.model_validate(data)
-            except ValidationError as err:
-                raise _fail(path, no, f"bad header: {_describe(err)}") from None
+            except (ValidationError, RecursionError) as err:
+                why = _describe(err) if isinstance(err, ValidationError) else "nested too deeply"
+                raise _fail(path, no, f"bad header: {why}") from None
             agents = set(header.agent_names())
             continue
         if kind == "header":
             bad(no, "a second header")
             continue
         if kind not in ("tick", "message", "outcome"):
-            bad(no, f"unknown record kind {kind!r} (expected tick, message or outcome)")
+            bad(no, f"unknown record kind {_short(kind)} (expected tick, message or outcome)")
             continue
         try:
             rec = _ANY.validate_python(data)
-        except ValidationError as err:
-            bad(no, f"bad {kind} record: {_describe(err)}")
+        except (ValidationError, RecursionError) as err:
+            bad(no, f"bad {kind} record: {_describe(err) if isinstance(err, ValidationError) else 'nested too deeply'}")
             continue
         if isinstance(rec, Tick):
-            if rec.tick <= last_tick:
-                bad(no, f"tick {rec.tick} is not after the previous tick {last_tick}")
-                continue
             unknown = set(rec.agents) - agents
             if unknown:
                 bad(no, f"tick {rec.tick}: agents not declared in the header: {', '.join(sorted(unknown))}")
                 continue
-            last_tick = rec.tick
-            ticks.append(rec)
+            off = next((a for a, st in rec.agents.items() if not header.layout.on_grid(st.pos)), None)
+            if off is not None:
+                size = header.layout.size() or (0, 0)
+                bad(no, f"tick {rec.tick}: agent {off!r} at {list(rec.agents[off].pos)} is off the "
+                        f"{size[0]}x{size[1]} grid")
+                continue
+            ticks.append((no, rec))
         elif isinstance(rec, Message):
             messages.append(rec)
         elif isinstance(rec, Outcome):
@@ -384,7 +540,17 @@ def parse_log(lines: Iterable[str], *, path: str = "<log>", strict: bool = False
             outcome = rec
     if header is None:
         raise _fail(path, 1, "empty log: no header")
-    return Log(path=path, header=header, ticks=ticks, messages=messages, outcome=outcome, problems=problems)
+    kept, order = _in_order(ticks)
+    problems = sorted(problems + order, key=lambda p: p.line)
+    if strict and problems:
+        raise _fail(path, problems[0].line, problems[0].message)
+    return Log(path=path, header=header, ticks=kept, messages=messages, outcome=outcome, problems=problems)
+
+
+def _short(value: object) -> str:
+    """A value for a message, cut short."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def problems_summary(log: Log, limit: int = 5) -> list[str]:

@@ -6,12 +6,17 @@ identified by ``workerid_num`` (per layout). 2020 (``*_hh_trials.csv``, and the 
 of the 2019 data): states are JSON, ``objects`` is a list, a soup has ``_ingredients``,
 ``is_cooking``, ``is_ready``; trials are identified by ``trial_id``. Positions are ``[x, y]``.
 Strings are parsed with ``json`` or ``ast.literal_eval`` (never ``eval``).
+
+Pickles are read by :class:`TrialsUnpickler`, which builds only what a pandas DataFrame of trials is
+made of (pandas frames, indexes and blocks, numpy arrays and dtypes, a few builtins) and refuses
+every other class or function a pickle names, so a pickle cannot run code. CSV is the safer format.
 """
 
 from __future__ import annotations
 
 import ast
 import json
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -119,16 +124,83 @@ def parse_action(a: Any) -> str:
     return _DIRS[key]
 
 
+# What a pickled DataFrame of trials may name: module -> names. Old pandas/numpy locations are
+# mapped to the current ones (pandas.compat.pickle_compat) before they are imported.
+ALLOWED_GLOBALS: dict[str, frozenset[str]] = {
+    "pandas": frozenset({"DataFrame", "Series", "Index", "RangeIndex", "StringDtype", "CategoricalDtype"}),
+    "pandas.core.frame": frozenset({"DataFrame"}),
+    "pandas.core.series": frozenset({"Series"}),
+    "pandas.core.internals.managers": frozenset({"BlockManager", "SingleBlockManager"}),
+    "pandas.core.internals.blocks": frozenset({"new_block", "Block", "ObjectBlock", "NumpyBlock"}),
+    "pandas._libs.internals": frozenset({"_unpickle_block"}),
+    "pandas.core.indexes.base": frozenset({"_new_Index", "Index"}),
+    "pandas.core.indexes.range": frozenset({"RangeIndex"}),
+    "pandas.core.indexes.numeric": frozenset({"Int64Index", "UInt64Index", "Float64Index"}),
+    "pandas.core.arrays.string_": frozenset({"StringArray", "StringDtype"}),
+    "pandas.arrays": frozenset({"StringArray"}),
+    "pandas.core.dtypes.dtypes": frozenset({"CategoricalDtype"}),
+    "pandas._libs.arrays": frozenset({"__pyx_unpickle_NDArrayBacked"}),
+    "numpy": frozenset({"ndarray", "dtype"}),
+    "numpy.core.multiarray": frozenset({"_reconstruct", "scalar"}),
+    "numpy._core.multiarray": frozenset({"_reconstruct", "scalar"}),
+    "numpy.core.numeric": frozenset({"_frombuffer"}),
+    "numpy._core.numeric": frozenset({"_frombuffer"}),
+    "builtins": frozenset({"slice", "set", "frozenset", "complex", "range", "bytearray"}),
+    "__builtin__": frozenset({"slice", "set", "frozenset", "complex", "range", "bytearray"}),
+    "_codecs": frozenset({"encode"}),  # protocol 2 writes bytes as _codecs.encode(str, "latin1")
+}
+
+
+class RefusedPickle(Exception):
+    def __init__(self, module: str, name: str) -> None:
+        super().__init__(f"{module}.{name}")
+        self.module, self.name = module, name
+
+
+class TrialsUnpickler(pickle.Unpickler):
+    """An unpickler that admits exactly :data:`ALLOWED_GLOBALS` (a pickle names every class or
+    function it calls, so refusing a name refuses the call before anything runs)."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        if name not in ALLOWED_GLOBALS.get(module, frozenset()):
+            raise RefusedPickle(module, name)
+        from pandas.compat.pickle_compat import _class_locations_map
+
+        module, name = _class_locations_map.get((module, name), (module, name))
+        if module.startswith("numpy.core"):
+            module = "numpy._core" + module.removeprefix("numpy.core")
+        return super().find_class(module, name)
+
+    def persistent_load(self, pid: Any) -> Any:
+        raise pickle.UnpicklingError("persistent ids are not supported")
+
+
+def load_pickle(path: Path) -> Any:
+    """A pickle of trials through :class:`TrialsUnpickler`; a refused name is a clear error."""
+    try:
+        with open(path, "rb") as f:
+            return TrialsUnpickler(f).load()
+    except RefusedPickle as err:
+        raise XcookError(
+            f"{path}: refused: the pickle calls {err.module}.{err.name}, which a table of Overcooked trials "
+            "does not need (a pickle can run code, so xcook builds only pandas and numpy objects from it; "
+            "convert the file to CSV if it is a table you trust)", Kind.IO) from None
+    except RecursionError:
+        raise XcookError(f"{path}: cannot read: the pickle is nested too deeply", Kind.IO) from None
+
+
 def read_table(path: str | Path) -> Any:
-    """The source as a pandas DataFrame (a pickle, or a CSV)."""
+    """The source as a pandas DataFrame (a pickle, read with :class:`TrialsUnpickler`, or a CSV)."""
     import pandas as pd
 
     p = Path(path)
+    if p.is_dir():
+        raise XcookError(f"{path}: is a directory (expected a .pickle or .csv file of Overcooked trials)", Kind.IO)
     if not p.is_file():
         raise XcookError(f"{path}: no such file", Kind.IO)
     try:
         if p.suffix.lower() in (".pickle", ".pkl"):
-            df = pd.read_pickle(p)
+            df = load_pickle(p)
         elif p.suffix.lower() == ".csv":
             df = pd.read_csv(p)
         else:
