@@ -88,7 +88,7 @@ class Diagnostic:
                 source = Path(self.span.path).read_text(encoding="utf-8", errors="replace")
             except OSError:
                 return text
-        lines = source.splitlines()
+        lines = source.split("\n")  # line numbers count \n only (as lark and the log reader do)
         if self.span.line > len(lines):
             return text
         line = lines[self.span.line - 1].expandtabs(1)

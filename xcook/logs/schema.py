@@ -30,7 +30,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.fileio import AtomicFile
@@ -38,7 +38,24 @@ from xcook.fileio import AtomicFile
 FORMAT = "xcook-log"
 VERSION = 1
 
-JSON = Any  # a JSON value (kept loose on purpose: importers put source-specific data here)
+
+
+def _json_value(value: Any) -> Any:
+    """Any JSON value but NaN and the infinities (pydantic would write them as null)."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{v} is not JSON (numbers must be finite)")
+        if isinstance(v, dict):
+            stack.extend(v.values())
+        elif isinstance(v, list | tuple):
+            stack.extend(v)
+    return value
+
+
+# a JSON value (kept loose on purpose: importers put source-specific data here)
+JSON = Annotated[Any, AfterValidator(_json_value)]
 
 # bounds on numbers (a record outside them is a bad line, with the bound in the message)
 MAX_TICK = 10**9  # ticks in one episode
@@ -402,23 +419,25 @@ def read_log(path: str | Path, *, strict: bool = False) -> Log:
 
 
 def _increasing(keys: list[float], *, strictly: bool) -> set[int]:
-    """Indices of a longest (strictly) increasing subsequence of ``keys``."""
-    tails: list[float] = []  # tails[k]: the smallest last key of an increasing run of length k + 1
-    ends: list[int] = []  # the index where that run ends
-    back: list[int] = []
-    for i, k in enumerate(keys):
+    """Indices of the longest (strictly) increasing subsequence of ``keys``; of several, the one
+    that keeps the earliest records (so a bad record is blamed, not the good one before it)."""
+    longest = [0] * len(keys)  # longest[i]: the longest run that starts at i
+    tails: list[float] = []  # over the reversed, negated keys: the smallest last key per run length
+    for i in range(len(keys) - 1, -1, -1):
+        k = -keys[i]
         j = bisect.bisect_left(tails, k) if strictly else bisect.bisect_right(tails, k)
-        back.append(ends[j - 1] if j else -1)
         if j == len(tails):
             tails.append(k)
-            ends.append(i)
         else:
-            tails[j], ends[j] = k, i
+            tails[j] = k
+        longest[i] = j + 1
     keep: set[int] = set()
-    i = ends[-1] if ends else -1
-    while i >= 0:
-        keep.add(i)
-        i = back[i]
+    need = len(tails)
+    last: float | None = None
+    for i, k in enumerate(keys):
+        if need and longest[i] == need and (last is None or (k > last if strictly else k >= last)):
+            keep.add(i)
+            last, need = k, need - 1
     return keep
 
 
