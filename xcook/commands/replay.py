@@ -8,6 +8,7 @@ import sys
 
 from xcook.evaluation.baselines import tracks_of
 from xcook.evaluation.replay import iter_json, load_aog, replay
+from xcook.logs.match import check_log
 from xcook.logs.schema import problems_summary, read_log
 from xcook.runtime.params import Params, load_params
 
@@ -31,6 +32,8 @@ def run(args: argparse.Namespace) -> int:
     for line in problems_summary(log):
         print(line, file=sys.stderr)
     aog = load_aog(args.spec)
+    for line in check_log(log, aog, args.spec, args.player):
+        print(line, file=sys.stderr)
     result = replay(aog, log, args.player, params, seed=args.seed, policy=args.policy)
     if args.report:
         from xcook.evaluation.report import write_report

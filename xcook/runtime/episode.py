@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from xcook.compiler import ir
 from xcook.logs import schema as logs
+from xcook.logs.match import aog_digest
 from xcook.runtime.explain import Content, content, human_parse_graph, make_policy
 from xcook.runtime.explain import Signals as ExplainSignals
 from xcook.runtime.humans import HumanTraits, SimulatedHuman, make_belief
@@ -211,7 +212,7 @@ class Episode:
     def header(self) -> logs.Header:
         aog, cfg = self.aog, self.config
         return logs.Header(
-            spec=self.spec or aog.name,
+            spec=self.spec or aog.name, aog=aog_digest(aog),
             layout=logs.LayoutInfo(name=aog.name, rows=list(aog.layout.rows),
                                    stations={s.name: [tuple(c) for c in s.cells] for s in aog.layout.stations}),
             agents=[logs.AgentInfo(name=a.name, role="human" if a.name == cfg.human else

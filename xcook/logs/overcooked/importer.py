@@ -16,8 +16,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from xcook.compiler.pipeline import compile_file
+from xcook.diagnostics import Diagnostic, Span, XcookError
 from xcook.fileio import write_atomic
 from xcook.logs import schema as L
+from xcook.logs.match import aog_digest
 from xcook.logs.overcooked.source import Row, State, Trial, read_trials
 from xcook.logs.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
 
@@ -71,11 +74,12 @@ def _objects(k: Kitchen, state: State) -> dict[str, str]:
     return out
 
 
-def trial_log(trial: Trial, k: Kitchen, *, source_file: str, spec_name: str) -> tuple[L.Header, list[L.Tick]]:
+def trial_log(trial: Trial, k: Kitchen, *, source_file: str, spec_name: str,
+              aog: str | None = None) -> tuple[L.Header, list[L.Tick]]:
     cells = k.cell_station()
     source_kind = f"overcooked-{trial.schema}"
     header = L.Header(
-        spec=spec_name,
+        spec=spec_name, aog=aog,
         layout=L.LayoutInfo(name=trial.layout_name, rows=k.rows, stations=k.station_cells,
                             station_kinds=k.station_kind),
         agents=[L.AgentInfo(name=a, role="human", speed=1 / TICK, start=(float(k.starts[a][0]), float(k.starts[a][1])))
@@ -102,33 +106,63 @@ def trial_log(trial: Trial, k: Kitchen, *, source_file: str, spec_name: str) -> 
     return header, ticks
 
 
-def _safe(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")[:80]
+def safe_name(text: str) -> str:
+    """A file-name stem from a source's name: letters, digits, ``_`` and ``-`` only (no ``/``,
+    ``..``, spaces or line separators), at most 80 characters."""
+    return re.sub(r"[^A-Za-z0-9_-]+", "-", text).strip("-")[:80] or "unnamed"
+
+
+class UniqueNames:
+    """File-name stems that never collide (also on case-insensitive file systems): a stem
+    already given out gets ``-2``, ``-3``, ..."""
+
+    def __init__(self) -> None:
+        self.used: set[str] = set()
+
+    def __call__(self, text: str) -> str:
+        stem = base = safe_name(text)
+        n = 1
+        while stem.casefold() in self.used:
+            n += 1
+            stem = f"{base}-{n}"
+        self.used.add(stem.casefold())
+        return stem
 
 
 def import_overcooked(path: str | Path, out: str | Path,
                       progress: Callable[[int, int], None] | None = None) -> Imported:
-    """Write ``OUT/specs/<layout>.xcook`` and ``OUT/logs/<layout>__<trial>.jsonl``."""
+    """Write ``OUT/specs/<layout>.xcook`` and ``OUT/logs/<layout>__<trial>.jsonl``. Names are made
+    safe and unique (two layouts or trials never share a file); each spec is compiled, and its
+    AoG hash goes into the header of its logs."""
     trials = read_trials(path)
     out = Path(out)
-    specs: dict[str, Path] = {}
+    source = Path(path).name
+    specs: dict[str, tuple[Path, str]] = {}  # layout name -> (spec file, AoG hash)
+    spec_names, log_names = UniqueNames(), UniqueNames()
     logs = []
     total = 0
     for n, trial in enumerate(trials):
-        k = kitchen_for(trial)
-        name = _safe(trial.layout_name)
-        if name not in specs:
-            sp = out / "specs" / f"{name}.xcook"
-            write_atomic(sp, spec_text(k, source=Path(path).name))
-            specs[name] = sp
-        header, ticks = trial_log(trial, k, source_file=Path(path).name, spec_name=f"{name}.xcook")
-        lp = out / "logs" / f"{name}__{_safe(trial.trial)}.jsonl"
+        try:
+            k = kitchen_for(trial)
+            if trial.layout_name not in specs:
+                stem = spec_names(trial.layout_name)
+                sp = out / "specs" / f"{stem}.xcook"
+                write_atomic(sp, spec_text(k, source=source, problem=stem))
+                specs[trial.layout_name] = (sp, aog_digest(compile_file(sp).aog))
+        except XcookError as err:
+            row = trial.rows[0].index if trial.rows else 0
+            raise XcookError([Diagnostic(d.kind, f"row {row} (layout {trial.layout_name!r}, trial {trial.trial}): "
+                                         f"{d.message}", d.span if d.span and d.span.line else Span(str(path), 0, 0))
+                              for d in err.diagnostics]) from None
+        sp, digest = specs[trial.layout_name]
+        header, ticks = trial_log(trial, k, source_file=source, spec_name=sp.name, aog=digest)
+        lp = out / "logs" / f"{log_names(f'{sp.stem}__{trial.trial}')}.jsonl"
         L.write_log(lp, header, ticks)
         logs.append(lp)
         total += len(ticks)
         if progress:
             progress(n + 1, len(trials))
-    return Imported(specs=list(specs.values()), logs=logs, ticks=total)
+    return Imported(specs=[sp for sp, _ in specs.values()], logs=logs, ticks=total)
 
 
 def print_progress(done: int, total: int) -> None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ast
 import json
+import math
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,41 +76,97 @@ class Trial:
 _DIRS = {(0, -1): "up", (0, 1): "down", (1, 0): "right", (-1, 0): "left", (0, 0): "stay"}
 
 
+MAX_CELL = 1 << 20  # characters of one state, action or layout cell
+MAX_COORD = 10_000  # |x|, |y| of a position
+PLAYERS = 2  # the human trials are two-player games
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def parse_literal(text: Any) -> Any:
+    """A JSON or Python literal (``ast.literal_eval``, never ``eval``); ValueError when it is not one."""
     if not isinstance(text, str):
         return text
+    if len(text) > MAX_CELL:
+        raise ValueError(f"a cell of {len(text)} characters (at most {MAX_CELL})")
     try:
         return json.loads(text)
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, RecursionError):
+        pass
+    except ValueError as err:  # e.g. an integer of thousands of digits
+        raise ValueError(str(err)) from None
+    try:
         return ast.literal_eval(text)
+    except (SyntaxError, MemoryError, RecursionError, TypeError):
+        raise ValueError(f"not a JSON or Python literal: {_short(text)}") from None
+
+
+def _int(v: Any, what: str, bound: int = MAX_COORD) -> int:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v != int(v) \
+            or abs(v) > bound:
+        raise ValueError(f"{what} {_short(v)} is not an integer in -{bound}..{bound}")
+    return int(v)
+
+
+def _pair(v: Any, what: str) -> tuple[int, int]:
+    if not isinstance(v, list | tuple) or len(v) != 2:
+        raise ValueError(f"{what} {_short(v)} is not a pair [x, y]")
+    return _int(v[0], what), _int(v[1], what)
+
+
+def _dict(v: Any, what: str) -> dict[str, Any]:
+    if not isinstance(v, dict):
+        raise ValueError(f"{what} is {_short(v)}, not an object")
+    return v
 
 
 def _thing(obj: dict[str, Any]) -> Thing:
-    name = str(obj["name"])
+    name = str(obj.get("name"))
     if name != "soup":
         return Thing(name)
     if "state" in obj:  # 2019: [ingredient, count, cook ticks]
-        _, count, ticks = obj["state"]
+        st = obj["state"]
+        if not isinstance(st, list | tuple) or len(st) != 3:
+            raise ValueError(f"a soup's state {_short(st)} is not [ingredient, count, cook ticks]")
+        count, ticks = _int(st[1], "a soup's count"), _int(st[2], "a soup's cook ticks", 10**9)
         status = "ready" if ticks >= COOK_TIME_2019 else "cooking" if count >= 3 else "idle"
-        return Thing("soup", int(count), status)
-    count = len(obj.get("_ingredients", []))
+        return Thing("soup", count, status)
+    ingredients = obj.get("_ingredients", [])
+    if not isinstance(ingredients, list):
+        raise ValueError(f"a soup's _ingredients {_short(ingredients)} is not a list")
     status = "ready" if obj.get("is_ready") else "cooking" if obj.get("is_cooking") else "idle"
-    return Thing("soup", count, status)
+    return Thing("soup", len(ingredients), status)
 
 
 def parse_state(raw: Any) -> tuple[State, str]:
     """A state and the schema it is written in ("2019": objects by position; "2020": a list)."""
-    data = parse_literal(raw)
+    data = _dict(parse_literal(raw), "the state")
+    players_in = data.get("players")
+    if not isinstance(players_in, list) or len(players_in) != PLAYERS:
+        n = len(players_in) if isinstance(players_in, list) else _short(players_in)
+        raise ValueError(f"the state has {n} players (the trials are {PLAYERS}-player games)")
     players = []
-    for p in data["players"]:
+    for i, p in enumerate(players_in):
+        p = _dict(p, f"player {i}")
+        facing = _pair(p.get("orientation"), f"player {i}'s orientation")
+        if facing not in _DIRS or facing == (0, 0):
+            raise ValueError(f"player {i}'s orientation {list(facing)} is not a direction")
         held = p.get("held_object")
-        players.append(Player((int(p["position"][0]), int(p["position"][1])),
-                              (int(p["orientation"][0]), int(p["orientation"][1])),
-                              str(held["name"]) if held else None))
+        if held is not None:
+            held = str(_dict(held, f"player {i}'s held object").get("name"))
+        players.append(Player(_pair(p.get("position"), f"player {i}'s position"), facing, held))
     objs = data.get("objects", {})
+    if not isinstance(objs, dict | list):
+        raise ValueError(f"the state's objects {_short(objs)} are not a list or an object")
     schema = "2019" if isinstance(objs, dict) else "2020"
     items = objs.values() if isinstance(objs, dict) else objs
-    objects = {(int(o["position"][0]), int(o["position"][1])): _thing(o) for o in items}
+    objects = {}
+    for o in items:
+        o = _dict(o, "an object")
+        objects[_pair(o.get("position"), "an object's position")] = _thing(o)
     return State(tuple(players), objects), schema
 
 
@@ -117,11 +174,43 @@ def parse_action(a: Any) -> str:
     if isinstance(a, str):
         if a.lower() == "interact":
             return "interact"
-        raise ValueError(f"unknown action {a!r}")
-    key = (int(a[0]), int(a[1]))
+        raise ValueError(f"unknown action {_short(a)}")
+    if not isinstance(a, list | tuple) or len(a) != 2:
+        raise ValueError(f"unknown action {_short(a)}")
+    key = (_int(a[0], "an action"), _int(a[1], "an action"))
     if key not in _DIRS:
-        raise ValueError(f"unknown action {a!r}")
+        raise ValueError(f"unknown action {_short(a)}")
     return _DIRS[key]
+
+
+def parse_joint_action(raw: Any) -> tuple[str, ...]:
+    acts = parse_literal(raw)
+    if not isinstance(acts, list | tuple) or len(acts) != PLAYERS:
+        raise ValueError(f"the joint action {_short(acts)} is not one action per player ({PLAYERS})")
+    return tuple(parse_action(a) for a in acts)
+
+
+def parse_layout(raw: Any) -> list[str]:
+    """The Overcooked grid: rows of symbols (a list of strings or of lists of one-character strings)."""
+    grid = parse_literal(raw)
+    if not isinstance(grid, list | tuple) or not grid:
+        raise ValueError(f"the layout {_short(grid)} is not a list of rows")
+    rows = []
+    for r in grid:
+        if isinstance(r, list | tuple) and all(isinstance(c, str) for c in r):
+            r = "".join(r)
+        if not isinstance(r, str):
+            raise ValueError(f"the layout row {_short(r)} is not a string")
+        rows.append(r)
+    if len(rows) > 1000 or max(len(r) for r in rows) > 1000:
+        raise ValueError("the layout is larger than 1000 x 1000 cells")
+    return rows
+
+
+def _seconds(v: Any, what: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or not 0 <= v <= 1e9:
+        raise ValueError(f"{what} {_short(v)} is not a number of seconds in 0..1e9")
+    return float(v)
 
 
 # What a pickled DataFrame of trials may name: module -> names. Old pandas/numpy locations are
@@ -221,8 +310,8 @@ def read_table(path: str | Path) -> Any:
 
 
 def read_trials(path: str | Path) -> list[Trial]:
-    """Every trial of the file, rows in file order. A bad row raises with its row number (the
-    line number for a CSV: row + 2)."""
+    """Every trial of the file, rows in file order. A bad row raises with the file and its row
+    number (the line number for a CSV: row + 2) and the trial it belongs to."""
     df = read_table(path)
     key = "workerid_num" if "workerid_num" in df.columns else "trial_id"
     csv = Path(path).suffix.lower() == ".csv"
@@ -232,25 +321,43 @@ def read_trials(path: str | Path) -> list[Trial]:
     for i, (lay, k) in enumerate(zip(layouts, keys, strict=True)):
         groups.setdefault((str(lay), str(k)), []).append(i)
     cols = {c: df[c].tolist() for c in df.columns}
+
+    def fail(i: int, lay: str, trial: str, why: str) -> XcookError:
+        where = f"line {i + 2}" if csv else f"row {i}"
+        msg = f"{where} (layout {_short(lay)}, {key} {_short(trial)}): {why}"
+        return XcookError(Diagnostic(Kind.BAD_VALUE, msg, Span(str(path), i + 2 if csv else 0, 1 if csv else 0)))
+
     trials = []
-    for (lay, _k), idx in groups.items():
-        rows = []
+    for (lay, k), idx in groups.items():
+        rows: list[Row] = []
         schema = "2019"
+        first = idx[0]
+        try:
+            grid = parse_layout(cols["layout"][first])
+        except ValueError as err:
+            raise fail(first, lay, k, str(err)) from None
+        height, width = len(grid), max(len(r) for r in grid)
         for i in idx:
             try:
                 state, schema = parse_state(cols["state"][i])
                 nxt = parse_state(cols["next_state"][i])[0] if "next_state" in cols else None
-                acts = tuple(parse_action(a) for a in parse_literal(cols["joint_action"][i]))
-                t = float(cols["time_elapsed"][i]) if "time_elapsed" in cols else 0.0
-                score = float(cols["score"][i] or 0.0) if "score" in cols else 0.0
-                rows.append(Row(i, int(cols["cur_gameloop"][i]), t, state, nxt, acts, score))
-            except (ValueError, KeyError, TypeError, SyntaxError, IndexError) as err:
-                line = i + 2 if csv else i + 1
-                where = f"line {line}" if csv else f"row {i}"
-                raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{where}: bad trial row: {err!r}",
-                                            Span(str(path), line, 1) if csv else None)) from None
-        first = idx[0]
-        grid = [("".join(r) if isinstance(r, list) else str(r)) for r in parse_literal(cols["layout"][first])]
+                for st in (state, nxt):
+                    for n, pl in enumerate(st.players if st else ()):
+                        if not (0 <= pl.pos[0] < width and 0 <= pl.pos[1] < height):
+                            raise ValueError(f"player {n}'s position {list(pl.pos)} is off the "
+                                             f"{width}x{height} layout")
+                acts = parse_joint_action(cols["joint_action"][i])
+                t = _seconds(cols["time_elapsed"][i], "time_elapsed") if "time_elapsed" in cols else 0.0
+                if rows and t < rows[-1].time:
+                    raise ValueError(f"time_elapsed {t} is before the previous row's {rows[-1].time}")
+                score = cols["score"][i] if "score" in cols else 0.0
+                score = 0.0 if score is None else score
+                if isinstance(score, bool) or not isinstance(score, int | float) or not math.isfinite(score):
+                    raise ValueError(f"score {_short(score)} is not a finite number")
+                step = _int(cols["cur_gameloop"][i], "cur_gameloop", 10**9)
+                rows.append(Row(i, step, t, state, nxt, acts, float(score)))
+            except ValueError as err:
+                raise fail(i, lay, k, str(err)) from None
         identity: dict[str, Any] = {key: _plain(cols[key][first])}
         for extra in ("player_0_id", "player_1_id"):
             if extra in cols:
@@ -260,5 +367,6 @@ def read_trials(path: str | Path) -> list[Trial]:
 
 
 def _plain(v: Any) -> Any:
-    """numpy scalars to Python values (JSON-serialisable)."""
-    return v.item() if hasattr(v, "item") else v
+    """numpy scalars to Python values (JSON-serialisable; a NaN becomes its text)."""
+    v = v.item() if hasattr(v, "item") else v
+    return str(v) if isinstance(v, float) and not math.isfinite(v) else v

@@ -1,0 +1,93 @@
+"""Does a log belong to a spec? The header names the spec and the sha256 of its compiled AoG; a log
+replayed on another spec is refused with what differs (agents, layout, stations, AoG nodes), and a
+log of an edited version of the same spec is replayed with a warning."""
+
+from __future__ import annotations
+
+import hashlib
+
+from xcook.compiler import ir
+from xcook.compiler.emit import aog_json
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.logs.schema import Log
+
+
+def aog_digest(aog: ir.AoG) -> str:
+    """``sha256:<hex>`` of the AoG's canonical JSON (without source positions)."""
+    return "sha256:" + hashlib.sha256(aog_json(aog).encode("utf-8")).hexdigest()
+
+
+def _grid(rows: list[str], starts: list[tuple[int, int]]) -> list[str]:
+    """The rows with the agents' start cells blanked (trials of one layout start in different cells)."""
+    out = [list(r) for r in rows]
+    for r, c in starts:
+        if 0 <= r < len(out) and 0 <= c < len(out[r]):
+            out[r][c] = " "
+    return ["".join(r) for r in out]
+
+
+def _listed(names: set[str], limit: int = 5) -> str:
+    items = sorted(names)
+    return ", ".join(items[:limit]) + (f" (and {len(items) - limit} more)" if len(items) > limit else "")
+
+
+def differences(log: Log, aog: ir.AoG, player: str | None = None) -> list[str]:
+    """What keeps ``log`` from being replayed on ``aog``; empty when it can be."""
+    h = log.header
+    out: list[str] = []
+    spec_agents = {a.name for a in aog.agents}
+    foreign = set(h.agent_names()) - spec_agents
+    if foreign:
+        out.append(f"agents {_listed(foreign)} of the log are not agents of the spec (it has {_listed(spec_agents)})")
+    if h.layout.rows is not None:
+        mine = _grid(h.layout.rows, [(int(a.start[0]), int(a.start[1])) for a in h.agents if a.start is not None])
+        theirs = _grid(aog.layout.rows, [(a.start[0], a.start[1]) for a in aog.agents])
+        if mine != theirs:
+            size = f"{len(h.layout.rows)}x{max((len(r) for r in h.layout.rows), default=0)}"
+            spec_size = f"{len(aog.layout.rows)}x{max((len(r) for r in aog.layout.rows), default=0)}"
+            if size != spec_size:
+                out.append(f"the layout differs: {size} cells in the log, {spec_size} in the spec")
+            else:
+                r = next(i for i, (a, b) in enumerate(zip(mine, theirs, strict=True)) if a != b)
+                out.append(f"the layout differs: row {r} is {h.layout.rows[r]!r} in the log, "
+                           f"{aog.layout.rows[r]!r} in the spec")
+    spec_stations = {s.name for s in aog.layout.stations}
+    stations = set(h.layout.stations)
+    nodes: set[str] = set()
+    for tk in log.ticks:
+        for st in tk.agents.values():
+            if st.event is not None:
+                if st.event.station:
+                    stations.add(st.event.station)
+                if st.event.terminal:
+                    nodes.add(st.event.terminal)
+    if stations - spec_stations:
+        out.append(f"stations {_listed(stations - spec_stations)} of the log are not in the spec")
+    missing = {n for n in nodes if n not in aog.index or aog.index[n].kind != "terminal"}
+    if missing:
+        out.append(f"events name actions {_listed(missing)} the spec's AoG does not have")
+    who = player or h.default_player()
+    if who not in h.agent_names():
+        out.append(f"no agent {who!r} in the log (its agents: {_listed(set(h.agent_names()))})")
+    elif not any(who in tk.agents for tk in log.ticks):
+        out.append(f"no tick of the log records agent {who!r} ({len(log.ticks)} ticks)")
+    return out
+
+
+def check_log(log: Log, aog: ir.AoG, spec: str, player: str | None = None) -> list[str]:
+    """Refuse (:class:`XcookError`, every difference) a log that does not belong to ``spec``;
+    return warnings (``path: warning: ...``) when it was recorded on another version of it."""
+    path = log.path or "<log>"
+    digest = aog_digest(aog)
+    recorded = f" (recorded on {log.header.spec!r})" if log.header.spec else ""
+    diffs = differences(log, aog, player)
+    if diffs:
+        if log.header.aog and log.header.aog != digest:
+            diffs.append(f"the AoG hashes differ: {log.header.aog[:19]}... in the log, {digest[:19]}... for {spec}")
+        what = "\n  - ".join(diffs)
+        raise XcookError(Diagnostic(Kind.BAD_LOG, f"the log does not match the spec {spec}{recorded}:\n  - {what}",
+                                    Span(path, 0, 0)))
+    if log.header.aog and log.header.aog != digest:
+        return [f"{path}: warning: the log was recorded on another version of {spec}{recorded}: its AoG hash is "
+                f"{log.header.aog[:19]}..., this spec's is {digest[:19]}... (agents, layout and actions match)"]
+    return []
