@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from xcook.compiler.pipeline import compile_file
-from xcook.diagnostics import Diagnostic, Span, XcookError
+from xcook.diagnostics import XcookError
 from xcook.fileio import write_atomic
 from xcook.logs import schema as L
 from xcook.logs.match import aog_digest
-from xcook.logs.overcooked.source import Row, State, Trial, read_trials
+from xcook.logs.overcooked.source import Row, State, Trial, read_trials, row_error
 from xcook.logs.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
 
 TICK = 0.15  # seconds per Overcooked step in the human trials (~6.6 steps/s)
@@ -137,24 +137,24 @@ def import_overcooked(path: str | Path, out: str | Path,
     trials = read_trials(path)
     out = Path(out)
     source = Path(path).name
-    specs: dict[str, tuple[Path, str]] = {}  # layout name -> (spec file, AoG hash)
+    specs: dict[tuple[str, tuple[str, ...]], tuple[Path, str]] = {}  # (layout, grid) -> (spec file, AoG hash)
     spec_names, log_names = UniqueNames(), UniqueNames()
     logs = []
     total = 0
     for n, trial in enumerate(trials):
         try:
             k = kitchen_for(trial)
-            if trial.layout_name not in specs:
+            key = (trial.layout_name, tuple(trial.grid))
+            if key not in specs:
                 stem = spec_names(trial.layout_name)
                 sp = out / "specs" / f"{stem}.xcook"
                 write_atomic(sp, spec_text(k, source=source, problem=stem))
-                specs[trial.layout_name] = (sp, aog_digest(compile_file(sp).aog))
+                specs[key] = (sp, aog_digest(compile_file(sp).aog))
         except XcookError as err:
-            row = trial.rows[0].index if trial.rows else 0
-            raise XcookError([Diagnostic(d.kind, f"row {row} (layout {trial.layout_name!r}, trial {trial.trial}): "
-                                         f"{d.message}", d.span if d.span and d.span.line else Span(str(path), 0, 0))
-                              for d in err.diagnostics]) from None
-        sp, digest = specs[trial.layout_name]
+            d = err.diagnostics[0]
+            raise row_error(path, trial.rows[0].index if trial.rows else 0,
+                            f"layout {trial.layout_name!r}, trial {trial.trial!r}", d.message, d.kind) from None
+        sp, digest = specs[key]
         header, ticks = trial_log(trial, k, source_file=source, spec_name=sp.name, aog=digest)
         lp = out / "logs" / f"{log_names(f'{sp.stem}__{trial.trial}')}.jsonl"
         L.write_log(lp, header, ticks)

@@ -92,15 +92,20 @@ def parse_literal(text: Any) -> Any:
         return text
     if len(text) > MAX_CELL:
         raise ValueError(f"a cell of {len(text)} characters (at most {MAX_CELL})")
+    deep = False
     try:
         return json.loads(text)
-    except (json.JSONDecodeError, RecursionError):
+    except json.JSONDecodeError:
         pass
+    except RecursionError:
+        deep = True
     except ValueError as err:  # e.g. an integer of thousands of digits
         raise ValueError(str(err)) from None
     try:
         return ast.literal_eval(text)
-    except (SyntaxError, MemoryError, RecursionError, TypeError):
+    except (SyntaxError, MemoryError, RecursionError, TypeError, ValueError) as err:
+        if deep or isinstance(err, RecursionError | MemoryError) or "too many nested" in str(err):
+            raise ValueError(f"nested too deeply: {_short(text)}") from None
         raise ValueError(f"not a JSON or Python literal: {_short(text)}") from None
 
 
@@ -309,12 +314,19 @@ def read_table(path: str | Path) -> Any:
     return df
 
 
+def row_error(path: str | Path, row: int, context: str, why: str, kind: Kind = Kind.BAD_VALUE) -> XcookError:
+    """An error at a row of the source: ``FILE:LINE:1: error: line LINE (...)`` for a CSV (a row
+    is line row + 2), ``FILE: error: row ROW (...)`` for a pickle."""
+    if Path(path).suffix.lower() == ".csv":
+        return XcookError(Diagnostic(kind, f"line {row + 2} ({context}): {why}", Span(str(path), row + 2, 1)))
+    return XcookError(Diagnostic(kind, f"row {row} ({context}): {why}", Span(str(path), 0, 0)))
+
+
 def read_trials(path: str | Path) -> list[Trial]:
     """Every trial of the file, rows in file order. A bad row raises with the file and its row
     number (the line number for a CSV: row + 2) and the trial it belongs to."""
     df = read_table(path)
     key = "workerid_num" if "workerid_num" in df.columns else "trial_id"
-    csv = Path(path).suffix.lower() == ".csv"
     groups: dict[tuple[str, str], list[int]] = {}
     layouts = df["layout_name"].tolist()
     keys = df[key].tolist()
@@ -323,9 +335,7 @@ def read_trials(path: str | Path) -> list[Trial]:
     cols = {c: df[c].tolist() for c in df.columns}
 
     def fail(i: int, lay: str, trial: str, why: str) -> XcookError:
-        where = f"line {i + 2}" if csv else f"row {i}"
-        msg = f"{where} (layout {_short(lay)}, {key} {_short(trial)}): {why}"
-        return XcookError(Diagnostic(Kind.BAD_VALUE, msg, Span(str(path), i + 2 if csv else 0, 1 if csv else 0)))
+        return row_error(path, i, f"layout {_short(lay)}, {key} {_short(trial)}", why)
 
     trials = []
     for (lay, k), idx in groups.items():
