@@ -104,11 +104,11 @@ class Diagnostic:
 
 QUOTE_WIDTH = 160  # characters of a source line a diagnostic quotes at most
 MESSAGE_WIDTH = 600  # characters of a message (one quoting a huge token is cut)
-_LINE_BREAKS = re.compile(r"\r\n|[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]")
+_LINE_BREAKS = re.compile("\n")  # line numbers count \n only (as lark and the log reader do)
 
 
 def _nth_line(source: str, n: int) -> str | None:
-    """Line ``n`` (1-based) as ``str.splitlines`` counts lines, or None."""
+    """Line ``n`` (1-based), counting \n only, or None."""
     if n <= 0:
         return None
     start = 0
@@ -120,7 +120,7 @@ def _nth_line(source: str, n: int) -> str | None:
     m = _LINE_BREAKS.search(source, start)
     if start >= len(source) and m is None:
         return None
-    return source[start:m.start() if m else len(source)][: 4 * QUOTE_WIDTH + 8 * 1024]
+    return source[start:m.start() if m else len(source)].removesuffix("\r")[: 4 * QUOTE_WIDTH + 8 * 1024]
 
 
 def _source_line(path: str, n: int) -> str | None:
