@@ -68,10 +68,17 @@ CASES: list[tuple[str, str, str, Kind]] = [
     ("a task with no method", "  (:task cook", "  (:task @@idle)\n  (:task cook", Kind.NO_METHOD),
     ("equality in an effect", "(and (done ?f) (hand-empty ?a)", "(and (done ?f) @@(= ?a ?a) (hand-empty ?a)",
      Kind.BAD_VALUE),
+    ("a need nothing provides", "(hand-empty human) (hand-empty robot))", ")", Kind.UNREACHABLE_FLUENT),
+    ("a need made after the step needing it", "(< s1 s2)", "(< s2 s1)", Kind.NEED_AFTER),
+    ("a compound task among actions", "(finish ?a ?f)))\n  (:method cook-by-human",
+     "(finish ?a ?f) (@@cook ?f)))\n  (:method cook-by-human", Kind.COMPOUND_AMONG_ACTIONS),
+    ("an extra ')' closing the domain", "(not (hand-empty ?a))))", "(not (hand-empty ?a))))@@)", Kind.SYNTAX),
 ]
 
 # the first row of the station-unreachable case moves the marker: the station declaration is reported
-MARKER_AT = {"station unreachable": "@@(S shelf)"}
+MARKER_AT = {"station unreachable": "@@(S shelf)",
+             "a need nothing provides": "(and @@(pick ?a ?f shelf)",  # the first step that needs it
+             "a need made after the step needing it": "(s2 @@(finish human ?f))"}
 
 
 def _mutate(old: str, new: str, name: str) -> tuple[str, int, int]:
@@ -150,3 +157,107 @@ def test_unknown_requirement_is_a_warning() -> None:
     result = compile_text(MINI.replace(":typing :hierarchy", ":typing :fluents :hierarchy"))
     assert [w.kind for w in result.warnings] == [Kind.UNKNOWN_REQUIREMENT]
     assert "':fluents'" in result.warnings[0].message
+
+
+def _errors(text: str) -> list[tuple[Kind, int, int, str]]:
+    with pytest.raises(XcookError) as info:
+        compile_text(text)
+    return [(d.kind, d.span.line if d.span else 0, d.span.col if d.span else 0, d.message)
+            for d in info.value.diagnostics if d.severity == "error"]
+
+
+def _at(text: str, marked: str) -> tuple[int, int]:
+    """(line, col) of ``@@`` in ``marked``, a snippet occurring once in ``text`` once the marker is removed."""
+    index = text.index(marked.replace("@@", "")) + marked.index("@@")
+    return text.count("\n", 0, index) + 1, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def test_a_need_nothing_provides_names_the_fluent_and_the_reason() -> None:
+    text = MINI.replace("(hand-empty human) (hand-empty robot))", ")")
+    errors = _errors(text)
+    assert (Kind.UNREACHABLE_FLUENT, *_at(text, "(and @@(pick ?a ?f shelf)")) in [e[:3] for e in errors]
+    message = errors[0][3]
+    assert "(hand-empty human)" in message and "nothing in :init provides" in message
+
+
+def test_an_agent_that_can_never_act_is_a_warning_and_leaves_the_plan_to_the_other() -> None:
+    from xcook.solvers import plan
+
+    text = MINI.replace(" (hand-empty robot))", ")")
+    result = compile_text(text)
+    assert [(w.kind, w.span.line, w.span.col) for w in result.warnings if w.span] == [
+        (Kind.UNREACHABLE_FLUENT, *_at(text, "(and @@(pick ?a ?f shelf)"))]
+    assert "agent 'robot'" in result.warnings[0].message and "(hand-empty robot)" in result.warnings[0].message
+    assert all(t.agents == ["human"] for t in result.aog.terminals())
+    schedule = plan(result.aog, solver="dp")
+    assert schedule.agents["robot"] == [] and len(schedule.agents["human"]) == 2
+
+
+def test_a_need_made_after_it_says_which_step_makes_it() -> None:
+    text = MINI.replace("(< s1 s2)", "(< s2 s1)")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.NEED_AFTER, *_at(text, "(s2 @@(finish human ?f))"))]
+    assert "(holding human" in errors[0][3] and "'pick human" in errors[0][3] and "ordered after it" in errors[0][3]
+    assert "no open sub-task" not in errors[0][3]
+
+
+def test_an_unused_method_parameter_that_multiplies_the_aog_is_a_warning() -> None:
+    text = MINI.replace("    :parameters (?f - food ?a - agent)\n",
+                        "    :parameters (?f - food ?a - agent ?z - food)\n")
+    result = compile_text(text)
+    assert [(w.kind, w.span.line, w.span.col) for w in result.warnings if w.span] == [
+        (Kind.UNUSED_PARAMETER, *_at(text, "?a - agent @@?z - food"))]
+    assert "'?z'" in result.warnings[0].message and "2 identical branches" in result.warnings[0].message
+    agent_only = MINI.replace("(?f - food ?a - agent)\n    :task (cook ?f)\n    :probability 0.5\n    :ordered",
+                              "(?f - food ?a ?b - agent)\n    :task (cook ?f)\n    :probability 0.5\n    :ordered")
+    assert agent_only != MINI and compile_text(agent_only).warnings == []  # agents are not enumerated
+
+
+def test_a_duplicate_station_is_reported_once_with_its_consequences() -> None:
+    text = MINI.replace("(:stations (S shelf) (C counter))", "(:stations (S shelf) (C shelf))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.DUPLICATE, *_at(text, "(C @@shelf)"))]
+    assert "'counter' (used 1 time)" in errors[0][3]
+
+
+def test_a_shared_start_symbol_is_reported_as_such() -> None:
+    text = MINI.replace("(robot :start r", "(robot :start h")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.AGENT_START, *_at(text, "(robot @@:start h"))]
+    assert "both start at 'h'" in errors[0][3] and "'r'" in errors[0][3]
+
+
+def test_an_unknown_type_is_reported_once_and_its_uses_are_not() -> None:
+    text = MINI.replace("(:objects egg1 egg2 - food)", "(:objects egg1 egg2 - meal)")
+    assert [e[:3] for e in _errors(text)] == [(Kind.UNKNOWN_TYPE, *_at(text, "egg2 - @@meal"))]
+    text = MINI.replace("(done ?f - food))", "(done ?f - fod))")
+    text = text.replace("(?a - agent ?f - food)\n    :location counter", "(?a - agent ?f - fod)\n    :location counter")
+    assert [e[:3] for e in _errors(text)] == [(Kind.UNKNOWN_TYPE, *_at(text, "(done ?f - @@fod)"))]
+
+
+def test_a_short_layout_row_adds_no_unreachable_station() -> None:
+    text = MINI.replace('(:layout "XXSXX"\n           "Xh rC"', '(:layout "XXXXS"\n           "XhrC"')
+    assert text != MINI
+    assert [e[:3] for e in _errors(text)] == [(Kind.LAYOUT_NOT_RECTANGULAR, *_at(text, '@@"XhrC"'))]
+
+
+def test_an_extra_paren_points_at_the_paren_that_closes_the_domain() -> None:
+    text = MINI.replace("(not (hand-empty ?a))))", "(not (hand-empty ?a)))))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.SYNTAX, *_at(text, "(not (hand-empty ?a))))@@)"))]
+    assert "expected 'define'" not in errors[0][3] and "extra ')'" in errors[0][3]
+
+
+def test_articles_follow_the_type_name() -> None:
+    text = MINI.replace("(and (at ?f ?s) (hand-empty ?a))", "(and (at ?f ?s) (hand-empty ?f))")
+    message = _errors(text)[0][3]
+    assert "is a food, expected an agent" in message
+
+
+def test_a_negative_precondition_needs_its_requirement() -> None:
+    text = MINI.replace("(and (at ?f ?s) (hand-empty ?a))", "(and (at ?f ?s) (hand-empty ?a) (not (done ?f)))")
+    result = compile_text(text)
+    assert [(w.kind, w.span.line, w.span.col) for w in result.warnings if w.span] == [
+        (Kind.UNDECLARED_REQUIREMENT, *_at(text, "(hand-empty ?a) @@(not (done ?f))"))]
+    declared = text.replace(":typing :hierarchy", ":typing :negative-preconditions :hierarchy")
+    assert compile_text(declared).warnings == []

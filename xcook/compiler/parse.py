@@ -387,6 +387,12 @@ def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind,
         else:
             found = f"'{tok}'"
         message = f"unexpected {found}; expected {describe_expected(err.accepts or err.expected)}"
+        expected = set(err.accepts or err.expected)
+        closed = _closed_early(text, tok) if tok.type != "$END" and expected == {"_DEFINE"} else None
+        if closed is not None:  # an extra ')' closed a define: point at that ')' and name what follows
+            message = (f"this ')' closes the '(define' of line {closed[2]}, but '({tok}' follows at line {line}: "
+                       "is there an extra ')' here or just before?")
+            line, col = closed[0], closed[1]
     elif isinstance(err, UnexpectedCharacters):
         pos = err.pos_in_stream or 0
         ch = text[pos] if pos < len(text) else "?"
@@ -399,6 +405,36 @@ def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind,
     else:  # pragma: no cover - lark has no other kinds
         message = str(err)
     return Kind.SYNTAX, message, Span(path, max(line, 1), max(col, 1))
+
+
+def _closed_early(text: str, tok: Token) -> tuple[int, int, int] | None:
+    """When ``tok`` (not 'define') follows a '(' at the top level, after a define was closed: the (line, col)
+    of the ')' that closed that define, and the define's line; else None."""
+    depth, line, col = 0, 1, 0
+    opened = closed = None
+    i, end = 0, tok.start_pos or 0
+    while i < end:
+        ch = text[i]
+        col += 1
+        if ch == "\n":
+            line, col = line + 1, 0
+        elif ch == ";":
+            while i + 1 < end and text[i + 1] != "\n":
+                i += 1
+        elif ch == '"':
+            while i + 1 < end and text[i + 1] not in '"\n':
+                i, col = i + 1, col + 1
+            i, col = i + 1, col + 1
+        elif ch == "(":
+            if depth == 0:
+                opened = line
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+            if depth == 0 and opened is not None:
+                closed = (line, col, opened)
+        i += 1
+    return closed if depth == 1 else None
 
 
 def _end_position(text: str) -> tuple[int, int]:

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from xcook.compiler import spec as S
+from xcook.compiler.causal import check_causal
 from xcook.compiler.ground import ground
 from xcook.compiler.ir import AoG
 from xcook.compiler.lower import lower
@@ -52,6 +53,8 @@ def compile_spec(spec: S.Spec) -> Compiled:
     grounding = ground(spec, symbols, diags)
     diags.check()
     aog = lower(spec, symbols, grounding, diags)
+    diags.check()
+    aog = check_causal(aog, diags)
     diags.check()
     return Compiled(aog=aog, spec=spec, warnings=diags.warnings)
 

@@ -28,6 +28,14 @@ class Symbols:
     methods: dict[str, list[S.Method]] = field(default_factory=dict)  # task -> its methods
     agents: dict[str, S.AgentDecl] = field(default_factory=dict)
     stations: dict[str, S.StationDecl] = field(default_factory=dict)  # station name -> decl
+    # causes whose consequences later checks suppress (one mistake, one diagnostic)
+    unknown_types: set[str] = field(default_factory=set)  # reported once each; their uses are not checked
+    duplicate_stations: list[tuple[S.StationDecl, S.StationDecl]] = field(default_factory=list)  # (first, again)
+    unresolved_stations: dict[str, int] = field(default_factory=dict)  # undeclared station name -> uses
+
+    def is_unknown(self, typ: str) -> bool:
+        """An undeclared type (already reported): nothing is checked against it."""
+        return typ in self.unknown_types
 
     def is_subtype(self, typ: str, of: str) -> bool:
         seen: set[str] = set()
@@ -58,7 +66,7 @@ def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
         sym.parents[k] = None if k == "object" else key(t.type)
     for t in d.types:
         if key(t.type) not in sym.parents:
-            diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{t.type}'", t.at("type"))
+            unknown_type(sym, t.type, t.at("type"), diags)
             sym.parents[key(t.name)] = "object"
     _check_type_cycles(d.types, sym, diags)
 
@@ -70,7 +78,7 @@ def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
         _declare_object(sym, obj.name, obj.type, diags, obj)
     for st in p.stations:
         if key(st.name) in sym.stations:
-            diags.error(Kind.DUPLICATE, f"station '{st.name}' is declared twice", st.at("name"))
+            sym.duplicate_stations.append((sym.stations[key(st.name)], st))  # reported by validate
             continue
         sym.stations[key(st.name)] = st
         _declare_object(sym, st.name, "station", diags, st)
@@ -120,8 +128,7 @@ def _declare_object(sym: Symbols, name: str, typ: str, diags: Diagnostics, decl:
         diags.error(Kind.DUPLICATE, f"object '{name}' is declared twice", decl.span)
         return
     if key(typ) not in sym.parents:
-        diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{typ}'", decl.at("type"))
-        typ = "object"
+        unknown_type(sym, typ, decl.at("type"), diags)
     sym.objects[k] = key(typ)
 
 
@@ -132,7 +139,14 @@ def check_params(params: list[S.TypedName], sym: Symbols, diags: Diagnostics) ->
             diags.error(Kind.DUPLICATE, f"parameter '{prm.name}' is declared twice", prm.span)
         seen.add(key(prm.name))
         if key(prm.type) not in sym.parents:
-            diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{prm.type}'", prm.at("type"))
+            unknown_type(sym, prm.type, prm.at("type"), diags)
+
+
+def unknown_type(sym: Symbols, name: str, span: Span | None, diags: Diagnostics) -> None:
+    """Report an undeclared type at its first use only; later uses (and checks against it) stay quiet."""
+    if key(name) not in sym.unknown_types:
+        sym.unknown_types.add(key(name))
+        diags.error(Kind.UNKNOWN_TYPE, f"unknown type '{name}'", span)
 
 
 def _check_type_cycles(types: list[S.TypedName], sym: Symbols, diags: Diagnostics) -> None:

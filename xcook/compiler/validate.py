@@ -16,6 +16,11 @@ REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions", ":equ
                           ":method-preconditions", ":xcook"})
 
 
+def an(word: str) -> str:
+    """``an object``, ``a lettuce``: the indefinite article for a type name."""
+    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
+
+
 class Scope:
     """Variables in scope (a parameter list) with their types."""
 
@@ -39,11 +44,14 @@ def validate(spec: S.Spec, sym: Symbols, diags: Diagnostics) -> None:
     _probabilities(sym, diags)
     _problem(p, sym, diags)
     _termination(spec, sym, diags)
+    _requirements(spec, diags)
+    _duplicate_stations(sym, diags)
 
 
 # -- terms and literals ---------------------------------------------------------------------------
 
-def term_type(term: S.Term, scope: Scope, sym: Symbols, diags: Diagnostics) -> str | None:
+def term_type(term: S.Term, scope: Scope, sym: Symbols, diags: Diagnostics, station: bool = False) -> str | None:
+    """The type of a term; None (reported) when it is unknown. ``station``: a station is expected here."""
     k = key(term.name)
     if term.is_variable:
         if k not in scope.types:
@@ -51,7 +59,10 @@ def term_type(term: S.Term, scope: Scope, sym: Symbols, diags: Diagnostics) -> s
             return None
         return scope.types[k]
     if k not in sym.objects:
-        diags.error(Kind.UNKNOWN_OBJECT, f"unknown object '{term.name}'", term.span)
+        if station and sym.duplicate_stations:  # a consequence: reported with the duplicate station
+            sym.unresolved_stations[term.name] = sym.unresolved_stations.get(term.name, 0) + 1
+        else:
+            diags.error(Kind.UNKNOWN_OBJECT, f"unknown object '{term.name}'", term.span)
         return None
     return sym.objects[k]
 
@@ -62,10 +73,13 @@ def check_args(what: str, params: list[S.TypedName], args: list[S.Term], span: S
         diags.error(Kind.ARITY, f"{what} takes {len(params)} argument{'s' * (len(params) != 1)}, "
                                 f"{len(args)} given", span)
     for arg, prm in zip(args, params, strict=False):
-        typ = term_type(arg, scope, sym, diags)
         want = key(prm.type)
-        if typ is not None and not sym.is_subtype(typ, want) and not (arg.is_variable and sym.is_subtype(want, typ)):
-            diags.error(Kind.ARG_TYPE, f"argument '{arg.name}' of {what} is a {typ}, expected a {prm.type}", arg.span)
+        typ = term_type(arg, scope, sym, diags, station=sym.is_subtype(want, "station"))
+        if typ is None or sym.is_unknown(typ) or sym.is_unknown(want):
+            continue  # the unknown type is reported once where it is used first
+        if not sym.is_subtype(typ, want) and not (arg.is_variable and sym.is_subtype(want, typ)):
+            diags.error(Kind.ARG_TYPE, f"argument '{arg.name}' of {what} is {an(typ)}, expected {an(prm.type)}",
+                        arg.span)
 
 
 def check_literal(lit: S.Literal, scope: Scope, sym: Symbols, diags: Diagnostics, ground: bool = False) -> None:
@@ -100,7 +114,7 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
         if actor is None:
             diags.error(Kind.UNKNOWN_VARIABLE, f"':agent {action.agent}' is not a parameter", action.at("agent"))
         elif not sym.is_subtype(key(actor.type), "agent"):
-            diags.error(Kind.ARG_TYPE, f"the acting agent '{action.agent}' is a {actor.type}, not an agent",
+            diags.error(Kind.ARG_TYPE, f"the acting agent '{action.agent}' is {an(actor.type)}, not an agent",
                         action.at("agent"))
     elif acting_param(action, sym) is None:
         diags.error(Kind.UNKNOWN_AGENT, f"action '{action.name}' has no parameter of type agent (the actor)",
@@ -127,10 +141,13 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
         loc = action.location
         if loc.is_variable:
             typ = term_type(loc, scope, sym, diags)
-            if typ is not None and not sym.is_subtype(typ, "station"):
-                diags.error(Kind.ARG_TYPE, f"the location '{loc.name}' is a {typ}, not a station", loc.span)
+            if typ is not None and not sym.is_unknown(typ) and not sym.is_subtype(typ, "station"):
+                diags.error(Kind.ARG_TYPE, f"the location '{loc.name}' is {an(typ)}, not a station", loc.span)
         elif key(loc.name) not in sym.stations:
-            diags.error(Kind.UNKNOWN_STATION, f"unknown station '{loc.name}'", loc.span)
+            if sym.duplicate_stations:  # a consequence: reported with the duplicate station
+                sym.unresolved_stations[loc.name] = sym.unresolved_stations.get(loc.name, 0) + 1
+            else:
+                diags.error(Kind.UNKNOWN_STATION, f"unknown station '{loc.name}'", loc.span)
     for lit in [*action.precondition, *action.effect]:
         check_literal(lit, scope, sym, diags)
     for lit in action.effect:
@@ -149,6 +166,40 @@ def _method(m: S.Method, sym: Symbols, diags: Diagnostics) -> None:
     for lit in m.precondition:
         check_literal(lit, scope, sym, diags)
     network(f"method '{m.name}'", m.subtasks, m.ordering, scope, sym, diags)
+    if not m.subtask:
+        _actions_only(m, sym, diags)
+    _unused_parameters(m, sym, diags)
+
+
+def _actions_only(m: S.Method, sym: Symbols, diags: Diagnostics) -> None:
+    """A method listing several actions is a sub-task; a compound task among them would split it."""
+    actions = [st for st in m.subtasks if key(st.task.name) in sym.actions]
+    compound = [st for st in m.subtasks if key(st.task.name) in sym.tasks]
+    if len(actions) < 2 or not compound:
+        return
+    for st in compound:
+        diags.error(Kind.COMPOUND_AMONG_ACTIONS,
+                    f"compound task '{st.task.name}' in the action list of method '{m.name}': a sub-task is a "
+                    f"method whose subtasks are all actions, so each of its {len(actions)} actions would be "
+                    f"planned as a sub-task of its own; call '{st.task.name}' from the parent's network, or "
+                    "put the actions into a method of their own", st.task.at("name"))
+
+
+def _unused_parameters(m: S.Method, sym: Symbols, diags: Diagnostics) -> None:
+    """A parameter nothing mentions is still enumerated: one copy of the method per object of its type."""
+    terms = [*m.task.args, *(a for st in m.subtasks for a in st.task.args),
+             *(a for lit in m.precondition for a in lit.args)]
+    used = {key(t.name) for t in terms if t.is_variable}
+    for prm in m.parameters:
+        typ = key(prm.type)
+        if key(prm.name) in used or typ == "agent" or sym.is_unknown(typ):
+            continue  # an agent parameter is left to the planner, not enumerated
+        n = len(sym.objects_of(typ))
+        if n > 1:
+            diags.warning(Kind.UNUSED_PARAMETER,
+                          f"parameter '{prm.name}' of method '{m.name}' is used nowhere, yet the method is "
+                          f"grounded once per {prm.type} ({n} objects): its Or node gets {n} identical branches",
+                          prm.span)
 
 
 def network(owner: str, subtasks: list[S.Subtask], ordering: list[S.Ordering], scope: Scope, sym: Symbols,
@@ -239,25 +290,41 @@ def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
             diags.error(Kind.DUPLICATE, f"layout symbol '{st.symbol}' is used by two stations", st.at("symbol"))
         station_symbols[st.symbol] = st
     start_symbols: dict[str, S.AgentDecl] = {}
+    shared: list[S.AgentDecl] = []  # agents whose start symbol another agent has already
     for ag in p.agents:
         if ag.start is None:
             diags.error(Kind.AGENT_START, f"agent '{ag.name}' has no ':start' cell", ag.span)
         elif len(ag.start) != 1 or ag.start in station_symbols or ag.start in COUNTER:
             diags.error(Kind.AGENT_START, f"start symbol '{ag.start}' of '{ag.name}' must be a free layout character",
                         ag.at("start"))
+        elif ag.start in start_symbols:
+            shared.append(ag)
         else:
             start_symbols[ag.start] = ag
     width = len(p.layout[0])
+    rectangular = True
+    unknown: dict[str, list[Span | None]] = {}
     for i, row in enumerate(p.layout):
         span = row_span[i]
         if len(row) != width:
+            rectangular = False
             diags.error(Kind.LAYOUT_NOT_RECTANGULAR,
                         f"layout row {i + 1} has {len(row)} cells, the first row has {width}", span)
         for c, ch in enumerate(row):
             if ch not in COUNTER and ch not in FLOOR and ch not in station_symbols and ch not in start_symbols:
-                at = Span(span.path, span.line, span.col + 1 + c) if span else None
+                unknown.setdefault(ch, []).append(Span(span.path, span.line, span.col + 1 + c) if span else None)
+    # a start symbol given twice leaves the other agent's start symbol on the layout unknown: say that once
+    orphans = [ch for ch, where in unknown.items() if len(where) == 1 and ch.isalpha()] if shared else []
+    for ag in shared:
+        first = start_symbols[ag.start or ""]
+        hint = f" ('{orphans[0]}' on the layout is nobody's start now: is it {ag.name}'s?)" if orphans else ""
+        diags.error(Kind.AGENT_START, f"agents '{first.name}' and '{ag.name}' both start at '{ag.start}'; each agent "
+                    f"needs a start symbol of its own{hint}", ag.at("start"))
+    for ch, where in unknown.items():
+        if ch not in orphans[:1]:
+            for at in where:
                 diags.error(Kind.LAYOUT_UNKNOWN_SYMBOL, f"unknown layout symbol '{ch}'", at)
-    grid = read_grid(p.layout, set(station_symbols), set(start_symbols))
+    grid = read_grid(p.layout, set(station_symbols), set(start_symbols) | set(orphans[:1]))  # as it was meant
     reach: set[tuple[int, int]] = set()
     for symbol, ag in start_symbols.items():
         if symbol not in grid.start_cells:
@@ -268,9 +335,37 @@ def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
     for symbol, st in station_symbols.items():
         if symbol not in grid.station_cells:
             diags.error(Kind.STATION_NOT_ON_LAYOUT, f"station '{st.name}' ('{symbol}') is not on the layout", st.span)
-        elif start_symbols and not set(grid.access_cells(symbol)) & reach:
+        elif start_symbols and rectangular and not set(grid.access_cells(symbol)) & reach:
             diags.error(Kind.STATION_UNREACHABLE,
                         f"station '{st.name}' cannot be reached from any agent's floor", st.span)
+
+
+def _duplicate_stations(sym: Symbols, diags: Diagnostics) -> None:
+    """One error per station name declared twice; the uses of names declared nowhere (what the second
+    declaration probably meant) are its consequences and are named here instead of reported one by one."""
+    unresolved = ", ".join(f"'{name}' (used {n} time{'s' * (n != 1)})" for name, n in sym.unresolved_stations.items())
+    for first, again in sym.duplicate_stations:
+        hint = f"; no station is named {unresolved}: is that the name of '{again.symbol}'?" if unresolved else ""
+        diags.error(Kind.DUPLICATE, f"station '{again.name}' is declared twice (as '{first.symbol}' and "
+                    f"'{again.symbol}'){hint}", again.at("name"))
+        unresolved = ""
+
+
+def _requirements(spec: S.Spec, diags: Diagnostics) -> None:
+    """As in PDDL: a negative precondition needs ``:negative-preconditions``, an equality ``:equality``
+    (a warning at the first use, like the PDDL checker's)."""
+    declared = {r.casefold() for r in spec.domain.requirements}
+    d, p = spec.domain, spec.problem
+    conditions = [*(lit for a in d.actions for lit in a.precondition),
+                  *(lit for m in d.methods for lit in m.precondition), *p.goal]
+    negative = [lit for lit in conditions if lit.negated and lit.predicate != "="]
+    equality = [lit for lit in conditions if lit.predicate == "="]
+    for req, what, uses in ((":negative-preconditions", "a negative precondition", negative),
+                            (":equality", "an equality", equality)):
+        if uses and req not in declared:
+            first = min(uses, key=lambda lit: (lit.span.line, lit.span.col) if lit.span else (0, 0))
+            diags.warning(Kind.UNDECLARED_REQUIREMENT,
+                          f"{what} needs the requirement '{req}', which ':requirements' does not declare", first.span)
 
 
 # -- termination ------------------------------------------------------------------------------------
