@@ -261,3 +261,20 @@ def test_a_negative_precondition_needs_its_requirement() -> None:
         (Kind.UNDECLARED_REQUIREMENT, *_at(text, "(hand-empty ?a) @@(not (done ?f))"))]
     declared = text.replace(":typing :hierarchy", ":typing :negative-preconditions :hierarchy")
     assert compile_text(declared).warnings == []
+
+
+def test_plan_and_run_errors_carry_the_position_of_their_node(tmp_path: Path,
+                                                             capsys: pytest.CaptureFixture[str]) -> None:
+    from xcook.cli import main
+
+    text = MINI.replace("  (:task cook :parameters (?f - food))", "  (:task both)\n  (:method both-eggs :task (both) "
+                        ":subtask :subtasks (and (cook egg1) (cook egg2)))\n  (:task cook :parameters (?f - food))")
+    text = text.replace("(:htn :subtasks (and (o1 (cook egg1)) (o2 (cook egg2))) :ordering (< o1 o2))",
+                        "(:htn :subtasks (both))")
+    spec = tmp_path / "subtask-over-or.xcook"
+    spec.write_text(text)
+    line, col = _at(text, "(and @@(cook egg1) (cook egg2))")
+    for command in (["plan", str(spec)], ["run", str(spec), "--json"]):
+        assert main(command) == 1
+        err = capsys.readouterr().err
+        assert f"{spec}:{line}:{col}: error: sub-task 'both-eggs' contains the Or node 'cook egg1'" in err

@@ -7,7 +7,8 @@ so the user sees every mistake at once. Tests assert on ``kind``, not on message
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 
@@ -79,6 +80,7 @@ class Diagnostic:
     message: str
     span: Span | None = None
     severity: str = "error"  # "error" | "warning" | "note"
+    node: str | None = None  # the AoG node it is about (a solver knows ids, the command attaches the span)
 
     def render(self, sources: dict[str, str] | None = None) -> str:
         """``path:line:col: error: message`` followed by the source line and a caret."""
@@ -153,9 +155,10 @@ def _from_message(message: str, kind: Kind) -> Diagnostic:
 class XcookError(Exception):
     """The only error type xcook raises for bad input. Carries every diagnostic."""
 
-    def __init__(self, diagnostics: list[Diagnostic] | Diagnostic | str, kind: Kind = Kind.BAD_VALUE) -> None:
+    def __init__(self, diagnostics: list[Diagnostic] | Diagnostic | str, kind: Kind = Kind.BAD_VALUE,
+                 node: str | None = None) -> None:
         if isinstance(diagnostics, str):
-            diagnostics = [_from_message(diagnostics, kind)]
+            diagnostics = [replace(_from_message(diagnostics, kind), node=node)]
         elif isinstance(diagnostics, Diagnostic):
             diagnostics = [diagnostics]
         self.diagnostics: list[Diagnostic] = diagnostics
@@ -167,3 +170,8 @@ class XcookError(Exception):
 
     def render(self, sources: dict[str, str] | None = None) -> str:
         return "\n".join(d.render(sources) for d in self.diagnostics)
+
+    def located(self, span_of: Callable[[str], Span | None]) -> XcookError:
+        """This error with each diagnostic about a node (and no position yet) placed at that node's span."""
+        return XcookError([replace(d, span=span_of(d.node)) if d.node and d.span is None else d
+                           for d in self.diagnostics])

@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{aog.name}: the AoG shares task instances or recurses, which dp and cpsat cannot plan; "
                   "searching with htn", file=sys.stderr)
             return _htn(args)
-        raise
+        raise err.located(aog.span) from None
     solver = args.solver or "dp"
     names = list(SOLVERS) if solver == "both" else [solver]
     options = SolveOptions(time_limit=args.time_limit, seed=args.seed, workers=args.workers)
@@ -61,7 +61,10 @@ def run(args: argparse.Namespace) -> int:
     texts = []
     for name in names:
         print(f"planning {aog.name} with {name} ...", file=sys.stderr)
-        schedule = solve(problem, name, options)
+        try:
+            schedule = solve(problem, name, options)
+        except XcookError as err:
+            raise err.located(aog.span) from None
         violation = validate_schedule(problem, schedule, aog)
         if violation is not None:
             print(f"error: {name} schedule is invalid: {violation}", file=sys.stderr)

@@ -49,8 +49,11 @@ def run(args: argparse.Namespace) -> int:
     except KeyError:
         raise XcookError(f"unknown solver '{args.solver}'", Kind.BAD_VALUE) from None
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
-    summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
-                          report=args.report, progress=not args.json)
+    try:
+        summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
+                              report=args.report, progress=not args.json)
+    except XcookError as err:  # a solver's error about a node: show where the spec defines it
+        raise err.located(compiled.aog.span) from None
     if args.json:
         print(json.dumps(summary.model_dump(mode="json"), indent=2))
         return 0

@@ -13,6 +13,8 @@ from typing import Annotated, Literal
 import networkx as nx
 from pydantic import BaseModel, ConfigDict, Field
 
+from xcook.diagnostics import Span
+
 AGENT = "?agent"
 
 
@@ -124,6 +126,12 @@ class AoG(Frozen):
     @cached_property
     def index(self) -> dict[str, Terminal | AndNode | OrNode]:
         return {n.id: n for n in self.nodes}
+
+    def span(self, node_id: str) -> Span | None:
+        """Where a node came from in the spec (None for unknown ids or nodes without a source)."""
+        node = self.index.get(node_id)
+        src = node.source if node is not None else None
+        return Span(src.path, src.line, src.col) if src else None
 
     def terminals(self) -> list[Terminal]:
         return [n for n in self.nodes if isinstance(n, Terminal)]

@@ -82,7 +82,7 @@ class _Walk:
         while len(placed) < len(kids):
             ready = [k for k in kids if k not in placed and preds[k] <= placed]
             if not ready:
-                raise XcookError(f"sub-task '{node.label}' has a cyclic order", Kind.CYCLIC_ORDERING)
+                raise XcookError(f"sub-task '{node.label}' has a cyclic order", Kind.CYCLIC_ORDERING, node.id)
             k = ready[0]
             placed.add(k)
             child = self.aog.node(k)
@@ -92,7 +92,7 @@ class _Walk:
                 out += self.flatten(child)
             else:
                 raise XcookError(f"sub-task '{node.label}' contains the Or node '{child.label}'; the planner "
-                                 "needs Or nodes above sub-tasks", Kind.UNSUPPORTED)
+                                 "needs Or nodes above sub-tasks", Kind.UNSUPPORTED, child.id)
         return out
 
     def private(self, atom: str) -> bool:
@@ -230,7 +230,7 @@ def _require_tree(aog: ir.AoG) -> None:
         a, b = aog.back_edges[0]
         raise XcookError(f"{aog.name}: dp and cpsat cannot plan over a recursive AoG (back-edge {a} -> {b}): they "
                          "need a finite tree of sub-tasks (for an HDDL problem, `xcook plan --solver htn` searches its "
-                         "grounding instead)", Kind.UNSUPPORTED)
+                         "grounding instead)", Kind.UNSUPPORTED, a)
 
 
 def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: Sequence[Commitment] = (),
@@ -314,11 +314,11 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
                 if not ps:
                     raise XcookError(f"committed sub-task '{index[c].label}' ({c}) needs "
                                      f"{'' if val else 'not '}{a}, which does not hold and no open sub-task "
-                                     "makes true", Kind.PLAN)
+                                     "makes true", Kind.PLAN, c)
                 waits.append(Wait(task=c, fluent=a, value=val, producers=ps, lag=walk.tail(c, agent, a, val)))
             elif not ps and index[c].option is None:
                 raise XcookError(f"sub-task '{index[c].label}' needs {'' if val else 'not '}{a}, which no open "
-                                 "sub-task makes true", Kind.PLAN)
+                                 "sub-task makes true", Kind.PLAN, c)
             if c not in fixed:
                 precedences.update((p, c) for p in ps)
             if (c, ps) not in requires:
