@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from xcook.cli import main
@@ -60,3 +61,31 @@ def test_replay_json_contract(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     page = (tmp_path / "rep" / "index.html").read_text()
     assert "timeline.png" in page and (tmp_path / "rep" / "timeline.png").stat().st_size > 1000
     assert main(["replay", str(spec), str(log), "--player", "nobody"]) == 1
+
+
+def test_the_report_of_an_xcook_run_log_scores_and_marks_its_interactions(tmp_path: Path) -> None:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Rectangle
+
+    from xcook.evaluation.baselines import tracks_of
+    from xcook.evaluation.evaluate import Score
+    from xcook.evaluation.report import summary_figure, timeline_figure
+
+    path = tmp_path / "run.jsonl"
+    assert main(["run", str(SPEC), "--condition", "control", "--seed", "2", "--log", str(path)]) == 0
+    log = read_log(path, strict=True)
+    track = tracks_of(log, ["human"])[0]
+    starts = sum(1 for tk in log.ticks if tk.agents["human"].event is not None)
+    assert starts > 0 and len(track.events) == starts  # every interaction the run logged
+    res = replay(load_aog(SPEC), log, "human", policy="control")
+    fig = timeline_figure(res, track)
+    triangles = [ln for ln in fig.axes[0].get_lines() if isinstance(ln, Line2D) and ln.get_marker() == "v"]
+    assert len(triangles) == len(track.events)
+    assert "triangles: actual interactions" in fig.axes[0].get_title()
+    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in res.ticks])
+    score = Score()
+    score.add(probs, track)
+    bars = [p for p in summary_figure(score).axes[0].patches if isinstance(p, Rectangle)]
+    assert bars and any(b.get_height() > 0 for b in bars)
+    assert main(["replay", str(SPEC), str(path), "--report", str(tmp_path / "rep")]) == 0
+    assert (tmp_path / "rep" / "summary.png").stat().st_size > 1000

@@ -125,8 +125,11 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
             else:
                 faced.append(None)
             ev = st.event
-            if ev is not None and ev.kind not in NOT_INTERACTIONS and ev.station_kind:
-                events.append((i, ev.kind, ev.station_kind))
+            # an Overcooked log names the station's kind, an `xcook run` log the station (its kind by the header)
+            kind = (ev.station_kind or (lay.station_kinds.get(ev.station, ev.station) if ev.station else None)
+                    if ev is not None else None)
+            if ev is not None and ev.kind not in NOT_INTERACTIONS and kind:
+                events.append((i, ev.kind, kind))
         target: list[str | None] = [None] * n
         ahead: list[int | None] = [None] * n
         j = 0

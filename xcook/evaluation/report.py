@@ -11,6 +11,7 @@ from __future__ import annotations
 import html
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,30 +22,48 @@ from xcook.evaluation.evaluate import Score
 from xcook.evaluation.replay import ReplayResult
 from xcook.fileio import write_atomic
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def _png(fig: object) -> bytes:
+
+def _png(fig: Figure) -> bytes:
+    import matplotlib.pyplot as plt
+
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")  # type: ignore[attr-defined]
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
     return buf.getvalue()
 
 
-def timeline_png(result: ReplayResult, track: Track, top: int = 6) -> bytes:
+def _pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def timeline_png(result: ReplayResult, track: Track, top: int = 6) -> bytes:
+    return _png(timeline_figure(result, track, top))
+
+
+def timeline_figure(result: ReplayResult, track: Track, top: int = 6) -> Figure:
+    """The next-target posterior (a triangle above it at each actual interaction, in the colour of its
+    station's kind) and the sub-task posterior (dashed red: explanations)."""
+    plt = _pyplot()
     t = np.array([r.t for r in result.ticks])
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
     colours = {k: plt.cm.tab10(i % 10) for i, k in enumerate(result.kinds)}
     for k in result.kinds:
         ax1.plot(t, [r.next_target.get(k, 0.0) for r in result.ticks], lw=1.2, label=k, color=colours[k])
-    for i, _kind, station_kind in track.events:
-        if i < len(t):
-            ax1.plot([t[i]], [1.04], marker="v", ms=7, color=colours.get(station_kind, "k"), clip_on=False)
+    shown = [(t[i], colours.get(station_kind, "k")) for i, _kind, station_kind in track.events if i < len(t)]
+    for x, colour in shown:
+        ax1.plot([x], [1.04], marker="v", ms=7, color=colour, clip_on=False, linestyle="none")
     ax1.set_ylim(0, 1.08)
     ax1.set_ylabel("P(next interaction's station)")
-    ax1.set_title(f"{track.log} - player {result.player}: next-target posterior (triangles: actual interactions)")
+    marks = "triangles: actual interactions" if shown else "the log records no interactions"
+    ax1.set_title(f"{track.log} - player {result.player}: next-target posterior ({marks})")
     ax1.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     labels: dict[str, float] = {}
     for r in result.ticks:
@@ -58,28 +77,31 @@ def timeline_png(result: ReplayResult, track: Track, top: int = 6) -> bytes:
     ax2.set_ylabel("P(sub-task)")
     ax2.set_xlabel("time (s)  -  dashed red: explanations")
     ax2.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
-    data = _png(fig)
-    plt.close(fig)
-    return data
+    return fig
 
 
 def summary_png(score: Score) -> bytes:
-    import matplotlib
+    return _png(summary_figure(score))
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+def summary_figure(score: Score) -> Figure:
+    """Next-target top-1 accuracy per how-far-ahead bin (the number of scored ticks above each bar)."""
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 3))
-    bins = list(score.by_ahead)
-    vals = [score.by_ahead[b][0] / score.by_ahead[b][1] if score.by_ahead[b][1] else 0.0 for b in bins]
-    ax.bar(bins, vals, color="#1f6fd1")
-    ax.set_ylim(0, 1)
+    bins = [b for b, (_c, n) in score.by_ahead.items() if n]
+    vals = [score.by_ahead[b][0] / score.by_ahead[b][1] for b in bins]
+    bars = ax.bar(bins, vals, color="#1f6fd1")
+    for bar, b in zip(bars, bins, strict=True):
+        ax.annotate(f"n={score.by_ahead[b][1]}", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                    ha="center", va="bottom", fontsize=8)
+    if not bins:
+        ax.text(0.5, 0.5, "no interactions to score: the log records none", ha="center", va="center",
+                transform=ax.transAxes)
+    ax.set_ylim(0, 1.1)
     ax.set_xlabel("ticks until the interaction")
     ax.set_ylabel("top-1 accuracy")
     ax.set_title("next-target accuracy by how far ahead")
-    data = _png(fig)
-    plt.close(fig)
-    return data
+    return fig
 
 
 def write_report(result: ReplayResult, track: Track, aog: ir.AoG, directory: str | Path) -> list[str]:
