@@ -35,6 +35,14 @@ def node_label(n: ir.Terminal | ir.AndNode | ir.OrNode, fluents: bool = True) ->
     return n.label
 
 
+def node_style(n: ir.Terminal | ir.AndNode | ir.OrNode) -> str:
+    if isinstance(n, ir.Terminal):
+        return TERMINAL_STYLE
+    if isinstance(n, ir.OrNode):
+        return OR_STYLE
+    return SUBTASK_STYLE if n.subtask else AND_STYLE
+
+
 def aog_dot(aog: ir.AoG, *, parse_graph: set[str] | None = None, highlight: dict[str, str] | None = None,
             fluents: bool = True, title: str | None = None) -> str:
     """DOT text of the AoG. ``parse_graph``: node ids to keep in full colour; ``highlight``: id -> colour."""
@@ -47,12 +55,7 @@ def aog_dot(aog: ir.AoG, *, parse_graph: set[str] | None = None, highlight: dict
         '  edge [fontname="Helvetica", fontsize=9, arrowsize=0.6];',
     ]
     for n in aog.nodes:
-        if isinstance(n, ir.Terminal):
-            style = TERMINAL_STYLE
-        elif isinstance(n, ir.OrNode):
-            style = OR_STYLE
-        else:
-            style = SUBTASK_STYLE if n.subtask else AND_STYLE
+        style = node_style(n)
         extra = ""
         if parse_graph is not None and n.id not in parse_graph:
             extra = ", " + GREY

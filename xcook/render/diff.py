@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from xcook.compiler import ir
 from xcook.diagnostics import XcookError
 from xcook.fileio import write_atomic
-from xcook.render.aog import aog_dot
+from xcook.render.aog import GREY, node_label, node_style
 from xcook.render.dot import html_escape, quote, write_picture
 
 if TYPE_CHECKING:
@@ -25,12 +25,82 @@ HUMAN_ONLY = "#e07b00"  # in pg^h, not in pg^r
 
 
 def parse_graph_diff_dot(aog: ir.AoG, pg_robot: set[str], pg_human: set[str]) -> str:
-    """The AoG with the nodes where the two parse graphs differ highlighted: blue = only in the
-    robot's pg^r, orange = only in the inferred human pg^h; nodes in neither are greyed out."""
-    highlight = {n: ROBOT_ONLY for n in pg_robot - pg_human}
-    highlight.update({n: HUMAN_ONLY for n in pg_human - pg_robot})
-    title = "parse-graph diff: blue = robot's pg^r only, orange = inferred pg^h only"
-    return aog_dot(aog, parse_graph=pg_robot | pg_human, highlight=highlight, fluents=False, title=title)
+    """The part of the AoG where the two parse graphs differ, with its context: each node in one parse
+    graph only (blue = the robot's pg^r only, orange = the inferred pg^h only) that has no such parent,
+    its ancestors up to the root, and per drawn node its other children collapsed into one box saying
+    how many there are. What lies below a highlighted node is collapsed too (its count is in its box)."""
+    changed = (pg_robot - pg_human) | (pg_human - pg_robot)
+    parent: dict[str, str] = {}
+    for n in aog.nodes:
+        for c in _children(n):
+            parent.setdefault(c, n.id)
+    tops = [n.id for n in aog.nodes if n.id in changed and parent.get(n.id) not in changed]
+    keep = {aog.root}
+    for top in tops:
+        up = top
+        while up not in keep:
+            keep.add(up)
+            up = parent[up]
+    both = pg_robot & pg_human
+    title = ("parse-graph diff: blue = robot's pg^r only, orange = inferred pg^h only" if tops else
+             "parse-graph diff: the two parse graphs agree")
+    lines = ["digraph diff {",
+             f'  graph [rankdir=TB, fontname="Helvetica", nodesep=0.25, ranksep=0.45, label={quote(title)}, '
+             "labelloc=t];",
+             '  node [fontname="Helvetica", fontsize=11];',
+             '  edge [fontname="Helvetica", fontsize=9, arrowsize=0.6];']
+    for n in aog.nodes:
+        if n.id not in keep:
+            continue
+        label = node_label(n, fluents=False)
+        style = node_style(n)
+        if n.id in changed:
+            below = len(_subtree(aog, n.id)) - 1
+            label += f"\n(+{below} node{'s' * (below != 1)} below)" if below else ""
+            colour = ROBOT_ONLY if n.id in pg_robot else HUMAN_ONLY
+            style += f', color="{colour}", penwidth=3'
+        elif n.id not in both:
+            style += ", " + GREY
+        lines.append(f"  {n.id} [label={quote(label)}, {style}];")
+        if n.id in changed:
+            continue
+        kids = _children(n)
+        probability = dict(zip(kids, n.probabilities, strict=True)) if isinstance(n, ir.OrNode) else {}
+        for c in kids:
+            if c in keep:
+                edge = f' [label="{probability[c]:.2f}"]' if c in probability else ""
+                lines.append(f"  {n.id} -> {c}{edge};")
+        if isinstance(n, ir.AndNode):
+            for a, b in n.order:
+                if a in keep and b in keep:
+                    lines.append(f'  {a} -> {b} [style=dashed, color="#7a7a7a", constraint=false];')
+        rest = [c for c in kids if c not in keep]
+        if rest:
+            shared = sum(1 for c in rest if c in both)
+            first = aog.node(rest[0]).label
+            what = (f"{len(rest)} other {'child' if len(rest) == 1 else 'children'}"
+                    f"\n({first}{', ...' if len(rest) > 1 else ''})")
+            detail = f"\n{shared} in both parse graphs" if shared else "\nin neither parse graph"
+            lines.append(f"  {n.id}_rest [label={quote(what + detail)}, shape=box, style=dashed, "
+                         'color="#999999", fontcolor="#666666", fontsize=9];')
+            lines.append(f'  {n.id} -> {n.id}_rest [style=dashed, color="#999999"];')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _children(n: ir.Terminal | ir.AndNode | ir.OrNode) -> list[str]:
+    return list(n.children) if isinstance(n, ir.AndNode | ir.OrNode) else []
+
+
+def _subtree(aog: ir.AoG, node_id: str) -> set[str]:
+    out: set[str] = set()
+    stack = [node_id]
+    while stack:
+        n = stack.pop()
+        if n not in out:
+            out.add(n)
+            stack.extend(_children(aog.node(n)))
+    return out
 
 
 def fluent_change_dot(before: set[str], after: set[str], title: str = "") -> str:
