@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         return _htn(args)
     where = args.spec[-1]  # the spec, or the HDDL problem: what planner errors are reported at
     try:
-        with located_at(where):
+        with located_at(where, aog.span):
             problem = problem_from_aog(aog)
     except XcookError as err:
         if hddl and args.solver is None and err.kinds == [Kind.UNSUPPORTED]:
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     texts = []
     for name in names:
         print(f"planning {aog.name} with {name} ...", file=sys.stderr)
-        with located_at(where):
+        with located_at(where, aog.span):
             schedule = solve(problem, name, options)
         violation = validate_schedule(problem, schedule, aog)
         if violation is not None:

@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     except KeyError:
         raise XcookError(f"unknown solver '{args.solver}'", Kind.BAD_VALUE) from None
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
-    with located_at(args.spec[-1]):
+    with located_at(args.spec[-1], compiled.aog.span):  # a solver's error about a node: where the spec defines it
         summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
                               report=args.report, progress=not args.json)
     if args.json:
