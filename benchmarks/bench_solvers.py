@@ -7,6 +7,8 @@ issue's reference figures). Columns:
   cpsat-plain: the same model without them (the baseline);
 - dp: the exact DP with dominance, bounds and symmetry pruning; dijkstra: a plain Dijkstra over
   (done set, agents' running tasks), time-driven, without pruning (the baseline);
+- "3 agents": the same family with three agents; "2 res.": two exclusive resources (each sub-task
+  uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel);
 - the two apple-juice rows: the paper's two-order task, both solvers.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
@@ -99,37 +101,48 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{n:>4} {name:<12} {ok:>4}/{len(secs):<3} {m:>9.3f} {base:<12} {bok:>4}/{len(bsecs):<3} {bm:>9.3f}"
               f" {bm / m if m > 0 else float('inf'):>6.1f}x", flush=True)
 
-    for n in dp_sizes:
-        ok = bok = 0
-        secs, bsecs = [], []
-        for seed in range(args.seeds):
-            p = random_problem(n, seed, stations=0, resources=0)
-            print(f"  dp n={n} seed={seed} ...", file=sys.stderr)
-            s = solve_dp(p, opts)
-            assert validate_schedule(p, s) is None
-            ok += s.optimal
-            secs.append(s.seconds)
-            t = time.monotonic()
-            value, proved = dijkstra(p, args.time_limit)
-            bsecs.append(time.monotonic() - t)
-            bok += proved and value is not None
-            if value is not None and s.optimal:
-                assert value == round(s.makespan * p.ticks_per_second), (n, seed, value, s.makespan)
-        row(n, "dp", ok, secs, "dijkstra", bok, bsecs)
-    for n in cp_sizes:
-        ok = bok = 0
-        secs, bsecs = [], []
-        for seed in range(args.seeds):
-            p = random_problem(n, seed, stations=0, resources=0)
-            print(f"  cpsat n={n} seed={seed} ...", file=sys.stderr)
-            s = solve_cpsat(p, opts)
-            assert validate_schedule(p, s) is None
-            ok += s.optimal
-            secs.append(s.seconds)
-            b = solve_cpsat(p, opts, redundant=False)
-            bok += b.optimal
-            bsecs.append(b.seconds)
-        row(n, "cpsat", ok, secs, "cpsat-plain", bok, bsecs)
+    def dp_rows(label: str, sizes: list[int], **family: int) -> None:
+        for n in sizes:
+            ok = bok = 0
+            secs, bsecs = [], []
+            for seed in range(args.seeds):
+                p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
+                print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
+                s = solve_dp(p, opts)
+                assert validate_schedule(p, s) is None
+                ok += s.optimal
+                secs.append(s.seconds)
+                t = time.monotonic()
+                value, proved = dijkstra(p, args.time_limit)
+                bsecs.append(time.monotonic() - t)
+                bok += proved and value is not None
+                if value is not None and s.optimal:
+                    assert value == round(s.makespan * p.ticks_per_second), (n, seed, value, s.makespan)
+            row(n, label, ok, secs, "dijkstra", bok, bsecs)
+
+    def cp_rows(label: str, sizes: list[int], **family: int) -> None:
+        for n in sizes:
+            ok = bok = 0
+            secs, bsecs = [], []
+            for seed in range(args.seeds):
+                p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
+                print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
+                s = solve_cpsat(p, opts)
+                assert validate_schedule(p, s) is None
+                ok += s.optimal
+                secs.append(s.seconds)
+                b = solve_cpsat(p, opts, redundant=False)
+                bok += b.optimal
+                bsecs.append(b.seconds)
+            row(n, label, ok, secs, "cpsat-plain", bok, bsecs)
+
+    dp_rows("dp", dp_sizes)
+    dp_rows("dp 3 agents", [10] if args.quick else [10, 14], agents=3)
+    cp_rows("cpsat", cp_sizes)
+    cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
+    if not args.quick:
+        cp_rows("cpsat 2 res.", [50], resources=2)
+        cp_rows("cpsat travel", [50], stations=4)
     spec = Path(__file__).parent.parent / "specs" / "apple_juice.xcook"
     aog = compile_file(spec).aog
     problem = problem_from_aog(aog)

@@ -70,12 +70,11 @@ def run(args: argparse.Namespace) -> int:
                      "seconds": schedule.seconds, "valid": violation is None,
                      "schedule": schedule.model_dump(mode="json")}
         texts.append(schedule.summary())
+    verdict = ""
     if len(names) > 1:
-        spans = {doc_entry["makespan"] for doc_entry in doc.values() if isinstance(doc_entry, dict)}
-        doc["agree"] = len(spans) == 1
-        if not doc["agree"]:
-            print("error: the solvers disagree on the makespan: "
-                  + ", ".join(f"{n} {doc[n]['makespan']:g} s" for n in names), file=sys.stderr)  # type: ignore[index]
+        doc["agree"], verdict, disagree = _compare(names, doc)
+        if disagree:
+            print(f"error: {verdict}", file=sys.stderr)
             code = 1
     text = json.dumps(doc, indent=2)
     if args.output:
@@ -83,8 +82,37 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit(text, None)
     else:
-        emit("\n".join(texts) + (f"\nagree: {str(doc['agree']).lower()}" if "agree" in doc else ""), None)
+        emit("\n".join(texts) + (f"\n{verdict}" if verdict else ""), None)
     return code
+
+
+def _compare(names: list[str], doc: dict[str, object]) -> tuple[bool | None, str, bool]:
+    """(agree, the verdict line, whether it is a disagreement). Two makespans disagree only when both are
+    proven optimal; otherwise the proven one (if any) is the answer and the other is an upper bound."""
+    results = {n: doc[n] for n in names}
+    proven = [n for n, r in results.items() if isinstance(r, dict) and r["optimal"]]
+    spans = {r["makespan"] for r in results.values() if isinstance(r, dict)}
+    if len(proven) == len(names):
+        if len(spans) == 1:
+            return True, "agree: true (both proven optimal)", False
+        return False, "the solvers disagree on the proven optimal makespan: " + ", ".join(
+            f"{n} {results[n]['makespan']:g} s" for n in names), True  # type: ignore[index]
+
+    def told(n: str) -> str:
+        r = results[n]
+        assert isinstance(r, dict)
+        proof = "optimal" if r["optimal"] else "bound {:g} s".format(r["bound"])
+        return f"{n} {r['makespan']:g} s ({proof})"
+    if proven:
+        best = results[proven[0]]
+        assert isinstance(best, dict)
+        for n, r in results.items():
+            assert isinstance(r, dict)
+            if r["makespan"] < best["makespan"] or r["bound"] > best["makespan"]:
+                return False, (f"the solvers contradict each other: {proven[0]} proves {best['makespan']:g} s optimal, "
+                               f"{told(n)}"), True
+    which = (f"only {proven[0]} is proven optimal" if proven else "neither is proven optimal")
+    return None, f"agree: unknown, {which}: " + ", ".join(told(n) for n in names), False
 
 
 def _htn(args: argparse.Namespace) -> int:

@@ -142,7 +142,11 @@ def _fluents(nodes: list[ir.Terminal | ir.AndNode | ir.OrNode], g: Grounding) ->
 
 
 def _goal_reachability(aog: ir.AoG, spec: S.Spec, diags: Diagnostics) -> None:
-    """Warn when a goal fluent is neither true initially nor added by any action of the AoG (relaxed)."""
+    """Warn when the problem has no goal (the planner then only runs the AoG), or when a goal fluent is
+    neither true initially nor added by any action of the AoG (relaxed)."""
+    if not aog.goal and not aog.goal_not:
+        diags.warning(Kind.MISSING_SECTION, "the problem has no goal '(:goal ...)': the planner cannot check that "
+                      "a parse graph achieves anything", spec.problem.span)
     reached = set(aog.init)
     actions = [(t, agent) for t in aog.terminals() for agent in t.agents]
     changed = True

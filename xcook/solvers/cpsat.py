@@ -101,6 +101,15 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             else:
                 m.add(present[c] == 0)
 
+    for g in problem.goals:  # the goal holds at the end (breakers come before makers: precedences)
+        makers = [present[tid] for tid in g.makers if tid in present]
+        breakers = [present[tid] for tid in g.breakers if tid in present] if g.holds else [true]
+        for lit in breakers:
+            if makers:
+                m.add_bool_or(makers).only_enforce_if(lit)
+            else:
+                m.add(lit == 0)
+
     fixed_on = {a: t for t, (a, _) in problem.fixed.items()}
     for a in agents:
         ivs = agent_iv[a]
@@ -171,7 +180,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     solver.parameters.linearization_level = 2  # measured: tighter bounds on the random benchmark family
     status = solver.solve(m)
     if status == cp_model.INFEASIBLE:
-        why = problem.blocked_waits()
+        why = problem.infeasible_reason()
         raise XcookError(f"{problem.name}: no feasible schedule (CP-SAT proved it infeasible"
                          f"{': ' + why if why else ''})", Kind.PLAN)
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):

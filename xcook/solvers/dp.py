@@ -459,7 +459,7 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
 
         if timed_out:
             raise XcookError(f"{problem.name}: the DP found no schedule within {options.time_limit:g} s", Kind.PLAN)
-        why = problem.blocked_waits() or "cyclic order, or a need nothing produces"
+        why = problem.infeasible_reason() or "cyclic order, or a need nothing produces"
         raise XcookError(f"{problem.name}: no feasible schedule ({why})", Kind.PLAN)
     chosen, model, node = best
     LAST_STATS.clear()

@@ -9,10 +9,12 @@ its actions need that it does not produce itself; fluents naming an agent (``(ha
 sub-task must leave its agent's hand empty (so one agent at a time holding one object follows from
 one sub-task at a time per agent). A needed fluent that does not hold yet orders the sub-task after
 every sub-task producing it (and requires one of them); a sub-task that would undo a fluent another
-one needs is ordered after that one (conservative). Temporal ``order`` edges between two nodes order
-every sub-task below the first before every sub-task below the second. Exclusive resources are the
-*tools* of a sub-task: objects its actions mention but never change (``knife1``). A committed
-sub-task's need that does not hold now becomes a :class:`Wait`: its end waits for the producers.
+one needs is ordered after that one (conservative). The goal is a constraint: one of its literal's
+makers is present (or it holds now and no breaker is), breakers before makers. Temporal ``order``
+edges between two nodes order every sub-task below the first before every sub-task below the
+second. Exclusive resources are the *tools* of a sub-task: objects its actions mention but never
+change (``knife1``). A committed sub-task's need that does not hold now becomes a :class:`Wait`:
+its end waits for the producers.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from collections.abc import Sequence
 from xcook.compiler import ir
 from xcook.compiler.layout import Grid, bfs
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.solvers.problem import TICKS_PER_SECOND, Option, Problem, Task, Wait, ticks
+from xcook.solvers.problem import TICKS_PER_SECOND, Goal, Option, Problem, Task, Wait, ticks
 from xcook.solvers.state import Commitment, WorldState
 
 Literal = tuple[str, bool]
@@ -233,6 +235,19 @@ def _require_tree(aog: ir.AoG) -> None:
                          "grounding instead)", Kind.UNSUPPORTED)
 
 
+def _goals(aog: ir.AoG, walk: _Walk, producers: dict[Literal, list[str]], fluents: set[str]) -> tuple[Goal, ...]:
+    """The goal literals with their makers and breakers among the open sub-tasks (an agent's own
+    fluents, such as its hands, are left to the every-sub-task-ends-with-an-empty-hand rule)."""
+    out = [Goal(fluent=a, value=val, makers=tuple(producers.get((a, val), [])),
+                breakers=tuple(producers.get((a, not val), [])), holds=(a in fluents) == val)
+           for atoms, val in ((aog.goal, True), (aog.goal_not, False)) for a in atoms if not walk.private(a)]
+    never = [g.literal for g in out if not g.holds and not g.makers]
+    if never:
+        raise XcookError(f"{aog.name}: the goal cannot be reached: no branch of the AoG makes {', '.join(never)}",
+                         Kind.PLAN)
+    return tuple(out)
+
+
 def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: Sequence[Commitment] = (),
                      scale: int = TICKS_PER_SECOND) -> Problem:
     """The scheduling problem of ``aog`` from ``state`` (default: the initial state) with commitments."""
@@ -323,6 +338,9 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
                 precedences.update((p, c) for p in ps)
             if (c, ps) not in requires:
                 requires.append((c, ps))
+    goals = _goals(aog, walk, producers, fluents)
+    for g in goals:
+        precedences.update((b, m) for b in g.breakers for m in g.makers if b != m)
     precedences = {(a, b) for a, b in precedences if b not in fixed}
 
     travel: dict[str, dict[str, dict[str, int]]] = {}
@@ -347,6 +365,7 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     return Problem(name=aog.name, agents=tuple(a.name for a in aog.agents),
                    tasks=tuple(index[t] for t in open_ids), travel=travel, origin=origin,
                    precedences=tuple(sorted(precedences)), requires=tuple(requires), waits=tuple(waits),
+                   goals=goals,
                    options=tuple(walk.options), forced=frozenset(forced), fixed=fixed,
                    t0=ticks(state.time, scale), ticks_per_second=scale,
                    objects=frozenset(o for o, ty in aog.objects.items() if ty not in ("agent", "station")),

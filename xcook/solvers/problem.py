@@ -13,6 +13,9 @@ Semantics (shared by both solvers and the validator):
   next start station (no travel for a task without a station);
 - ``precedences`` ``(a, b)``: b starts after a ends, when both are present;
 - ``requires`` ``(c, producers)``: when c is present one of ``producers`` is present;
+- ``goals``: each goal literal holds at the end: one of its ``makers`` is present, or it holds now
+  and none of its ``breakers`` is present; every present breaker ends before every present maker
+  starts (in ``precedences``);
 - ``resources``: two tasks sharing a resource never overlap;
 - ``options``: at every Or node whose parent option is chosen (or that has none) exactly one option
   is chosen; a task is present iff its ``option`` is chosen (or it has none); ``forced`` options are
@@ -73,6 +76,27 @@ class Wait:
 
 
 @dataclass(frozen=True)
+class Goal:
+    """A goal literal ``fluent`` = ``value``: ``makers`` set it, ``breakers`` undo it; ``holds`` now."""
+
+    fluent: str
+    value: bool
+    makers: tuple[str, ...]
+    breakers: tuple[str, ...]
+    holds: bool
+
+    @property
+    def literal(self) -> str:
+        return self.fluent if self.value else f"(not {self.fluent})"
+
+    def reached(self, present: set[str] | frozenset[str]) -> bool:
+        """Whether this choice of present tasks leaves the literal true at the end."""
+        if any(m in present for m in self.makers):
+            return True
+        return self.holds and not any(b in present for b in self.breakers)
+
+
+@dataclass(frozen=True)
 class Option:
     id: str  # "<or node id>/<child id>"
     or_node: str
@@ -90,6 +114,7 @@ class Problem:
     precedences: tuple[tuple[str, str], ...] = ()
     requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
     waits: tuple[Wait, ...] = ()  # committed tasks that must wait for a need (see Wait)
+    goals: tuple[Goal, ...] = ()  # the goal literals (see Goal)
     options: tuple[Option, ...] = ()
     forced: frozenset[str] = frozenset()  # option ids already decided
     fixed: dict[str, tuple[str, int]] = field(default_factory=dict)  # task -> (agent, start tick)
@@ -212,11 +237,30 @@ class Problem:
         return [t for t in self.tasks if t.option is None or t.option in chosen]
 
     def feasible_choice(self, chosen: frozenset[str]) -> bool:
-        """The ``requires`` and ``fixed`` conditions hold for this choice of options."""
+        """The ``requires``, ``goals`` and ``fixed`` conditions hold for this choice of options."""
         present = {t.id for t in self.present(chosen)}
         if any(f not in present for f in self.fixed):
             return False
+        if not all(g.reached(present) for g in self.goals):
+            return False
         return all(c not in present or any(p in present for p in ps) for c, ps in self.requires)
+
+    def missed_goals(self, chosen: frozenset[str]) -> list[str]:
+        """The goal literals this choice of options leaves false."""
+        present = {t.id for t in self.present(chosen)}
+        return [g.literal for g in self.goals if not g.reached(present)]
+
+    def infeasible_reason(self) -> str:
+        """Why no choice of methods gives a schedule, when the goal or the commitments say so simply."""
+        choices = self.choice_sets()
+        missed = [self.missed_goals(c) for c in choices]
+        if choices and all(missed):
+            never = [g.literal for g in self.goals if all(g.literal in m for m in missed)]
+            if never:
+                return f"no parse graph reaches the goal: no branch makes {', '.join(never)}"
+            shown = "; ".join(sorted({", ".join(m) for m in missed}))
+            return f"no parse graph reaches the whole goal: each one misses some of it ({shown})"
+        return self.blocked_waits()
 
     def parse_graph(self, chosen: frozenset[str]) -> list[str]:
         """The AoG nodes of the parse graph these choices select (one child at every Or node)."""

@@ -75,6 +75,9 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
     for c, producers in problem.requires:
         if c in present and not any(p in present for p in producers):
             return Violation("choice", f"'{c}' needs one of {list(producers)}, none is chosen", c)
+    for g in problem.goals:
+        if not g.reached(present):
+            return Violation("goal", f"the chosen branches never make the goal {g.literal}")
 
     waiting = {w.task for w in problem.waits}
     for tid, (agent, start, end, _) in placed.items():
