@@ -23,6 +23,7 @@ from xcook.runtime.params import Params
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 SALAD = str(SPECS / "salad.xcook")
 JUICE = str(SPECS / "apple_juice.xcook")
+PLATED = str(SPECS / "salad_plated.xcook")
 
 
 @cache
@@ -136,28 +137,53 @@ def test_explanations_help_a_confused_human() -> None:
 # -- the robot mind -------------------------------------------------------------------------------
 
 
-def test_salad_human_insists_on_the_lettuce_robot_replans_and_expects_the_plate_later() -> None:
-    """The paper's example: the plan has the human fetch the plate first; the human takes a
-    lettuce instead. The robot replans with the human committed to that lettuce, the plate is
-    expected later, and the salad is served."""
-    aog = aog_of(SALAD)
-    config = EpisodeConfig(condition="mind", seed=0, traits=HumanTraits(error="order"), choices={"n20": "n21"})
-    ep = Episode(aog, config, default_planner())
+def sub(aog: AoG, label: str) -> str:
+    return next(n.id for n in aog.nodes if n.label == label)
+
+
+def test_salad_explain_first_then_the_human_insists_the_robot_replans_and_the_human_gets_the_plate_later() -> None:
+    """The paper's example, end to end (Algorithm 1, Sec. V): the plan gives the human the plate;
+    the human takes a lettuce instead; the robot explains with the paper's level-1 sentence; the
+    human insists (it does not take the explanation in); the robot replans with the human committed
+    to its lettuce, and the human fetches the plate later."""
+    aog = aog_of(PLATED)
+    plate = sub(aog, "human-fetches-plate plate1")
+    fetch = next(n.id for n in aog.nodes if plate in getattr(n, "children", []))
+    traits = HumanTraits(error="order", retention=0.0)  # it insists
+    ep = Episode(aog, EpisodeConfig(condition="mind", seed=0, traits=traits, choices={fetch: plate}), default_planner())
     first = ep.mind.schedule
-    assert first.agents["human"][0].subtask == "n21"  # human-fetches-plate comes first
-    assert ep.human.belief.queue[0] in ("n2", "n8", "n14")  # but the human believes: lettuce first
+    assert first.agents["human"][0].subtask == plate
+    believed = ep.humans["human"].belief.queue[0]
+    assert aog.node(believed).label.startswith("prepare-lettuce")  # the human believes: lettuce first
     while not ep.done():
         ep.tick()
-    assert ep.world.finished()
+    assert ep.outcome == "goal reached"
+    explanation = ep.explanations[0]
+    assert explanation.text == ("My current goal is preparing the lettuce. "
+                                "Meanwhile, your expected goal is fetching the plate.")
+    assert explanation.human_erring and not explanation.retained
     replan = ep.mind.replans[0]
-    assert replan.ok and "prepare-lettuce" in replan.reason
-    lettuce = ep.world.tasks.subtask_of[next(t for t, who in ep.world.performer.items() if who == "human")]
-    assert ("human", lettuce) in replan.commitments
+    assert replan.ok and replan.t > explanation.time  # explained first, replanned after it
+    assert "after the explanation" in replan.reason and "prepare-lettuce" in replan.reason
+    assert ("human", believed) in replan.commitments
     second = ep.mind.history[1]
-    assert second.agents["human"][0].subtask == lettuce
-    plate = [s for a in second.agents.values() for s in a if s.subtask in ("n21", "n24")]
-    assert len(plate) == 1 and plate[0].start > replan.t  # the plate, later
-    assert ep.summary().replans >= 1
+    assert second.agents["human"][0].subtask == believed
+    later = [s for s in second.agents["human"] if s.subtask == plate]
+    assert later and later[0].start > replan.t  # the human gets the plate later
+    assert ep.world.performer[aog.node(plate).children[0]] == "human"  # and so it does
+    assert ep.world.started_at[aog.node(plate).children[0]] > ep.world.started_at[aog.node(believed).children[0]]
+
+
+def test_a_uniform_prior_below_tau_is_not_a_disparity() -> None:
+    """On the plated salad the plan's expectation (the plate) has less than tau of the uniform
+    prior over the candidates; a human following the plan gets no explanation for it."""
+    ep = Episode(aog_of(PLATED), EpisodeConfig(condition="mind", seed=1), default_planner())
+    ep.tick()
+    post = ep.posteriors["human"]
+    assert post is not None and ep.mind.prior_match("human", post) < ep.config.params.tau
+    for _ in range(100):
+        ep.tick()
+    assert ep.explanations == []
 
 
 def test_apple_juice_two_orders_with_a_correct_human() -> None:

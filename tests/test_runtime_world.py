@@ -11,7 +11,7 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
 from xcook.render.diff import fluent_change_dot, parse_graph_diff_dot
-from xcook.runtime.explain import content, human_parse_graph, subtask_phrase
+from xcook.runtime.explain import content, diagnose, human_parse_graph, subtask_phrase
 from xcook.runtime.humans import sample_population
 from xcook.runtime.params import load_params
 from xcook.runtime.world import World
@@ -74,20 +74,59 @@ def test_task_model_readiness_follows_the_temporal_order() -> None:
     assert tasks.order_roots() == ["n1", "n33"]
 
 
+def sub(w: World, label: str) -> str:
+    return next(s.id for s in w.tasks.subtasks.values() if s.label == label)
+
+
 def test_explanation_content_levels() -> None:
     w = World(aog_of("salad.xcook"))
-    c = content(w.tasks, "n2", "n3", "n21", "n22")
-    assert c.text(1) == ("My current goal is preparing the lettuce. "
-                         "Meanwhile, your expected goal is fetching the plate.")
-    assert c.text(2) == ("I am picking up the lettuce at the basket. "
-                         "Next, you are expected to be picking up the plate at the plate rack.")
-    assert "plate1 at plate-rack" in c.text(3) and "human holding plate1" in c.text(3)
+    lettuce1, lettuce2 = sub(w, "prepare-lettuce lettuce1"), sub(w, "prepare-lettuce lettuce2")
+    plate, serve = sub(w, "human-fetches-plate plate1"), sub(w, "serve-plate plate1")
+
+    def first(sid: str) -> str:
+        return w.tasks.subtasks[sid].terminals[0]
+
+    c = content(w, "robot", lettuce1, first(lettuce1), "human", plate, first(plate))
+    one = "My current goal is preparing the lettuce. Meanwhile, your expected goal is fetching the plate."
+    two = ("I am picking up the lettuce at the basket. "
+           "Next, you are expected to be picking up the plate at the plate rack.")
+    assert c.text(1) == one
+    assert c.text(2) == f"{one} {two}"  # each level includes the ones below it
+    three = c.text(3)
+    assert three.startswith(f"{one} {two} ") and "plate1 at plate-rack" in three and "human holding plate1" in three
     assert c.after_add == ["(holding human plate1)"] and "(at plate1 plate-rack)" in c.before
-    assert content(w.tasks, None, None, "n21", None).text(1).startswith("I am waiting.")
-    assert subtask_phrase(w.tasks, "n27") == "serving the plate"
-    alike = content(w.tasks, "n2", "n3", "n8", "n9")  # two lettuces: the text says which is which
+    assert content(w, "robot", None, None, "human", plate, first(plate)).text(1).startswith("I am waiting.")
+    # a sub-task that is not ready is not named: the agent waits for what must come first
+    waiting = content(w, "robot", serve, first(serve), "human", serve, first(serve))
+    assert waiting.robot_subtask is None and waiting.human_subtask is None
+    assert waiting.text(1).startswith("I am waiting for preparing the lettuce")
+    assert "you are expected to wait for preparing the lettuce" in waiting.text(1)
+    assert "serving" not in waiting.text(2)
+    assert subtask_phrase(w.tasks, serve) == "serving the plate"
+    alike = content(w, "robot", lettuce1, first(lettuce1), "human", lettuce2, first(lettuce2))
     assert alike.text(1) == ("My current goal is preparing the lettuce (lettuce1). "
                              "Meanwhile, your expected goal is preparing the lettuce (lettuce2).")
+
+
+def test_the_robot_diagnoses_the_cause_and_level_3_shows_the_wrong_fluent() -> None:
+    w = World(aog_of("salad.xcook"))
+    lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
+    robot_plate = sub(w, "robot-fetches-plate plate1")
+    owners: dict[str, str | None] = {lettuce1: "human", plate: "human", robot_plate: None}
+    assert diagnose(w, {plate}, lettuce1, "human", owners).kind == "order"
+    assert diagnose(w, {plate}, "idle", "human", owners).kind == "assignment"
+    owners[lettuce1] = "robot"
+    assert diagnose(w, {plate}, lettuce1, "human", owners).kind == "assignment"  # the robot's, it thinks its own
+    # the human has cut lettuce1 and holds it: putting it on the plate needs the plate at the serving counter
+    for tid in w.tasks.subtasks[lettuce1].terminals[:4]:
+        w.force("human", tid)
+    cause = diagnose(w, {plate}, lettuce1, "human", owners)
+    assert cause.kind == "fluent" and cause.fluent == "(at plate1 serve)" and cause.truth is False
+    last = w.tasks.subtasks[lettuce1].terminals[4]
+    c = content(w, "robot", None, None, "human", lettuce1, last, cause)
+    assert "You seem to believe plate1 at serve, but it does not hold." in c.text(3)
+    assert "believe" not in c.text(2)
+    assert c.shown_fluents(3)["(at plate1 serve)"] is False and c.shown_fluents(1) == {}
 
 
 def test_parse_graph_diff_highlights_the_disparity() -> None:
@@ -117,6 +156,6 @@ def test_params_file_and_population(tmp_path: Path) -> None:
         load_params(bad)
     pop = sample_population(200, 1)
     kinds = {t.error for t in pop}
-    assert kinds == {"none", "order", "assignment", "precondition"}
+    assert kinds == {"none", "order", "assignment", "precondition", "fluent"}
     assert 0.3 < sum(t.error == "none" for t in pop) / 200 < 0.5
     assert sample_population(5, 9) == sample_population(5, 9)

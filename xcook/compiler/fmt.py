@@ -122,7 +122,8 @@ def fmt_problem(p: S.Problem) -> str:
         agents = []
         for a in p.agents:
             start = f" :start {a.start}" if a.start is not None else ""
-            agents.append(f"({a.name}{start} :speed {fmt_number(a.speed)})")
+            kind = f" :kind {a.kind}" if a.kind is not None else ""
+            agents.append(f"({a.name}{start} :speed {fmt_number(a.speed)}{kind})")
         out.append(f"{pad}(:agents " + f"\n{pad}{' ' * 9}".join(agents) + ")")
     if p.layout:
         rows = [f'"{row}"' for row in p.layout]

@@ -77,10 +77,16 @@ class OrNode(Frozen):
 AoGNode = Annotated[Terminal | AndNode | OrNode, Field(discriminator="kind")]
 
 
+AgentKind = Literal["human", "robot"]
+
+
 class Agent(Frozen):
     name: str
     speed: float = Field(description="grid cells per second")
     start: tuple[int, int] = Field(description="(row, col) of the start cell")
+    kind: AgentKind | None = Field(
+        default=None, description="a person or a robot (None: not said, the runtime needs it)",
+    )
 
 
 class Station(Frozen):

@@ -83,6 +83,15 @@ class _Lowerer:
                              f"no single agent can perform every action of sub-task '{node.label}'", node.span)
 
 
+KINDS = ("human", "robot")
+
+
+def agent_kind(ag: S.AgentDecl) -> ir.AgentKind | None:
+    """The declared kind, else 'human' / 'robot' for agents of those names, else None."""
+    kind = key(ag.kind if ag.kind is not None else ag.name)
+    return kind if kind in KINDS else None  # type: ignore[return-value]
+
+
 def lower(spec: S.Spec, sym: Symbols, grounding: Grounding, diags: Diagnostics) -> ir.AoG:
     p = spec.problem
     symbols = {st.symbol: key(st.name) for st in p.stations}
@@ -99,8 +108,8 @@ def lower(spec: S.Spec, sym: Symbols, grounding: Grounding, diags: Diagnostics) 
     stations = [ir.Station(name=key(st.name), symbol=st.symbol, cells=grid.station_cells.get(st.symbol, []),
                            access=access[key(st.name)]) for st in p.stations if st.symbol in symbols]
     distances = {a: _distances(grid, start_cell[a], access, reach[a]) for a in sorted(start_cell)}
-    agents = [ir.Agent(name=key(ag.name), speed=ag.speed, start=start_cell.get(key(ag.name), (0, 0)))
-              for ag in p.agents]
+    agents = [ir.Agent(name=key(ag.name), speed=ag.speed, start=start_cell.get(key(ag.name), (0, 0)),
+                       kind=agent_kind(ag)) for ag in p.agents]
     nodes = lw.nodes
     fluents = _fluents(nodes, grounding)
     aog = ir.AoG(name=key(p.name), domain=key(spec.domain.name), root=root, nodes=nodes,

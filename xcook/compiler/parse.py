@@ -326,9 +326,12 @@ class _ToSpec(Transformer[Token, Any]):
     def speed(self, meta: Any, c: list[Token]) -> _Prop:
         return _Prop("speed", float(c[0]), self._span(meta))
 
+    def agent_kind(self, meta: Any, c: list[S.Term]) -> _Prop:
+        return _Prop("kind", c[0].name, self._span(meta))
+
     def agent_decl(self, meta: Any, c: list[Any]) -> S.AgentDecl:
         name, *props = c
-        values, spans = self._props(f"agent '{name.name}'", props, {"start", "speed"})
+        values, spans = self._props(f"agent '{name.name}'", props, {"start", "speed", "kind"})
         return S.AgentDecl(name=name.name, span=name.span, spans=spans, **values)
 
     def agents_decl(self, meta: Any, c: list[S.AgentDecl]) -> _Prop:

@@ -216,6 +216,11 @@ class AgentDecl(Node):
     name: str
     start: str | None = Field(default=None, description="the layout symbol of the agent's start cell")
     speed: float = Field(default=1.0, description="grid cells per second")
+    kind: str | None = Field(
+        default=None,
+        description="'human' (a person: simulated, inferred and explained to) or 'robot' (runs the robot "
+        "mind); default: by name, 'human' and 'robot'",
+    )
 
 
 class StationDecl(Node):

@@ -221,6 +221,9 @@ def _problem(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
     for ag in p.agents:
         if ag.speed <= 0 or not math.isfinite(ag.speed):
             diags.error(Kind.BAD_VALUE, f"speed {ag.speed:g} of agent '{ag.name}' is not positive", ag.at("speed"))
+        if ag.kind is not None and ag.kind.lower() not in ("human", "robot"):
+            diags.error(Kind.BAD_VALUE, f"kind '{ag.kind}' of agent '{ag.name}' must be 'human' or 'robot'",
+                        ag.at("kind"))
     _layout(p, sym, diags)
 
 

@@ -385,9 +385,8 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     source = TemplateCandidates(templates(aog, station_kinds), cells)
     out = ReplayResult(player=player, kinds=kinds, mode="terminals" if terminal_mode else "templates", policy=policy)
     timing = make_policy(policy, params)
-    plan = _planned(log, player)
-    pg_r = set(log.header.meta.get("plan", {}).get("parse_graph", []) if isinstance(log.header.meta.get("plan"), dict)
-               else [])
+    plan_data = log.header.meta.get("plan")
+    robot = next((a.name for a in log.header.agents if a.role == "robot"), None)
     last_action = 0.0
     started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
@@ -411,14 +410,19 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
         post = engine.observe(tk.t, pos, cands, action) if cands else None
         if st is not None and (st.event is not None and st.event.kind != "noop"):
             last_action = tk.t
+        if isinstance(tk.extra.get("replan"), dict):  # the run replanned: its new plan, as the log says
+            plan_data = tk.extra["replan"].get("plan", plan_data)
         if post is not None and policy != "control":
+            plan = _planned(plan_data, player)
+            pg_r = set(plan_data.get("parse_graph", [])) if isinstance(plan_data, dict) else set()
             expected = next((sid for sid in plan if world is None or not world.tasks.finished(sid, world.done)), None)
             p_match = post.prob({expected}) if expected else max(post.probs.values())
             trigger = timing.decide(Signals(tk.t, last_action, bool(action), p_match))
             if trigger is not None:
                 timing.fired(tk.t)
+                robot_plan = _planned(plan_data, robot) if robot else []
                 out.decisions.append(_decision(tk.tick, tk.t, trigger, post, expected, world, pg_r, player,
-                                               params.level))
+                                               params.level, robot, robot_plan))
         out.ticks.append(_result(tk.tick, tk.t, tk.source_step, post, kinds, station_kinds,
                                  st.event.kind + "@" + (st.event.station_kind or "?")
                                  if st is not None and st.event is not None else None))
@@ -431,9 +435,8 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     return out
 
 
-def _planned(log: Log, player: str) -> list[str]:
+def _planned(plan: object, player: str) -> list[str]:
     """The sub-tasks the logged plan gives the player, in order (none for imported logs)."""
-    plan = log.header.meta.get("plan")
     if not isinstance(plan, dict):
         return []
     steps = plan.get("agents", {}).get(player, [])
@@ -441,12 +444,16 @@ def _planned(log: Log, player: str) -> list[str]:
 
 
 def _decision(tick: int, t: float, trigger: str, post: Posterior, expected: str | None, world: World | None,
-              pg_r: set[str], player: str, level: int) -> Decision:
+              pg_r: set[str], player: str, level: int, robot: str | None = None,
+              robot_plan: list[str] | None = None) -> Decision:
     inferred = post.best()
     if world is not None:
         tasks = world.tasks
         tid = tasks.next_terminal(expected, world.done) if expected in tasks.subtasks else None
-        text = content(tasks, None, None, expected, tid, human=player).text(level)
+        rsub = next((s for s in robot_plan or [] if s in tasks.subtasks and not tasks.finished(s, world.done)
+                     and not tasks.dead(s, world.begun)), None)
+        rtid = tasks.next_terminal(rsub, world.done) if rsub is not None else None
+        text = content(world, robot or "robot", rsub, rtid, player, expected, tid).text(level)
         inferred_sub = inferred if inferred in tasks.subtasks else None
         pg_h = human_parse_graph(tasks, pg_r, expected, inferred_sub) if pg_r else set()
         return Decision(tick, t, trigger, text, expected, inferred, sorted(pg_r), sorted(pg_h))

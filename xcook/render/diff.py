@@ -2,14 +2,16 @@
 fluent change of the human's expected action (before / after).
 
 Renderers return DOT text; pictures are made by :func:`xcook.render.dot.write_picture`, the one
-helper that runs the ``dot`` binary.
+helper that runs the ``dot`` binary. The report takes plain data (:class:`ExplanationPicture`),
+not a runtime object: the runtime builds the pictures, render does not import the runtime.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from xcook.compiler import ir
 from xcook.diagnostics import XcookError
@@ -17,8 +19,26 @@ from xcook.fileio import write_atomic
 from xcook.render.aog import aog_dot
 from xcook.render.dot import html_escape, quote, write_picture
 
-if TYPE_CHECKING:
-    from xcook.runtime.episode import Episode
+
+@dataclass(frozen=True)
+class ExplanationPicture:
+    """One explanation, as the report draws it."""
+
+    index: int
+    time: float
+    level: int
+    text: str
+    trigger: str
+    receiver: str
+    texts: dict[str, str]  # level -> text
+    inferred: str | None  # the candidate the robot inferred
+    expected: str | None  # the sub-task pg^r expects of the human (named in the explanation)
+    pg_robot: frozenset[str]
+    pg_human: frozenset[str]
+    before: frozenset[str]  # the world's fluents when it explained
+    after: frozenset[str]  # after the human's expected action
+    title: str  # the expected action, in words
+    wrong: dict[str, bool] = field(default_factory=dict)  # a fluent the human is wrong about -> its truth
 
 ROBOT_ONLY = "#1f6fd1"  # in pg^r, not in pg^h
 HUMAN_ONLY = "#e07b00"  # in pg^h, not in pg^r
@@ -33,15 +53,23 @@ def parse_graph_diff_dot(aog: ir.AoG, pg_robot: set[str], pg_human: set[str]) ->
     return aog_dot(aog, parse_graph=pg_robot | pg_human, highlight=highlight, fluents=False, title=title)
 
 
-def fluent_change_dot(before: set[str], after: set[str], title: str = "") -> str:
-    """Two panels, the fluents before and after an action: deleted ones red, added ones green."""
+def fluent_change_dot(before: set[str] | frozenset[str], after: set[str] | frozenset[str], title: str = "",
+                      wrong: Mapping[str, bool] | None = None) -> str:
+    """Two panels, the fluents before and after an action: deleted ones red, added ones green; a
+    fluent the human is wrong about is listed under both, marked with what it really is."""
+    wrong = wrong or {}
 
-    def panel(name: str, label: str, atoms: set[str], changed: set[str], colour: str) -> list[str]:
+    def panel(name: str, label: str, atoms: set[str] | frozenset[str], changed: set[str] | frozenset[str],
+              colour: str) -> list[str]:
         rows = []
         for a in sorted(atoms):
             text = html_escape(a)
             rows.append(f'<tr><td align="left"><font color="{colour}"><b>{text}</b></font></td></tr>'
                         if a in changed else f'<tr><td align="left">{text}</td></tr>')
+        for a, truth in sorted(wrong.items()):
+            said = "holds" if truth else "does NOT hold"
+            rows.append(f'<tr><td align="left"><font color="#8e44ad"><i>{html_escape(a)} {said} '
+                        f'(you believe otherwise)</i></font></td></tr>')
         body = "".join(rows) or "<tr><td>(nothing)</td></tr>"
         return [f'  {name} [shape=plaintext, label=<<table border="1" cellborder="0" cellspacing="2">'
                 f'<tr><td><b>{html_escape(label)}</b></td></tr>{body}</table>>];']
@@ -67,24 +95,24 @@ def _picture(dot_text: str, stem: Path) -> list[str]:
     return written
 
 
-def write_report(ep: Episode, directory: str | Path) -> list[str]:
-    """For each explanation of an episode: its parse-graph diff and its fluent change, as DOT (and
-    SVG), plus ``explanations.json`` listing them. Returns the files written."""
+def write_report(aog: ir.AoG, pictures: Sequence[ExplanationPicture], directory: str | Path,
+                 meta: Mapping[str, object] | None = None) -> list[str]:
+    """For each explanation: its parse-graph diff and its fluent change, as DOT (and SVG), plus
+    ``explanations.json`` listing them (with ``meta``). Returns the files written."""
     out = Path(directory)
     files: list[str] = []
     entries = []
-    for i, (rec, snap) in enumerate(zip(ep.explanations, ep.snapshots, strict=True), start=1):
-        diff = parse_graph_diff_dot(ep.aog, snap.pg_robot, snap.pg_human)
+    for pic in pictures:
+        i = pic.index
+        diff = parse_graph_diff_dot(aog, set(pic.pg_robot), set(pic.pg_human))
         files += _picture(diff, out / f"explanation-{i:02d}-diff")
-        after = (snap.fluents - set(snap.content.after_delete)) | set(snap.content.after_add)
-        title = snap.content.human_action_text or "no expected action"
-        files += _picture(fluent_change_dot(snap.fluents, after, title), out / f"explanation-{i:02d}-fluents")
-        entries.append({"index": i, "time": rec.time, "level": rec.level, "text": rec.text,
-                        "trigger": rec.trigger, "texts": {str(k): snap.content.text(k) for k in (1, 2, 3)},
-                        "inferred": snap.inferred, "expected": snap.content.human_subtask,
+        files += _picture(fluent_change_dot(pic.before, pic.after, pic.title, pic.wrong),
+                          out / f"explanation-{i:02d}-fluents")
+        entries.append({"index": i, "time": pic.time, "level": pic.level, "text": pic.text, "trigger": pic.trigger,
+                        "receiver": pic.receiver, "texts": pic.texts, "inferred": pic.inferred,
+                        "expected": pic.expected, "wrong_fluents": pic.wrong,
                         "diff": f"explanation-{i:02d}-diff", "fluents": f"explanation-{i:02d}-fluents"})
     index = out / "explanations.json"
-    write_atomic(index, json.dumps({"spec": ep.spec, "condition": ep.config.condition, "seed": ep.config.seed,
-                                    "explanations": entries}, indent=2) + "\n")
+    write_atomic(index, json.dumps({**(meta or {}), "explanations": entries}, indent=2) + "\n")
     files.append(str(index))
     return files

@@ -1,9 +1,14 @@
-"""One simulated episode: the world, the robot mind, a simulated human, inference, explanations.
+"""One simulated episode: the world, the robot mind, simulated humans, inference, explanations.
 
-Per tick (Algorithm 1 around the world): infer the human's sub-task from what it did; the robot
-replans if needed and acts; the timing policy decides on an explanation, which the simulated human
-may take in; the human acts; the world advances one tick. The episode ends when the goal holds or
-at ``params.max_time``. The result is a :class:`Summary`; ``log`` streams an xcook-log file.
+The spec says which agents are people and which robots (``:kind``, default by name). Per tick
+(Algorithm 1 around the world): infer each human's sub-task from what it did; the robots replan if
+needed (a human persisting after an explanation, or a plan that became impossible) and act; per
+human, the timing policy decides on an explanation - given by the first robot, about the
+disparity's inferred cause - which the simulated human may take in; the humans act; the world
+advances one tick. The episode ends when the goal holds ("goal reached"), at ``params.max_time``
+("time limit"), when nothing has happened for ``params.stuck_time`` seconds ("stuck": no agent
+moved or acted), or when nothing is left to do and the goal does not hold ("goal not reached").
+The result is a :class:`Summary`; ``log`` streams an xcook-log file.
 """
 
 from __future__ import annotations
@@ -11,15 +16,18 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from xcook.compiler import ir
+from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
-from xcook.runtime.explain import Content, content, human_parse_graph, make_policy
+from xcook.render.diff import ExplanationPicture
+from xcook.runtime.explain import Content, content, diagnose, human_parse_graph, make_policy, waiting_for
 from xcook.runtime.explain import Signals as ExplainSignals
-from xcook.runtime.humans import HumanTraits, SimulatedHuman, make_belief
+from xcook.runtime.humans import Heard, HumanTraits, SimulatedHuman, make_belief
 from xcook.runtime.inference import Inference, Posterior, candidates
 from xcook.runtime.mind import Planner, RobotMind, default_planner
 from xcook.runtime.params import DEFAULT, Params
@@ -34,8 +42,10 @@ class ExplanationRecord(BaseModel):
     level: int
     text: str
     trigger: str
+    receiver: str
     retained: bool
     human_erring: bool = Field(description="the simulated human's belief was misleading it at that moment")
+    human_error: str = Field(description="the simulated human's belief error (ground truth, not seen by the robot)")
     p_match: float
     data: dict[str, object] = {}
 
@@ -50,6 +60,9 @@ class ReplanRecord(BaseModel):
     commitments: list[tuple[str, str]]
 
 
+Outcome = Literal["goal reached", "time limit", "stuck", "goal not reached"]
+
+
 class Summary(BaseModel):
     """What ``xcook run --json`` prints."""
 
@@ -59,14 +72,17 @@ class Summary(BaseModel):
     condition: str
     seed: int
     success: bool
+    outcome: Outcome
+    reason: str = Field(description="why the episode ended, in words")
+    agents: dict[str, str] = Field(description="agent -> human | robot")
     order_times: list[float] = Field(description="seconds at which each order was delivered")
     total_time: float
     explanations: list[ExplanationRecord]
     replans: int
     replan_events: list[ReplanRecord]
-    idle_time: float = Field(description="seconds the human neither moved nor acted")
-    robot_idle_time: float
-    erring_time: float = Field(description="seconds the simulated human's belief misled it")
+    idle_time: float = Field(description="seconds the humans neither moved nor acted (summed over humans)")
+    robot_idle_time: float = Field(description="summed over robots")
+    erring_time: float = Field(description="seconds a simulated human's belief misled it (summed over humans)")
     planned_makespan: float
     human: dict[str, object]
     inference_ms: float = Field(description="median wall time of one inference update")
@@ -76,6 +92,7 @@ class Summary(BaseModel):
 class Snapshot:
     """What the robot believed when it explained (for the report's pictures)."""
 
+    receiver: str
     pg_robot: set[str]
     pg_human: set[str]
     inferred: str | None
@@ -88,11 +105,22 @@ class EpisodeConfig:
     condition: str = "mind"
     seed: int = 0
     params: Params = DEFAULT
-    traits: HumanTraits = field(default_factory=HumanTraits)
+    traits: HumanTraits = field(default_factory=HumanTraits)  # every simulated human's
     choices: dict[str, str] = field(default_factory=dict)  # Or choices the first plan must use
     tick: float = 0.1
-    robot: str = "robot"
-    human: str = "human"
+
+
+def roles(aog: ir.AoG, spec: str = "") -> tuple[list[str], list[str]]:
+    """The spec's humans and robots; an agent of no kind is an error naming it."""
+    unknown = [a.name for a in aog.agents if a.kind is None]
+    if unknown:
+        raise XcookError(
+            f"{spec or aog.name}: the runtime needs to know which agents are people and which robots: "
+            f"give {', '.join(repr(n) for n in unknown)} ':kind human' or ':kind robot' in (:agents ...) "
+            f"(agents named 'human' and 'robot' are that kind by default)", Kind.UNKNOWN_AGENT)
+    humans = [a.name for a in aog.agents if a.kind == "human"]
+    robots = [a.name for a in aog.agents if a.kind == "robot"]
+    return humans, robots
 
 
 @dataclass
@@ -105,9 +133,9 @@ class Episode:
     spec: str = ""
     world: World = field(init=False)
     mind: RobotMind = field(init=False)
-    human: SimulatedHuman = field(init=False)
-    inference: Inference = field(init=False)
-    posterior: Posterior | None = None
+    humans: dict[str, SimulatedHuman] = field(init=False)
+    inference: dict[str, Inference] = field(init=False)
+    posteriors: dict[str, Posterior | None] = field(init=False)
     explanations: list[ExplanationRecord] = field(default_factory=list)
     snapshots: list[Snapshot] = field(default_factory=list)
     order_times: dict[str, float] = field(default_factory=dict)
@@ -115,30 +143,32 @@ class Episode:
     robot_idle: float = 0.0
     erring: float = 0.0
     update_seconds: list[float] = field(default_factory=list)
-    posteriors: list[Posterior] = field(default_factory=list)
+    history: list[dict[str, Posterior | None]] = field(default_factory=list)
+    outcome: Outcome | None = None
+    last_progress: float = 0.0
 
     def __post_init__(self) -> None:
         cfg = self.config
         p = cfg.params
         self.world = World(self.aog, cfg.tick)
-        names = set(self.world.bodies)
-        if cfg.human not in names or cfg.robot not in names:
-            from xcook.diagnostics import Kind, XcookError
-
-            raise XcookError(
-                f"{self.spec or self.aog.name}: the runtime needs agents '{cfg.human}' and '{cfg.robot}' "
-                f"(the spec has {', '.join(sorted(names))})", Kind.UNKNOWN_AGENT)
-        self.mind = RobotMind(self.world, self.planner, p, robot=cfg.robot, human=cfg.human, choices=cfg.choices)
+        human_names, self.robots = roles(self.aog, self.spec)
+        self.mind = RobotMind(self.world, self.planner, p, robots=self.robots, humans=human_names,
+                              choices=cfg.choices)
         rng = np.random.default_rng(cfg.seed)
-        own = [s.subtask for s in self.mind.schedule.agents.get(cfg.human, [])]
-        robot_own = [s.subtask for s in self.mind.schedule.agents.get(cfg.robot, [])]
-        belief = make_belief(self.world, own, robot_own, cfg.traits, rng)
-        self.human = SimulatedHuman(self.world, cfg.traits, belief, rng, name=cfg.human)
-        sampler = make_sampler(p.sampler, self.world.kitchen, p.samples, cfg.seed, beta=p.sample_noise,
-                               iterations=p.rrt_iterations, max_range=p.rrt_range)
-        self.inference = Inference(self.world.kitchen, sampler, p, speed=self.world.bodies[cfg.human].speed,
-                                   tick=cfg.tick)
-        self.policy = make_policy(cfg.condition, p)
+        self.humans, self.inference, self.policies = {}, {}, {}
+        for h in human_names:
+            own = [s.subtask for s in self.mind.schedule.agents.get(h, [])]
+            others = [s.subtask for a, slots in self.mind.schedule.agents.items() if a != h for s in slots]
+            belief = make_belief(self.world, own, others, cfg.traits, rng, agent=h)
+            truth = make_belief(self.world, own, others, HumanTraits(), rng, agent=h)
+            self.humans[h] = SimulatedHuman(self.world, cfg.traits, belief, rng, name=h, truth=truth)
+            sampler = make_sampler(p.sampler, self.world.kitchen, p.samples, cfg.seed, beta=p.sample_noise,
+                                   iterations=p.rrt_iterations, max_range=p.rrt_range)
+            # the robot assumes the spec's speed for the human (it does not know the participant's)
+            speed = next(a.speed for a in self.aog.agents if a.name == h)
+            self.inference[h] = Inference(self.world.kitchen, sampler, p, speed=speed, tick=cfg.tick)
+            self.policies[h] = make_policy(cfg.condition, p)
+        self.posteriors = dict.fromkeys(human_names)
 
     # -- one tick -----------------------------------------------------------------------------
 
@@ -147,17 +177,20 @@ class Episode:
 
         w, cfg = self.world, self.config
         events, w.events = w.events, []
-        t0 = time.perf_counter()
-        cands = candidates(w, cfg.human, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
-        self.posterior = self.inference.observe(w.t, tuple(w.bodies[cfg.human].pos), cands,
-                                                action=w.running_action(cfg.human))
-        self.update_seconds.append(time.perf_counter() - t0)
-        self.posteriors.append(self.posterior)
-        self.mind.step(self.posterior, events)
-        messages = self._explain()
-        self.human.act()
+        for h, inf in self.inference.items():
+            t0 = time.perf_counter()
+            cands = candidates(w, h, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
+            self.posteriors[h] = inf.observe(w.t, tuple(w.bodies[h].pos), cands, action=w.running_action(h))
+            self.update_seconds.append(time.perf_counter() - t0)
+        self.history.append(dict(self.posteriors))
+        self.mind.step(self.posteriors, events)
+        messages = [m for h in self.humans for m in self._explain(h)]
+        for human in self.humans.values():
+            human.act()
         self._account()
         w.step()
+        if w.events or any(b.moving for b in w.bodies.values()):
+            self.last_progress = w.t
         for root in self.world.tasks.order_roots():
             if root not in self.order_times and w.tasks.complete(root, w.done):
                 self.order_times[root] = w.t
@@ -165,46 +198,108 @@ class Episode:
 
     def _account(self) -> None:
         w, dt = self.world, self.config.tick
-        h, r = w.bodies[self.config.human], w.bodies[self.config.robot]
-        if not h.busy and not h.moving:
-            self.idle += dt
-        if not r.busy and not r.moving:
-            self.robot_idle += dt
-        if self.human.erring:
-            self.erring += dt
+        for h, human in self.humans.items():
+            body = w.bodies[h]
+            if not body.busy and not body.moving:
+                self.idle += dt
+            if human.erring:
+                self.erring += dt
+        for r in self.robots:
+            if not w.bodies[r].busy and not w.bodies[r].moving:
+                self.robot_idle += dt
 
-    def _explain(self) -> list[logs.Message]:
-        w, cfg = self.world, self.config
-        assert self.posterior is not None
-        body = w.bodies[cfg.human]
-        p_match = self.mind.p_match(self.posterior)
-        trigger = self.policy.decide(ExplainSignals(w.t, body.last_action_time, body.busy, p_match))
-        if trigger is None:
+    def _explain(self, h: str) -> list[logs.Message]:
+        w, cfg, mind = self.world, self.config, self.mind
+        post = self.posteriors[h]
+        if post is None:
             return []
-        self.policy.fired(w.t)
-        rsub, rtid = self.mind.robot_goal()
-        hsub, htid = self.mind.human_goal()
-        c = content(w.tasks, rsub, rtid, hsub, htid, human=cfg.human)
+        body = w.bodies[h]
+        disparity = mind.disparity(h, post)
+        p_match = mind.p_match(h, post)
+        policy = self.policies[h]
+        trigger = policy.decide(ExplainSignals(w.t, body.last_action_time, body.busy, p_match, disparity))
+        if trigger is None or not self.robots:
+            return []
+        policy.fired(w.t)
+        mind.explained(h)
+        speaker = self.robots[0]
+        rsub, rtid = mind.goal(speaker)
+        hsub, htid = mind.planned(h)
+        expected = mind.expected(h)
+        inferred = post.best()
+        owners = {sid: mind.owner(sid) for sid in w.tasks.subtasks}
+        cause = diagnose(w, expected, inferred, h, owners) if disparity and inferred not in expected else None
+        c = content(w, speaker, rsub, rtid, h, hsub, htid, cause)
         level = cfg.params.level
-        erring = self.human.erring
-        retained = self.human.receive(rsub, hsub, level)
-        if hsub is not None:
-            self.inference.explain(hsub)
+        human = self.humans[h]
+        erring = human.erring
+        must_wait = (cause.inferred,) if level >= 3 and cause is not None and cause.waits_for and cause.inferred else ()
+        heard = Heard(goal=c.human_subtask, others_goals=(c.robot_subtask,) if c.robot_subtask else (),
+                      must_wait=must_wait, fluents=c.shown_fluents(level))
+        retained = human.receive(heard)
+        if c.human_subtask is not None:
+            self.inference[h].explain(c.human_subtask)
         text = c.text(level)
-        rec = ExplanationRecord(time=w.t, level=level, text=text, trigger=f"{self.policy.name}: {trigger}",
-                                retained=retained, human_erring=erring, p_match=round(p_match, 4), data=c.data())
+        rec = ExplanationRecord(time=w.t, level=level, text=text, trigger=f"{policy.name}: {trigger}",
+                                receiver=h, retained=retained, human_erring=erring,
+                                human_error=human.initial_error, p_match=round(p_match, 4), data=c.data())
         self.explanations.append(rec)
-        inferred = self.posterior.best()
         inferred_sub = inferred if inferred in w.tasks.subtasks else None
-        pg_r = set(self.mind.schedule.parse_graph)
-        self.snapshots.append(Snapshot(pg_r, human_parse_graph(w.tasks, pg_r, hsub, inferred_sub), inferred,
+        pg_r = set(mind.schedule.parse_graph)
+        self.snapshots.append(Snapshot(h, pg_r, human_parse_graph(w.tasks, pg_r, hsub, inferred_sub), inferred,
                                        set(w.fluents), c))
-        return [logs.Message(tick=w.step_index, t=w.t, sender=cfg.robot, receiver=cfg.human, level=level,
+        return [logs.Message(tick=w.step_index, t=w.t, sender=speaker, receiver=h, level=level,
                              trigger=rec.trigger, text=text,
                              data={**c.data(), "retained": retained, "levels": {str(k): c.text(k) for k in (1, 2, 3)}})]
 
     def done(self) -> bool:
-        return self.world.finished() or self.world.t >= self.config.params.max_time - 1e-9
+        w, p = self.world, self.config.params
+        if self.outcome is None:
+            if w.finished():
+                self.outcome = "goal reached"
+            elif w.t >= p.max_time - 1e-9:
+                self.outcome = "time limit"
+            elif not w.running and not w.tasks.remaining(w.done):
+                self.outcome = "goal not reached"
+            elif w.t - self.last_progress >= p.stuck_time - 1e-9:
+                self.outcome = "stuck"
+        return self.outcome is not None
+
+    def pictures(self) -> list[ExplanationPicture]:
+        """The explanations as plain data for :func:`xcook.render.diff.write_report`."""
+        out = []
+        for i, (rec, snap) in enumerate(zip(self.explanations, self.snapshots, strict=True), start=1):
+            c = snap.content
+            wrong = {c.cause.fluent: bool(c.cause.truth)} if c.cause and c.cause.fluent else {}
+            out.append(ExplanationPicture(
+                index=i, time=rec.time, level=rec.level, text=rec.text, trigger=rec.trigger,
+                receiver=snap.receiver, texts={str(k): c.text(k) for k in (1, 2, 3)}, inferred=snap.inferred,
+                expected=c.human_subtask, pg_robot=frozenset(snap.pg_robot), pg_human=frozenset(snap.pg_human),
+                before=frozenset(snap.fluents),
+                after=frozenset((snap.fluents - set(c.after_delete)) | set(c.after_add)),
+                title=c.human_action_text or "no expected action", wrong=wrong))
+        return out
+
+    def reason(self) -> str:
+        w, p = self.world, self.config.params
+        if self.outcome == "time limit":
+            return f"time limit: {p.max_time:g} s reached with {len(w.tasks.remaining(w.done))} sub-task(s) left"
+        if self.outcome == "stuck":
+            waiting = ", ".join(f"{a} ({self._waiting(a)})" for a in w.bodies)
+            return f"stuck: no agent moved or acted for {p.stuck_time:g} s; {waiting}"
+        if self.outcome == "goal not reached":
+            return "goal not reached: every sub-task is finished or excluded but the goal does not hold"
+        return "goal reached" if self.outcome else "running"
+
+    def _waiting(self, agent: str) -> str:
+        w = self.world
+        sid, tid = self.mind.goal(agent) if agent in self.robots else (self.humans[agent].current, None)
+        if sid is None:
+            return "nothing to do"
+        tid = tid or w.tasks.next_terminal(sid, w.done)
+        why = waiting_for(w, sid, tid, agent)
+        label = w.tasks.subtasks[sid].label
+        return f"{label}: waits for {why}" if why else f"{label}"
 
     # -- logging ------------------------------------------------------------------------------
 
@@ -214,17 +309,18 @@ class Episode:
             spec=self.spec or aog.name,
             layout=logs.LayoutInfo(name=aog.name, rows=list(aog.layout.rows),
                                    stations={s.name: [tuple(c) for c in s.cells] for s in aog.layout.stations}),
-            agents=[logs.AgentInfo(name=a.name, role="human" if a.name == cfg.human else
-                                   "robot" if a.name == cfg.robot else "agent", speed=a.speed,
+            agents=[logs.AgentInfo(name=a.name, role=a.kind or "agent", speed=a.speed,
                                    start=(float(a.start[0]), float(a.start[1]))) for a in aog.agents],
             tick=cfg.tick,
             source=logs.Source(kind="simulation", tool="xcook run"),
             condition=cfg.condition, seed=cfg.seed,
             meta={"traits": vars(cfg.traits), "params": cfg.params.model_dump(),
-                  "plan": self.mind.schedule.model_dump(mode="json")},
+                  "plan": self.mind.history[0].model_dump(mode="json"), "choices": dict(cfg.choices)},
         )
 
-    def tick_record(self, before: set[str], events: list[object]) -> logs.Tick:
+    def tick_record(self, before: set[str], events: list[object], replans: int = 0) -> logs.Tick:
+        """The tick just stepped; ``replans``: how many replans the mind had before it (new ones
+        are recorded with their plans, for replay)."""
         w = self.world
         agents = {}
         for name, body in w.bodies.items():
@@ -238,9 +334,14 @@ class Episode:
             agents[name] = logs.AgentState(pos=(float(body.pos[0]), float(body.pos[1])), held=w.held(name),
                                            action=action, event=event)
         extra: dict[str, object] = {}
-        if self.posterior is not None:
-            extra["posterior"] = {k: round(v, 4) for k, v in self.posterior.probs.items()}
-            extra["p_match"] = round(self.mind.p_match(self.posterior), 4)
+        first = next(iter(self.humans), None)
+        post = self.posteriors.get(first) if first is not None else None
+        if post is not None and first is not None:
+            extra["posterior"] = {k: round(v, 4) for k, v in post.probs.items()}
+            extra["p_match"] = round(self.mind.p_match(first, post), 4)
+        new = [r for r in self.mind.replans[replans:] if r.ok]
+        if new:
+            extra["replan"] = {"reason": new[-1].reason, "plan": self.mind.schedule.model_dump(mode="json")}
         return logs.Tick(tick=w.step_index, t=w.t, agents=agents, fluents_added=sorted(w.fluents - before),
                          fluents_deleted=sorted(before - w.fluents), extra=extra)
 
@@ -249,7 +350,8 @@ class Episode:
         orders = self.world.tasks.order_roots()
         return Summary(
             spec=self.spec or self.aog.name, condition=cfg.condition, seed=cfg.seed,
-            success=w.finished(),
+            success=self.outcome == "goal reached", outcome=self.outcome or "time limit", reason=self.reason(),
+            agents={a.name: a.kind or "agent" for a in self.aog.agents},
             order_times=[round(self.order_times[o], 3) for o in orders if o in self.order_times],
             total_time=round(w.t, 3), explanations=self.explanations,
             replans=sum(1 for r in self.mind.replans if r.ok),
@@ -277,10 +379,10 @@ def run_episode(aog: ir.AoG, config: EpisodeConfig, *, planner: Planner | None =
     try:
         last_report = 0.0
         while not ep.done():
-            before = set(ep.world.fluents)
+            before, replans = set(ep.world.fluents), len(ep.mind.replans)
             messages = ep.tick()
             if writer is not None:
-                writer.write(ep.tick_record(before, list(ep.world.events)))
+                writer.write(ep.tick_record(before, list(ep.world.events), replans))
                 for m in messages:
                     writer.write(m)
             if progress and ep.world.t - last_report >= 30:
@@ -289,9 +391,9 @@ def run_episode(aog: ir.AoG, config: EpisodeConfig, *, planner: Planner | None =
         summary = ep.summary()
         if writer is not None:
             writer.write(logs.Outcome(tick=ep.world.step_index, t=ep.world.t, success=summary.success,
-                                      order_times=summary.order_times,
-                                      reason="goal reached" if summary.success else "time limit",
-                                      data={"replans": summary.replans, "idle_time": summary.idle_time}))
+                                      order_times=summary.order_times, reason=summary.reason,
+                                      data={"outcome": summary.outcome, "replans": summary.replans,
+                                            "idle_time": summary.idle_time}))
             writer.close()
     except BaseException:
         if writer is not None:
@@ -300,5 +402,6 @@ def run_episode(aog: ir.AoG, config: EpisodeConfig, *, planner: Planner | None =
     if report is not None:
         from xcook.render.diff import write_report
 
-        write_report(ep, report)
+        write_report(aog, ep.pictures(), report, {"spec": ep.spec, "condition": config.condition,
+                                                  "seed": config.seed})
     return summary

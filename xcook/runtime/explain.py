@@ -6,15 +6,26 @@ Timing, the paper's three conditions (all respect a cool-down after the previous
 * ``heuristic`` - after ``heuristic_idle`` (9.3) seconds without a human action, counted from the
   human's last action (start or end of an atomic action) or the last explanation, whichever is
   later; never while the human is performing an action;
-* ``mind`` - when ``P(pg^h = pg^r) < tau`` has held for ``mind_patience`` seconds.
+* ``mind`` - when there has been a disparity for ``mind_patience`` seconds: ``P(pg^h = pg^r) <
+  tau`` (and, from the runtime, below the uninformed prior's share of the plan's expectation, see
+  :meth:`xcook.runtime.mind.RobotMind.disparity`).
 
-Content, as data (:class:`Content`) and text:
+Content, as data (:class:`Content`) and text; each level includes the ones below it:
 
 1. both agents' expected sub-goals ("My current goal is preparing the lettuce. Meanwhile, your
-   expected goal is fetching the plate.");
-2. both agents' expected atomic actions;
+   expected goal is fetching the plate."); only ready sub-tasks are named: an agent whose next
+   sub-task must wait is "waiting for" what it waits for;
+2. both agents' next atomic actions: the robot's real one (running, or the next it will execute),
+   or what it is waiting for;
 3. the fluent change of the human's expected action: the state before (its pre-conditions) and
-   after (its effects), also drawn as pictures by :mod:`xcook.render.diff`.
+   after (its effects), and, when the robot infers that the human is wrong about a fluent, that
+   fluent as it is; drawn as pictures by :mod:`xcook.render.diff`.
+
+The robot also infers the *cause* of the disparity (:func:`diagnose`, Sec. V's three causes):
+``order`` (the human pursues another sub-task of its own, or one that must wait), ``assignment``
+(it pursues another agent's sub-task, or stays idle while its own is ready: it believes its
+sub-task is someone else's) or ``fluent`` (the sub-task it pursues cannot go on because a
+pre-condition does not hold: it believes that fluent true).
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ from typing import Literal, Protocol
 from xcook.compiler import ir
 from xcook.runtime.params import Params
 from xcook.runtime.tasks import TaskModel
+from xcook.runtime.world import World
 
 Condition = Literal["control", "heuristic", "mind"]
 CONDITIONS: tuple[Condition, ...] = ("control", "heuristic", "mind")
@@ -41,6 +53,7 @@ class Signals:
     human_last_action: float  # time of the human's last action start or end
     human_busy: bool  # performing an atomic action now
     p_match: float  # P(pg^h_hat = pg^r)
+    disparity: bool | None = None  # the runtime's disparity test; None: p_match < tau
 
 
 class TimingPolicy(Protocol):
@@ -92,7 +105,7 @@ class Mind:
     below_since: float | None = None
 
     def decide(self, s: Signals) -> str | None:
-        if s.p_match >= self.tau:
+        if not (s.p_match < self.tau if s.disparity is None else s.disparity):
             self.below_since = None
             return None
         if self.below_since is None:
@@ -117,47 +130,92 @@ def make_policy(condition: str, params: Params) -> Control | Heuristic | Mind:
 # -- content ------------------------------------------------------------------------------------
 
 
+CauseKind = Literal["order", "assignment", "fluent"]
+
+
+@dataclass(frozen=True)
+class Cause:
+    """The robot's reading of a disparity: why the human does what it does."""
+
+    kind: CauseKind
+    inferred: str | None  # the sub-task the human is inferred to pursue (None: idle or none of them)
+    fluent: str | None = None  # the atom the human is wrong about (kind 'fluent')
+    truth: bool | None = None  # the atom's real value
+    waits_for: str | None = None  # the inferred sub-task must wait for this one (kind 'order')
+
+
 @dataclass(frozen=True)
 class Content:
     """What an explanation says, at all three levels."""
 
-    robot_subtask: str | None
-    human_subtask: str | None
+    robot_subtask: str | None  # named only when ready (or running)
+    human_subtask: str | None  # named only when ready
     robot_goal: str  # phrase, e.g. "preparing the lettuce"
     human_goal: str
-    robot_action: str | None = None  # terminal id
+    robot_action: str | None = None  # terminal id: running, or the next it will execute
     human_action: str | None = None
     robot_action_text: str = ""
     human_action_text: str = ""
+    robot_waiting: str = ""  # "the plate at the serve", "fetching the plate": what the robot waits for
+    human_waiting: str = ""
     before: list[str] = field(default_factory=list)  # fluents the human's action needs
     after_add: list[str] = field(default_factory=list)
     after_delete: list[str] = field(default_factory=list)
+    cause: Cause | None = None
+    inferred_goal: str = ""  # phrase of the cause's inferred sub-task
+    waits_for_goal: str = ""
 
     def text(self, level: int) -> str:
+        mine = (f"My current goal is {self.robot_goal}." if self.robot_subtask
+                else f"I am waiting for {self.robot_waiting}." if self.robot_waiting else "I am waiting.")
+        yours = (f"your expected goal is {self.human_goal}." if self.human_subtask
+                 else f"you are expected to wait for {self.human_waiting}." if self.human_waiting
+                 else "you are expected to wait.")
+        one = f"{mine} Meanwhile, {yours}"
         if level == 1:
-            mine = f"My current goal is {self.robot_goal}." if self.robot_subtask else "I am waiting."
-            yours = (f"your expected goal is {self.human_goal}." if self.human_subtask
-                     else "you are expected to wait.")
-            return f"{mine} Meanwhile, {yours}"
+            return one
+        my_act = (f"I am {self.robot_action_text}." if self.robot_action
+                  else f"I am waiting for {self.robot_waiting}." if self.robot_waiting else "I am waiting.")
+        your_act = (f"Next, you are expected to be {self.human_action_text}." if self.human_action
+                    else f"Next, you are expected to wait for {self.human_waiting}." if self.human_waiting
+                    else "Next, you are expected to wait.")
+        two = f"{one} {my_act} {your_act}"
         if level == 2:
-            mine = self.robot_action_text or "waiting"
-            yours = self.human_action_text or "waiting"
-            return f"I am {mine}. Next, you are expected to be {yours}."
-        if not self.human_action:
-            return f"Your expected goal is {self.human_goal}."
-        changes = [f"{fluent_phrase(a)}" for a in self.after_add] + [
-            f"no longer {fluent_phrase(a)}" for a in self.after_delete
-        ]
-        need = ", ".join(fluent_phrase(a) for a in self.before) or "nothing"
-        return (f"{self.human_action_text.capitalize()} needs {need}; "
-                f"afterwards {', '.join(changes) or 'nothing changes'}.")
+            return two
+        parts = [two]
+        c = self.cause
+        if c is not None and c.kind == "fluent" and c.fluent is not None:
+            parts.append(f"You seem to believe {'not ' if c.truth else ''}{fluent_phrase(c.fluent)}, "
+                         f"but {'it holds' if c.truth else 'it does not hold'}.")
+        if c is not None and c.kind == "order" and c.waits_for is not None and self.inferred_goal:
+            parts.append(f"{self.inferred_goal.capitalize()} must wait for {self.waits_for_goal}.")
+        if self.human_action:
+            changes = [fluent_phrase(a) for a in self.after_add] + [
+                f"no longer {fluent_phrase(a)}" for a in self.after_delete]
+            need = ", ".join(fluent_phrase(a) for a in self.before) or "nothing"
+            parts.append(f"{self.human_action_text.capitalize()} needs {need}; "
+                         f"afterwards {', '.join(changes) or 'nothing changes'}.")
+        return " ".join(parts)
+
+    def shown_fluents(self, level: int) -> dict[str, bool]:
+        """The fluents the text shows the human (atom -> its real value): level 3 only."""
+        if level < 3:
+            return {}
+        out = dict.fromkeys(self.before, True)
+        if self.cause is not None and self.cause.fluent is not None and self.cause.truth is not None:
+            out[self.cause.fluent] = self.cause.truth
+        return out
 
     def data(self) -> dict[str, object]:
+        c = self.cause
         return {
             "robot_subtask": self.robot_subtask, "human_subtask": self.human_subtask,
             "robot_goal": self.robot_goal, "human_goal": self.human_goal,
             "robot_action": self.robot_action, "human_action": self.human_action,
+            "robot_waiting": self.robot_waiting, "human_waiting": self.human_waiting,
             "before": self.before, "after_add": self.after_add, "after_delete": self.after_delete,
+            "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
+                                             "truth": c.truth, "waits_for": c.waits_for},
         }
 
 
@@ -234,25 +292,114 @@ def fluent_phrase(atom: str) -> str:
     return f"{pred}({', '.join(args)})"
 
 
-def content(tasks: TaskModel, robot_sub: str | None, robot_tid: str | None, human_sub: str | None,
-            human_tid: str | None, human: str = "human") -> Content:
+def waiting_for(world: World, sid: str | None, tid: str | None, agent: str) -> str:
+    """What the agent's next action waits for: an unfinished sub-task that must come first, else
+    the first of its pre-conditions that does not hold ("" when it can go on)."""
+    if sid is None or tid is None or sid not in world.tasks.subtasks:
+        return ""
+    first = blocking_subtask(world, sid)
+    if first is not None:
+        return subtask_phrase(world.tasks, first)
+    missing = missing_fluents(world, tid, agent)
+    return fluent_phrase(missing[0][0]) if missing else ""
+
+
+def blocking_subtask(world: World, sid: str) -> str | None:
+    """An unfinished, live sub-task ordered before ``sid`` (or before one of its ancestors)."""
+    tasks = world.tasks
+    for node in [sid, *tasks.ancestors(sid)]:
+        for pred in tasks.before.get(node, []):
+            if tasks.complete(pred, world.done):
+                continue
+            for other in tasks.subtasks_under(pred):
+                if not tasks.finished(other, world.done) and not tasks.dead(other, world.begun):
+                    return other
+    return None
+
+
+def missing_fluents(world: World, tid: str, agent: str) -> list[tuple[str, bool]]:
+    """The action's pre-conditions that do not hold now: (atom, the value it needs)."""
+    bd = world.bound(tid, agent)
+    missing = [(a, True) for a in sorted(bd.pre - world.fluents)]
+    return missing + [(a, False) for a in sorted(bd.pre_not & world.fluents)]
+
+
+def diagnose(world: World, mind_expected: set[str], inferred: str, human: str,
+             owner: dict[str, str | None]) -> Cause:
+    """Which cause explains the human pursuing ``inferred`` (a candidate id) instead of the plan's
+    ``mind_expected``; ``owner``: sub-task -> the agent pg^r gives it."""
+    tasks = world.tasks
+    if inferred not in tasks.subtasks:
+        # none of the possible sub-tasks: standing at the station of one that must wait (it ignores
+        # the order), or of one whose action it cannot do (a fluent), else idle (not its job, it thinks)
+        body = world.bodies[human]
+        cell = world.cell(human)
+        if not body.moving:
+            for sid in tasks.subtasks:
+                if (human not in tasks.subtasks[sid].agents or tasks.finished(sid, world.done)
+                        or tasks.dead(sid, world.begun) or world.subtask_owner(sid) not in (None, human)):
+                    continue
+                tid = tasks.next_terminal(sid, world.done)
+                station = tasks.target_station(sid, world.done)
+                if tid is None or station is None or cell not in world.kitchen.access(station):
+                    continue
+                first = blocking_subtask(world, sid)
+                if first is not None:
+                    return Cause("order", sid, waits_for=first)
+        return Cause("assignment", None)
+    first = blocking_subtask(world, inferred)
+    if first is not None:
+        return Cause("order", inferred, waits_for=first)
+    tid = tasks.next_terminal(inferred, world.done)
+    missing = missing_fluents(world, tid, human) if tid is not None else []
+    if missing:
+        atom, needed = missing[0]
+        return Cause("fluent", inferred, fluent=atom, truth=not needed)
+    if owner.get(inferred) not in (None, human):
+        return Cause("assignment", inferred)
+    return Cause("order", inferred)
+
+
+def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | None, human: str,
+            human_sub: str | None, human_tid: str | None, cause: Cause | None = None) -> Content:
+    """What to say: the robot's real current goal and next action (or what it waits for), the
+    human's expected ready sub-task and action (or what it should wait for), the fluent change."""
+    tasks = world.tasks
+    robot_running = robot_tid is not None and robot_tid in world.running
+    robot_wait = "" if robot_running else waiting_for(world, robot_sub, robot_tid, robot)
+    if robot_wait and (robot_sub is None or blocking_subtask(world, robot_sub) is not None):
+        robot_sub = None  # its sub-task is not ready: it is not its current goal
+    robot_act = robot_tid if robot_running or not robot_wait else None
+    human_wait = waiting_for(world, human_sub, human_tid, human)
+    human_ready = human_sub is not None and blocking_subtask(world, human_sub) is None
+    if not human_ready:
+        human_sub = human_tid = None
+    elif human_wait:
+        human_tid = None  # ready, but its next action waits for a fluent
     before: list[str] = []
     add: list[str] = []
     delete: list[str] = []
-    if human_tid is not None:
-        term = tasks.terminal(human_tid)
+    shown = human_tid if human_tid is not None else (
+        tasks.next_terminal(human_sub, world.done) if human_sub is not None else None)
+    if shown is not None:
+        term = tasks.terminal(shown)
         before = sorted(ir.bind_agent(a, human) for a in term.pre)
         add = sorted(ir.bind_agent(a, human) for a in term.add)
         delete = sorted(ir.bind_agent(a, human) for a in term.delete)
     robot_goal, human_goal = subtask_phrase(tasks, robot_sub), subtask_phrase(tasks, human_sub)
     if robot_goal == human_goal and robot_sub != human_sub:  # "the lettuce" twice: say which one
         robot_goal, human_goal = _qualified(tasks, robot_sub, robot_goal), _qualified(tasks, human_sub, human_goal)
+    inferred_goal = _qualified(tasks, cause.inferred, subtask_phrase(tasks, cause.inferred)) \
+        if cause is not None and cause.inferred is not None else ""
+    waits_goal = subtask_phrase(tasks, cause.waits_for) if cause is not None and cause.waits_for else ""
     return Content(
         robot_subtask=robot_sub, human_subtask=human_sub,
         robot_goal=robot_goal, human_goal=human_goal,
-        robot_action=robot_tid, human_action=human_tid,
-        robot_action_text=action_phrase(tasks, robot_tid), human_action_text=action_phrase(tasks, human_tid),
-        before=before, after_add=add, after_delete=delete,
+        robot_action=robot_act, human_action=human_tid if human_sub is not None else None,
+        robot_action_text=action_phrase(tasks, robot_act), human_action_text=action_phrase(tasks, human_tid),
+        robot_waiting="" if robot_act else robot_wait, human_waiting=human_wait,
+        before=before, after_add=add, after_delete=delete, cause=cause,
+        inferred_goal=inferred_goal, waits_for_goal=waits_goal,
     )
 
 

@@ -1,23 +1,39 @@
-"""Simulated participants: a human who acts on its own belief of the plan.
+"""Simulated participants: a human who acts on its own belief of the plan and of the world.
 
 The belief is an ordered queue of the sub-tasks the human thinks are its own, the set it thinks
-are the robot's, and the sub-tasks whose ordering constraints it is unaware of. It is built from
-the robot's first plan and may be wrong in one of these ways (``HumanTraits.error``):
+are another agent's, the sub-tasks whose ordering constraints it is unaware of, and its believed
+fluents f^h: the world's fluents except the ones it is wrong about (``Belief.fluents``, atom ->
+believed truth). It is built from the robot's first plan and may be wrong in one way
+(``HumanTraits.error``):
 
 * ``order`` - its first two sub-tasks swapped (the paper's example: it takes the lettuce before
   the plate);
 * ``assignment`` - one of its sub-tasks believed to be the robot's, so it never starts it and ends
   up idle while the robot waits for it;
 * ``precondition`` - one of its sub-tasks with predecessors believed possible at once: it walks
-  there first and stands, confused, because the action cannot start.
+  there first and stands, confused, because the action cannot start;
+* ``fluent`` - a false fluent: it believes an effect of its first sub-task already holds (the plate
+  is already at the serving counter, the knife is already at the board), so it believes that
+  sub-task done and skips it.
 
 Each tick the human pursues its current sub-task: it walks a Boltzmann-noisy path to the next
 action's station (``rationality`` is the inverse temperature over the distance field) and starts the
-action when it can. Its next sub-task is the first one of its queue it believes possible; when
-there is none it is idle and *confused*, and leaves that state on its own with a hazard of
-``1 / patience`` per second (it then takes the nearest available sub-task). An explanation is
-retained with probability ``retention``: the human then adopts the expected sub-task it was told
-(levels 1-2), learns the robot's own goal, and with level 3 also the pre-condition it missed.
+action when it can. Its next sub-task is the first one of its queue it believes possible and not
+done; when its queue holds nothing more while work is available it is *confused*, and leaves that
+state on its own with a hazard of ``1 / patience`` per second (it then takes the nearest available
+sub-task). Standing at a station it sees the fluents about that station and the objects there, and
+corrects what it believed about them.
+
+An explanation is retained with probability ``retention``; the human then takes in what it
+actually said: the sub-task named as its expected goal goes first in its queue (and it switches
+to it unless it has started its current one), the robot's named goal is the robot's, and at level
+3 the fluents shown (the pre-conditions of its expected action and the fluent it is wrong about)
+replace its belief of them, and a sub-task it was told must wait is no longer believed possible.
+A retained explanation that names no goal for it changes nothing in its queue.
+
+``erring`` is the ground truth the measurements use: the human's intention now (its current
+sub-task, or the one it would choose; none = idle) differs from what the same human would do with
+the error removed (a copy of its belief without the error, kept in step).
 """
 
 from __future__ import annotations
@@ -27,11 +43,14 @@ from typing import Literal
 
 import numpy as np
 
+from xcook.compiler import ir
 from xcook.runtime.sampling import noisy_path
 from xcook.runtime.world import World
 
-ErrorKind = Literal["none", "order", "assignment", "precondition"]
-ERRORS: tuple[ErrorKind, ...] = ("none", "order", "assignment", "precondition")
+ErrorKind = Literal["none", "order", "assignment", "precondition", "fluent"]
+ERRORS: tuple[ErrorKind, ...] = ("none", "order", "assignment", "precondition", "fluent")
+# the cause of disparity (Sec. V) each belief error is: order, assignment or fluent
+CAUSE: dict[str, str] = {"order": "order", "precondition": "order", "assignment": "assignment", "fluent": "fluent"}
 
 
 @dataclass(frozen=True)
@@ -46,9 +65,9 @@ class HumanTraits:
 
 
 def sample_population(n: int, seed: int, *, error_rates: dict[str, float] | None = None) -> list[HumanTraits]:
-    """``n`` participants: error kind by ``error_rates`` (default 40% none, 20% each of the others),
+    """``n`` participants: error kind by ``error_rates`` (default 40% none, 15% each of the others),
     rationality log-normal around 3, retention Beta(8, 2), patience 10-30 s, speed N(1, 0.08)."""
-    rates = error_rates or {"none": 0.4, "order": 0.2, "assignment": 0.2, "precondition": 0.2}
+    rates = error_rates or {"none": 0.4, "order": 0.15, "assignment": 0.15, "precondition": 0.15, "fluent": 0.15}
     kinds = list(rates)
     p = np.array([rates[k] for k in kinds], dtype=float)
     rng = np.random.default_rng(seed)
@@ -70,16 +89,33 @@ def sample_population(n: int, seed: int, *, error_rates: dict[str, float] | None
 @dataclass
 class Belief:
     queue: list[str]
-    robot: set[str] = field(default_factory=set)
-    unaware: set[str] = field(default_factory=set)
+    robot: set[str] = field(default_factory=set)  # sub-tasks it believes are another agent's
+    unaware: set[str] = field(default_factory=set)  # believed possible although not ready
+    fluents: dict[str, bool] = field(default_factory=dict)  # atoms it is wrong about -> believed truth
+    told: set[str] = field(default_factory=set)  # sub-tasks an explanation named as its goal
 
     def copy(self) -> Belief:
-        return Belief(list(self.queue), set(self.robot), set(self.unaware))
+        return Belief(list(self.queue), set(self.robot), set(self.unaware), dict(self.fluents), set(self.told))
+
+    def believed(self, world_fluents: set[str]) -> set[str]:
+        """f^h: the world's fluents as this belief sees them."""
+        wrong_true = {a for a, v in self.fluents.items() if v}
+        wrong_false = {a for a, v in self.fluents.items() if not v}
+        return (world_fluents - wrong_false) | wrong_true
+
+
+def net_effects(world: World, sid: str, agent: str) -> set[str]:
+    """The atoms a sub-task leaves true: its actions' adds minus what a later one of them deletes."""
+    out: set[str] = set()
+    for tid in world.tasks.subtasks[sid].terminals:
+        bd = world.bound(tid, agent)
+        out = (out - bd.delete) | bd.add
+    return out
 
 
 def make_belief(world: World, own: list[str], robot_own: list[str], traits: HumanTraits,
-                rng: np.random.Generator) -> Belief:
-    """The belief ``traits.error`` gives, from the plan's sub-tasks for the human and the robot."""
+                rng: np.random.Generator, agent: str = "human") -> Belief:
+    """The belief ``traits.error`` gives, from the plan's sub-tasks for the human and the others."""
     belief = Belief(list(own), set(robot_own))
     if traits.error == "order" and len(belief.queue) >= 2:
         belief.queue[0], belief.queue[1] = belief.queue[1], belief.queue[0]
@@ -94,18 +130,31 @@ def make_belief(world: World, own: list[str], robot_own: list[str], traits: Huma
             belief.queue.remove(victim)
             belief.queue.insert(0, victim)
             belief.unaware.add(victim)
+    elif traits.error == "fluent" and belief.queue:
+        # an effect of one of its sub-tasks that an action outside it needs (its first such one),
+        # about the world, not about the human's own hands
+        for sid in belief.queue:
+            inside = set(world.tasks.subtasks[sid].terminals)
+            needed = {a for t in world.aog.terminals() if t.id not in inside for a in t.pre}
+            effects = net_effects(world, sid, agent) - world.fluents
+            options = sorted(a for a in effects & needed if agent not in ir.atom_parts(a)[1:])
+            if options:
+                belief.fluents[options[int(rng.integers(len(options)))]] = True
+                break
     return belief
 
 
 class SimulatedHuman:
-    name = "human"
+    """One simulated participant. ``truth``: the same belief without the error (built from the same
+    plan with ``error="none"``), kept in step, for ``erring``."""
 
     def __init__(self, world: World, traits: HumanTraits, belief: Belief, rng: np.random.Generator,
-                 name: str = "human") -> None:
+                 name: str = "human", truth: Belief | None = None) -> None:
         self.name = name
         self.world = world
         self.traits = traits
         self.belief = belief
+        self.truth = truth if truth is not None else belief.copy()
         self.initial_error = traits.error
         self.rng = rng
         self.current: str | None = None
@@ -115,28 +164,31 @@ class SimulatedHuman:
 
     # -- what it believes -------------------------------------------------------------------
 
-    def _possible(self, sid: str) -> bool:
+    def _possible(self, sid: str, b: Belief) -> bool:
         w = self.world
         tasks = w.tasks
         if self.name not in tasks.subtasks[sid].agents or tasks.finished(sid, w.done) or tasks.dead(sid, w.begun):
             return False
         if any(w.performer.get(t, self.name) != self.name for t in tasks.subtasks[sid].terminals):
             return False  # someone else took it
-        return sid in self.belief.unaware or tasks.ready(sid, w.done)
+        if sid not in b.told and not tasks.started(sid, w.begun) and b.fluents:
+            effects = net_effects(w, sid, self.name)
+            if effects and effects <= b.believed(w.fluents):
+                return False  # it believes the sub-task's effects already hold: nothing to do
+        return sid in b.unaware or tasks.ready(sid, w.done)
 
-    def _choose(self) -> str | None:
-        for sid in list(self.belief.queue):
-            tasks = self.world.tasks
-            if tasks.finished(sid, self.world.done) or tasks.dead(sid, self.world.begun):
-                self.belief.queue.remove(sid)
-                continue
-            if self._possible(sid):
-                return sid
-        return None
+    def _choose(self, b: Belief) -> str | None:
+        """The first sub-task of the queue it believes possible (pure: ``act`` prunes the queue)."""
+        return next((sid for sid in b.queue if self._possible(sid, b)), None)
+
+    def _pending(self, b: Belief) -> bool:
+        """Its queue still holds a sub-task that is not finished and not dead."""
+        w = self.world
+        return any(not w.tasks.finished(s, w.done) and not w.tasks.dead(s, w.begun) for s in b.queue)
 
     def _nearest_available(self) -> str | None:
         w = self.world
-        options = [s for s in w.tasks.available(self.name, w.done, None, w.begun) if self._possible(s)]
+        options = [s for s in w.tasks.available(self.name, w.done, None, w.begun) if self._possible(s, self.belief)]
         if not options:
             return None
         cell = w.cell(self.name)
@@ -148,29 +200,79 @@ class SimulatedHuman:
 
         return min(options, key=cost)
 
+    def _committed(self, sid: str | None = None) -> bool:
+        """It has started this (default: its current) sub-task."""
+        sid = self.current if sid is None else sid
+        if sid is None:
+            return False
+        w = self.world
+        return any(t in w.done or t in w.running for t in w.tasks.subtasks[sid].terminals)
+
+    def intention(self) -> str | None:
+        """The sub-task it pursues now, or the one it would take up (None: idle)."""
+        if self.current is not None and (self._committed() or self._possible(self.current, self.belief)):
+            return self.current
+        return self._choose(self.belief)
+
     @property
     def erring(self) -> bool:
-        """Its belief currently misleads it: it is confused, or pursues a sub-task it is wrong about."""
-        return self.confused or (self.current is not None and self.current in self.belief.unaware)
+        """Its belief misleads it now: what it pursues is not what it would pursue without the error."""
+        mine = self.intention()
+        if mine is not None and self._committed(mine):
+            return self.confused  # it finishes what it started; standing stuck at it is the error
+        return not self._alike(mine, self._choose(self.truth)) or self.confused
+
+    def _alike(self, a: str | None, b: str | None) -> bool:
+        """The same sub-task, or one of the same method at the same station (another lettuce)."""
+        if a is None or b is None:
+            return a == b
+        w = self.world
+        na, nb = w.aog.node(a), w.aog.node(b)
+        return a == b or (isinstance(na, ir.AndNode) and isinstance(nb, ir.AndNode) and na.method == nb.method
+                          and na.method is not None
+                          and w.tasks.target_station(a, w.done) == w.tasks.target_station(b, w.done))
 
     # -- acting -------------------------------------------------------------------------------
+
+    def _perceive(self) -> None:
+        """At a station it sees the fluents about the station and the objects there."""
+        w = self.world
+        body = w.bodies[self.name]
+        if body.moving or not self.belief.fluents:
+            return
+        cell = w.cell(self.name)
+        here = {st for st in w.kitchen.stations if cell in w.kitchen.access(st)}
+        seen = set(here) | {self.name}
+        for f in w.fluents:
+            parts = ir.atom_parts(f)
+            if any(p in here for p in parts[1:]):
+                seen.update(parts[1:])
+        for atom in list(self.belief.fluents):
+            if any(p in seen for p in ir.atom_parts(atom)[1:]) or self.belief.fluents[atom] == (atom in w.fluents):
+                del self.belief.fluents[atom]
 
     def act(self) -> None:
         """Decide this tick's command (call before ``World.step``)."""
         w = self.world
         body = w.bodies[self.name]
+        self._perceive()
         if body.busy:
             return
-        if self.current is not None and (w.tasks.finished(self.current, w.done) or not self._possible(self.current)):
-            if self.current in self.belief.queue and w.tasks.finished(self.current, w.done):
-                self.belief.queue.remove(self.current)
+        for b in (self.belief, self.truth):
+            b.queue = [s for s in b.queue if not w.tasks.finished(s, w.done) and not w.tasks.dead(s, w.begun)]
+        if self.current is not None and (w.tasks.finished(self.current, w.done)
+                                         or not (self._committed() or self._possible(self.current, self.belief))):
             self.current = None
         if self.current is None:
-            self.current = self._choose()
+            self.current = self._choose(self.belief)
             if self.current is None:
-                self.confused = bool(w.tasks.available(self.name, w.done, None, w.begun))
+                work = bool(w.tasks.available(self.name, w.done, None, w.begun))
+                self.confused = work and not self._pending(self.belief)
                 if self.confused and self.rng.random() < w.tick / self.traits.patience:
                     self.current = self._nearest_available()  # works it out alone
+                    if self.current is not None:
+                        self.belief.queue.insert(0, self.current)
+                        self.belief.robot.discard(self.current)
                 if self.current is None:
                     return
         self.confused = False
@@ -200,34 +302,43 @@ class SimulatedHuman:
 
     # -- explanations -------------------------------------------------------------------------
 
-    def receive(self, robot_goal: str | None, expected: str | None, level: int) -> bool:
-        """An explanation: the robot's sub-task and the one it expects of the human. Returns whether
-        it was retained."""
+    def receive(self, heard: Heard) -> bool:
+        """An explanation, as what it told this human. Returns whether it was retained."""
         if self.rng.random() >= self.traits.retention:
             return False
-        b = self.belief
-        if robot_goal is not None:
-            b.robot.add(robot_goal)
-            if robot_goal in b.queue:
-                b.queue.remove(robot_goal)
-        if level >= 3:
-            b.unaware.clear()
-        if expected is not None:
-            b.robot.discard(expected)
-            if expected in b.queue:
-                b.queue.remove(expected)
-            b.queue.insert(0, expected)
-            if self.current != expected and not self._committed():
-                self.current = None
-                self._target = None
-                self.world.command_stop(self.name)
-        if self.current in b.unaware and level < 3 and expected is not None and expected != self.current:
-            b.unaware.discard(self.current)
+        for b in (self.belief, self.truth):
+            for sid in heard.others_goals:
+                b.robot.add(sid)
+                if sid in b.queue:
+                    b.queue.remove(sid)
+            if heard.goal is not None:
+                b.robot.discard(heard.goal)
+                if heard.goal in b.queue:
+                    b.queue.remove(heard.goal)
+                b.queue.insert(0, heard.goal)
+                b.told.add(heard.goal)
+            b.unaware -= set(heard.must_wait)
+        for atom, value in heard.fluents.items():  # level 3: the world as shown
+            if atom in self.belief.fluents and self.belief.fluents[atom] != value:
+                del self.belief.fluents[atom]
+        if self.current in heard.must_wait and not self._committed():
+            self._drop_current()
+        if heard.goal is not None and self.current != heard.goal and not self._committed():
+            self._drop_current()
         return True
 
-    def _committed(self) -> bool:
-        """It has started its current sub-task (holds its object or has done a step of it)."""
-        if self.current is None:
-            return False
-        w = self.world
-        return any(t in w.done or t in w.running for t in w.tasks.subtasks[self.current].terminals)
+    def _drop_current(self) -> None:
+        self.current = None
+        self._target = None
+        self.world.command_stop(self.name)
+
+
+@dataclass(frozen=True)
+class Heard:
+    """What an explanation told the human: its expected goal (None: not named), the goals it named
+    as the robots', sub-tasks it said must wait, and the fluents it showed (atom -> truth)."""
+
+    goal: str | None = None
+    others_goals: tuple[str, ...] = ()
+    must_wait: tuple[str, ...] = ()
+    fluents: dict[str, bool] = field(default_factory=dict)

@@ -1,20 +1,28 @@
-"""The robot mind: Algorithm 1 of the paper.
+"""The robot mind: Algorithm 1 of the paper, for one or more robots and one or more humans.
 
-Every tick: if replanning is needed, call the planner from the current state with the running and
-inferred sub-tasks as commitments (the planner drops finished nodes, re-orders the rest and fixes
-the Or choices already made: the AoG re-organised); then find the robot's next atomic action from
-its first unfinished sub-task in pg^r, walk to its station and execute it when its pre-conditions
-hold, otherwise wait. The caller predicts the human's intention (:mod:`xcook.runtime.inference`)
-and decides on explanations (:mod:`xcook.runtime.explain`) with :meth:`RobotMind.p_match`.
+The robots share one joint plan pg^r (every robot runs this mind on the same plan: they plan
+together, each acts on its own row). Every tick, per human, the caller gives the posterior of the
+human's sub-task (:mod:`xcook.runtime.inference`); the mind then
 
-Replanning is needed when
+1. tracks the *disparity* of each human: ``P(pg^h = pg^r) < tau`` and below the share the
+   uninformed prior gives the plan's expectation (so a uniform prior over many candidates is not
+   a disparity before any evidence);
+2. replans when needed: at once when the plan became impossible (a robot's next sub-task was
+   taken by someone else); on a disparity only when the human *persists after the explanation*:
+   the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
+   when none was given - the condition does not explain on disparity, or the cool-down held it
+   back - ``mind_patience + replan_patience`` seconds after it began), and the human pursues a
+   sub-task (inferred with posterior >= ``replan_confidence``, or started). An idle human, or one
+   pursuing none of the possible sub-tasks, is not replanned around: it is explained to.
+   The planner is called from the current state with the running sub-tasks and the persisting
+   human's sub-task as commitments (finished nodes dropped, the rest re-ordered, the Or choices
+   already made fixed: the AoG re-organised), keeping the Or choices forced on the first plan
+   when it still can;
+3. acts for every robot: the next atomic action of its first unfinished sub-task in pg^r, walking
+   to its station and executing it when its pre-conditions hold, otherwise waiting.
 
-* ``world`` - the world no longer matches the plan: the human started an action of a sub-task the
-  plan does not expect of it now (the robot's, or a later one of its own), or the robot's next
-  sub-task was taken or became impossible;
-* ``intent`` - the human is inferred (posterior >= ``replan_confidence``) to pursue another sub-task
-  than planned for ``replan_patience`` seconds (an idle human, or one pursuing none of the
-  possible sub-tasks, is not replanned around: it is explained to).
+The caller decides on explanations (:mod:`xcook.runtime.explain`) with :meth:`RobotMind.disparity`
+first, then calls :meth:`RobotMind.explained`, then :meth:`RobotMind.step`.
 """
 
 from __future__ import annotations
@@ -54,21 +62,29 @@ class Replan:
     makespan: float | None
 
 
+@dataclass
+class Disparity:
+    """One human's current disparity: since when, and when it was explained (None: not yet)."""
+
+    since: float
+    explained: float | None = None
+
+
 class RobotMind:
-    def __init__(self, world: World, planner: Planner, params: Params, *, robot: str = "robot",
-                 human: str = "human", choices: dict[str, str] | None = None) -> None:
+    def __init__(self, world: World, planner: Planner, params: Params, *, robots: Sequence[str],
+                 humans: Sequence[str], choices: dict[str, str] | None = None) -> None:
         self.world = world
         self.planner = planner
         self.params = params
-        self.robot = robot
-        self.human = human
+        self.robots = list(robots)
+        self.humans = list(humans)
         self.choices = dict(choices or {})
         state = WorldState(choices=self.choices) if self.choices else None
         self.schedule = planner(world.aog, state, [])
         self.history: list[Schedule] = [self.schedule]
         self.replans: list[Replan] = []
-        self._diverge: tuple[str, float] | None = None  # (candidate, since)
-        self._walking_to: str | None = None
+        self.disparities: dict[str, Disparity | None] = dict.fromkeys(self.humans)
+        self._walking_to: dict[str, str | None] = dict.fromkeys(self.robots)
 
     # -- the plan as the robot reads it -------------------------------------------------------
 
@@ -82,51 +98,65 @@ class RobotMind:
             out.append(slot)
         return out
 
-    def expected_human(self) -> set[str]:
+    def owner(self, sid: str) -> str | None:
+        """The agent pg^r gives the sub-task to."""
+        found = self.schedule.slot(sid)
+        return None if found is None else found[0]
+
+    def expected(self, human: str) -> set[str]:
         """pg^r's sub-task for the human now, with its equivalents (same method and target);
         ``idle`` when the plan has nothing for the human yet."""
         w = self.world
-        slots = self.remaining(self.human)
+        slots = self.remaining(human)
         if not slots:
             return {IDLE}
         sid = slots[0].subtask
-        out = {sid, *self.equivalents(sid)}
+        out = {sid, *self.equivalents(sid, human)}
         if not w.tasks.ready(sid, w.done):
             out.add(IDLE)
         return out
 
-    def equivalents(self, sid: str) -> set[str]:
+    def equivalents(self, sid: str, human: str) -> set[str]:
+        """Sub-tasks the human may do instead of ``sid`` without a disparity: of the same method,
+        starting at the same station (another lettuce), not another agent's."""
         w = self.world
         node = w.aog.node(sid)
         method = node.method if isinstance(node, ir.AndNode) else None
-        station = w.tasks.target_station(sid, w.done)
+        if method is None:
+            return set()
+        station = w.tasks.terminal(w.tasks.subtasks[sid].terminals[0]).station
         out = set()
-        for other in w.tasks.available(self.human, w.done, None, w.begun):
+        for other in w.tasks.available(human, w.done, None, w.begun):
             o = w.aog.node(other)
-            if (isinstance(o, ir.AndNode) and o.method == method and method is not None
-                    and w.tasks.target_station(other, w.done) == station
-                    and w.subtask_owner(other) in (None, self.human)):
+            if (isinstance(o, ir.AndNode) and o.method == method
+                    and w.tasks.terminal(w.tasks.subtasks[other].terminals[0]).station == station
+                    and w.subtask_owner(other) in (None, human)):
                 out.add(other)
         return out
 
-    def p_match(self, post: Posterior) -> float:
+    def p_match(self, human: str, post: Posterior) -> float:
         """P(pg^h_hat = pg^r): the posterior mass of what the plan expects of the human."""
-        return post.prob(self.expected_human())
+        return post.prob(self.expected(human))
 
-    def robot_goal(self) -> tuple[str | None, str | None]:
-        """The robot's current sub-task and its next action."""
+    def prior_match(self, human: str, post: Posterior) -> float:
+        """The plan's expectation's share of the candidates: what an uninformed prior gives it."""
+        return len(self.expected(human) & set(post.probs)) / max(1, len(post.probs))
+
+    def goal(self, agent: str) -> tuple[str | None, str | None]:
+        """The agent's current sub-task in pg^r (its running one first) and its next action."""
         w = self.world
-        running = w.running_action(self.robot)
+        running = w.running_action(agent)
         if running is not None:
             return w.tasks.subtask_of.get(running), running
-        slots = self.remaining(self.robot)
+        slots = self.remaining(agent)
         if not slots:
             return None, None
         sid = slots[0].subtask
         return sid, w.tasks.next_terminal(sid, w.done)
 
-    def human_goal(self) -> tuple[str | None, str | None]:
-        slots = self.remaining(self.human)
+    def planned(self, agent: str) -> tuple[str | None, str | None]:
+        """pg^r's next sub-task for the agent (its first unfinished slot) and that one's next action."""
+        slots = self.remaining(agent)
         if not slots:
             return None, None
         sid = slots[0].subtask
@@ -134,38 +164,70 @@ class RobotMind:
 
     # -- Algorithm 1 -------------------------------------------------------------------------
 
-    def step(self, post: Posterior | None, events: Sequence[Event]) -> None:
-        reason, inferred = self._replan_needed(post, events)
-        if reason is not None:
-            self.replan(reason, inferred)
-        self._act()
-
-    def _replan_needed(self, post: Posterior | None, events: Sequence[Event]) -> tuple[str | None, str | None]:
-        w = self.world
-        expected = self.expected_human()
-        for ev in events:
-            if ev.kind == "start" and ev.agent == self.human:
-                sid = w.tasks.subtask_of.get(ev.terminal)
-                if sid is not None and sid not in expected:
-                    return f"world: the human started {w.tasks.subtasks[sid].label}", sid
-        for slot in self.remaining(self.robot)[:1]:
-            owner = w.subtask_owner(slot.subtask)
-            if owner is not None and owner != self.robot:
-                return f"world: {owner} took {slot.label}", None
+    def disparity(self, human: str, post: Posterior | None) -> bool:
+        """Update and return whether the human's inferred mind disagrees with pg^r now."""
         if post is None:
-            return None, None
-        best = post.best()
-        if best in (IDLE, OTHER) or best in expected or post.probs[best] < self.params.replan_confidence:
-            self._diverge = None
-            return None, None
-        if self._diverge is None or self._diverge[0] != best:
-            self._diverge = (best, w.t)
-        if w.t - self._diverge[1] >= self.params.replan_patience - 1e-9:
-            self._diverge = None
-            return f"intent: the human pursues {post.labels.get(best, best)}", best
-        return None, None
+            self.disparities[human] = None
+            return False
+        p = self.p_match(human, post)
+        share = self.prior_match(human, post)  # 0: what the plan expects is not even possible now
+        now = p < self.params.tau and (p < share or share == 0)
+        if not now:
+            self.disparities[human] = None
+        elif self.disparities[human] is None:
+            self.disparities[human] = Disparity(self.world.t)
+        return now
 
-    def replan(self, reason: str, inferred: str | None) -> bool:
+    def explained(self, human: str) -> None:
+        """An explanation was just given to the human."""
+        d = self.disparities.get(human)
+        if d is not None:
+            d.explained = self.world.t
+
+    def step(self, posts: dict[str, Posterior | None], events: Sequence[Event]) -> None:
+        reason, commit = self._replan_needed(posts)
+        if reason is not None:
+            self.replan(reason, commit)
+        for robot in self.robots:
+            self._act(robot)
+
+    def _replan_needed(self, posts: dict[str, Posterior | None]) -> tuple[str | None, dict[str, str]]:
+        w, p = self.world, self.params
+        for robot in self.robots:
+            for slot in self.remaining(robot)[:1]:
+                owner = w.subtask_owner(slot.subtask)
+                if owner is not None and owner != robot:
+                    return f"world: {owner} took {slot.label}", {}
+        for human in self.humans:
+            d, post = self.disparities.get(human), posts.get(human)
+            if d is None or post is None:
+                continue
+            waited = w.t - d.explained if d.explained is not None else w.t - d.since - p.mind_patience
+            if waited < p.replan_patience - 1e-9:
+                continue
+            pursued = self._pursued(human, post)
+            if pursued is None:
+                continue
+            said = "after the explanation" if d.explained is not None else "unexplained"
+            return (f"intent: {human} persists in {w.tasks.subtasks[pursued].label} ({said})",
+                    {human: pursued})
+        return None, {}
+
+    def _pursued(self, human: str, post: Posterior) -> str | None:
+        """The sub-task the human pursues against the plan: started, or inferred with confidence."""
+        w = self.world
+        running = w.running_action(human)
+        started = [s for s in w.tasks.subtasks if w.subtask_owner(s) == human and not w.tasks.finished(s, w.done)]
+        if running is not None:
+            started.insert(0, w.tasks.subtask_of.get(running, ""))
+        if started and started[0] in w.tasks.subtasks:
+            return started[0] if started[0] not in self.expected(human) else None
+        best = post.best()
+        if best in (IDLE, OTHER) or best in self.expected(human) or post.probs[best] < self.params.replan_confidence:
+            return None
+        return best
+
+    def replan(self, reason: str, inferred: dict[str, str]) -> bool:
         w = self.world
         done = w.finished_subtasks()
         commitments: list[Commitment] = []
@@ -178,41 +240,45 @@ class RobotMind:
             if start is not None and owner is not None:
                 commitments.append(Commitment(agent=owner, subtask=sid, start=start))
                 committed.add(owner)
-        if inferred is not None and self.human not in committed and inferred not in done:
-            commitments.append(Commitment(agent=self.human, subtask=inferred, start=w.t))
-        # the first plan's forced choices are not kept: the planner may switch an Or alternative
-        # that nothing has started yet (it keeps the ones started sub-tasks decided)
-        state = WorldState(
-            time=w.t, done=done,
-            positions={a: w.cell(a) for a in w.bodies},
-            holding={a: w.held(a) for a in w.bodies},
-        )
+        for human, sid in inferred.items():
+            if human not in committed and sid not in done:
+                commitments.append(Commitment(agent=human, subtask=sid, start=w.t))
         pairs = tuple((c.agent, c.subtask) for c in commitments)
-        try:
-            schedule = self.planner(w.aog, state, commitments)
-        except Exception as err:  # noqa: BLE001 - keep the old plan; the log says why
-            self.replans.append(Replan(w.t, f"{reason} (planner failed: {err})", pairs, False, None))
-            return False
-        self.schedule = schedule
-        self.history.append(schedule)
-        self.replans.append(Replan(w.t, reason, pairs, True, schedule.makespan))
-        self._walking_to = None
-        return True
+        base = WorldState(time=w.t, done=done, positions={a: w.cell(a) for a in w.bodies},
+                          holding={a: w.held(a) for a in w.bodies})
+        # the first plan's forced Or choices are kept while the planner can keep them
+        states = [base.model_copy(update={"choices": self.choices}), base] if self.choices else [base]
+        error: Exception | None = None
+        for state in states:
+            try:
+                schedule = self.planner(w.aog, state, commitments)
+            except Exception as err:  # noqa: BLE001 - keep the old plan; the log says why
+                error = err
+                continue
+            self.schedule = schedule
+            self.history.append(schedule)
+            self.replans.append(Replan(w.t, reason, pairs, True, schedule.makespan))
+            self._walking_to = dict.fromkeys(self.robots)
+            self.disparities = dict.fromkeys(self.humans)
+            return True
+        self.replans.append(Replan(w.t, f"{reason} (planner failed: {error})", pairs, False, None))
+        self.disparities = dict.fromkeys(self.humans)
+        return False
 
-    def _act(self) -> None:
+    def _act(self, robot: str) -> None:
         w = self.world
-        body = w.bodies[self.robot]
+        body = w.bodies[robot]
         if body.busy:
             return
-        sid, tid = self.robot_goal()
+        sid, tid = self.goal(robot)
         if sid is None or tid is None:
             return
         station = w.tasks.terminal(tid).station
-        if station is not None and not w.at_station(self.robot, station):
-            if self._walking_to != station or not body.moving:
-                w.command_go(self.robot, station)
-                self._walking_to = station
+        if station is not None and not w.at_station(robot, station):
+            if self._walking_to[robot] != station or not body.moving:
+                w.command_go(robot, station)
+                self._walking_to[robot] = station
             return
-        self._walking_to = None
-        if w.can_start(self.robot, tid):
-            w.start(self.robot, tid)
+        self._walking_to[robot] = None
+        if w.can_start(robot, tid):
+            w.start(robot, tid)

@@ -109,12 +109,16 @@ class Params(BaseModel):
     # -- robot mind (Algorithm 1) --
     replan_patience: float = Field(
         default=1.0, ge=0,
-        description="replan when the human is inferred on another sub-task than planned for this long",
+        description="patience: replan when the human persists this long after an explanation of a disparity "
+        "(pursuing another sub-task than planned); without one, mind_patience + this after it began",
     )
     replan_confidence: float = Field(
         default=0.6, gt=0, le=1, description="posterior mass needed to commit the human to a sub-task"
     )
     max_time: float = Field(default=600.0, gt=0, description="an episode stops after this many seconds")
+    stuck_time: float = Field(
+        default=180.0, gt=0, description="an episode stops as stuck when no agent moved or acted for this long",
+    )
 
 
     def for_layout(self, layout: str | None) -> Params:
