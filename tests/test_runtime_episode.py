@@ -234,3 +234,72 @@ def test_run_command_rejects_bad_parameters(tmp_path: Path, capsys: pytest.Captu
     with pytest.raises(SystemExit) as exc:
         main(["run", SALAD, "--condition", "sometimes"])
     assert exc.value.code == 2
+
+
+# -- any agents -----------------------------------------------------------------------------------
+
+
+def _renamed_salad(tmp_path: Path, agents: str, **renames: str) -> Path:
+    """salad.xcook with other agents: ``renames`` maps old agent names to new ones."""
+    text = Path(SALAD).read_text()
+    for old, new in renames.items():
+        for form in (f"(pick {old} ", f"(place {old} ", f"({old} 3.0)", f"({old} 4.5)", f"(hand-empty {old})"):
+            text = text.replace(form, form.replace(old, new))
+    start = text.index("(:agents")
+    end = text.index("(:layout")
+    text = text[:start] + agents + "\n  " + text[end:]
+    path = tmp_path / "renamed.xcook"
+    path.write_text(text)
+    return path
+
+
+def test_agents_of_any_name_run_by_their_kind(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = _renamed_salad(tmp_path, "(:agents (chef :start h :speed 1.0 :kind human)\n"
+                                    "           (bot :start r :speed 0.8 :kind robot))", human="chef", robot="bot")
+    code = main(["run", str(spec), "--seed", "2", "--belief", "assignment", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["outcome"] == "goal reached" and out["agents"] == {"chef": "human", "bot": "robot"}
+    assert all(e["receiver"] == "chef" for e in out["explanations"])
+    unknown = _renamed_salad(tmp_path, "(:agents (chef :start h :speed 1.0)\n           (bot :start r :speed 0.8))",
+                             human="chef", robot="bot")
+    assert main(["run", str(unknown)]) == 1
+    err = capsys.readouterr().err
+    assert "'chef', 'bot'" in err and ":kind human" in err and "Traceback" not in err
+
+
+def test_a_third_agent_that_alone_may_fetch_the_plate_gets_it_and_the_episode_ends(tmp_path: Path) -> None:
+    text = Path(SALAD).read_text()
+    # only 'helper' may fetch the plate: both fetch-plate methods name it
+    for who in ("human", "robot"):
+        text = text.replace(f"(pick {who} ?p plate-rack) (place {who} ?p serve)",
+                            "(pick helper ?p plate-rack) (place helper ?p serve)")
+    text = text.replace("(robot :start r :speed 0.8))",
+                        "(robot :start r :speed 0.8)\n           (helper :start g :speed 1.0 :kind robot))")
+    text = text.replace('"X        X"\n           "X h    r P"', '"X   g    X"\n           "X h    r P"')
+    text = text.replace("(hand-empty human) (hand-empty robot)", "(hand-empty human) (hand-empty robot) (hand-empty helper)")
+    text = text.replace("((human 3.0) (robot 4.5))", "((human 3.0) (robot 4.5) (helper 4.5))")
+    spec = tmp_path / "three.xcook"
+    spec.write_text(text)
+    s = run_episode(compile_file(spec).aog, EpisodeConfig(condition="mind", seed=0))
+    assert s.outcome == "goal reached" and s.success
+    assert s.agents == {"human": "human", "robot": "robot", "helper": "robot"}
+
+
+def test_a_failed_episode_exits_non_zero_and_says_why(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    params = tmp_path / "p.json"
+    params.write_text('{"max_time": 5.0}')
+    assert main(["run", SALAD, "--params", str(params), "--json"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["outcome"] == "time limit" and not out["success"] and "5 s reached" in out["reason"]
+
+
+def test_agent_kinds_in_both_front_ends(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    yaml_spec = tmp_path / "kinds.yaml"
+    yaml_spec.write_text((SPECS / "salad.yaml").read_text().replace(
+        "{name: robot, start: r, speed: 0.8}", "{name: robot, start: r, speed: 0.8, kind: human}"))
+    assert [a.kind for a in compile_file(yaml_spec).aog.agents] == ["human", "human"]
+    bad = tmp_path / "bad.xcook"
+    bad.write_text(Path(SALAD).read_text().replace("(robot :start r :speed 0.8)", "(robot :start r :speed 0.8 :kind droid)"))
+    assert main(["check", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}:" in err and "kind 'droid' of agent 'robot' must be 'human' or 'robot'" in err

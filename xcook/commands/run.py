@@ -1,5 +1,6 @@
 """``xcook run SPEC --condition control|heuristic|mind --human simulated --seed N [--log OUT.jsonl]
-[--json] [--report DIR]``: one simulated episode."""
+[--json] [--report DIR]``: one simulated episode. Exit 0 when the goal was reached, 1 when the
+episode failed (time limit, stuck, goal not reached: the summary says why) or the input is bad."""
 
 from __future__ import annotations
 
@@ -51,15 +52,18 @@ def run(args: argparse.Namespace) -> int:
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
     summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
                           report=args.report, progress=not args.json)
+    code = 0 if summary.success else 1
     if args.json:
         print(json.dumps(summary.model_dump(mode="json"), indent=2))
-        return 0
-    status = "done" if summary.success else "NOT finished"
+        return code
+    status = "done" if summary.success else f"FAILED ({summary.reason})"
     print(f"{summary.spec}: {args.condition}, seed {args.seed}, human belief '{traits.error}': {status} "
           f"in {summary.total_time:.1f} s (planned {summary.planned_makespan:.1f} s)")
     print(f"  orders delivered at: {', '.join(f'{t:.1f} s' for t in summary.order_times) or 'none'}")
     print(f"  replans: {summary.replans}, human idle {summary.idle_time:.1f} s, robot idle "
           f"{summary.robot_idle_time:.1f} s, inference {summary.inference_ms:.2f} ms/update")
     for e in summary.explanations:
-        print(f"  {e.time:6.1f} s  [level {e.level}] {e.text}  ({e.trigger})")
-    return 0
+        print(f"  {e.time:6.1f} s  to {e.receiver} [level {e.level}] {e.text}  ({e.trigger})")
+    if not summary.success:
+        print(f"{summary.spec}: error: the episode failed: {summary.reason}", file=sys.stderr)
+    return code
