@@ -276,7 +276,8 @@ def test_a_third_agent_that_alone_may_fetch_the_plate_gets_it_and_the_episode_en
     text = text.replace("(robot :start r :speed 0.8))",
                         "(robot :start r :speed 0.8)\n           (helper :start g :speed 1.0 :kind robot))")
     text = text.replace('"X        X"\n           "X h    r P"', '"X   g    X"\n           "X h    r P"')
-    text = text.replace("(hand-empty human) (hand-empty robot)", "(hand-empty human) (hand-empty robot) (hand-empty helper)")
+    text = text.replace("(hand-empty human) (hand-empty robot)",
+                        "(hand-empty human) (hand-empty robot) (hand-empty helper)")
     text = text.replace("((human 3.0) (robot 4.5))", "((human 3.0) (robot 4.5) (helper 4.5))")
     spec = tmp_path / "three.xcook"
     spec.write_text(text)
@@ -299,7 +300,8 @@ def test_agent_kinds_in_both_front_ends(tmp_path: Path, capsys: pytest.CaptureFi
         "{name: robot, start: r, speed: 0.8}", "{name: robot, start: r, speed: 0.8, kind: human}"))
     assert [a.kind for a in compile_file(yaml_spec).aog.agents] == ["human", "human"]
     bad = tmp_path / "bad.xcook"
-    bad.write_text(Path(SALAD).read_text().replace("(robot :start r :speed 0.8)", "(robot :start r :speed 0.8 :kind droid)"))
+    bad.write_text(Path(SALAD).read_text().replace("(robot :start r :speed 0.8)",
+                                                   "(robot :start r :speed 0.8 :kind droid)"))
     assert main(["check", str(bad)]) == 1
     err = capsys.readouterr().err
     assert f"{bad}:" in err and "kind 'droid' of agent 'robot' must be 'human' or 'robot'" in err
