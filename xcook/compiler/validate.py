@@ -275,6 +275,9 @@ def _problem(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
         elif not MIN_SPEED <= ag.speed <= MAX_SPEED:
             diags.error(Kind.BAD_VALUE, f"speed {ag.speed:g} of agent '{ag.name}' is outside [{MIN_SPEED:g}, "
                         f"{MAX_SPEED:g}] cells per second", ag.at("speed"))
+        if ag.kind is not None and ag.kind.lower() not in ("human", "robot"):
+            diags.error(Kind.BAD_VALUE, f"kind '{ag.kind}' of agent '{ag.name}' must be 'human' or 'robot'",
+                        ag.at("kind"))
     _layout(p, sym, diags)
 
 
