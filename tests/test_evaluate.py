@@ -146,31 +146,37 @@ def test_evaluate_and_fit_commands_on_imported_trials(tmp_path: Path, capsys: py
 
 
 def test_progress_evidence_counts_each_step_once_and_facing_is_not_accumulated() -> None:
-    from xcook.evaluation.replay import CachedInference
-    from xcook.runtime.inference import Candidate
+    from types import SimpleNamespace
+
+    from xcook.runtime.inference import Candidate, Inference, Observation
     from xcook.runtime.params import Params
 
     # corridor cells (1,1)..(1,5); station a next to column 1, b next to column 5
-    dist = {"a": {(1, c): c - 1 for c in range(1, 6)}, "b": {(1, c): 5 - c for c in range(1, 6)}}
+    kitchen = SimpleNamespace(stations={"a": SimpleNamespace(cells=[(1, 0)]), "b": SimpleNamespace(cells=[(1, 6)])})
     params = Params(evidence="progress", progress_beta=1.0, facing_likelihood=4.0, switch_probability=0.0,
                     redecide_probability=1.0)
-    eng = CachedInference(None, None, params, speed=1.0, tick=0.2)  # type: ignore[arg-type]
-    eng.distances = dist
+    eng = Inference(kitchen, None, params, speed=1.0, tick=0.2)  # type: ignore[arg-type]
+    eng.distances = {"ta": {(1, c): c - 1 for c in range(1, 6)}, "tb": {(1, c): 5 - c for c in range(1, 6)}}
     cands = [Candidate("ta", "ta", "a"), Candidate("tb", "tb", "b")]
-    post = eng.observe(0.0, (1.0, 3.0), cands)
+    post = eng.update(Observation(0.0, (1.0, 3.0)), cands)
     assert post.probs["ta"] == pytest.approx(0.5)
-    post = eng.observe(0.2, (1.0, 4.0), cands)  # one step toward b: likelihood ratio e^(2 beta)
+    post = eng.update(Observation(0.2, (1.0, 4.0)), cands)  # one step toward b: likelihood ratio e^(2 beta)
     assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0))
     for k in range(3):  # standing still: no new evidence, however many ticks
-        post = eng.observe(0.4 + 0.2 * k, (1.0, 4.0), cands)
+        post = eng.update(Observation(0.4 + 0.2 * k, (1.0, 4.0)), cands)
         assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0))
-    eng.faced = "a"
+    for k in range(3):  # facing a cell that is no station: no evidence
+        post = eng.update(Observation(1.2 + 0.2 * k, (1.0, 4.0), facing=(0.0, 1.0)), cands)
+        assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0))
+    eng2 = Inference(kitchen, None, params, speed=1.0, tick=0.2)  # type: ignore[arg-type]
+    eng2.distances = eng.distances
+    eng2.update(Observation(0.0, (1.0, 2.0)), cands)
+    post = eng2.update(Observation(0.2, (1.0, 1.0)), cands)  # a step toward a: e^(2 beta) for a
+    assert post.probs["ta"] / post.probs["tb"] == pytest.approx(np.exp(2.0))
     for k in range(3):  # facing a: a factor 4 on the prediction, the same on every tick
-        post = eng.observe(1.2 + 0.2 * k, (1.0, 4.0), cands)
-        assert post.probs["tb"] / post.probs["ta"] == pytest.approx(np.exp(2.0) / 4.0)
-    eng.faced = None
-    eng.redecide = True  # an interaction: the goal is re-drawn from the prior
-    post = eng.observe(2.0, (1.0, 4.0), cands)
+        post = eng2.update(Observation(0.4 + 0.2 * k, (1.0, 1.0), facing=(0.0, -1.0)), cands)
+        assert post.probs["ta"] / post.probs["tb"] == pytest.approx(4.0 * np.exp(2.0))
+    post = eng2.update(Observation(1.2, (1.0, 1.0), interacted=True), cands)  # re-drawn from the prior
     assert post.probs["ta"] == pytest.approx(0.5)
 
 

@@ -44,8 +44,12 @@ def walk(world: World, inf: Inference, cands: list[Candidate], path: list[tuple[
     return out
 
 
+DTW_ONCE = Params(evidence="dtw", window=2.0, temperature=0.2)  # params/dtw.json
+
+
+@pytest.mark.parametrize("params", [Params(), DTW_ONCE], ids=["window", "dtw"])
 @pytest.mark.parametrize("spec", ["salad.xcook", "apple_juice.xcook"])
-def test_identifies_true_goal_before_arrival(spec: str) -> None:
+def test_identifies_true_goal_before_arrival(spec: str, params: Params) -> None:
     """A simulated human walking a Boltzmann-noisy path to one station, never changing its goal:
     the posterior puts >= 0.6 on the true goal, and keeps it there, before it arrives in >= 90% of
     seeded walks of at least 3 cells (the bound: the walk's duration), typically within the first
@@ -82,13 +86,15 @@ def test_identifies_true_goal_before_arrival(spec: str) -> None:
     assert float(np.median(latencies)) <= 0.85, latencies  # before arrival, typically
 
 
-def test_posterior_follows_a_change_of_mind() -> None:
+@pytest.mark.parametrize(("params", "within"), [(Params(), 15), (DTW_ONCE, 20)], ids=["window", "dtw"])
+def test_posterior_follows_a_change_of_mind(params: Params, within: int) -> None:
     """The human heads for the plate rack, then turns to the basket: within 15 ticks (1.5 s) of
-    the turn, the basket has the most posterior mass (the switching probability allows it)."""
+    the turn, the basket has the most posterior mass (the switching probability allows it); with
+    the window's evidence counted once, within the 2 s window."""
     world = World(aog_of("salad.xcook"))
     start = world.kitchen.cell_of(world.bodies["human"].pos)
     cands = station_candidates(world, start)
-    inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
+    inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), params, speed=1.0, tick=0.1)
     k = world.kitchen
     first = k.shortest_path(start, "plate-rack")
     assert first is not None
@@ -98,7 +104,7 @@ def test_posterior_follows_a_change_of_mind() -> None:
     assert back is not None
     trace2 = walk(world, inf, cands, back)
     turned = next(i for i, p in enumerate(trace2) if max(p, key=lambda c: p[c]) == "basket")
-    assert turned < 15, turned
+    assert turned <= within, turned
     assert trace2[-1]["basket"] > 0.9
 
 

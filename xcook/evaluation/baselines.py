@@ -51,6 +51,8 @@ class Track:
     objects: list[dict[str, str]]
     faced: list[str | None] = field(default_factory=list)  # kind of the station the player faces, if any
     coming: list[int] = field(default_factory=list)  # onions the other players hold
+    partner: list[str | None] = field(default_factory=list)  # what the other player holds (the first one)
+    pots: list[str] = field(default_factory=list)  # the pots' state: ready, cooking, full-soon, filling, empty
     dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(cell) per tick
     start_dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(segment start)
 
@@ -155,7 +157,12 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
                    last=last, seg_start=seg, target=target, ahead=ahead, events=events,
                    objects=[dict(t.extra.get("objects", {})) for t in log.ticks], faced=faced,
                    coming=[sum(1 for a, s in t.agents.items() if a != player and s.held == "onion")
-                           for t in log.ticks])
+                           for t in log.ticks],
+                   partner=[next((s.held for a, s in t.agents.items() if a != player), None) for t in log.ticks])
+        pot_cells = [f"{int(c[0])},{int(c[1])}" for st, cs in lay.stations.items()
+                     if lay.station_kinds.get(st, st) == "pot" for c in cs]
+        tr.pots = [pot_state(tk.extra.get("objects", {}), pot_cells, coming)
+                   for tk, coming in zip(log.ticks, tr.coming, strict=True)]
         big = 1e3
         for kd in kinds:
             d = dists[kd]
@@ -163,6 +170,76 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
             tr.start_dist[kd] = np.array([d.get(c, big) for c in seg], dtype=float)
         out.append(tr)
     return out
+
+
+def pot_state(objects: object, pot_cells: list[str], coming: int = 0) -> str:
+    """The most advanced pot: ``ready``, ``cooking``, ``full-soon`` (full once the partner's onions
+    are in), ``filling`` or ``empty`` (what the AoG's cook and serve steps depend on)."""
+    objs = objects if isinstance(objects, dict) else {}
+    best = "empty"
+    order = ("empty", "filling", "full-soon", "cooking", "ready")
+    for cell in pot_cells:
+        thing = str(objs.get(cell, ""))
+        if not thing.startswith("soup:"):
+            continue
+        _, count, status = (thing.split(":") + ["", ""])[:3]
+        n = int(count) if count.isdigit() else 0
+        state = status if status in ("cooking", "ready") else ("full-soon" if n + coming >= 3 else "filling")
+        if order.index(state) > order.index(best):
+            best = state
+    return best
+
+
+# the variables a transition context may use (Track, tick index) -> value
+CONTEXT: dict[str, Callable[[Track, int], str | None]] = {
+    "held": lambda tr, i: tr.held[i],
+    "last": lambda tr, i: tr.last[i],
+    "pot": lambda tr, i: tr.pots[i] if tr.pots else None,
+    "partner": lambda tr, i: tr.partner[i] if tr.partner else None,
+}
+
+
+def count_transitions(tracks: list[Track], names: list[str]) -> dict[tuple[str | None, ...], Counter[str]]:
+    """Per context prefix (held), (held, last), ...: how often each kind was the next interaction.
+    Every tick with an answer counts, weighted so that each segment (interaction) counts 1 in all."""
+    out: dict[tuple[str | None, ...], Counter[str]] = defaultdict(Counter)
+    for tr in tracks:
+        seg_len: Counter[int] = Counter()
+        for i, ahead in enumerate(tr.ahead):
+            if ahead is not None:
+                seg_len[i + ahead] += 1
+        for i, g in enumerate(tr.target):
+            if g is None or tr.ahead[i] is None:
+                continue
+            w = 1.0 / seg_len[i + tr.ahead[i]]  # type: ignore[operator]
+            ctx = tuple(CONTEXT[n](tr, i) for n in names)
+            for k in range(1, len(names) + 1):
+                out[ctx[:k]][g] += w
+    return dict(out)
+
+
+def transition_table(track: Track, prior: dict[str, float], counts: dict[tuple[str | None, ...], Counter[str]],
+                     names: list[str], alpha: float = 0.5) -> np.ndarray:
+    """P(next kind | context) per tick over ``track.kinds``, add-``alpha`` smoothing that backs off
+    from the finest context to coarser ones and to ``prior``."""
+    base = np.array([prior.get(k, 1e-6) for k in track.kinds])
+    base = base / base.sum()
+    m = alpha * len(track.kinds)
+    cache: dict[tuple[str | None, ...], np.ndarray] = {}
+    rows = np.empty((len(track.ticks), len(track.kinds)))
+    for i in range(len(track.ticks)):
+        ctx = tuple(CONTEXT[n](track, i) for n in names)
+        if ctx not in cache:
+            p = base
+            for k in range(1, len(names) + 1):
+                cnt = counts.get(ctx[:k])
+                if cnt is None:
+                    break
+                c = np.array([cnt.get(kd, 0.0) for kd in track.kinds])
+                p = (c + m * p) / (c.sum() + m)
+            cache[ctx] = p / p.sum()
+        rows[i] = cache[ctx]
+    return rows
 
 
 # -- predictors -------------------------------------------------------------------------------

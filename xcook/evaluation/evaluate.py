@@ -3,8 +3,9 @@
 For every tick of every player with a next effective interaction: top-1 accuracy (the most
 probable station kind is the kind of the next interaction), mean log-likelihood of the true kind,
 and top-1 accuracy by how far ahead (ticks) the interaction is. By layout and overall (pooled over
-ticks). Predictors are fitted on the ``train`` tracks only; a train log whose provenance says it is
-a test trial is refused.
+ticks). Predictors are fitted on the ``train`` tracks only: by default K-fold cross-validation by trial
+(:func:`cross_validate`), or a separate train set, or in-sample (named so); a train log whose
+provenance says it is a test trial is refused.
 """
 
 from __future__ import annotations
@@ -108,22 +109,76 @@ def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
 Progress = Callable[[str, int, int], None]
 
 
-def evaluate(train: list[Track], test: list[Track], predictors: list[Predictor],
-             progress: Progress | None = None) -> dict[str, dict[str, dict[str, object]]]:
-    """predictor -> layout (and "overall") -> metrics."""
-    out: dict[str, dict[str, dict[str, object]]] = {}
+def evaluate(train: list[Track] | None, test: list[Track], predictors: list[Predictor],
+             progress: Progress | None = None) -> Results:
+    """predictor -> layout (and "overall") -> metrics; each predictor fitted on ``train`` first
+    (None: used as it is, e.g. a model's tables)."""
+    out: Results = {}
     for pred in predictors:
-        pred.fit(train)
+        if train is not None:
+            pred.fit(train)
         per: dict[str, Score] = {}
         for i, tr in enumerate(test):
             per.setdefault(tr.layout, Score()).add(pred.predict(tr), tr)
             if progress:
                 progress(pred.name, i + 1, len(test))
-        overall = Score()
-        for s in per.values():
-            overall.merge(s)
-        out[pred.name] = {lay: s.summary() for lay, s in sorted(per.items())}
-        out[pred.name]["overall"] = overall.summary()
+        out[pred.name] = _summaries(per)
+    return out
+
+
+Results = dict[str, dict[str, dict[str, object]]]
+
+
+def folds_by_trial(tracks: list[Track], k: int) -> list[set[str]]:
+    """``k`` folds of logs (trials), every layout's logs dealt round-robin in name order, so each
+    fold holds about 1/k of each layout; a log's players stay in one fold."""
+    by_layout: dict[str, list[str]] = {}
+    for tr in tracks:
+        logs = by_layout.setdefault(tr.layout, [])
+        if tr.log not in logs:
+            logs.append(tr.log)
+    folds: list[set[str]] = [set() for _ in range(k)]
+    i = 0
+    for lay in sorted(by_layout):
+        for log in sorted(by_layout[lay]):
+            folds[i % k].add(log)
+            i += 1
+    return [f for f in folds if f]
+
+
+def cross_validate(tracks: list[Track], make: Callable[[], list[Predictor]], k: int = 5,
+                   refit: Callable[[Predictor, list[Track]], None] | None = None,
+                   progress: Progress | None = None) -> Results:
+    """K-fold cross-validation by trial: every predictor fitted on the other folds' tracks (``refit``,
+    if given, is called first with them, e.g. to refit the parameters), scored on the fold's."""
+    folds = folds_by_trial(tracks, k)
+    if len(folds) < 2:
+        raise XcookError("cross-validation needs at least 2 logs (give more logs, or --in-sample)", Kind.BAD_VALUE)
+    scores: dict[str, dict[str, Score]] = {}
+    order: list[str] = []
+    for n, fold in enumerate(folds, start=1):
+        train = [tr for tr in tracks if tr.log not in fold]
+        test = [tr for tr in tracks if tr.log in fold]
+        for pred in make():
+            if refit is not None:
+                refit(pred, train)
+            pred.fit(train)
+            if pred.name not in scores:
+                order.append(pred.name)
+            per = scores.setdefault(pred.name, {})
+            for tr in test:
+                per.setdefault(tr.layout, Score()).add(pred.predict(tr), tr)
+            if progress:
+                progress(f"fold {n}/{len(folds)}", n, len(folds))
+    return {name: _summaries(scores[name]) for name in order}
+
+
+def _summaries(per: dict[str, Score]) -> dict[str, dict[str, object]]:
+    overall = Score()
+    for s in per.values():
+        overall.merge(s)
+    out = {lay: s.summary() for lay, s in sorted(per.items())}
+    out["overall"] = overall.summary()
     return out
 
 

@@ -22,25 +22,32 @@ each station kind being the target of the player's next interaction.
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from scipy.special import logsumexp
 
 from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import Kind, XcookError
-from xcook.evaluation.baselines import EPS, Markov, Track, kind_distances, tracks_of
-from xcook.logs.schema import AgentState, Log
-from xcook.runtime.dtw import dtw_energy
+from xcook.evaluation.baselines import (
+    EPS,
+    Track,
+    by_layout,
+    count_transitions,
+    kind_distances,
+    tracks_of,
+    transition_table,
+)
+from xcook.evaluation.model import LayoutTables, Transition
+from xcook.logs.schema import Log
 from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
-from xcook.runtime.inference import IDLE, Candidate, Inference, Posterior, candidates
+from xcook.runtime.inference import Candidate, Inference, Observation, Posterior, candidates
 from xcook.runtime.params import Params
-from xcook.runtime.sampling import make_sampler, timed
+from xcook.runtime.sampling import make_sampler
 from xcook.runtime.tasks import build_task_model
 from xcook.runtime.world import Kitchen, World
 
@@ -141,13 +148,6 @@ class TemplateCandidates:
         return True
 
 
-def _lse(values: Iterable[float]) -> float:
-    """log sum exp of a few floats (scipy's is slow for short lists, and this runs every tick)."""
-    vals = list(values)
-    m = max(vals)
-    return m + math.log(sum(math.exp(v - m) for v in vals))
-
-
 def _soup(thing: str | None) -> tuple[int, str] | None:
     if not thing or not thing.startswith("soup:"):
         return None
@@ -155,147 +155,40 @@ def _soup(thing: str | None) -> tuple[int, str] | None:
     return (int(count) if count.isdigit() else 0, status)
 
 
-@dataclass(frozen=True)
-class Evidence:
-    """What replay adds to the inference engine for recorded logs (documented in docs/logs.md).
+def with_priors(cands: list[Candidate], blocked: dict[str, str], tables: LayoutTables,
+                kind_prior: dict[str, float] | None, station_kinds: dict[str, str], off_task: float,
+                floor: float = 0.0) -> list[Candidate]:
+    """The candidates with their prior weights w(c) (the filter's transition prior): the template's
+    Or-branch weight, times its blocked factor (at least ``floor``), times (with ``kind_prior``)
+    P(kind | context) shared within a kind by template weight; off-task candidates (ids ``off:``)
+    share ``off_task`` of the mass by P(kind | context)."""
+    on = [c for c in cands if not c.id.startswith(OFF)]
+    off = [c for c in cands if c.id.startswith(OFF)]
+    kp = kind_prior or {}
 
-    ``weights``: prior weight of each template (the AoG's Or-branch probabilities, refitted per
-    layout on train logs by :func:`fit_weights`): new and switching mass goes to candidates in
-    proportion to them. ``blocked``: factor for a candidate whose step cannot happen yet
-    (``blocked_by``: per blocked action, fitted per layout by :func:`fit_blocked`).
-    ``facing``: likelihood factor for the candidate whose target station the player stands next to
-    and faces (the recorded orientation is evidence of the coming interaction)."""
+    def kind(c: Candidate) -> str:
+        return station_kinds.get(c.station or "", c.station or "")
 
-    weights: dict[str, float] = field(default_factory=dict)
-    blocked: float = 0.3
-    blocked_by: dict[str, float] = field(default_factory=dict)
-    facing: float = 4.0
-
-
-class CachedInference(Inference):
-    """The inference engine with the DTW energies memoised per (tick, station), so that parameters
-    that do not change the energies (T, switching) can be refitted without recomputing DTW; with
-    the prior weights and facing evidence of :class:`Evidence`.
-
-    With ``params.evidence == "progress"`` the filter is an HMM over the candidates: the goal is
-    re-drawn from the weighted prior with probability ``redecide_probability`` on the tick after
-    each of the player's interactions (a transition of the AoG: which sub-task step follows, given
-    what is held; ``kind_prior`` makes it conditional on the last interaction too) and with
-    ``switch_probability`` on other ticks; the evidence of a tick is that of the newest step only
-    (``-progress_beta (d(now) - d(previous))``, ``distances``), and facing multiplies the current
-    prediction without being accumulated."""
-
-    def __init__(self, *args: object, cache: dict[tuple[int, str], np.ndarray] | None = None,
-                 evidence: Evidence | None = None, **kwargs: object) -> None:
-        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
-        self.cache = cache if cache is not None else {}
-        self.evidence = evidence or Evidence()
-        self.tick_index = 0
-        self.faced: str | None = None
-        self.blocked: dict[str, str] = {}
-        self.redecide = False  # the player interacted on the previous tick
-        self.kind_prior: dict[str, float] | None = None  # P(next kind | held, last kind) on this tick
-        self.station_kind: dict[str, str] = {}
-        self.distances: dict[str, dict[tuple[int, int], int]] | None = None  # station -> cell -> steps
-        self.prev_cell: tuple[int, int] | None = None
-
-    def _weight(self, cid: str) -> float:
-        w = self.evidence.weights.get(cid, 1.0)
-        why = self.blocked.get(cid)
-        if why is None:
-            return w
-        return w * self.evidence.blocked_by.get(why, self.evidence.blocked)
-
-    def _weights(self, cands: list[Candidate]) -> np.ndarray:
-        off = np.array([c.id.startswith(OFF) for c in cands])
-        if off.any() and not off.all():
-            on = [c for c in cands if not c.id.startswith(OFF)]
-            rest = [c for c in cands if c.id.startswith(OFF)]
-            kp = self.kind_prior or {}
-            r = np.array([kp.get(self.station_kind.get(c.station or "", ""), 1.0) for c in rest], dtype=float)
-            r = r / r.sum() if r.sum() > 0 else np.full(len(rest), 1.0 / len(rest))
-            mass = self.params.off_task
-            wo, wr = iter((1 - mass) * self._weights(on)), iter(mass * r)
-            return np.array([next(wr) if o else next(wo) for o in off])
-        w = np.array([self._weight(c.id) for c in cands], dtype=float)
-        if self.kind_prior is not None:  # P(kind | context), shared within a kind by template weight
-            kinds = [self.station_kind.get(c.station or "", c.station or "") for c in cands]
-            tw = np.array([self.evidence.weights.get(c.id, 1.0) for c in cands], dtype=float)
-            total: dict[str, float] = {}
-            for k, x in zip(kinds, tw, strict=True):
-                total[k] = total.get(k, 0.0) + x
-            w = w * np.array([self.kind_prior.get(k, 0.0) / total[k] for k in kinds])
-        return w / w.sum() if w.sum() > 0 else np.full(len(cands), 1.0 / len(cands))
-
-    def _prior(self, cands: list[Candidate]) -> dict[str, float]:
-        """As the engine's, with new and switching mass shared by weight instead of uniformly."""
-        return self._mix(cands, self.params.switch_probability)
-
-    def _mix(self, cands: list[Candidate], eps: float) -> dict[str, float]:
-        w = self._weights(cands)
-        old = {c.id: self.logp[c.id] for c in cands if c.id in self.logp}
-        lost = max(0.0, 1.0 - float(np.exp(_lse(old.values())))) if old else 1.0
-        prior = {}
-        for c, wc in zip(cands, w, strict=True):
-            p = (float(np.exp(old[c.id])) if c.id in old else 0.0) + lost * wc
-            prior[c.id] = float(np.log((1 - eps) * p + eps * wc + 1e-300))
-        return prior
-
-    def observe(self, t: float, pos: tuple[float, float] | np.ndarray, cands: list[Candidate],
-                action: str | None = None) -> Posterior:
-        if self.params.evidence != "progress" or self.distances is None:
-            return super().observe(t, pos, cands, action)
-        self.t = t
-        p = self.params
-        logp = self._mix(cands, p.redecide_probability if (self.redecide or not self.logp) else p.switch_probability)
-        self.cands = {c.id: c for c in cands}
-        cell = (int(round(float(pos[0]))), int(round(float(pos[1]))))
-        prev = self.prev_cell
-        if prev is not None and cell != prev and p.progress_beta > 0:
-            for c in cands:
-                d = self.distances.get(c.id) or self.distances.get(c.station or "")
-                if d is not None and cell in d and prev in d:
-                    logp[c.id] -= p.progress_beta * (d[cell] - d[prev])
-        self.prev_cell = cell
-        z = _lse(logp.values())
-        self.logp = {c: v - z for c, v in logp.items()}
-        return self.posterior()
-
-    def posterior(self) -> Posterior:
-        if self.params.evidence != "progress" or self.faced is None:
-            return super().posterior()
-        bonus = float(np.log(self.params.facing_likelihood))
-        logp = {c: v + (bonus if self.cands[c].station == self.faced else 0.0) for c, v in self.logp.items()}
-        z = _lse(logp.values())
-        probs = {c: float(np.exp(v - z)) for c, v in logp.items()}
-        stations: dict[str, float] = {}
-        for cid, pr in probs.items():
-            key = self.cands[cid].station or IDLE
-            stations[key] = stations.get(key, 0.0) + pr
-        return Posterior(self.t, probs, stations, {c: self.cands[c].label for c in probs})
-
-    def likelihood(self, cand: Candidate, obs: np.ndarray) -> float:
-        bonus = float(np.log(self.evidence.facing)) if cand.station is not None and cand.station == self.faced else 0.0
-        return self._dtw_term(cand, obs) + bonus
-
-    def _dtw_term(self, cand: Candidate, obs: np.ndarray) -> float:
-        """The engine's trajectory term, log sum_k w_k exp(-DTW(o, s_k) / T), with the energies
-        cached (the sampler's paths may come weighted, (polyline, frequency), or plain)."""
-        key = (self.tick_index, cand.station or "")
-        hit = self.cache.get(key)
-        if hit is None:
-            start = obs[0]
-            if cand.station is None:
-                weighted = [(np.repeat(start[None, :], len(obs), axis=0), 1.0)]
-            else:
-                cell = self.kitchen.nearest_floor(start)
-                step = self.speed * self.tick
-                raw = self.sampler.paths(cell, cand.station)
-                pairs = [item if isinstance(item, tuple) else (item, 1.0 / len(raw)) for item in raw]
-                weighted = [(timed(p, start, step, len(obs)), float(w)) for p, w in pairs]
-            hit = np.array([[dtw_energy(obs, s), w] for s, w in weighted])
-            self.cache[key] = hit
-        return float(logsumexp(-hit[:, 0] / self.params.temperature, b=hit[:, 1]))
+    tw = {c.id: tables.template_weights.get(c.id, 1.0) for c in on}
+    w = {}
+    for c in on:
+        why = blocked.get(c.id)
+        f = 1.0 if why is None else max(tables.blocked_by.get(why, tables.blocked), floor)
+        w[c.id] = tw[c.id] * f
+    if kind_prior is not None:
+        total: dict[str, float] = {}
+        for c in on:
+            total[kind(c)] = total.get(kind(c), 0.0) + tw[c.id]
+        for c in on:
+            w[c.id] *= kp.get(kind(c), 0.0) / total[kind(c)]
+    z = sum(w.values())
+    out = [replace(c, prior=(w[c.id] / z if z > 0 else 1.0 / len(on)) * (1 - off_task if off else 1.0)) for c in on]
+    if off:
+        r = [kp.get(kind(c), 1.0) for c in off]
+        zr = sum(r)
+        out += [replace(c, prior=off_task * (x / zr if zr > 0 else 1.0 / len(off)))
+                for c, x in zip(off, r, strict=True)]
+    return out
 
 
 @dataclass
@@ -342,13 +235,12 @@ def _uses_terminals(log: Log) -> bool:
 
 
 def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | None = None, *, seed: int = 0,
-           track: Track | None = None, cache: dict[tuple[int, str], np.ndarray] | None = None,
-           evidence: Evidence | None = None, policy: str = "mind",
-           kind_prior: np.ndarray | None = None) -> ReplayResult:
-    """Run the human mind inference over the recorded trajectory of ``player``. ``kind_prior``:
-    per tick, P(next interaction's station kind) over ``track.kinds`` given the context (evidence
-    "progress": the transition prior the goal is re-drawn from after each interaction)."""
+           track: Track | None = None, cache: dict[tuple[float, str], np.ndarray] | None = None,
+           tables: LayoutTables | None = None, policy: str = "mind") -> ReplayResult:
+    """Run the human mind inference over the recorded trajectory of ``player``. ``tables``: what was
+    fitted on train logs for this layout (a model's; default: none, the AoG's own weights)."""
     params = (params or Params()).for_layout(log.header.layout.name)
+    tables = tables or LayoutTables()
     names = log.header.agent_names()
     humans = [a.name for a in log.header.agents if a.role == "human"]
     player = player or (humans[0] if humans else names[0])
@@ -361,54 +253,55 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     for station in aog.layout.stations:
         station_kinds.setdefault(station.name, station.name)
     kitchen = Kitchen(aog)
-    sampler = make_sampler(params.sampler, kitchen, params.samples, seed, beta=params.sample_noise,
-                           iterations=params.rrt_iterations, max_range=params.rrt_range)
-    info = next((a for a in log.header.agents if a.name == player), None)
-    speed = info.speed if info and info.speed else next((a.speed for a in aog.agents if a.name == player), 1.0)
-    engine = CachedInference(kitchen, sampler, params, speed=speed, tick=log.header.tick, cache=cache,
-                             evidence=evidence)
+    sampler = None if params.evidence == "progress" else make_sampler(
+        params.sampler, kitchen, params.samples, seed, beta=params.sample_noise,
+        iterations=params.rrt_iterations, max_range=params.rrt_range)
+    speed = next((a.speed for a in aog.agents if a.name == player), 1.0)  # the spec's, not the recorded one's
+    engine = Inference(kitchen, sampler, params, speed=speed, tick=log.header.tick, cache=cache)
     terminal_mode = _uses_terminals(log)
     off_task: list[Candidate] = []
-    if params.evidence == "progress" and not terminal_mode:
-        engine.distances = kind_distances(log, by_station=True)
-        engine.station_kind = station_kinds
+    kind_prior: np.ndarray | None = None
+    if not terminal_mode:
         if params.off_task > 0:  # one per reachable kind, at its first station, its distance the kind's
             by_kind = kind_distances(log)
             for kind in kinds:
-                rep = next((s for s, k in station_kinds.items() if k == kind and s in engine.distances), None)
+                rep = next((s for s, k in station_kinds.items() if k == kind and s in kitchen.stations), None)
                 if rep is not None:
                     off_task.append(Candidate(f"{OFF}{kind}", f"other ({kind})", rep))
                     engine.distances[f"{OFF}{kind}"] = by_kind[kind]
+        if tables.transitions:
+            kind_prior = transition_rows(tables, track)
     world = World(aog, tick=log.header.tick) if terminal_mode else None
     cells = {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations}
-    cell_station = {c: name for name, cs in cells.items() for c in cs}
     source = TemplateCandidates(templates(aog, station_kinds), cells)
     out = ReplayResult(player=player, kinds=kinds, mode="terminals" if terminal_mode else "templates", policy=policy)
     timing = make_policy(policy, params)
     plan = _planned(log, player)
     pg_r = set(log.header.meta.get("plan", {}).get("parse_graph", []) if isinstance(log.header.meta.get("plan"), dict)
                else [])
+    explained = _explained_by_tick(log, player)
     last_action = 0.0
     started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
         st = tk.agents.get(player)
         pos = st.pos if st is not None else track.positions[i]
-        engine.tick_index = i
+        prev = log.ticks[i - 1].agents.get(player) if i else None
+        interacted = prev is not None and prev.event is not None and prev.event.kind != "noop"
         if world is not None:
             for name, other in tk.agents.items():
                 if name in world.bodies:
                     world.place_agent(name, (float(other.pos[0]), float(other.pos[1])))
-            cands = candidates(world, player, idle=params.idle_candidate)
+            cands = candidates(world, player, idle=params.idle_candidate, other=params.other_candidate)
+            action = st.action if (st is not None and st.action in aog.index) else None
         else:
-            cands, engine.blocked = source(track.held[i], track.objects[i], player, track.coming[i])
-            cands = cands + off_task
-            engine.faced = _faced(st, cell_station) if st is not None else None
-            prev = log.ticks[i - 1].agents.get(player) if i else None
-            engine.redecide = prev is not None and prev.event is not None and prev.event.kind != "noop"
-            if kind_prior is not None:
-                engine.kind_prior = dict(zip(kinds, (float(x) for x in kind_prior[i]), strict=True))
-        action = st.action if (st is not None and world is not None and st.action in aog.index) else None
-        post = engine.observe(tk.t, pos, cands, action) if cands else None
+            found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
+            row = dict(zip(kinds, (float(x) for x in kind_prior[i]), strict=True)) if kind_prior is not None else None
+            cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
+                                params.blocked_floor) if found else []
+            action = None
+        obs = Observation(tk.t, (float(pos[0]), float(pos[1])), st.held if st is not None else None,
+                          st.facing if st is not None else None, action, interacted, explained.get(tk.tick, ()))
+        post = engine.update(obs, cands) if cands else None
         if st is not None and (st.event is not None and st.event.kind != "noop"):
             last_action = tk.t
         if post is not None and policy != "control":
@@ -429,6 +322,22 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
                     world.force(name, ev.terminal)
     out.seconds = time.perf_counter() - started
     return out
+
+
+def _explained_by_tick(log: Log, player: str) -> dict[int, tuple[str, ...]]:
+    """The sub-tasks the logged explanations told ``player`` it is expected to do, by tick."""
+    out: dict[int, tuple[str, ...]] = {}
+    for m in log.messages:
+        expected = m.data.get("human_subtask") if isinstance(m.data, dict) else None
+        if m.receiver == player and isinstance(expected, str):  # counted on the next tick, as in the run
+            out[m.tick + 1] = (*out.get(m.tick + 1, ()), expected)
+    return out
+
+
+def transition_rows(tables: LayoutTables, track: Track) -> np.ndarray:
+    """P(next interaction's kind | context) per tick of ``track`` from a layout's fitted counts."""
+    counts = {tuple(t.context): Counter(t.counts) for t in tables.transitions}
+    return transition_table(track, tables.target_counts, counts, tables.context)
 
 
 def _planned(log: Log, player: str) -> list[str]:
@@ -455,13 +364,6 @@ def _decision(tick: int, t: float, trigger: str, post: Posterior, expected: str 
     return Decision(tick, t, trigger, text, expected, label)
 
 
-def _faced(st: AgentState, cell_station: dict[tuple[int, int], str]) -> str | None:
-    if st.facing is None:
-        return None
-    cell = (int(round(st.pos[0] + st.facing[0])), int(round(st.pos[1] + st.facing[1])))
-    return cell_station.get(cell)
-
-
 def _result(tick: int, t: float, source_step: int | None, post: Posterior | None, kinds: list[str],
             station_kinds: dict[str, str], event: str | None) -> TickResult:
     if post is None:
@@ -481,62 +383,71 @@ def _result(tick: int, t: float, source_step: int | None, post: Posterior | None
 
 
 class MindPredictor:
-    """xcook's human mind inference as a next-interaction predictor (for ``xcook evaluate``)."""
+    """xcook's human mind inference as a next-interaction predictor (for ``xcook evaluate``): the
+    replay above with the tables fitted per layout on the train tracks (or given by a model)."""
 
     name = "xcook"
 
     def __init__(self, aogs: dict[str, ir.AoG], logs: dict[str, Log], params: Params | None = None,
-                 seed: int = 0, *, facing: float = Evidence.facing, blocked: float = Evidence.blocked) -> None:
+                 seed: int = 0, *, context: list[str] | None = None) -> None:
         self.aogs = aogs  # layout -> AoG
         self.logs = logs  # track.log -> Log
         self.params = params or Params()
         self.seed = seed
-        self.caches: dict[tuple[str, str, int], dict[tuple[int, str], np.ndarray]] = {}
-        self.weights: dict[str, dict[str, float]] = {}
-        self.blocked_by_layout: dict[str, dict[str, float]] = {}
-        self.fit_blocked = True
-        self.transition = True  # evidence "progress": condition the prior on the last interaction
-        self.markov = Markov()
-        self.facing = facing
-        self.blocked = blocked
+        self.context = context or list(CONTEXT_DEFAULT)
+        self.caches: dict[tuple[str, str, int], dict[tuple[float, str], np.ndarray]] = {}
+        self.tables: dict[str, LayoutTables] = {}
         self.seconds = 0.0
         self.ticks = 0
 
     def fit(self, tracks: list[Track]) -> None:
-        """Per layout, the templates' prior weights (the AoG's Or-branch probabilities) from the
-        train tracks; T, switching and window come from ``xcook fit`` (``--params``)."""
-        self.markov.fit(tracks)
-        groups: dict[str, list[Track]] = {}
-        for tr in tracks:
-            groups.setdefault(tr.layout, []).append(tr)
-        for lay, group in groups.items():
+        """Per layout, every table from the train tracks (parameters come from ``xcook fit``)."""
+        self.tables = {}
+        for lay, group in by_layout(tracks).items():
             aog = self.aogs.get(lay)
-            if aog is None:
-                continue
-            kinds = dict(self.logs[group[0].log].header.layout.station_kinds)
-            tpls = templates(aog, kinds)
-            self.weights[lay] = fit_weights(tpls, group)
-            if self.fit_blocked:
-                cells = {st.name: [(int(c[0]), int(c[1])) for c in st.cells] for st in aog.layout.stations}
-                self.blocked_by_layout[lay] = fit_blocked(TemplateCandidates(tpls, cells), group)
+            if aog is not None:
+                self.tables[lay] = fit_tables(aog, self.logs[group[0].log], group, self.context)
 
-    def predict(self, track: Track) -> np.ndarray:
+    def replay(self, track: Track) -> ReplayResult:
         aog = self.aogs.get(track.layout)
         if aog is None:
             raise XcookError(f"no spec for layout {track.layout!r}", Kind.IO)
         params = self.params.for_layout(track.layout)
         key = (track.log, track.player, _window_ticks(params, self.logs[track.log].header.tick))
-        cache = self.caches.setdefault(key, {})
-        floor = params.blocked_floor
-        blocked_by = {k: max(v, floor) for k, v in self.blocked_by_layout.get(track.layout, {}).items()}
-        ev = Evidence(self.weights.get(track.layout, {}), max(self.blocked, floor), blocked_by, self.facing)
-        table = self.markov.table(track) if params.evidence == "progress" and self.transition else None
-        res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track, cache=cache,
-                     evidence=ev, kind_prior=table)
+        res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track,
+                     cache=self.caches.setdefault(key, {}), tables=self.tables.get(track.layout))
         self.seconds += res.seconds
         self.ticks += len(res.ticks)
-        probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in res.ticks])
-        return (1 - EPS) * probs + EPS / probs.shape[1]
+        return res
+
+    def predict(self, track: Track) -> np.ndarray:
+        return next_target_matrix(self.replay(track), track)
+
+
+def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:
+    """The replay's per-tick ``next_target`` as the probability rows ``evaluate`` scores."""
+    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks])
+    return (1 - EPS) * probs + EPS / probs.shape[1]
+
+
+CONTEXT_DEFAULT = ("held", "last", "pot", "partner")
+
+
+def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | None = None) -> LayoutTables:
+    """Everything replay uses that is counted on one layout's train tracks."""
+    names = list(context or CONTEXT_DEFAULT)
+    kinds = dict(log.header.layout.station_kinds)
+    tpls = templates(aog, kinds)
+    cells = {st.name: [(int(c[0]), int(c[1])) for c in st.cells] for st in aog.layout.stations}
+    targets: Counter[str] = Counter(g for tr in tracks for g in tr.target if g is not None)
+    seen = sorted({k for tr in tracks for k in tr.kinds})
+    counts = count_transitions(tracks, names)
+    return LayoutTables(
+        kinds=seen, target_counts={k: float(targets.get(k, 0)) + 1.0 for k in seen}, context=names,
+        transitions=[Transition(context=list(ctx), counts=dict(c)) for ctx, c in sorted(
+            counts.items(), key=lambda kv: (len(kv[0]), [str(x) for x in kv[0]]))],
+        template_weights=fit_weights(tpls, tracks), blocked_by=fit_blocked(TemplateCandidates(tpls, cells), tracks),
+        ticks=sum(len(tr.ticks) for tr in tracks))
 
 
 def fit_weights(tpls: list[Template], tracks: list[Track], alpha: float = 1.0) -> dict[str, float]:

@@ -1,39 +1,44 @@
-"""Online human mind inference (Sec. IV-B): a posterior over the human's candidate sub-tasks.
+"""Online human mind inference (Sec. IV-B): a forward filter over the human's parse graph.
 
-Each tick, with the human's observed trajectory over the last ``window`` seconds ``o``:
+The hidden state is the sub-task the human pursues (a candidate: a sub-task of the AoG, with the Or
+choices on its path; ``idle``; ``other``, none of them). The engine is the one every command uses
+(``xcook run``, ``replay``, ``evaluate``, ``fit``): it is given, once per tick, an
+:class:`Observation` - what a robot can see of the human: position, facing, held object, the atomic
+action it is seen running, whether it just interacted, the explanations the robot gave it - and the
+candidates possible now, each with its prior weight ``w(c)`` (``candidates`` gives the AoG's Or
+probabilities P: the product of the branch probabilities on the sub-task's path; replay multiplies
+in the tables fitted on recorded people). It never sees the simulated human's mind (its belief, its
+traits, its true speed: the speed is estimated from the observed movement).
 
-    log P_t(c) = log[(1 - eps) P_{t-1}(c) + eps / N]            (switching: a change of mind;
-                                                                 eps is larger on a tick when new
-                                                                 candidates became available)
-               + logsumexp_k(-DTW(o, s_k(c)) / T) - log K        (p(a_obs | pg) = sum_k p(s_k) p(o | s_k))
-               + log p(action | c)                               (1 if c contains the running action)
-               + log p(dwell | c)                                (idle although c's action could start)
-               + n_new(c) log(lambda)                            (an explanation about c was just given)
-    normalised.
+Per tick, in log space (``b`` is the filtered belief, fed back):
 
-``s_k(c)`` are ``K`` trajectories sampled from where the window starts toward the candidate's
-target station, timed at the human's speed (identical samples merged, with their frequencies as
-weights). A candidate is a sub-task (its target is the station of its next action) or, optionally,
-``idle``: standing still, with its own smaller temperature (a person going nowhere hardly moves,
-while a person walking to a goal varies the route), and ``other``: a goal that is none of these,
-whose likelihood is that of a fixed DTW energy ``other_energy`` (the posterior can say "none of
-them" when no candidate explains the trajectory, e.g. a human walking to a sub-task that is not
-possible yet). The window restarts when an action runs and
-drops a leading stationary stretch, so samples start moving when the human did. Everything is in
-log space; the samplers are seeded, so a run is deterministic.
+    b_t(c)  ∝ [(1 - eps) (b_{t-1}(c) + lost w(c)) + eps w(c)]       transition (``lost``: mass of
+                                                                   candidates that disappeared)
+              * exp(-beta (d_c(x_t) - d_c(x_{t-1})))               newest step only (evidence progress)
+              * p(action | c)  on the tick an action starts         1 if c contains it, else action_likelihood
+              * p(dwell | c)   per tick idle while c could start   dwell_likelihood
+              * lambda^n       on the tick n explanations about c are given
+    P_t(c)  ∝ b_t(c) * L_t(c)                                      the prediction (not fed back)
+    L_t(c)  = facing_likelihood^[c's station is the one faced]
+              * sum_k w_k exp(-DTW(o_t, s_k(c)) / T)                (evidence dtw: the paper's term over
+                                                                   the recent window, counted once)
 
-The engine does not need a simulation: call :meth:`Inference.observe` once per tick with the
-position, the running action and the candidate set, e.g. from a recorded log (``candidates``
-builds the set from a :class:`~xcook.runtime.world.World`).
+``eps`` is ``redecide_probability`` on the tick after an interaction (or when new candidates
+appear) and ``switch_probability`` otherwise. Every observation enters the belief once. The
+paper's original update, ``evidence = "window"``, multiplies the DTW likelihood of the whole
+last window into the belief on every tick (so each step counts about window/tick times); it is
+kept for comparison. ``s_k(c)`` are trajectories sampled from where the window starts toward c's
+station, timed at the estimated speed (identical samples merged, with their frequencies).
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import logsumexp
 
 from xcook.runtime.dtw import dtw_energy
 from xcook.runtime.params import Params
@@ -42,15 +47,39 @@ from xcook.runtime.world import Kitchen, World
 
 IDLE = "idle"
 OTHER = "other"  # pursuing something that is none of the candidates
+Cell = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a robot can observe of one agent on one tick (nothing of its mind)."""
+
+    t: float
+    pos: tuple[float, float]
+    held: str | None = None
+    facing: tuple[float, float] | None = None  # direction vector (drow, dcol)
+    action: str | None = None  # the atomic action (AoG terminal) it is seen running
+    interacted: bool = False  # it finished an interaction on the previous tick
+    messages: tuple[str, ...] = ()  # sub-tasks the robot told it it is expected to do, this tick
+
+
+def observe_agent(world: World, agent: str, *, interacted: bool = False,
+                  messages: Sequence[str] = ()) -> Observation:
+    """The observation of ``agent`` in a world: its body's position, what it holds, its running action."""
+    body = world.bodies[agent]
+    return Observation(world.t, (float(body.pos[0]), float(body.pos[1])), world.held(agent),
+                       action=world.running_action(agent), interacted=interacted, messages=tuple(messages))
 
 
 @dataclass(frozen=True)
 class Candidate:
-    id: str  # a sub-task id, or "idle"
+    id: str  # a sub-task id, "idle" or "other"
     label: str
-    station: str | None  # target station; None = stay (idle)
+    station: str | None  # target station; None = stay (idle) or unknown (other)
     terminals: frozenset[str] = frozenset()  # actions that belong to it
     startable: bool = False  # its next action could start right now, where the agent stands
+    prior: float = 1.0  # w(c): prior weight (new and switching mass is shared in proportion)
+    choices: tuple[tuple[str, str], ...] = ()  # (Or node, chosen child) on its path in the AoG
 
 
 @dataclass(frozen=True)
@@ -59,6 +88,7 @@ class Posterior:
     probs: dict[str, float]  # candidate id -> probability
     stations: dict[str, float]  # target station (or "idle") -> probability
     labels: dict[str, str] = field(default_factory=dict)
+    choices: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # candidate -> Or choices
 
     def best(self) -> str:
         return max(self.probs, key=lambda c: (self.probs[c], c))
@@ -66,12 +96,40 @@ class Posterior:
     def prob(self, ids: set[str] | frozenset[str]) -> float:
         return float(sum(p for c, p in self.probs.items() if c in ids))
 
+    def or_choices(self) -> dict[str, dict[str, float]]:
+        """P(Or node -> child) implied by the posterior over candidates (the parse graph's choices;
+        candidates that do not pass an Or node say nothing about it)."""
+        out: dict[str, dict[str, float]] = {}
+        for cid, p in self.probs.items():
+            for or_id, child in self.choices.get(cid, ()):
+                row = out.setdefault(or_id, {})
+                row[child] = row.get(child, 0.0) + p
+        for row in out.values():
+            z = sum(row.values())
+            for k in row:
+                row[k] /= z if z > 0 else 1.0
+        return out
+
+
+def or_prior(world: World, choices: Iterable[tuple[str, str]]) -> float:
+    """The AoG's probability of a path's Or choices: the product of the chosen branches' P."""
+    p = 1.0
+    for or_id, child in choices:
+        node = world.aog.node(or_id)
+        kids = list(getattr(node, "children", []))
+        probs = list(getattr(node, "probabilities", []))
+        if child in kids and len(probs) == len(kids):
+            p *= probs[kids.index(child)]
+    return p
+
 
 def candidates(world: World, agent: str, *, idle: bool = True, other: bool = True) -> list[Candidate]:
-    """The sub-tasks the agent could be pursuing: available now (including its current one).
+    """The sub-tasks the agent could be pursuing: available now (including its current one), with
+    the AoG's Or probabilities as prior weights; ``idle`` and ``other`` get the mean weight.
 
     While the agent is in the middle of a sub-task (it has done some of its actions) that one is
     the only sub-task candidate: the simulated and the paper's agents do not interleave sub-tasks.
+    The set depends only on what the robot observed (finished and begun actions, who did them).
     """
     tasks = world.tasks
     others = {a for a in world.bodies if a != agent}
@@ -84,22 +142,40 @@ def candidates(world: World, agent: str, *, idle: bool = True, other: bool = Tru
     available = tasks.available(agent, world.done, taken, world.begun)
     current = [s for s in available if world.subtask_owner(s) == agent]
     for sid in current or available:  # an agent in the middle of a sub-task keeps to it
-        pending = [t for t in tasks.subtasks[sid].terminals if t not in world.done]
+        st = tasks.subtasks[sid]
+        pending = [t for t in st.terminals if t not in world.done]
         station = tasks.terminal(pending[0]).station if pending else None
         startable = bool(pending) and world.can_start(agent, pending[0])
-        out.append(Candidate(sid, tasks.subtasks[sid].label, station, frozenset(tasks.subtasks[sid].terminals),
-                             startable))
+        out.append(Candidate(sid, st.label, station, frozenset(st.terminals), startable,
+                             or_prior(world, st.choices), st.choices))
+    mean = sum(c.prior for c in out) / len(out) if out else 1.0
     if idle:
-        out.append(Candidate(IDLE, IDLE, None))
+        out.append(Candidate(IDLE, IDLE, None, prior=mean))
     if other:
-        out.append(Candidate(OTHER, OTHER, None))
+        out.append(Candidate(OTHER, OTHER, None, prior=mean))
     return out
 
 
-class Inference:
-    """The recursive Bayesian filter over one agent's candidate sub-tasks."""
+def _lse(values: Iterable[float]) -> float:
+    """log sum exp of a few floats (scipy's is slow for short lists, and this runs every tick)."""
+    vals = list(values)
+    m = max(vals)
+    if m == -math.inf:
+        return m
+    return m + math.log(sum(math.exp(v - m) for v in vals))
 
-    def __init__(self, kitchen: Kitchen, sampler: Sampler, params: Params, *, speed: float, tick: float) -> None:
+
+class Inference:
+    """The forward filter over one agent's candidates (see the module docstring).
+
+    ``speed`` is the agent's nominal speed (the spec's); the engine re-estimates it from the observed
+    movement. ``cache`` memoises DTW energies per (time, station) across runs over the same
+    trajectory (``xcook fit`` sweeps parameters that do not change them). ``distances``: BFS
+    distances (cell -> steps) for candidates whose target is not one station, by candidate id.
+    """
+
+    def __init__(self, kitchen: Kitchen, sampler: Sampler | None, params: Params, *, speed: float, tick: float,
+                 cache: dict[tuple[float, str], np.ndarray] | None = None) -> None:
         self.kitchen = kitchen
         self.sampler = sampler
         self.params = params
@@ -109,90 +185,194 @@ class Inference:
         self.history: deque[np.ndarray] = deque(maxlen=self.length)
         self.logp: dict[str, float] = {}
         self.cands: dict[str, Candidate] = {}
-        self.explained: dict[str, int] = {}
-        self._applied: dict[str, int] = {}
+        self.cache = cache
+        self.distances: dict[str, dict[Cell, int]] = {}
+        self._pending: list[str] = []
+        self._prev: Observation | None = None
+        self._evidence: dict[str, float] = {}  # this tick's prediction-only terms
+        self._station_cells: dict[Cell, str] | None = None
         self.t = 0.0
 
+    # -- inputs -------------------------------------------------------------------------------
+
     def explain(self, cid: str) -> None:
-        """The robot explained that the human's expected sub-task is ``cid`` (one more lambda)."""
-        self.explained[cid] = self.explained.get(cid, 0) + 1
+        """The robot explained that the human's expected sub-task is ``cid`` (counted on the next update)."""
+        self._pending.append(cid)
 
-    def _prior(self, cands: list[Candidate]) -> dict[str, float]:
-        """Carry the posterior over to the new candidate set, then mix toward uniform."""
-        n = len(cands)
-        old = {c.id: self.logp[c.id] for c in cands if c.id in self.logp}
-        if old:
-            known = logsumexp(list(old.values()))
-            # mass of candidates that disappeared is shared uniformly (they finished or became taken)
-            lost = max(0.0, 1.0 - float(np.exp(known)))
-        else:
-            lost = 1.0
-        eps = self.params.switch_probability
-        if self.logp and any(c.id not in self.logp for c in cands):
-            eps = max(eps, self.params.redecide_probability)  # new options: the agent may re-decide
-        prior = {}
-        for c in cands:
-            p = float(np.exp(old[c.id])) if c.id in old else 0.0
-            p += lost / n
-            prior[c.id] = float(np.log((1 - eps) * p + eps / n + 1e-300))
-        return prior
+    def observe(self, t: float, pos: tuple[float, float] | np.ndarray, cands: list[Candidate],
+                action: str | None = None) -> Posterior:
+        """Shorthand for :meth:`update` with an observation of a position and a running action."""
+        return self.update(Observation(t, (float(pos[0]), float(pos[1])), action=action), cands)
 
-    def likelihood(self, cand: Candidate, obs: np.ndarray) -> float:
-        """log p(observed window | candidate): a mixture over sampled trajectories, DTW energies."""
-        if cand.id == OTHER:
-            return -self.params.other_energy / self.params.temperature
-        start = obs[0]
-        if cand.station is None:
-            samples = [(np.repeat(start[None, :], len(obs), axis=0), 1.0)]
-        else:
-            cell = self.kitchen.nearest_floor(start)
-            step = self.speed * self.tick
-            samples = [(timed(p, start, step, len(obs)), w) for p, w in self.sampler.paths(cell, cand.station)]
-        energies = np.array([dtw_energy(obs, s) for s, _ in samples])
-        weights = np.array([w for _, w in samples])
-        temperature = self.params.idle_temperature if cand.station is None else self.params.temperature
-        return float(logsumexp(-energies / temperature, b=weights))
-
-    def observe(
-        self, t: float, pos: tuple[float, float] | np.ndarray, cands: list[Candidate], action: str | None = None
-    ) -> Posterior:
-        """One tick: the agent is at ``pos`` and (maybe) running the atomic action ``action``."""
-        self.t = t
-        if action is not None:
+    def update(self, obs: Observation, cands: list[Candidate]) -> Posterior:
+        """One tick: fold ``obs`` into the belief over ``cands`` and return the prediction."""
+        p = self.params
+        prev = self._prev
+        self.t = obs.t
+        self._estimate_speed(obs, prev)
+        new_action = obs.action is not None and (prev is None or prev.action != obs.action)
+        if obs.action is not None and (new_action or p.evidence == "window") or obs.interacted:
             self.history.clear()  # compare only the movement since the last action
-        self.history.append(np.asarray(pos, dtype=float))
-        logp = self._prior(cands)
+        self.history.append(np.asarray(obs.pos, dtype=float))
+        new_options = bool(self.logp) and any(c.id not in self.logp for c in cands)
+        eps = p.redecide_probability if (obs.interacted or new_options or not self.logp) else p.switch_probability
+        logp = self._transition(cands, eps)
         self.cands = {c.id: c for c in cands}
-        obs = _since_moving(np.array(self.history))
-        log_miss = float(np.log(self.params.action_likelihood))
-        log_lambda = float(np.log(self.params.explanation_weight))
-        log_dwell = float(np.log(self.params.dwell_likelihood))
-        memo: dict[str, float] = {}  # candidates with the same target share the likelihood
-        for c in cands:
-            if len(obs) >= 2:
-                key = c.station if c.station is not None else f"@{c.id}"
-                if key not in memo:
-                    memo[key] = self.likelihood(c, obs)
-                logp[c.id] += memo[key]
-            if action is not None:
-                logp[c.id] += 0.0 if action in c.terminals else log_miss
-            elif c.startable:
-                logp[c.id] += log_dwell
-            new = self.explained.get(c.id, 0) - self._applied.get(c.id, 0)
-            if new > 0:
-                logp[c.id] += new * log_lambda
-                self._applied[c.id] = self.explained[c.id]
-        z = float(logsumexp(list(logp.values())))
+        if p.evidence == "window":
+            self._window_evidence(logp, cands, obs)
+        else:
+            if p.evidence == "progress" and prev is not None:
+                self._step_evidence(logp, cands, obs, prev)
+            log_miss = math.log(p.action_likelihood)
+            log_dwell = math.log(p.dwell_likelihood)
+            for c in cands:
+                if new_action:
+                    logp[c.id] += 0.0 if obs.action in c.terminals else log_miss
+                elif obs.action is None and c.startable:
+                    logp[c.id] += log_dwell
+        explained = [*self._pending, *obs.messages]
+        self._pending = []
+        log_lambda = math.log(p.explanation_weight)
+        for cid in explained:
+            if cid in logp:
+                logp[cid] += log_lambda
+        z = _lse(logp.values())
         self.logp = {c: v - z for c, v in logp.items()}
+        self._evidence = self._prediction_terms(cands, obs)
+        self._prev = obs
         return self.posterior()
 
+    # -- the filter's terms ---------------------------------------------------------------------
+
+    def _transition(self, cands: list[Candidate], eps: float) -> dict[str, float]:
+        total = sum(max(c.prior, 0.0) for c in cands)
+        w = [max(c.prior, 0.0) / total if total > 0 else 1.0 / len(cands) for c in cands]
+        old = {c.id: math.exp(self.logp[c.id]) for c in cands if c.id in self.logp}
+        lost = max(0.0, 1.0 - sum(old.values())) if old else 1.0
+        out = {}
+        for c, wc in zip(cands, w, strict=True):
+            q = old.get(c.id, 0.0) + lost * wc
+            out[c.id] = math.log((1 - eps) * q + eps * wc + 1e-300)
+        return out
+
+    def _distances(self, c: Candidate) -> dict[Cell, int] | None:
+        d = self.distances.get(c.id)
+        if d is None and c.station is not None and c.station in self.kitchen.stations:
+            d = self.kitchen.station_distances(c.station)
+        return d
+
+    def _step_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation,
+                       prev: Observation) -> None:
+        """-beta (d(now) - d(previous)): the newest step's cost difference toward each target;
+        standing still is no evidence, a step is evidence against ``idle``."""
+        beta = self.params.progress_beta
+        cell, before = _cell(obs.pos), _cell(prev.pos)
+        if cell == before or beta <= 0:
+            return
+        for c in cands:
+            if c.id == IDLE:
+                logp[c.id] -= beta
+                continue
+            d = self._distances(c)
+            if d is not None and cell in d and before in d:
+                logp[c.id] -= beta * (d[cell] - d[before])
+
+    def _window_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation) -> None:
+        """The paper's update: the DTW likelihood of the whole window, every tick (re-counted)."""
+        p = self.params
+        window = _since_moving(np.array(self.history))
+        log_miss = math.log(p.action_likelihood)
+        log_dwell = math.log(p.dwell_likelihood)
+        memo: dict[str, float] = {}
+        for c in cands:
+            if len(window) >= 2:
+                logp[c.id] += self._trajectory(c, window, memo)
+            if obs.action is not None:
+                logp[c.id] += 0.0 if obs.action in c.terminals else log_miss
+            elif c.startable:
+                logp[c.id] += log_dwell
+
+    def _prediction_terms(self, cands: list[Candidate], obs: Observation) -> dict[str, float]:
+        """Evidence about the current moment only: facing, and (evidence dtw) the window's DTW term."""
+        p = self.params
+        out = dict.fromkeys(self.logp, 0.0)
+        faced = self._faced(obs)
+        if faced is not None and p.facing_likelihood != 1.0 and p.evidence != "window":
+            bonus = math.log(p.facing_likelihood)
+            for c in cands:
+                if c.station == faced:
+                    out[c.id] += bonus
+        if p.evidence == "dtw":
+            window = _since_moving(np.array(self.history))
+            if len(window) >= 2:
+                memo: dict[str, float] = {}
+                for c in cands:
+                    out[c.id] += self._trajectory(c, window, memo)
+        return out
+
+    def _trajectory(self, c: Candidate, window: np.ndarray, memo: dict[str, float]) -> float:
+        """log p(window | c) = log sum_k w_k exp(-DTW(window, s_k) / T), shared by candidates with
+        the same target; ``other`` has the likelihood of the fixed energy ``other_energy``."""
+        p = self.params
+        if c.id == OTHER:
+            return -p.other_energy / p.temperature
+        key = c.station if c.station is not None else f"@{c.id}"
+        if key in memo:
+            return memo[key]
+        hit = self.cache.get((self.t, key)) if self.cache is not None else None
+        if hit is None:
+            start = window[0]
+            if c.station is None or self.sampler is None:
+                samples = [(np.repeat(start[None, :], len(window), axis=0), 1.0)]
+            else:
+                cell = self.kitchen.nearest_floor(start)
+                step = self.speed * self.tick
+                raw = self.sampler.paths(cell, c.station)
+                pairs = [item if isinstance(item, tuple) else (item, 1.0 / len(raw)) for item in raw]
+                samples = [(timed(path, start, step, len(window)), float(w)) for path, w in pairs]
+            hit = np.array([[dtw_energy(window, s), w] for s, w in samples])
+            if self.cache is not None:
+                self.cache[(self.t, key)] = hit
+        temperature = p.idle_temperature if c.station is None else p.temperature
+        scaled = -hit[:, 0] / temperature
+        m = float(scaled.max())
+        memo[key] = m + math.log(float(np.sum(hit[:, 1] * np.exp(scaled - m))))
+        return memo[key]
+
+    def _faced(self, obs: Observation) -> str | None:
+        if obs.facing is None:
+            return None
+        cell = _cell((obs.pos[0] + obs.facing[0], obs.pos[1] + obs.facing[1]))
+        if self._station_cells is None:
+            self._station_cells = {(int(c[0]), int(c[1])): name for name, st in self.kitchen.stations.items()
+                                   for c in st.cells}
+        return self._station_cells.get(cell)
+
+    def _estimate_speed(self, obs: Observation, prev: Observation | None) -> None:
+        """Cells per second while moving, a running average (the spec's speed to start with)."""
+        if prev is None or obs.t <= prev.t or obs.interacted:
+            return
+        step = math.hypot(obs.pos[0] - prev.pos[0], obs.pos[1] - prev.pos[1])
+        if 1e-6 < step < 2.0:
+            self.speed = 0.8 * self.speed + 0.2 * step / (obs.t - prev.t)
+
+    # -- output -------------------------------------------------------------------------------
+
     def posterior(self) -> Posterior:
-        probs = {c: float(np.exp(v)) for c, v in self.logp.items()}
+        """The prediction: the belief times this tick's prediction-only terms, normalised."""
+        logp = {c: v + self._evidence.get(c, 0.0) for c, v in self.logp.items()}
+        z = _lse(logp.values())
+        probs = {c: math.exp(v - z) for c, v in logp.items()}
         stations: dict[str, float] = {}
-        for cid, p in probs.items():
+        for cid, pr in probs.items():
             key = self.cands[cid].station or IDLE
-            stations[key] = stations.get(key, 0.0) + p
-        return Posterior(self.t, probs, stations, {c: self.cands[c].label for c in probs})
+            stations[key] = stations.get(key, 0.0) + pr
+        return Posterior(self.t, probs, stations, {c: self.cands[c].label for c in probs},
+                         {c: self.cands[c].choices for c in probs if self.cands[c].choices})
+
+
+def _cell(pos: tuple[float, float] | np.ndarray) -> Cell:
+    return (int(round(float(pos[0]))), int(round(float(pos[1]))))
 
 
 def _since_moving(window: np.ndarray) -> np.ndarray:

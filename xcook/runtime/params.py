@@ -35,7 +35,10 @@ class Params(BaseModel):
         default=0.5, ge=0, le=1,
         description="switching probability on a tick when new candidates became available",
     )
-    window: float = Field(default=1.5, gt=0, description="seconds of observed trajectory compared by DTW")
+    window: float = Field(
+        default=1.5, gt=0,
+        description="seconds of observed trajectory compared by DTW (since the last action, at most this long)",
+    )
     samples: int = Field(
         default=16, ge=1,
         description="sampled trajectories per candidate (identical ones are merged, so a grid costs "
@@ -51,21 +54,24 @@ class Params(BaseModel):
         description="per-tick likelihood of standing idle at a candidate's station although its next "
         "action could start (a person pursuing it would act)",
     )
-    evidence: Literal["window", "progress"] = Field(
+    evidence: Literal["dtw", "progress", "window"] = Field(
         default="window",
-        description="trajectory evidence per tick: 'window' = the paper's DTW of the last window against "
-        "sampled trajectories (windows overlap, so evidence is counted again every tick); 'progress' = "
-        "incremental, the log-likelihood of the newest step only, -progress_beta (d(now) - d(previous)) "
-        "with d the shortest-path distance to the candidate's target (summed over a segment it is the "
-        "Masters & Sardina cost difference). Replay of imported logs only; simulation uses 'window'",
+        description="trajectory evidence (each observation counted once unless 'window'): 'dtw' = the "
+        "paper's DTW of the recent window against sampled trajectories, applied to the current "
+        "prediction only; 'progress' = the log-likelihood of the newest step, -progress_beta (d(now) - "
+        "d(previous)) with d the shortest-path distance to the candidate's target, fed back (summed over "
+        "a segment it is the Masters & Sardina cost difference); 'window' = the paper's update as "
+        "written, the window's DTW likelihood multiplied into the belief every tick (overlapping "
+        "windows: each step counted about window/tick times), the default until the explanation policy "
+        "is retuned for the counted-once evidence (params/dtw.json: evidence dtw, window 2, T 0.2)",
     )
     progress_beta: float = Field(
         default=1.0, ge=0, description="evidence 'progress': rationality of each step toward the target",
     )
     facing_likelihood: float = Field(
         default=4.0, ge=1.0,
-        description="evidence 'progress': likelihood factor of the candidate whose target station the player "
-        "faces, applied to the current tick's prediction only (not accumulated while standing)",
+        description="likelihood factor of the candidate whose target station the agent faces, applied to "
+        "the current tick's prediction only (not accumulated while standing); not with evidence 'window'",
     )
     off_task: float = Field(
         default=0.0, ge=0, lt=1,

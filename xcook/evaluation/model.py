@@ -1,0 +1,142 @@
+"""The fitted mind model, ``xcook-model/1``: one JSON file with everything inference needs.
+
+``xcook fit`` writes it; ``xcook run``, ``replay`` and ``evaluate`` take it with ``--model``. It
+holds the inference parameters (:class:`~xcook.runtime.params.Params`, with their per-layout
+overrides), per layout (or spec) every table fitted on recorded people (:class:`LayoutTables`: the
+AoG templates' Or-branch weights, the factors of blocked candidates, the transition counts of the
+next interaction's station kind given the context), the training logs' names and sha256, and the
+scores measured when it was made (cross-validated unless marked otherwise). Strictly validated:
+unknown keys, wrong types and other versions are errors with the JSON position.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.fileio import write_atomic
+from xcook.runtime.params import Params
+
+FORMAT = "xcook-model"
+VERSION = 1
+
+
+class Transition(BaseModel):
+    """How often each station kind was the next interaction in one context (counts on train logs)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    context: list[str | None] = Field(description="the context's values, in the order of LayoutTables.context")
+    counts: dict[str, float]
+
+
+class LayoutTables(BaseModel):
+    """What was fitted on one layout's (or spec's) train logs."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kinds: list[str] = Field(default_factory=list, description="station kinds seen as targets")
+    target_counts: dict[str, float] = Field(default_factory=dict, description="next-interaction kind counts")
+    context: list[str] = Field(
+        default_factory=lambda: ["held", "last"],
+        description="the variables of the finest transition context, coarsest first (back-off order)",
+    )
+    transitions: list[Transition] = Field(
+        default_factory=list, description="counts per context prefix: P(next kind | held, last, ...) with back-off",
+    )
+    template_weights: dict[str, float] = Field(
+        default_factory=dict, description="the AoG templates' Or-branch weights (mean 1), fitted by counting",
+    )
+    blocked: float = Field(default=0.3, ge=0, le=1, description="factor of a blocked candidate (default)")
+    blocked_by: dict[str, float] = Field(default_factory=dict, description="factor per blocked action")
+    ticks: int = Field(default=0, ge=0, description="ticks the tables were counted on")
+
+
+class TrainingLog(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    name: str
+    sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    layout: str
+    ticks: int = Field(ge=0)
+
+
+class Scores(BaseModel):
+    """Next-interaction scores measured when the model was made."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kind: Literal["cross-validated", "in-sample", "held-out"]
+    folds: int | None = Field(default=None, ge=2)
+    refit: bool = Field(default=False, description="parameters refitted in every fold (else tables only)")
+    results: dict[str, dict[str, dict[str, object]]] = Field(description="predictor -> layout -> metrics")
+
+
+class Model(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    format: Literal["xcook-model"] = "xcook-model"
+    version: Literal[1] = 1
+    created_by: str = "xcook fit"
+    params: Params = Field(default_factory=Params)
+    layouts: dict[str, LayoutTables] = Field(default_factory=dict)
+    training: list[TrainingLog] = Field(default_factory=list)
+    scores: Scores | None = None
+    notes: list[str] = Field(default_factory=list)
+
+    def tables(self, layout: str | None) -> LayoutTables | None:
+        return self.layouts.get(layout or "")
+
+
+def sha256_of(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def save_model(model: Model, path: str | Path) -> None:
+    """Write the model atomically (the old file stays whole until the new one is complete)."""
+    write_atomic(path, model.model_dump_json(indent=1, exclude_none=True) + "\n")
+
+
+def load_model(path: str | Path) -> Model:
+    """Read and validate a model file; every problem is reported with its position."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not valid JSON: {err.msg}",
+                                    Span(name, err.lineno, err.colno))) from None
+    if not isinstance(data, dict):
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, "a model must be a JSON object", Span(name, 1, 1)))
+    if data.get("format") != FORMAT:
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not an {FORMAT} file (format {data.get('format')!r})",
+                                    Span(name, *_locate(text, "format"))))
+    if data.get("version") != VERSION:
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{FORMAT} version {data.get('version')!r} is not supported "
+                                    f"(this xcook reads version {VERSION})", Span(name, *_locate(text, "version"))))
+    try:
+        return Model.model_validate(data)
+    except ValidationError as err:
+        diags = []
+        for e in err.errors():
+            key = ".".join(str(x) for x in e["loc"])
+            last = next((str(x) for x in reversed(e["loc"]) if isinstance(x, str)), "")
+            diags.append(Diagnostic(Kind.BAD_VALUE, f"{key}: {e['msg']}", Span(name, *_locate(text, last))))
+        raise XcookError(diags) from None
+
+
+def _locate(text: str, key: str) -> tuple[int, int]:
+    needle = f'"{key}"'
+    for no, line in enumerate(text.splitlines(), start=1):
+        col = line.find(needle)
+        if col >= 0:
+            return no, col + 1
+    return 1, 1
