@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "score next-interaction predictions on human logs beside baselines"),
     "fit": ("fit", "fit inference parameters (T, switching, window) to logs by maximum likelihood"),
     "run": ("run", "run one simulated episode: robot mind, human mind inference, explanations"),
+    "study": ("study", "between-subject studies: simulated participants or recorded logs, ANOVA and Tukey HSD"),
 }
 
 

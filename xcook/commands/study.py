@@ -1,0 +1,216 @@
+"""``xcook study``: between-subject studies, simulated or recorded.
+
+    xcook study SPEC --participants N[,N,N] --seed S --out DIR [--workers K] [--model M] [--json]
+    xcook study analyze --logs DIR --out DIR [--json]
+    xcook study sweep SPEC --vary NAME=V1,V2,... --participants N --seed S --out DIR
+
+One parser takes every option, grouped by the form that uses it (so options may come before or
+after SPEC); an option given to a form that does not use it is a command-line error (exit 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+FORMS = ("analyze", "sweep")
+SIMULATION = ("participants", "seed", "conditions", "workers", "executor", "scheduler", "model", "population",
+              "level", "max_time")
+ONLY = {"logs": ("analyze",), "strict": ("analyze",), "vary": ("sweep",)}
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.usage = ("xcook study SPEC --participants N[,N,N] --seed S --out DIR [options]\n"
+               "       xcook study analyze --logs DIR --out DIR [--json]\n"
+               "       xcook study sweep SPEC --vary NAME=V1,V2,... --participants N --seed S --out DIR [options]")
+    p.epilog = ("files written into --out: results.csv, explanations.csv, stats.json, report.md,\n"
+                "completion-times.png/.svg, explanations-over-time.png/.svg (sweep: also sweep.csv, sweep.md).\n"
+                "See docs/studies.md.")
+    p.add_argument("words", nargs="*", metavar="SPEC",
+                   help="the spec (or an HDDL domain and problem); 'analyze' or 'sweep' first selects that form")
+    p.add_argument("--out", metavar="DIR", help="write the study's files here (required)")
+    p.add_argument("--json", action="store_true", help="print the statistics as one JSON document")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sim = p.add_argument_group("simulated study and sweep")
+    sim.add_argument("--participants", metavar="N[,N,...]",
+                     help="participants per condition, or one number per condition (e.g. 7,10,10)")
+    sim.add_argument("--seed", type=int, default=0, help="study seed (default: 0)")
+    sim.add_argument("--conditions", default="control,heuristic,mind",
+                     help="comma-separated conditions (default: control,heuristic,mind)")
+    sim.add_argument("--workers", type=int, default=1, metavar="K", help="local worker processes (default: 1)")
+    sim.add_argument("--executor", choices=("local", "dask"), default="local",
+                     help="local processes, or a Dask cluster (needs --scheduler)")
+    sim.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    sim.add_argument("--model", metavar="M", help="runtime parameters (JSON, as xcook fit writes; docs/runtime.md)")
+    sim.add_argument("--population", metavar="JSON", help="the participants' population (docs/studies.md)")
+    sim.add_argument("--level", type=int, choices=(1, 2, 3), help="explanation content level shown")
+    sim.add_argument("--max-time", type=float, metavar="S", help="stop an episode after S seconds (default 600)")
+    ana = p.add_argument_group("analyze")
+    ana.add_argument("--logs", metavar="DIR", help="recorded logs (*.jsonl), the condition in each header")
+    ana.add_argument("--strict", action="store_true", help="a bad log line is an error (default: skipped)")
+    swp = p.add_argument_group("sweep")
+    swp.add_argument("--vary", action="append", metavar="NAME=V1,V2,...",
+                     help="tau, T, lambda, any runtime parameter or population.FIELD; repeatable")
+    p.set_defaults(_parser=p)
+
+
+def _form(args: argparse.Namespace) -> tuple[str, list[str]]:
+    words = list(args.words)
+    if words and words[0] in FORMS:
+        return words[0], words[1:]
+    return "study", words
+
+
+def _check(args: argparse.Namespace, form: str, spec: list[str]) -> None:
+    p: argparse.ArgumentParser = args._parser
+    for dest, forms in ONLY.items():
+        if getattr(args, dest) not in (None, False) and form not in forms:
+            p.error(f"--{dest} belongs to 'xcook study {forms[0]}', not to 'xcook study{_name(form)}'")
+    if form == "analyze":
+        if spec:
+            p.error("xcook study analyze takes no SPEC (the logs say which spec they ran on)")
+        for dest in SIMULATION:
+            if getattr(args, dest) != p.get_default(dest):
+                p.error(f"--{dest.replace('_', '-')} is for simulated studies, not for 'xcook study analyze'")
+        if not args.logs:
+            p.error("xcook study analyze needs --logs DIR")
+    else:
+        if not spec:
+            p.error(f"xcook study{_name(form)} needs a SPEC")
+        if not args.participants:
+            p.error(f"xcook study{_name(form)} needs --participants N (per condition) or N,N,... (one per condition)")
+        if form == "sweep" and not args.vary:
+            p.error("xcook study sweep needs at least one --vary NAME=V1,V2,...")
+        if args.executor == "dask" and not args.scheduler:
+            p.error("--executor dask needs --scheduler ADDRESS")
+        if args.scheduler and args.executor != "dask":
+            p.error("--scheduler is for --executor dask")
+        if args.workers < 1:
+            p.error("--workers must be at least 1")
+    if not args.out:
+        p.error(f"xcook study{_name(form)} needs --out DIR")
+
+
+def _name(form: str) -> str:
+    return "" if form == "study" else f" {form}"
+
+
+def _conditions(args: argparse.Namespace) -> dict[str, int]:
+    from xcook.runtime.explain import CONDITIONS
+
+    p: argparse.ArgumentParser = args._parser
+    conds = [c.strip() for c in args.conditions.split(",") if c.strip()]
+    unknown = [c for c in conds if c not in CONDITIONS]
+    if unknown or not conds or len(set(conds)) != len(conds):
+        p.error(f"--conditions: expected distinct names among {', '.join(CONDITIONS)} (got {args.conditions!r})")
+    try:
+        counts = [int(x) for x in args.participants.split(",")]
+    except ValueError:
+        p.error(f"--participants: expected N or N,N,... (got {args.participants!r})")
+    if len(counts) == 1:
+        counts = counts * len(conds)
+    if len(counts) != len(conds):
+        p.error(f"--participants: {len(counts)} numbers for {len(conds)} conditions ({', '.join(conds)})")
+    if any(n < 1 for n in counts):
+        p.error("--participants: every condition needs at least one participant")
+    return dict(zip(conds, counts, strict=True))
+
+
+def _design(args: argparse.Namespace, spec: list[str]):  # type: ignore[no-untyped-def]
+    from xcook.compiler.pipeline import compile_paths
+    from xcook.runtime.params import DEFAULT, load_params
+    from xcook.study.population import DEFAULT_POPULATION, load_population
+    from xcook.study.study import Design
+
+    conditions = _conditions(args)
+    params = load_params(args.model) if args.model else DEFAULT
+    update: dict[str, object] = {}
+    if args.level is not None:
+        update["level"] = args.level
+    if args.max_time is not None:
+        if args.max_time <= 0:
+            args._parser.error("--max-time must be positive")
+        update["max_time"] = args.max_time
+    params = params.model_copy(update=update) if update else params
+    population = load_population(args.population) if args.population else DEFAULT_POPULATION
+    compiled = compile_paths(spec)
+    for w in compiled.warnings:
+        print(w.render(), file=sys.stderr)
+    return compiled.aog, Design(spec=spec[0], conditions=conditions, seed=args.seed, population=population,
+                                params=params)
+
+
+def run(args: argparse.Namespace) -> int:
+    form, spec = _form(args)
+    _check(args, form, spec)
+    if form == "analyze":
+        return _analyze(args)
+    if form == "sweep":
+        return _sweep(args, spec)
+    return _study(args, spec)
+
+
+def _study(args: argparse.Namespace, spec: list[str]) -> int:
+    from xcook.study.study import simulate, write_outputs
+
+    aog, design = _design(args, spec)
+    total = sum(design.conditions.values())
+    if not args.quiet:
+        print(f"simulating {total} participants ({', '.join(f'{n} {c}' for c, n in design.conditions.items())}) "
+              f"with {args.workers if args.executor == 'local' else 'dask'} worker(s)", file=sys.stderr)
+    participants = simulate(aog, design, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                            progress=not args.quiet)
+    stats = write_outputs(args.out, participants, design.describe())
+    return _finish(args, stats)
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from xcook.study.logs import participants_from_logs
+    from xcook.study.study import write_outputs
+
+    participants = participants_from_logs(args.logs, strict=args.strict)
+    stats = write_outputs(args.out, participants, {"source": "logs", "logs": str(args.logs),
+                                                   "files": len(participants)})
+    return _finish(args, stats)
+
+
+def _finish(args: argparse.Namespace, stats: dict[str, object]) -> int:
+    from xcook.study.stats import fmt_p
+
+    if args.json:
+        print(json.dumps(stats, indent=2))
+        return 0
+    print(f"wrote {args.out}/: results.csv, stats.json, report.md, figures")
+    for block in stats["orders"]:  # type: ignore[attr-defined]
+        a = block["anova"]
+        means = ", ".join(f"{c} {g['mean']:.1f} s" if g["mean"] is not None else f"{c} n/a"
+                          for c, g in block["groups"].items())
+        f = "n/a" if a["F"] is None else f"{a['F']:.2f}"
+        print(f"  order {block['order']}: {means}; F({a['df_between']}, {a['df_within']}) = {f}, {fmt_p(a['p'])}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace, spec: list[str]) -> int:
+    from pathlib import Path
+
+    from xcook.fileio import write_atomic
+    from xcook.study import sweep
+    from xcook.study.results import results_csv
+
+    aog, design = _design(args, spec)
+    points = [pt for text in args.vary for pt in sweep.parse_vary(text, design)]
+    participants = sweep.sweep(aog, design, points, workers=args.workers, executor=args.executor,
+                               scheduler=args.scheduler, progress=not args.quiet)
+    rows = sweep.table(points, participants)
+    out = Path(args.out)
+    write_atomic(out / "results.csv", results_csv(participants))
+    write_atomic(out / "sweep.csv", sweep.csv_text(rows))
+    table = sweep.markdown(rows)
+    write_atomic(out / "sweep.md", f"# Sweep: first-order completion time\n\n{table}")
+    if args.json:
+        print(json.dumps({"design": design.describe(), "points": rows}, indent=2))
+    else:
+        print(table, end="")
+    return 0

@@ -1,0 +1,68 @@
+"""From participants to ``stats.json``: every measure compared across conditions, per order first.
+
+Participants who did not deliver an order are left out of that order's statistics (as the paper
+discarded two participants who failed the task) and counted in ``excluded``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from xcook.study.participant import Participant
+from xcook.study.results import measures, number_of_orders, order_conditions
+from xcook.study.stats import compare
+
+FORMAT = "xcook-study/1"
+
+
+def analyse(participants: Sequence[Participant], design: dict[str, object]) -> dict[str, object]:
+    """The whole ``stats.json`` document; ``design`` says where the participants came from."""
+    conds = order_conditions([p.condition for p in participants])
+    by = {c: [p for p in participants if p.condition == c] for c in conds}
+    orders = number_of_orders(participants)
+    ms = measures(orders)
+    compared = {}
+    for m in ms:
+        groups = {c: [v for p in by[c] if (v := m.value(p)) is not None] for c in conds}
+        block: dict[str, object] = {"label": m.label, "unit": m.unit}
+        if m.proxy_of:
+            block["proxy_of"] = m.proxy_of
+        block.update(compare(groups))
+        block["excluded"] = {c: len(by[c]) - len(groups[c]) for c in conds}
+        compared[m.name] = block
+    order_blocks = [{"order": k + 1, **compared.pop(f"order{k + 1}_time")} for k in range(orders)]
+    return {
+        "format": FORMAT,
+        "design": design,
+        "conditions": conds,
+        "participants": {c: len(by[c]) for c in conds},
+        "finished": {c: sum(1 for p in by[c] if p.success) for c in conds},
+        "orders": order_blocks,
+        "measures": compared,
+        "why": {c: _why(by[c], orders) for c in conds},
+    }
+
+
+def _why(ps: Sequence[Participant], orders: int) -> dict[str, object]:
+    """What explains the times: belief errors, explanations per order, retained and well-timed ones."""
+    n = len(ps)
+    errors: dict[str, int] = {}
+    for p in ps:
+        kind = str(p.traits.get("error", "unknown"))
+        errors[kind] = errors.get(kind, 0) + 1
+    ex = [e for p in ps for e in p.explanations]
+    retained = [e.retained for e in ex if e.retained is not None]
+    erring = [e.erring for e in ex if e.erring is not None]
+    erring_times = [p.erring_time for p in ps if p.erring_time is not None]
+
+    def share(flags: list[bool]) -> float | None:
+        return round(sum(flags) / len(flags), 4) if flags else None
+
+    return {
+        "belief_errors": dict(sorted(errors.items())),
+        "explanations_per_participant": [round(sum(1 for e in ex if e.order == k + 1) / n, 4) if n else None
+                                         for k in range(max(orders, 1))],
+        "share_retained": share(retained),
+        "share_while_erring": share(erring),
+        "mean_erring_time": round(sum(erring_times) / len(erring_times), 3) if erring_times else None,
+    }

@@ -1,0 +1,109 @@
+"""Participants from recorded episode logs (``xcook-log/1``), for ``xcook study analyze``.
+
+From each log: the condition and seed from the header (``condition`` is required), the orders'
+delivery times from the outcome record, the explanations from the ``message`` records (``kind``
+explanation; ``data.retained`` and ``data.human_erring`` when the writer recorded them), the
+human's idle time from the ticks (ticks on which the human waits - action ``wait``, or, when the
+log records no action, neither moving nor interacting - as it did on the tick before), and replans
+from ``outcome.data``.
+The participant's name is ``header.source.details.participant`` when present, else the file name.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.logs.schema import Log, problems_summary, read_log
+from xcook.study.participant import Explanation, Participant, order_of
+
+
+def find_logs(folder: str | Path) -> list[Path]:
+    root = Path(folder)
+    if not root.is_dir():
+        raise XcookError(f"{folder}: not a directory of logs", Kind.IO)
+    paths = sorted(p for p in root.rglob("*.jsonl") if p.is_file())
+    if not paths:
+        raise XcookError(f"{folder}: no logs (*.jsonl) found", Kind.IO)
+    return paths
+
+
+def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[Participant]:
+    """Every log under ``folder``; all bad logs are reported together."""
+    out, errors = [], []
+    for path in find_logs(folder):
+        try:
+            log = read_log(path, strict=strict)
+            out.append(participant_from_log(log))
+        except XcookError as err:
+            errors.extend(err.diagnostics)
+            continue
+        for w in problems_summary(log):
+            print(w, file=sys.stderr)
+    if errors:
+        raise XcookError(errors)
+    return out
+
+
+def _human(log: Log) -> str:
+    names = log.header.agent_names()
+    humans = [a.name for a in log.header.agents if a.role == "human"]
+    if humans:
+        return humans[0]
+    others = [a.name for a in log.header.agents if a.role != "robot"]
+    if not others:
+        raise XcookError(Diagnostic(Kind.BAD_LOG, f"no human agent in the header (agents: {', '.join(names)})",
+                                    Span(log.path or "<log>", 1, 1)))
+    return others[0]
+
+
+def idle_time(log: Log, human: str) -> float:
+    """Seconds the human stood still: ticks on which it waits, as on the tick before (a single
+    waiting tick is the hand-over from one action to the next, not idleness)."""
+    idle = 0.0
+    prev: tuple[float, tuple[float, float], bool] | None = None  # (t, pos, waiting)
+    for tk in log.ticks:
+        st = tk.agents.get(human)
+        if st is None:
+            continue
+        waiting = st.action == "wait" or (st.action is None and st.event is None
+                                          and prev is not None and st.pos == prev[1])
+        if prev is not None and waiting and prev[2]:
+            idle += tk.t - prev[0]
+        prev = (tk.t, st.pos, waiting)
+    return round(idle, 3)
+
+
+def participant_from_log(log: Log) -> Participant:
+    path = log.path or "<log>"
+    h = log.header
+    if not h.condition:
+        raise XcookError(Diagnostic(Kind.BAD_LOG, "the header has no 'condition' (control, heuristic, mind, ...)",
+                                    Span(path, 1, 1)))
+    human = _human(log)
+    outcome = log.outcome
+    delivered = tuple(sorted(outcome.order_times)) if outcome else ()
+    end = outcome.t if outcome else (log.ticks[-1].t if log.ticks else 0.0)
+    if outcome is None:
+        print(f"{path}: warning: no outcome record: counted as not finished", file=sys.stderr)
+    explanations = []
+    for m in log.messages:
+        if m.kind != "explanation" or (m.receiver is not None and m.receiver != human):
+            continue
+        retained, erring = m.data.get("retained"), m.data.get("human_erring")
+        explanations.append(Explanation(
+            time=m.t, level=m.level or 0, order=order_of(m.t, delivered),
+            erring=erring if isinstance(erring, bool) else None,
+            retained=retained if isinstance(retained, bool) else None, trigger=m.trigger or ""))
+    replans = outcome.data.get("replans") if outcome else None
+    name = h.source.details.get("participant") or Path(path).stem
+    traits = h.meta.get("traits")
+    return Participant(
+        condition=h.condition, participant=str(name), seed=h.seed,
+        success=bool(outcome.success) if outcome and outcome.success is not None else bool(delivered),
+        delivered=delivered, total_time=round(end, 3), idle_time=idle_time(log, human),
+        replans=replans if isinstance(replans, int) else None,
+        traits=dict(traits) if isinstance(traits, dict) else {},
+        explanations=tuple(explanations),
+    )

@@ -1,0 +1,123 @@
+"""The population simulated participants are drawn from, and how it maps onto the runtime's
+:class:`~xcook.runtime.humans.HumanTraits`.
+
+=====================================  =========================================================
+population (what a study varies)       runtime trait (``HumanTraits``)
+=====================================  =========================================================
+prior knowledge of the recipe          ``error``: with probability ``knowledge`` the participant's
+                                       belief of the plan is right (``none``); otherwise one belief
+                                       error, drawn with the weights ``errors`` (``order``: its first
+                                       two sub-tasks swapped; ``assignment``: one of its sub-tasks
+                                       believed to be the robot's; ``precondition``: one sub-task
+                                       believed possible before its predecessors)
+movement noise                         ``rationality``: log-normal, median ``rationality``,
+                                       log-sd ``rationality_spread`` (higher = straighter paths)
+explanation retention                  ``retention``: Beta(``retention_a``, ``retention_b``)
+tendency to idle when confused         ``patience``: uniform in [``patience_min``, ``patience_max``]
+                                       mean seconds a confused participant stands before it works
+                                       out what to do alone
+walking speed                          ``speed``: normal(1, ``speed_sd``) clipped to [0.7, 1.3]
+=====================================  =========================================================
+
+The defaults are those of :func:`xcook.runtime.humans.sample_population` (40% correct beliefs,
+20% of each error, rationality around 3, retention Beta(8, 2), patience 10-30 s, speed sd 0.08).
+Not modelled by the runtime (so not by a population either): learning between the two orders
+beyond what the belief error covers (an error concerns the first plan's sub-tasks, so it is
+usually over by the second order), forgetting, fatigue, and a participant asking for help.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.runtime.humans import ERRORS, HumanTraits
+
+
+class Population(BaseModel):
+    """A documented distribution of participants (see the module docstring for the mapping)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    knowledge: float = Field(default=0.4, ge=0, le=1,
+                             description="probability that a participant's belief of the plan is right")
+    errors: dict[str, float] = Field(
+        default={"order": 1.0, "assignment": 1.0, "precondition": 1.0},
+        description="relative weights of the belief errors of the others (order, assignment, precondition)")
+    rationality: float = Field(default=3.0, gt=0, description="median inverse temperature of the path noise")
+    rationality_spread: float = Field(default=0.3, ge=0, description="log-sd of the rationality")
+    retention_a: float = Field(default=8.0, gt=0, description="Beta(a, b) of the explanation retention")
+    retention_b: float = Field(default=2.0, gt=0, description="Beta(a, b) of the explanation retention")
+    patience_min: float = Field(default=10.0, gt=0, description="seconds; lower bound of the patience")
+    patience_max: float = Field(default=30.0, gt=0, description="seconds; upper bound of the patience")
+    speed_sd: float = Field(default=0.08, ge=0, description="sd of the walking-speed factor")
+
+    @model_validator(mode="after")
+    def _check(self) -> Population:
+        unknown = sorted(set(self.errors) - set(ERRORS[1:]))
+        if unknown:
+            raise ValueError(f"unknown belief error(s) {', '.join(unknown)} (known: {', '.join(ERRORS[1:])})")
+        if any(w < 0 for w in self.errors.values()) or (self.knowledge < 1 and sum(self.errors.values()) <= 0):
+            raise ValueError("errors: weights must be >= 0 and not all 0")
+        if self.patience_max < self.patience_min:
+            raise ValueError("patience_max must be >= patience_min")
+        return self
+
+    def sample(self, rng: np.random.Generator) -> HumanTraits:
+        """One participant; the draws are made in a fixed order so a seed always gives the same one."""
+        if rng.random() < self.knowledge:
+            error = "none"
+        else:
+            kinds = sorted(self.errors)
+            w = np.array([self.errors[k] for k in kinds], dtype=float)
+            error = kinds[int(rng.choice(len(kinds), p=w / w.sum()))]
+        rationality = float(np.exp(rng.normal(np.log(self.rationality), self.rationality_spread)))
+        retention = float(rng.beta(self.retention_a, self.retention_b))
+        patience = float(rng.uniform(self.patience_min, self.patience_max))
+        speed = float(np.clip(rng.normal(1.0, self.speed_sd), 0.7, 1.3))
+        return HumanTraits(error=error, rationality=rationality, retention=retention,  # type: ignore[arg-type]
+                           patience=patience, speed=speed)
+
+
+DEFAULT_POPULATION = Population()
+
+
+def load_population(path: str | Path) -> Population:
+    """A population from a JSON object of :class:`Population` fields (unknown keys are errors)."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        span = Span(name, err.lineno, err.colno)
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not valid JSON: {err.msg}", span)) from None
+    if not isinstance(data, dict):
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, "a population must be a JSON object", Span(name, 1, 1)))
+    try:
+        return Population.model_validate(data)
+    except ValidationError as err:
+        raise XcookError([Diagnostic(Kind.BAD_VALUE, _message(e), Span(name, *_locate(text, e["loc"])))
+                          for e in err.errors()]) from None
+
+
+def _message(e: object) -> str:
+    err = e if isinstance(e, dict) else {}
+    key = ".".join(str(x) for x in err.get("loc", ()))
+    msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+    return f"{key}: {msg}" if key else msg
+
+
+def _locate(text: str, loc: tuple[object, ...]) -> tuple[int, int]:
+    needle = f'"{loc[0]}"' if loc else None
+    for no, line in enumerate(text.splitlines(), start=1):
+        col = line.find(needle) if needle else -1
+        if col >= 0:
+            return no, col + 1
+    return 1, 1

@@ -1,0 +1,185 @@
+"""``report.md``: the study's results written like the paper's results paragraph (Sec. VI-C of
+Gao et al.), with this study's numbers, then the comparison with the paper and the tables."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from xcook.study.results import LABELS
+from xcook.study.stats import fmt_p
+
+ORDINALS = {1: "first", 2: "second", 3: "third", 4: "fourth"}
+PAPER = {"order1": {"F": 2.038, "df": (2, 24), "p": 0.152, "mind-control": 0.044, "mind-heuristic": 0.120},
+         "order2": {"F": 0.425, "df": (2, 24), "p": 0.658}}
+
+
+def _label(c: str) -> str:
+    return f'"{LABELS.get(c, c)}"'
+
+
+def _f(a: dict[str, Any]) -> str:
+    if a["F"] is None:
+        return f"F not defined: {a.get('note', 'no data')}"
+    return f"F({a['df_between']}, {a['df_within']}) = {a['F']:.3f}, {fmt_p(a['p'])}"
+
+
+def _effect(p: float | None) -> str:
+    if p is None:
+        return "no testable effect"
+    if p < 0.05:
+        return "a significant effect"
+    if p < 0.10:
+        return "a marginally significant effect"
+    return "no significant effect"
+
+
+def _mean(block: dict[str, Any], c: str, unit: str = "s") -> str:
+    g = block["groups"][c]
+    if g["mean"] is None:
+        return "no data"
+    sd = "" if g["sd"] is None else f", SD = {g['sd']:.1f}"
+    return f"M = {g['mean']:.1f}{' ' + unit if unit else ''}{sd}"
+
+
+def _pairs(block: dict[str, Any]) -> dict[tuple[str, str], dict[str, Any]]:
+    out = {}
+    for t in block["tukey"]:
+        out[(t["a"], t["b"])] = t
+        out[(t["b"], t["a"])] = {**t, "diff": None if t["diff"] is None else -t["diff"], "ci_low": None,
+                                 "ci_high": None}
+    return out
+
+
+def _order_paragraph(block: dict[str, Any], conds: list[str], figure: str) -> str:
+    k = block["order"]
+    which = ORDINALS.get(k, f"#{k}")
+    a = block["anova"]
+    lead = f"As shown in Figure [{figure}]({figure}.png), we" if k == 1 else f"For the {which} order, we"
+    text = f"{lead} found {_effect(a['p'])} of the condition on the completion time of the {which} order ({_f(a)})."
+    pairs = _pairs(block)
+    focus = "mind" if "mind" in conds else conds[-1]
+    others = [c for c in conds if c != focus]
+    if pairs and others:
+        parts = []
+        for c in others:
+            t = pairs.get((focus, c))
+            if t is None or t["diff"] is None:
+                continue
+            faster = "faster" if t["diff"] < 0 else "slower"
+            sig = "significantly " if t["p"] is not None and t["p"] < 0.05 else ""
+            parts.append(f"{sig}{faster} than under {_label(c)} ({_mean(block, c)}; {fmt_p(t['p'])})")
+        if parts:
+            text += (f" Post-hoc comparisons using the Tukey HSD tests showed that under {_label(focus)} "
+                     f"({_mean(block, focus)}) teams finished the {which} order " + ", and ".join(parts) + ".")
+    elif a.get("note") or block.get("tukey_note"):
+        text += f" ({block.get('tukey_note') or a.get('note')}.)"
+    excluded = {c: n for c, n in block["excluded"].items() if n}
+    if excluded:
+        text += (" Left out because they did not deliver this order: "
+                 + ", ".join(f"{n} under {_label(c)}" for c, n in excluded.items()) + ".")
+    return text
+
+
+def _verdict(stats: dict[str, Any]) -> list[str]:
+    conds = stats["conditions"]
+    if not {"control", "heuristic", "mind"} <= set(conds) or len(stats["orders"]) < 2:
+        return ["The comparison with the paper needs the control, heuristic and mind conditions and two orders."]
+    o1, o2 = stats["orders"][0], stats["orders"][1]
+    means = {c: o1["groups"][c]["mean"] for c in conds}
+    pairs = _pairs(o1)
+    mc, mh = pairs.get(("mind", "control")), pairs.get(("mind", "heuristic"))
+    fastest = min((c for c in means if means[c] is not None), key=lambda c: means[c], default=None)
+    rows = [
+        "| | paper (27 participants) | this study |",
+        "|---|---|---|",
+        f"| order 1 ANOVA | F(2, 24) = 2.038, p = .152 | {_f(o1['anova'])} |",
+        f"| order 1 Tukey mind vs control | p = .044 (mind faster) | "
+        f"{fmt_p(mc['p']) if mc else 'n/a'}{_dir(mc)} |",
+        f"| order 1 Tukey mind vs heuristic | p = .120 (mind faster) | "
+        f"{fmt_p(mh['p']) if mh else 'n/a'}{_dir(mh)} |",
+        f"| order 2 ANOVA | F(2, 24) = 0.425, p = .658 | {_f(o2['anova'])} |",
+    ]
+    first = (fastest == "mind" and mc is not None and mc["p"] is not None and mc["p"] < 0.05)
+    second = o2["anova"]["p"] is None or o2["anova"]["p"] >= 0.05
+    verdict = ("The simulation reproduces the paper's pattern: mind modeling is fastest on the first order, "
+               "significantly so against control, and the second order shows no significant effect."
+               if first and second else
+               "The simulation does not reproduce the paper's pattern: "
+               + "; ".join(x for x in [
+                   None if fastest == "mind" else f"the fastest first order is under {_label(fastest or '?')}",
+                   None if fastest != "mind" or first else "mind modeling is fastest on the first order but not "
+                   "significantly faster than control",
+                   None if second else "the second order differs significantly",
+               ] if x) + ".")
+    return rows + ["", verdict]
+
+
+def _dir(t: dict[str, Any] | None) -> str:
+    if t is None or t["diff"] is None:
+        return ""
+    return f" (mind {'faster' if t['diff'] < 0 else 'slower'} by {abs(t['diff']):.1f} s)"
+
+
+def _table(stats: dict[str, Any], name: str, block: dict[str, Any]) -> list[str]:
+    conds = stats["conditions"]
+    unit = block.get("unit", "")
+    title = block.get("label", name) + (f" ({unit})" if unit else "")
+    if block.get("proxy_of"):
+        title += f" - a proxy of {block['proxy_of']}"
+    rows = [f"**{title}**: {_f(block['anova'])}", "",
+            "| condition | n | mean | SD |", "|---|---|---|---|"]
+    for c in conds:
+        g = block["groups"][c]
+        rows.append(f"| {LABELS.get(c, c)} | {g['n']} | {_num(g['mean'])} | {_num(g['sd'])} |")
+    if block["tukey"]:
+        rows += ["", "| Tukey HSD | mean difference | 95% CI | p |", "|---|---|---|---|"]
+        for t in block["tukey"]:
+            rows.append(f"| {t['a']} - {t['b']} | {_num(t['diff'])} | [{_num(t['ci_low'])}, {_num(t['ci_high'])}] "
+                        f"| {fmt_p(t['p']).removeprefix('p ').removeprefix('= ')} |")
+    return rows + [""]
+
+
+def _num(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.3g}" if abs(x) < 1 else f"{x:.1f}"
+
+
+def _why(stats: dict[str, Any]) -> list[str]:
+    rows = ["| condition | belief errors | explanations per participant (by order) | retained | while erring "
+            "| mean time misled (s) |", "|---|---|---|---|---|---|"]
+    for c in stats["conditions"]:
+        w = stats["why"][c]
+        errs = ", ".join(f"{k} {v}" for k, v in w["belief_errors"].items())
+        per = " / ".join(_num(x) for x in w["explanations_per_participant"])
+        rows.append(f"| {LABELS.get(c, c)} | {errs} | {per} | {_num(w['share_retained'])} | "
+                    f"{_num(w['share_while_erring'])} | {_num(w['mean_erring_time'])} |")
+    return rows
+
+
+def render(stats: dict[str, Any], figures: dict[str, str]) -> str:
+    """The report; ``figures`` maps a figure's role to its file stem."""
+    conds = stats["conditions"]
+    d = stats["design"]
+    n = ", ".join(f"{stats['participants'][c]} {_label(c)}" for c in conds)
+    lines = [f"# Study report: {d.get('spec') or d.get('logs') or 'study'}", ""]
+    source = ("simulated participants" if d.get("source") == "simulation" else "recorded participants (logs)")
+    lines += [f"{sum(stats['participants'].values())} {source}: {n}." + (
+        f" Study seed {d['seed']}." if d.get("seed") is not None else ""), ""]
+    lines += ["## Results", "", f"![completion time per condition and order]({figures['completion']}.png)", ""]
+    for block in stats["orders"]:
+        lines += [_order_paragraph(block, conds, figures["completion"]), ""]
+    for b in [b for b in stats["measures"].values() if b.get("proxy_of")]:
+        a = b["anova"]
+        lines += [f"Proxy of {b['proxy_of']} ({b['label']}; a simulated counterpart of the questionnaire, not a "
+                  f"perception): {_effect(a['p'])} of the condition ({_f(a)}); "
+                  + ", ".join(f"{LABELS.get(c, c)} {_mean(b, c, '')}" for c in conds) + "."]
+        lines.append("")
+    lines += ["## Compared with the paper", ""] + _verdict(stats) + [""]
+    if any(stats["why"][c]["belief_errors"] for c in conds):
+        lines += ["## What drives the times", "", f"![explanations over time]({figures['explanations']}.png)", ""]
+        lines += _why(stats) + [""]
+    lines += ["## Tables", ""]
+    for block in stats["orders"]:
+        lines += _table(stats, f"order{block['order']}_time", block)
+    for name, b in stats["measures"].items():
+        lines += _table(stats, name, b)
+    return "\n".join(lines).rstrip() + "\n"
