@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from xcook.cli import COMMANDS
+
 ROOT = Path(__file__).resolve().parent.parent
 SALAD = str(ROOT / "specs" / "salad.xcook")
 VISITALL = ROOT / "tests" / "corpus" / "pddl" / "classical" / "visitall-sat14-strips"
@@ -70,7 +72,8 @@ def test_subcommand_help_is_complete(tmp_path: Path) -> None:
     """Only the chosen command is configured, and its --help lists its options."""
     names, proc = imported(["plan", "--help"], tmp_path)
     assert proc.returncode == 0 and "--solver {dp,cpsat,both,htn}" in proc.stdout
-    assert [n for n in names if n.startswith("xcook.commands.")] == ["xcook.commands.plan"]
+    command_modules = {f"xcook.commands.{module}" for module, _ in COMMANDS.values()}
+    assert [n for n in names if n in command_modules] == ["xcook.commands.plan"]
     _, bad = imported(["nonsense"], tmp_path)
     assert bad.returncode == 2 and "invalid choice: 'nonsense'" in bad.stderr
 

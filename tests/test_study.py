@@ -244,19 +244,20 @@ def test_analyze_reports_every_bad_log(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def test_sweep_tabulates_first_order_times(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["study", "sweep", SPEC, "--vary", "tau=0.1,0.9", "--vary", "population.knowledge=1",
+    assert main(["study", "sweep", SPEC, "--vary", "explanation_weight=1.5,4", "--vary", "population.knowledge=1",
                  "--participants", "2", "--conditions", "control,mind", "--out", str(tmp_path), "--quiet"]) == 0
     table = capsys.readouterr().out
-    assert "| tau | 0.1 |" in table and "| tau | 0.9 |" in table and "| population.knowledge | 1 |" in table
+    assert "| explanation_weight | 1.5 |" in table and "| explanation_weight | 4 |" in table and "| population.knowledge | 1 |" in table
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
     assert len(rows) == 3 * 2 and {r["condition"] for r in rows} == {"control", "mind"}
     results = list(csv.DictReader((tmp_path / "results.csv").open()))
-    assert {r["point"] for r in results} == {"tau=0.1", "tau=0.9", "population.knowledge=1"}
+    assert {r["point"] for r in results} == {"explanation_weight=1.5", "explanation_weight=4", "population.knowledge=1"}
     assert {r["error"] for r in results if r["point"] == "population.knowledge=1"} == {"none"}
-    # the same participants at every tau: control never explains, so tau cannot change its times
+    # the same participants at every lambda: control never explains, so the weight of an explanation
+    # cannot change its times
     ctl = {pt: [r["order1_time"] for r in results if r["condition"] == "control" and r["point"] == pt]
-           for pt in ("tau=0.1", "tau=0.9")}
-    assert ctl["tau=0.1"] == ctl["tau=0.9"]
+           for pt in ("explanation_weight=1.5", "explanation_weight=4")}
+    assert ctl["explanation_weight=1.5"] == ctl["explanation_weight=4"]
 
 
 # -- command-line errors ------------------------------------------------------------------------

@@ -14,7 +14,7 @@ Both are reported once per source position (every grounded instance of a method 
 
 from __future__ import annotations
 
-import networkx as nx
+from graphlib import CycleError, TopologicalSorter
 
 from xcook.compiler import ir
 from xcook.diagnostics import Diagnostics, Kind, Span
@@ -114,25 +114,30 @@ def _shape(atom: str, agents: set[str]) -> str:
 def _after(aog: ir.AoG) -> dict[str, int] | None:
     """Per terminal, a bit set of the terminals ordered after it (bit i: the i-th terminal); None when
     the order is cyclic (reported by validate)."""
-    g = nx.DiGraph()
+    succ: dict[tuple[str, str], list[tuple[str, str]]] = {}
+
+    def edge(a: tuple[str, str], b: tuple[str, str]) -> None:
+        succ.setdefault(a, []).append(b)
+        succ.setdefault(b, [])
+
     for n in aog.nodes:
-        g.add_edge(("s", n.id), ("e", n.id))
+        edge(("s", n.id), ("e", n.id))
         if isinstance(n, ir.AndNode | ir.OrNode):
             for c in n.children:
-                g.add_edge(("s", n.id), ("s", c))
-                g.add_edge(("e", c), ("e", n.id))
+                edge(("s", n.id), ("s", c))
+                edge(("e", c), ("e", n.id))
         if isinstance(n, ir.AndNode):
             for a, b in n.order:
-                g.add_edge(("e", a), ("s", b))
+                edge(("e", a), ("s", b))
     bit = {t.id: 1 << i for i, t in enumerate(aog.terminals())}
-    try:
-        order = list(nx.topological_sort(g))
-    except nx.NetworkXUnfeasible:
+    try:  # successors first: each node's successors are its "predecessors" for the sorter
+        order = list(TopologicalSorter(succ).static_order())
+    except CycleError:
         return None
     below: dict[tuple[str, str], int] = {}
-    for v in reversed(order):
+    for v in order:
         reach = 0
-        for s in g.successors(v):
+        for s in succ[v]:
             reach |= below[s] | (bit.get(s[1], 0) if s[0] == "s" else 0)
         below[v] = reach
     return {t: below[("e", t)] for t in bit}

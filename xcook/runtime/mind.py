@@ -13,7 +13,10 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
    when none was given - the condition does not explain on disparity, or the cool-down held it
    back - ``mind_patience + replan_patience`` seconds after it began), and the human pursues a
    sub-task (inferred with posterior >= ``replan_confidence``, or started). An idle human, or one
-   pursuing none of the possible sub-tasks, is not replanned around: it is explained to.
+   pursuing none of the possible sub-tasks, is not replanned around: it is explained to; only
+   when it stays idle ``takeover_patience`` seconds into the disparity does a robot that may do
+   the human's next planned sub-task take it over (so that no one waits for ever in a condition
+   that does not explain).
    The planner is called from the current state with the running sub-tasks and the persisting
    human's sub-task as commitments (finished nodes dropped, the rest re-ordered, the Or choices
    already made fixed: the AoG re-organised), keeping the Or choices forced on the first plan
@@ -207,11 +210,31 @@ class RobotMind:
                 continue
             pursued = self._pursued(human, post)
             if pursued is None:
+                takeover = self._takeover(human, post, w.t - d.since)
+                if takeover is not None:
+                    robot, sid = takeover
+                    return (f"idle: {human} has not begun {w.tasks.subtasks[sid].label} for "
+                            f"{w.t - d.since:.1f} s; {robot} takes it over", {robot: sid})
                 continue
             said = "after the explanation" if d.explained is not None else "unexplained"
             return (f"intent: {human} persists in {w.tasks.subtasks[pursued].label} ({said})",
                     {human: pursued})
         return None, {}
+
+    def _takeover(self, human: str, post: Posterior, waited: float) -> tuple[str, str] | None:
+        """A robot that may do the human's next planned sub-task, when the human has stood idle in a
+        disparity for ``takeover_patience`` seconds (e.g. believing it is the robot's, with nobody
+        explaining otherwise): without it, both would wait for each other for ever."""
+        if waited < self.params.takeover_patience - 1e-9 or post.best() != IDLE:
+            return None
+        w = self.world
+        for slot in self.remaining(human)[:1]:
+            if w.subtask_start(slot.subtask) is not None:
+                return None
+            agents = w.tasks.subtasks[slot.subtask].agents
+            robot = next((r for r in self.robots if r in agents), None)
+            return (robot, slot.subtask) if robot is not None else None
+        return None
 
     def _pursued(self, human: str, post: Posterior) -> str | None:
         """The sub-task the human pursues against the plan: started, or inferred with confidence."""

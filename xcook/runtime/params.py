@@ -123,6 +123,11 @@ class Params(BaseModel):
     replan_confidence: float = Field(
         default=0.6, gt=0, le=1, description="posterior mass needed to commit the human to a sub-task"
     )
+    takeover_patience: float = Field(
+        default=15.0, ge=0, le=3600,
+        description="a robot takes over the human's next planned sub-task when the human stands idle this "
+        "long into a disparity",
+    )
     max_time: float = Field(default=600.0, gt=0, le=86_400, description="an episode stops after this many seconds")
     stuck_time: float = Field(
         default=180.0, gt=0, le=86_400,

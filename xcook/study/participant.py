@@ -63,7 +63,7 @@ class Participant:
     @property
     def order_times(self) -> tuple[float, ...]:
         """Time taken by each order: from the previous delivery (or the start) to this one."""
-        starts = (0.0, *self.delivered[:-1])
+        starts = (0.0, *self.delivered)[:len(self.delivered)]
         return tuple(round(end - start, 3) for start, end in zip(starts, self.delivered, strict=True))
 
 
