@@ -247,7 +247,8 @@ def test_sweep_tabulates_first_order_times(tmp_path: Path, capsys: pytest.Captur
     assert main(["study", "sweep", SPEC, "--vary", "explanation_weight=1.5,4", "--vary", "population.knowledge=1",
                  "--participants", "2", "--conditions", "control,mind", "--out", str(tmp_path), "--quiet"]) == 0
     table = capsys.readouterr().out
-    assert "| explanation_weight | 1.5 |" in table and "| explanation_weight | 4 |" in table and "| population.knowledge | 1 |" in table
+    assert "| explanation_weight | 1.5 |" in table and "| explanation_weight | 4 |" in table
+    assert "| population.knowledge | 1 |" in table
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
     assert len(rows) == 3 * 2 and {r["condition"] for r in rows} == {"control", "mind"}
     results = list(csv.DictReader((tmp_path / "results.csv").open()))
