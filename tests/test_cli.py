@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import json
 import shutil
 import subprocess
@@ -114,10 +115,16 @@ def test_render_schedule_from_a_saved_plan(tmp_path: Path) -> None:
     schedule.write_text(json.dumps(json.loads(plan_json.read_text())["dp"]["schedule"]))
     out = tmp_path / "gantt.svg"
     assert main(["render", SALAD, "--view", "schedule", "--schedule", str(schedule), "-o", str(out)]) == 0
-    svg = out.read_text()
-    assert svg.lstrip().startswith("<svg") or "<svg" in svg[:200]
+    svg = html.unescape(out.read_text())
+    assert "<svg" in svg[:400] and svg.rstrip().endswith("</svg>")
     assert "human" in svg and "robot" in svg and "prepare-lettuce" in svg
-    assert main(["render", SALAD, "--view", "schedule", "-o", str(tmp_path / "gantt.png")]) == 1
+    for suffix, magic in ((".png", b"\x89PNG"), (".pdf", b"%PDF")):
+        picture = tmp_path / f"gantt{suffix}"
+        assert main(["render", SALAD, "--view", "schedule", "--schedule", str(schedule), "-o", str(picture)]) == 0
+        assert picture.read_bytes().startswith(magic)
+    dot = tmp_path / "gantt.dot"
+    assert main(["render", SALAD, "--view", "schedule", "--schedule", str(schedule), "-o", str(dot)]) == 0
+    assert dot.read_text().startswith("digraph gantt") and "layout=neato" in dot.read_text()
 
 
 def test_file_errors_name_the_file_first(capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,7 +10,6 @@ import pytest
 from xcook.cli import main
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
-from xcook.render.gantt import gantt_svg
 from xcook.solvers import (
     SOLVERS,
     Commitment,
@@ -148,18 +147,6 @@ def test_validate_cli_rejects_broken(tmp_path: Path, capsys: pytest.CaptureFixtu
     path.write_text("{not json")
     with pytest.raises(XcookError):
         validate_schedule_cli(spec, str(path))
-
-
-def test_gantt_svg(aogs: dict) -> None:
-    aog = aogs["salad"]
-    s = plan(aog, "dp")
-    svg = gantt_svg(s, aog)
-    assert svg.startswith("<svg") and svg.rstrip().endswith("</svg>")
-    n_slots = sum(len(r) for r in s.agents.values())
-    assert svg.count("<rect") == n_slots + 1  # the background plus one bar per sub-task
-    for agent in s.agents:
-        assert f">{agent}</text>" in svg
-    assert "time (s)" in svg
 
 
 HDDL_DOMAIN = """(define (domain lights) (:requirements :typing :hierarchy)

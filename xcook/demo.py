@@ -33,7 +33,7 @@ def compile_and_render(spec: Path, aog: AoG, out: Path) -> list[str]:
 
 def plan_both(spec: Path, aog: AoG, out: Path) -> list[str]:
     """Plan with every solver, validate each schedule, draw the DP's Gantt chart and pg^r."""
-    from xcook.render.gantt import gantt_svg
+    from xcook.render.gantt import gantt_dot
     from xcook.solvers import SOLVERS, SolveOptions, problem_from_aog, solve, validate_schedule
 
     problem = problem_from_aog(aog)
@@ -51,7 +51,7 @@ def plan_both(spec: Path, aog: AoG, out: Path) -> list[str]:
         raise XcookError(f"{spec}: the solvers disagree: " + ", ".join(f"{n} {s.makespan:g}" for n, s in
                                                                        schedules.items()))
     best = schedules["dp"]
-    write_atomic(out / f"{spec.stem}.gantt.svg", gantt_svg(best, aog))
+    write_picture(gantt_dot(best, aog), str(out / f"{spec.stem}.gantt.svg"))
     title = f"{aog.name}: the robot's parse graph pg^r"
     write_picture(aog_dot(aog, parse_graph=set(best.parse_graph), title=title),
                   str(out / f"{spec.stem}.parse-graph.svg"))

@@ -1,19 +1,29 @@
 """The schedule as a Gantt chart (the paper's Fig. 6): one row per agent, a colour per sub-task.
 
-Pure SVG text; colours come from the sub-task's method (all "prepare-lettuce" sub-tasks share a
-hue, each instance a shade) so that the same kind of work reads alike across agents.
+DOT text with every shape pinned at its position (``layout=neato``, points), so the chart is written
+like every other view: ``.dot`` as it is, ``.svg``/``.png``/``.pdf`` through Graphviz. Colours come from
+the sub-task's method (all "prepare-lettuce" sub-tasks share a hue, each instance a shade) so the
+same kind of work reads alike across agents. The walk between two sub-tasks of an agent (from where
+one ends to where the next starts, drawn right after the first ends) is a grey band; walking inside
+a sub-task is part of its bar. Labels are never cut: the chart is widened until each label fits its
+bar (wrapped on up to three lines); a label that still does not fit is numbered and listed below.
 """
 
 from __future__ import annotations
 
 import colorsys
 import hashlib
-from html import escape
+import re
 
 from xcook.compiler import ir
-from xcook.solvers.schedule import Schedule
+from xcook.diagnostics import XcookError
+from xcook.render.dot import quote
+from xcook.solvers.schedule import Schedule, Slot
 
-ROW_H, ROW_GAP, LEFT, TOP, RIGHT, PX_PER_S_MAX, WIDTH = 34, 14, 90, 40, 30, 40.0, 1000
+ROW_H, ROW_GAP, LEFT, TOP, RIGHT, BOTTOM = 40.0, 18.0, 90.0, 44.0, 30.0, 48.0
+BASE_WIDTH, MAX_WIDTH, PX_PER_S_MAX = 1000.0, 1600.0, 40.0
+FONT, CHAR_W, MAX_LINES = 9.0, 0.55, 3  # label font size, glyph width / size, line height
+WALK_FILL = "#d9d9d9"
 
 
 def _colour(family: str, shade: int) -> str:
@@ -40,49 +50,173 @@ def _tick_step(span: float) -> float:
     return 2000.0
 
 
-def gantt_svg(schedule: Schedule, aog: ir.AoG | None = None) -> str:
-    """An SVG Gantt chart of ``schedule``; ``aog`` (optional) gives the sub-task families."""
+def text_width(text: str, size: float = FONT) -> float:
+    """A generous estimate of the width of ``text`` in points (sans-serif)."""
+    return len(text) * size * CHAR_W
+
+
+def _pieces(label: str) -> list[tuple[str, str]]:
+    """(separator before, piece): a label may break at a space or after a hyphen."""
+    out: list[tuple[str, str]] = []
+    for i, word in enumerate(label.split(" ")):
+        parts = re.findall(r"[^-]+-?|-", word) or [word]
+        out += [(" " if i and j == 0 else "", part) for j, part in enumerate(parts)]
+    return out
+
+
+def wrap(label: str, width: float, max_lines: int = MAX_LINES) -> list[str] | None:
+    """``label`` broken at spaces and hyphens into at most ``max_lines`` lines that fit ``width``; None
+    if it cannot be."""
+    lines: list[str] = []
+    for sep, piece in _pieces(label):
+        if lines and text_width(lines[-1] + sep + piece) <= width:
+            lines[-1] += sep + piece
+        else:
+            lines.append(piece)
+    if len(lines) > max_lines or any(text_width(line) > width for line in lines):
+        return None
+    return lines
+
+
+def _needed_width(label: str) -> float:
+    """The narrowest bar (points, with padding) that shows ``label`` wrapped on up to MAX_LINES lines."""
+    longest = max(text_width(piece) for _, piece in _pieces(label))
+    total = text_width(label)
+    width = max(longest, total / MAX_LINES)
+    while wrap(label, width) is None:
+        width += FONT * CHAR_W
+    return width + 6
+
+
+def walks(schedule: Schedule, aog: ir.AoG) -> dict[str, list[tuple[float, float]]]:
+    """Per agent, the (start, end) in seconds of each walk between its sub-tasks, from the layout's
+    distances; empty when the schedule does not match the AoG's sub-tasks."""
+    from xcook.solvers import problem_from_aog
+
+    try:
+        problem = problem_from_aog(aog)
+    except XcookError:
+        return {}
+    scale = problem.ticks_per_second
+    out: dict[str, list[tuple[float, float]]] = {}
+    for agent, slots in schedule.agents.items():
+        if agent not in problem.origin:
+            continue
+        here: str | None = problem.origin[agent]
+        free = problem.agent_release(agent) / scale
+        segments = []
+        for s in slots:
+            if s.subtask not in problem.index:
+                return {}
+            task = problem.task(s.subtask)
+            seconds = problem.travel_time(agent, here, task.start_station) / scale
+            if seconds > 0:
+                segments.append((free, min(free + seconds, s.start)))
+            here = task.end_station or task.start_station or here
+            free = s.end
+        out[agent] = segments
+    return out
+
+
+def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
+    """The Gantt chart of ``schedule`` as DOT with pinned positions; ``aog`` (optional) gives the
+    sub-task families and the walks between sub-tasks."""
     agents = list(schedule.agents)
-    starts = [s.start for slots in schedule.agents.values() for s in slots]
-    t_min = min([0.0, *starts])
+    slots = [s for a in agents for s in schedule.agents[a]]
+    t_min = min([0.0, *(s.start for s in slots)])
     span = max(schedule.makespan - t_min, 1e-9)
-    scale = min(PX_PER_S_MAX, (WIDTH - LEFT - RIGHT) / span)
-    width = LEFT + span * scale + RIGHT
-    height = TOP + len(agents) * (ROW_H + ROW_GAP) + 40
+    base = min(PX_PER_S_MAX, (BASE_WIDTH - LEFT - RIGHT) / span)
+    wanted = max([base, *(_needed_width(s.label) / max(s.end - s.start, 1e-9) for s in slots)])
+    scale = min(wanted, max(base, (MAX_WIDTH - LEFT - RIGHT) / span))
+    walked = walks(schedule, aog) if aog is not None else {}
 
     def x(t: float) -> float:
         return LEFT + (t - t_min) * scale
 
-    shades: dict[str, int] = {}
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" height="{height:.0f}" '
-           f'viewBox="0 0 {width:.0f} {height:.0f}" font-family="sans-serif" font-size="11">',
-           '<rect width="100%" height="100%" fill="white"/>',
-           f'<text x="{LEFT}" y="18" font-size="13" font-weight="bold">{escape(schedule.problem or "schedule")}'
-           f' - {escape(schedule.solver)}, makespan {schedule.makespan:g} s'
-           f'{" (optimal)" if schedule.optimal else f" (bound {schedule.bound:g} s)"}</text>']
     axis_y = TOP + len(agents) * (ROW_H + ROW_GAP)
-    step = _tick_step(span)
-    t = (t_min // step) * step
-    while t <= schedule.makespan + 1e-9:
-        if t >= t_min - 1e-9:
-            out.append(f'<line x1="{x(t):.1f}" y1="{TOP - 4}" x2="{x(t):.1f}" y2="{axis_y}" stroke="#ddd"/>')
-            out.append(f'<text x="{x(t):.1f}" y="{axis_y + 14}" text-anchor="middle">{t:g}</text>')
-        t += step
-    out.append(f'<line x1="{LEFT}" y1="{axis_y}" x2="{x(schedule.makespan):.1f}" y2="{axis_y}" stroke="black"/>')
-    out.append(f'<text x="{LEFT + span * scale / 2:.1f}" y="{axis_y + 30}" text-anchor="middle">time (s)</text>')
+    unfit = sum(1 for s in slots if wrap(s.label, max((s.end - s.start) * scale, 1.0) - 6) is None)
+    height = axis_y + BOTTOM + 14 * unfit + 6
+    pin = _Pins(height)
+    notes: list[tuple[int, Slot]] = []
+    shapes: list[str] = []
+    shades: dict[str, int] = {}
     for i, agent in enumerate(agents):
-        y = TOP + i * (ROW_H + ROW_GAP)
-        out.append(f'<text x="{LEFT - 8}" y="{y + ROW_H / 2 + 4}" text-anchor="end" '
-                   f'font-weight="bold">{escape(agent)}</text>')
-        for s in schedule.agents[agent]:
+        y_top = TOP + i * (ROW_H + ROW_GAP)
+        shapes.append(pin.text(f"agent{i}", agent, LEFT - 8 - text_width(agent, 11) / 2, y_top + ROW_H / 2, 11,
+                            bold=True))
+        for j, (a, b) in enumerate(walked.get(agent, [])):
+            shapes.append(pin.box(f"walk{i}_{j}", x(a), y_top + ROW_H * 0.3, (b - a) * scale, ROW_H * 0.4,
+                               WALK_FILL, "", tooltip=f"{agent} walks {a:g}-{b:g} s", dashed=True))
+        for k, s in enumerate(schedule.agents[agent]):
             fam = _family(s.subtask, s.label, aog)
             shades[fam] = shades.get(fam, -1) + 1
             w = max((s.end - s.start) * scale, 1.0)
-            out.append(f'<g><title>{escape(s.label)} ({escape(s.subtask)}): {s.start:g}-{s.end:g} s</title>'
-                       f'<rect x="{x(s.start):.1f}" y="{y}" width="{w:.1f}" height="{ROW_H}" rx="3" '
-                       f'fill="{_colour(fam, shades[fam])}" stroke="#333" stroke-width="0.6"/>')
-            text = s.label if len(s.label) * 6 < w else (s.label[: max(int(w / 6) - 1, 0)] + "…" if w > 18 else "")
-            out.append(f'<text x="{x(s.start) + 3:.1f}" y="{y + ROW_H / 2 + 4}" font-size="10">'
-                       f'{escape(text)}</text></g>')
-    out.append("</svg>")
-    return "\n".join(out) + "\n"
+            lines = wrap(s.label, w - 6)
+            if lines is None:
+                notes.append((len(notes) + 1, s))
+                label = str(len(notes)) if text_width(str(len(notes))) <= w - 2 else ""
+                if not label:  # too narrow even for its number: the number goes above the bar
+                    shapes.append(pin.text(f"num{i}_{k}", str(len(notes)), x(s.start) + w / 2, y_top - 6, 8))
+            else:
+                label = "\n".join(lines)
+            shapes.append(pin.box(f"slot{i}_{k}", x(s.start), y_top, w, ROW_H, _colour(fam, shades[fam]), label,
+                               tooltip=f"{s.label} ({s.subtask}): {s.start:g}-{s.end:g} s"))
+    step = _tick_step(span)
+    t = (t_min // step) * step
+    ticks = 0
+    while t <= schedule.makespan + 1e-9:
+        if t >= t_min - 1e-9:
+            shapes.append(pin.line(f"grid{ticks}", x(t), TOP - 4, x(t), axis_y, "#dddddd"))
+            shapes.append(pin.text(f"tick{ticks}", f"{t:g}", x(t), axis_y + 12, 10))
+            ticks += 1
+        t += step
+    shapes.append(pin.line("axis", LEFT, axis_y, x(schedule.makespan), axis_y, "black"))
+    shapes.append(pin.text("xlabel", "time (s)" + ("   grey dashed bands: walking between sub-tasks" if walked else ""),
+                        LEFT + span * scale / 2, axis_y + 28, 10))
+    y = axis_y + BOTTOM
+    for n, s in notes:
+        text = f"{n}: {s.label} ({s.subtask}, {s.start:g}-{s.end:g} s)"
+        shapes.append(pin.text(f"note{n}", text, LEFT + text_width(text, 10) / 2, y, 10))
+        y += 14
+    title = (f"{schedule.problem or 'schedule'} - {schedule.solver}, makespan {schedule.makespan:g} s"
+             f"{' (optimal)' if schedule.optimal else f' (bound {schedule.bound:g} s)'}")
+    shapes.append(pin.text("title", title, LEFT + text_width(title, 13) / 2, 18, 13, bold=True))
+    width = LEFT + span * scale + RIGHT
+    body = "\n".join(shapes)
+    return ("digraph gantt {\n"
+            f'  graph [layout=neato, inputscale=72, splines=line, outputorder=edgesfirst, bgcolor=white, '
+            f'pad=0.1, bb="0,0,{width:.1f},{height:.1f}"];\n'
+            '  node [fontname="Helvetica", fixedsize=true, margin=0];\n'
+            '  edge [arrowhead=none, penwidth=0.8];\n'
+            f"{body}\n"
+            f'  corner0 [shape=point, style=invis, width=0, pos="0,0!"];\n'
+            f'  corner1 [shape=point, style=invis, width=0, pos="{width:.1f},{height:.1f}!"];\n'
+            "}\n")
+
+
+class _Pins:
+    """DOT shapes pinned at positions given top-down in points (Graphviz's y axis points up)."""
+
+    def __init__(self, height: float) -> None:
+        self.height = height
+
+    def pos(self, x: float, y: float) -> str:
+        return f'pos="{x:.1f},{self.height - y:.1f}!"'
+
+    def box(self, name: str, x0: float, y0: float, w: float, h: float, fill: str, label: str, *, tooltip: str,
+            dashed: bool = False) -> str:
+        style = '"filled,dashed"' if dashed else '"filled,rounded"'
+        colour = "#888888" if dashed else "#333333"
+        return (f'  {name} [shape=box, style={style}, fillcolor="{fill}", color="{colour}", penwidth=0.6, '
+                f"width={w / 72:.4f}, height={h / 72:.4f}, fontsize={FONT:g}, label={quote(label)}, "
+                f"tooltip={quote(tooltip)}, {self.pos(x0 + w / 2, y0 + h / 2)}];")
+
+    def text(self, name: str, text: str, cx: float, cy: float, size: float, bold: bool = False) -> str:
+        font = ', fontname="Helvetica-Bold"' if bold else ""
+        return (f"  {name} [shape=plaintext, fixedsize=false, fontsize={size:g}{font}, label={quote(text)}, "
+                f"{self.pos(cx, cy)}];")
+
+    def line(self, name: str, x0: float, y0: float, x1: float, y1: float, colour: str) -> str:
+        return (f'  {name}_a [shape=point, width=0.01, color="{colour}", {self.pos(x0, y0)}];\n'
+                f'  {name}_b [shape=point, width=0.01, color="{colour}", {self.pos(x1, y1)}];\n'
+                f'  {name}_a -> {name}_b [color="{colour}"];')

@@ -7,7 +7,6 @@ from typing import TYPE_CHECKING
 
 from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
-from xcook.fileio import write_atomic
 from xcook.render.aog import aog_dot
 from xcook.render.dot import write_picture
 
@@ -38,8 +37,6 @@ def render_plan_view(aog: ir.AoG, view: str, out: str, *, solver: str = "dp", sc
         title = f"{aog.name}: the robot's parse graph pg^r (makespan {schedule.makespan:g} s)"
         write_picture(aog_dot(aog, parse_graph=set(schedule.parse_graph), title=title), out)
         return
-    from xcook.render.gantt import gantt_svg
+    from xcook.render.gantt import gantt_dot
 
-    if Path(out).suffix.lower() != ".svg":
-        raise XcookError(f"{out}: the schedule view writes SVG; name the output .svg", Kind.IO)
-    write_atomic(out, gantt_svg(schedule, aog))
+    write_picture(gantt_dot(schedule, aog), out)

@@ -1,0 +1,82 @@
+"""The schedule view: every label shown whole, walks between sub-tasks drawn, any picture format."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from xcook.compiler import compile_file, ir
+from xcook.render.dot import run_dot
+from xcook.render.gantt import gantt_dot, text_width
+from xcook.solvers import Schedule, plan
+
+SPECS = Path(__file__).resolve().parents[1] / "specs"
+
+
+@pytest.fixture(scope="module")
+def salad() -> tuple[ir.AoG, Schedule]:
+    aog = compile_file(SPECS / "salad.xcook").aog
+    return aog, plan(aog, solver="dp")
+
+
+def _nodes(dot: str) -> dict[str, dict[str, str]]:
+    """node name -> its attributes (label and pos unescaped enough for these tests)."""
+    out = {}
+    for name, attrs in re.findall(r"^  (\w+) \[(.*)\];$", dot, re.M):
+        out[name] = dict(re.findall(r'(\w+)=("(?:[^"\\]|\\.)*"|[^,\s]+)', attrs))
+        out[name] = {k: v.strip('"') for k, v in out[name].items()}
+    return out
+
+
+def test_every_label_is_shown_whole_in_its_bar_or_in_a_numbered_note(salad: tuple[ir.AoG, Schedule]) -> None:
+    aog, schedule = salad
+    nodes = _nodes(gantt_dot(schedule, aog))
+    bars = {n: a for n, a in nodes.items() if n.startswith("slot")}
+    notes = [a["label"] for n, a in nodes.items() if n.startswith("note")]
+    slots = [s for row in schedule.agents.values() for s in row]
+    assert len(bars) == len(slots)
+    for s, (_, bar) in zip(slots, sorted(bars.items(), key=lambda kv: tuple(map(int, kv[0][4:].split("_")))),
+                           strict=True):
+        lines = bar["label"].split("\\n")
+        if lines == [""] or lines[0].isdigit():  # numbered (on or above the bar): the label is in a note below
+            assert any(note.endswith(f": {s.label} ({s.subtask}, {s.start:g}-{s.end:g} s)") for note in notes)
+            continue
+        assert "".join(lines).replace(" ", "") == s.label.replace(" ", "")  # wrapped at spaces/hyphens only
+        assert all(text_width(line) <= float(bar["width"]) * 72 for line in lines)
+    svg = run_dot(gantt_dot(schedule, aog), "svg").decode()
+    assert "…" not in svg and "..." not in svg
+
+
+def test_walks_between_sub_tasks_are_drawn_from_the_layout(salad: tuple[ir.AoG, Schedule]) -> None:
+    aog, schedule = salad
+    nodes = _nodes(gantt_dot(schedule, aog))
+    walks = {n: a for n, a in nodes.items() if n.startswith("walk")}
+    assert walks
+    human = next(a for a in aog.agents if a.name == "human")
+    first = schedule.agents["human"][0]
+    station = aog.node(first.subtask)
+    assert isinstance(station, ir.AndNode)
+    start_station = aog.node(station.children[0])
+    assert isinstance(start_station, ir.Terminal) and start_station.station is not None
+    seconds = aog.layout.distances["human"]["@start"][start_station.station] / human.speed
+    row = list(schedule.agents).index("human")
+    tooltip = walks[f"walk{row}_0"]["tooltip"]
+    assert tooltip == f"human walks 0-{seconds:g} s"
+    assert float(walks[f"walk{row}_0"]["width"]) > 0
+    assert "walking between sub-tasks" in nodes["xlabel"]["label"]
+
+
+def test_a_short_sub_task_widens_the_chart_instead_of_cutting_its_label() -> None:
+    from xcook.solvers.schedule import Slot
+
+    slots = [Slot(subtask="a", label="prepare-lettuce lettuce1", start=0, end=60),
+             Slot(subtask="b", label="serve-salad plate1", start=60, end=63)]
+    schedule = Schedule(solver="dp", problem="p", agents={"human": slots}, makespan=63, optimal=True, bound=63,
+                        seconds=0.0)
+    nodes = _nodes(gantt_dot(schedule))
+    assert nodes["slot0_1"]["label"].replace("\\n", "").replace(" ", "") == "serve-saladplate1"
+    svg = run_dot(gantt_dot(schedule), "svg").decode()
+    width = float(re.search(r'<svg width="([\d.]+)pt"', svg).group(1))  # type: ignore[union-attr]
+    assert 1000 < width <= 1700
