@@ -19,7 +19,7 @@ import networkx as nx
 from xcook.compiler import ir
 from xcook.diagnostics import Diagnostics, Kind, Span
 
-MAX_ORDER_CHECK_NODES = 20_000  # the order check keeps one bit set per node: skipped above this size
+MAX_ORDER_CHECK_NODES = 5_000  # the order check keeps a bit set per node (quadratic memory): skipped above
 
 
 def _span(node: ir.Terminal | ir.AndNode | ir.OrNode) -> Span | None:
@@ -168,8 +168,10 @@ def _made_too_late(aog: ir.AoG, diags: Diagnostics) -> None:
     for t in terminals:
         for atom in t.pre:
             shape = _shape(atom, agents)
+            if shape in initial or t.source in reported:
+                continue
             producers = [i for i in makers.get(shape, []) if _compatible(branch[t.id], branch[terminals[i].id])]
-            if shape in initial or not producers or t.source in reported:
+            if not producers:
                 continue  # never made at all is the reachability check's to report
             if all(after[t.id] >> i & 1 for i in producers):
                 reported.add(t.source)
