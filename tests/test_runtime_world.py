@@ -99,7 +99,9 @@ def test_parse_graph_diff_highlights_the_disparity() -> None:
     dot = parse_graph_diff_dot(aog, pg_r, pg_h)
     assert dot.startswith("digraph")
     robot_only = [line for line in dot.splitlines() if "#1f6fd1" in line]
-    assert {line.split()[0] for line in robot_only} == {"n21", "n22", "n23"}
+    # the highlighted sub-task is drawn, its two actions are collapsed into its box
+    assert {line.split()[0] for line in robot_only} == {"n21"} and "(+2 nodes below)" in robot_only[0]
+    assert not any(line.lstrip().startswith(("n22 ", "n23 ")) for line in dot.splitlines())
     switched = human_parse_graph(w.tasks, pg_r, expected="n2", inferred="n24")  # the robot's plate branch
     assert "n24" in switched and "n21" not in switched
     pic = fluent_change_dot({"(a)", "(b)"}, {"(b)", "(c)"}, "act")
