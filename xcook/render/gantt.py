@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import colorsys
 import hashlib
+import math
 import re
 
 from xcook.compiler import ir
@@ -44,10 +45,12 @@ def _family(subtask: str, label: str, aog: ir.AoG | None) -> str:
 
 
 def _tick_step(span: float) -> float:
-    for step in (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000):
-        if span / step <= 12:
-            return step
-    return 2000.0
+    """The smallest 1, 2 or 5 times a power of ten (at least 0.1 s) giving at most 12 axis ticks."""
+    decade = 10.0 ** max(-1, math.floor(math.log10(max(span, 1e-9) / 12)))
+    for factor in (1, 2, 5, 10):
+        if span / (decade * factor) <= 12:
+            return decade * factor
+    return decade * 10  # pragma: no cover - factor 10 always fits
 
 
 def text_width(text: str, size: float = FONT) -> float:
