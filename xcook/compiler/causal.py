@@ -64,8 +64,8 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
                 makers.setdefault(ir.bind_agent(a, agent), []).append(t)
     # one diagnostic per agent (or group of agents), at the first action in pre-order: the earliest step,
     # whose missing need is the cause; the later actions it blocks are counted, not reported
-    first: dict[tuple[str, ...], tuple[ir.Terminal, str]] = {}
-    blocked: dict[tuple[str, ...], int] = {}
+    first: dict[tuple[bool, tuple[str, ...]], tuple[ir.Terminal, str]] = {}  # (nobody else, agents) -> cause
+    blocked: dict[tuple[bool, tuple[str, ...]], int] = {}
     replaced: dict[str, ir.Terminal] = {}
     for t in aog.terminals():
         missing = {agent: next((b for a in t.pre if (b := ir.bind_agent(a, agent)) not in reached), None)
@@ -75,7 +75,7 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
             continue
         everyone = len(never) == len(t.agents)
         for group in [tuple(never)] if everyone else [(agent,) for agent in never]:
-            group_key = ("!", *group) if everyone else group
+            group_key = (everyone, group)
             first.setdefault(group_key, (t, never[group[0]]))
             blocked[group_key] = blocked.get(group_key, 0) + 1
         if not everyone:
@@ -84,15 +84,18 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
     for group_key, (t, atom) in first.items():
         more = blocked[group_key] - 1
         also = f" ({more} more action{'s' * (more != 1)} cannot be performed because of it)" if more else ""
-        if group_key[0] == "!":
-            diags.error(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group_key[1:])}: "
+        everyone, group = group_key
+        if everyone:
+            diags.error(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: "
                         f"it needs {atom}, {_why(atom, makers)}{also}", _span(t))
         else:
-            diags.warning(Kind.UNREACHABLE_FLUENT, f"agent '{group_key[0]}' can never perform '{t.label}': it needs "
+            diags.warning(Kind.UNREACHABLE_FLUENT, f"agent '{group[0]}' can never perform '{t.label}': it needs "
                           f"{atom}, {_why(atom, makers)}{also}", _span(t))
     if not replaced:
         return aog
-    return aog.model_copy(update={"nodes": [replaced.get(n.id, n) for n in aog.nodes]})
+    restricted = aog.model_copy(update={"nodes": [replaced.get(n.id, n) for n in aog.nodes]})
+    restricted.__dict__.pop("index", None)  # the cached id -> node map of the old nodes
+    return restricted
 
 
 def _why(atom: str, makers: dict[str, list[ir.Terminal]]) -> str:
