@@ -146,10 +146,10 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
     for i, agent in enumerate(agents):
         y_top = TOP + i * (ROW_H + ROW_GAP)
         shapes.append(pin.text(f"agent{i}", agent, LEFT - 8 - text_width(agent, 11) / 2, y_top + ROW_H / 2, 11,
-                            bold=True))
+                               bold=True))
         for j, (a, b) in enumerate(walked.get(agent, [])):
             shapes.append(pin.box(f"walk{i}_{j}", x(a), y_top + ROW_H * 0.3, (b - a) * scale, ROW_H * 0.4,
-                               WALK_FILL, "", tooltip=f"{agent} walks {a:g}-{b:g} s", dashed=True))
+                                  WALK_FILL, "", tooltip=f"{agent} walks {a:g}-{b:g} s", dashed=True))
         for k, s in enumerate(schedule.agents[agent]):
             fam = _family(s.subtask, s.label, aog)
             shades[fam] = shades.get(fam, -1) + 1
@@ -163,7 +163,7 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
             else:
                 label = "\n".join(lines)
             shapes.append(pin.box(f"slot{i}_{k}", x(s.start), y_top, w, ROW_H, _colour(fam, shades[fam]), label,
-                               tooltip=f"{s.label} ({s.subtask}): {s.start:g}-{s.end:g} s"))
+                                  tooltip=f"{s.label} ({s.subtask}): {s.start:g}-{s.end:g} s"))
     step = _tick_step(span)
     t = (t_min // step) * step
     ticks = 0
@@ -174,8 +174,8 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
             ticks += 1
         t += step
     shapes.append(pin.line("axis", LEFT, axis_y, x(schedule.makespan), axis_y, "black"))
-    shapes.append(pin.text("xlabel", "time (s)" + ("   grey dashed bands: walking between sub-tasks" if walked else ""),
-                        LEFT + span * scale / 2, axis_y + 28, 10))
+    legend = "   grey dashed bands: walking between sub-tasks" if walked else ""
+    shapes.append(pin.text("xlabel", "time (s)" + legend, LEFT + span * scale / 2, axis_y + 28, 10))
     y = axis_y + BOTTOM
     for n, s in notes:
         text = f"{n}: {s.label} ({s.subtask}, {s.start:g}-{s.end:g} s)"
