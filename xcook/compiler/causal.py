@@ -14,6 +14,8 @@ Both are reported once per source position (every grounded instance of a method 
 
 from __future__ import annotations
 
+from graphlib import CycleError, TopologicalSorter
+
 from xcook.compiler import ir
 from xcook.diagnostics import Diagnostics, Kind, Span
 
@@ -114,8 +116,7 @@ def _shape(atom: str, agents: set[str]) -> str:
 
 def _after(aog: ir.AoG) -> dict[str, int] | None:
     """Per terminal, a bit set of the terminals ordered after it (bit i: the i-th terminal); None when
-    the order is cyclic (reported by validate). A graph over each node's start and end: a terminal is
-    after another when the first one's end reaches its start (through order edges of an And node)."""
+    the order is cyclic (reported by validate)."""
     succ: dict[tuple[str, str], list[tuple[str, str]]] = {}
 
     def edge(a: tuple[str, str], b: tuple[str, str]) -> None:
@@ -131,35 +132,18 @@ def _after(aog: ir.AoG) -> dict[str, int] | None:
         if isinstance(n, ir.AndNode):
             for a, b in n.order:
                 edge(("e", a), ("s", b))
-    order = _topological(succ)
-    if order is None:
-        return None
     bit = {t.id: 1 << i for i, t in enumerate(aog.terminals())}
+    try:  # successors first: each node's successors are its "predecessors" for the sorter
+        order = list(TopologicalSorter(succ).static_order())
+    except CycleError:
+        return None
     below: dict[tuple[str, str], int] = {}
-    for v in reversed(order):
+    for v in order:
         reach = 0
         for s in succ[v]:
             reach |= below[s] | (bit.get(s[1], 0) if s[0] == "s" else 0)
         below[v] = reach
     return {t: below[("e", t)] for t in bit}
-
-
-def _topological(succ: dict[tuple[str, str], list[tuple[str, str]]]) -> list[tuple[str, str]] | None:
-    """Kahn's algorithm; None when there is a cycle."""
-    indegree = dict.fromkeys(succ, 0)
-    for targets in succ.values():
-        for t in targets:
-            indegree[t] += 1
-    ready = [v for v, d in indegree.items() if d == 0]
-    order = []
-    while ready:
-        v = ready.pop()
-        order.append(v)
-        for t in succ[v]:
-            indegree[t] -= 1
-            if indegree[t] == 0:
-                ready.append(t)
-    return order if len(order) == len(succ) else None
 
 
 def _branches(aog: ir.AoG) -> dict[str, dict[str, str]]:
