@@ -61,7 +61,7 @@ def test_failed_compile_keeps_the_old_output(tmp_path: Path) -> None:
 def test_fmt_prints_canonical_text(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["fmt", SALAD]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("(define (domain kitchen)") and ":ordered-subtasks" in out
+    assert out.startswith("; Making salad") and "\n(define (domain kitchen)\n" in out and ":ordered-subtasks" in out
 
 
 def test_schema_is_json(capsys: pytest.CaptureFixture[str]) -> None:

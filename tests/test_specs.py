@@ -61,6 +61,11 @@ def test_fmt_then_parse_is_the_identity(path: Path) -> None:
     again = parse_spec(text, "formatted.xcook")
     assert aog_json(compile_spec(again).aog) == aog_json(compile_spec(spec).aog)
     assert fmt_spec(again) == text  # the canonical form is a fixpoint
+    if path.suffix == ".xcook":  # with the comments kept: the same IR, and a fixpoint too
+        source = path.read_text()
+        kept = fmt_spec(spec, source)
+        assert aog_json(compile_spec(parse_spec(kept, "kept.xcook")).aog) == aog_json(compile_spec(spec).aog)
+        assert fmt_spec(parse_spec(kept, "kept.xcook"), kept) == kept
 
 
 def test_salad_yaml_and_xcook_give_byte_identical_json() -> None:

@@ -1,4 +1,4 @@
-"""``xcook fmt SPEC [-o FILE | --in-place]``: the spec in canonical text form."""
+"""``xcook fmt SPEC [-o FILE | --in-place]``: the spec in canonical text form, comments kept."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import argparse
 
 from xcook.compiler import load_spec
 from xcook.compiler.fmt import fmt_spec
+from xcook.compiler.pipeline import read_text
 from xcook.fileio import emit
 
 
@@ -16,7 +17,8 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    text = fmt_spec(load_spec(args.spec))
+    spec = load_spec(args.spec)
+    text = fmt_spec(spec, read_text(args.spec) if args.spec.endswith(".xcook") else None)
     if args.in_place:
         if not args.spec.endswith(".xcook"):
             print(f"xcook fmt: error: --in-place rewrites .xcook files only, not {args.spec}")
