@@ -3,6 +3,8 @@ same IR (and formats to itself)."""
 
 from __future__ import annotations
 
+import random
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -190,3 +192,26 @@ def test_the_shipped_specs_keep_their_comments(name: str) -> None:
     out = formatted(source)
     assert [c.text for c in read_comments(out)] == [c.text for c in read_comments(source)]
     assert ir(out) == ir(source) and formatted(out) == out
+
+
+def _with_random_comments(text: str, rng: random.Random) -> str:
+    """``text`` with 1-12 comments inserted at random blanks: after code, on lines of their own, between
+    blank lines."""
+    blanks = [m.start() for m in re.finditer(r'"[^"\n]*"|;[^\n]*|\s', text) if m.group()[0].isspace()]
+    for k, pos in enumerate(sorted(rng.sample(blanks, rng.randint(1, 12)), reverse=True)):
+        insert = rng.choice([f" ; c{k}\n", f"\n; c{k}\n", f"\n\n  ; c{k}\n\n"])
+        text = text[:pos] + insert + text[pos:]
+    return text
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_comments_anywhere_are_kept_and_the_output_is_a_fixpoint(seed: int) -> None:
+    rng = random.Random(seed)
+    root = Path(__file__).resolve().parent
+    path = rng.choice([root.parent / "specs" / "salad.xcook", root.parent / "specs" / "apple_juice.xcook",
+                       root / "data" / "mini.xcook"])
+    source = _with_random_comments(path.read_text(), rng)
+    out = formatted(source)
+    assert Counter(c.text for c in read_comments(out)) == Counter(c.text for c in read_comments(source))
+    assert ir(out) == ir(source)
+    assert formatted(out) == out and "\n\n\n" not in out

@@ -97,18 +97,22 @@ class _Formatter:
     def __init__(self, trailing: set[int]) -> None:
         self.trailing = trailing  # source lines that end with a comment
 
-    def _broken(self, items: Sequence[Line]) -> bool:
-        """A comment follows an item other than the last: keep the items on lines of their own."""
-        lines = [a for _, a in items]
-        return any(a is not None and a in self.trailing and a != lines[-1] for a in lines[:-1])
+    def _break_after(self, prev: int | None, nxt: int | None) -> bool:
+        """A comment ends source line ``prev`` and the next element is not on that line: break there."""
+        return prev is not None and prev in self.trailing and nxt != prev
 
     def stacked(self, head: str, items: Sequence[Line], tail: str, at: int | None) -> list[Line]:
         """``head item ... tail`` on one line if it fits, else one item per line under the first."""
         single = head + " ".join(t for t, _ in items) + tail
-        if len(single) <= _ROOM and not self._broken(items):
+        anchors = [at, *(a for _, a in items)]
+        breaks = [self._break_after(p, n) for p, n in zip(anchors[:-1], anchors[1:], strict=True)]
+        if len(single) <= _ROOM and not any(breaks):
             return [(single, at)]
         pad = " " * len(head)
-        out = [(head + items[0][0], at)] + [(pad + t, a) for t, a in items[1:]]
+        if breaks[0]:  # a comment after the head: the first item goes under it
+            out = [(head.rstrip(), at)] + [(pad + t, a) for t, a in items]
+        else:
+            out = [(head + items[0][0], at)] + [(pad + t, a) for t, a in items[1:]]
         return [*out[:-1], (out[-1][0] + tail, out[-1][1])]
 
     def packed(self, head: str, words: Sequence[Line], tail: str, at: int | None) -> list[Line]:
@@ -117,14 +121,14 @@ class _Formatter:
             return [(head.rstrip() + tail, at)]
         pad = " " * len(head)
         out: list[Line] = []
-        text, anchor = head + words[0][0], at
-        for (word, where), (_, prev) in zip(words[1:], words[:-1], strict=True):
-            comment_between = prev is not None and prev in self.trailing and prev != where
-            if len(text) + 1 + len(word) > _ROOM or comment_between:
-                out.append((text, anchor))
+        text, anchor, prev = head, at, at
+        for k, (word, where) in enumerate(words):
+            if self._break_after(prev, where) or (k and len(text) + 1 + len(word) > _ROOM):
+                out.append((text.rstrip(), anchor))
                 text, anchor = pad + word, where
             else:
-                text += " " + word
+                text += (" " if k else "") + word
+            prev = where
         out.append((text + tail, anchor))
         return out
 
@@ -265,27 +269,33 @@ def place_comments(lines: Sequence[Line], comments: Sequence[Comment]) -> list[s
     anchored = sorted((a, i) for i, (_, a) in enumerate(lines) if a is not None)
     keys = [a for a, _ in anchored]
     before: dict[int, list[str]] = {}
-    after: dict[int, list[str]] = {}
+    after: dict[int, str] = {}
     end: list[str] = []
+
+    def put_before(i: int | None, c: Comment, blank_after: bool) -> None:
+        if i is None:
+            end.extend([c.text, ""] if blank_after else [c.text])
+            return
+        text = lines[i][0]
+        before.setdefault(i, []).append(text[:len(text) - len(text.lstrip())] + c.text)
+        if blank_after:
+            before[i].append("")
+
     for c in comments:
         if c.own_line:
             k = bisect_right(keys, c.line)  # the first element after the comment
-            if k == len(keys):
-                end += [c.text, ""] if c.blank_after else [c.text]
-                continue
-            i = anchored[k][1]
-            indent = lines[i][0][:len(lines[i][0]) - len(lines[i][0].lstrip())]
-            before.setdefault(i, []).append(indent + c.text)
-            if c.blank_after:
-                before[i].append("")
-        else:
-            k = bisect_right(keys, c.line) - 1  # the last element that starts at or before the comment
-            i = anchored[k][1] if k >= 0 else 0
-            after.setdefault(i, []).append(c.text)
+            put_before(anchored[k][1] if k < len(keys) else None, c, c.blank_after)
+            continue
+        k = bisect_right(keys, c.line) - 1  # the last element that starts at or before the comment
+        i = anchored[k][1] if k >= 0 else 0
+        if i not in after:
+            after[i] = c.text
+        else:  # a second comment for the same line: on a line of its own, before the next element
+            put_before(next((j for j in range(i + 1, len(lines)) if lines[j][1] is not None), None), c, False)
     out: list[str] = []
     for i, (text, _) in enumerate(lines):
         out += before.get(i, [])
-        out.append(text + "".join("  " + c for c in after.get(i, [])))
+        out.append(f"{text}  {after[i]}" if i in after else text)
     while end and end[-1] == "":
         end.pop()
     if end:
