@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from xcook.cli import COMMANDS
+
 ROOT = Path(__file__).resolve().parent.parent
 SALAD = str(ROOT / "specs" / "salad.xcook")
 VISITALL = ROOT / "tests" / "corpus" / "pddl" / "classical" / "visitall-sat14-strips"
@@ -36,6 +38,12 @@ def heavy(names: set[str]) -> list[str]:
     return sorted(n for n in names if n.split(".")[0] in HEAVY)
 
 
+def commands(names: set[str]) -> list[str]:
+    """The command modules among ``names`` (helpers such as xcook.commands.args are not commands)."""
+    modules = {f"xcook.commands.{module}" for module, _ in COMMANDS.values()}
+    return sorted(n for n in names if n in modules)
+
+
 @pytest.mark.parametrize("args", [["--version"], ["--help"]])
 def test_version_and_help_import_no_command(args: list[str], tmp_path: Path) -> None:
     names, proc = imported(args, tmp_path)
@@ -48,7 +56,7 @@ def test_check_imports_only_the_compiler(tmp_path: Path) -> None:
     names, proc = imported(["check", SALAD], tmp_path)
     assert proc.returncode == 0 and "ok" in proc.stdout
     assert heavy(names) == []
-    assert [n for n in names if n.startswith("xcook.commands.")] == ["xcook.commands.check"]
+    assert commands(names) == ["xcook.commands.check"]
     assert not [n for n in names if n.startswith(("xcook.solvers", "xcook.runtime", "xcook.evaluation",
                                                    "xcook.logs", "xcook.render"))]
 
@@ -70,7 +78,7 @@ def test_subcommand_help_is_complete(tmp_path: Path) -> None:
     """Only the chosen command is configured, and its --help lists its options."""
     names, proc = imported(["plan", "--help"], tmp_path)
     assert proc.returncode == 0 and "--solver {dp,cpsat,both,htn}" in proc.stdout
-    assert [n for n in names if n.startswith("xcook.commands.")] == ["xcook.commands.plan"]
+    assert commands(names) == ["xcook.commands.plan"]
     _, bad = imported(["nonsense"], tmp_path)
     assert bad.returncode == 2 and "invalid choice: 'nonsense'" in bad.stderr
 

@@ -1,4 +1,5 @@
-"""Cycles in small directed graphs (orderings, task uses), without networkx's import cost at start-up.
+"""Cycles and orders in small directed graphs (orderings, task uses, the AoG's steps), without networkx's
+import cost (~0.1 s) at start-up: ``xcook check`` imports none of it.
 
 A graph is a list of edges ``(a, b)``; nodes are visited in the order they first appear, neighbours in edge
 order, so results are deterministic (and match ``networkx.find_cycle`` on the same edges).
@@ -12,19 +13,18 @@ from typing import TypeVar
 N = TypeVar("N", bound=Hashable)
 
 
-def _adjacency(edges: Iterable[tuple[N, N]]) -> dict[N, list[N]]:
-    succ: dict[N, list[N]] = {}
+def successors(edges: Iterable[tuple[N, N]]) -> dict[N, list[N]]:
+    """Each node's successors (every node a key, in first-appearance order; parallel edges once)."""
+    succ: dict[N, dict[N, None]] = {}
     for a, b in edges:
-        succ.setdefault(a, [])
-        succ.setdefault(b, [])
-        if b not in succ[a]:
-            succ[a].append(b)
-    return succ
+        succ.setdefault(a, {})[b] = None
+        succ.setdefault(b, {})
+    return {n: list(targets) for n, targets in succ.items()}
 
 
 def find_cycle(edges: Iterable[tuple[N, N]]) -> list[tuple[N, N]] | None:
     """The edges of the first cycle a depth-first search meets, starting where the cycle closes; None if acyclic."""
-    succ = _adjacency(edges)
+    succ = successors(edges)
     done: set[N] = set()
     for root in succ:
         if root in done:
@@ -51,7 +51,7 @@ def find_cycle(edges: Iterable[tuple[N, N]]) -> list[tuple[N, N]] | None:
 
 def on_cycles(edges: Iterable[tuple[N, N]]) -> set[N]:
     """The nodes that lie on some cycle: strongly connected components of two or more nodes, and self-loops."""
-    succ = _adjacency(edges)
+    succ = successors(edges)
     index: dict[N, int] = {}
     low: dict[N, int] = {}
     comp_stack: list[N] = []
@@ -89,3 +89,23 @@ def on_cycles(edges: Iterable[tuple[N, N]]) -> set[N]:
                 if len(comp) > 1 or node in succ[node]:
                     found.update(comp)
     return found
+
+
+def topological_order(edges: Iterable[tuple[N, N]]) -> list[N] | None:
+    """Every node, each before its successors (Kahn's algorithm, ties in first-appearance order); None when
+    the graph has a cycle."""
+    succ = successors(edges)
+    indegree = dict.fromkeys(succ, 0)
+    for targets in succ.values():
+        for b in targets:
+            indegree[b] += 1
+    ready = [n for n, d in indegree.items() if d == 0]
+    order: list[N] = []
+    while ready:
+        n = ready.pop()
+        order.append(n)
+        for b in succ[n]:
+            indegree[b] -= 1
+            if indegree[b] == 0:
+                ready.append(b)
+    return order if len(order) == len(succ) else None
