@@ -163,3 +163,24 @@ def test_import_of_a_directory_or_a_missing_file(tmp_path: Path, capsys: pytest.
     assert "is a directory" in capsys.readouterr().err
     assert main(["import", "overcooked", str(tmp_path / "none.csv"), "--out", str(tmp_path / "o")]) == 1
     assert "no such file" in capsys.readouterr().err
+
+
+def test_data_fetch_into_a_file_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    assert main(["data", "fetch", "overcooked", "--dir", str(f)]) == 1
+    assert f"{f}: error: cannot fetch into it: it is not a directory" in capsys.readouterr().err
+    assert main(["data", "fetch", "overcooked", "--dir", str(f / "sub")]) == 1
+    assert "cannot create the directory" in capsys.readouterr().err and f.read_text() == "keep me"
+
+
+def test_fetch_warns_when_the_files_are_not_the_public_release(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.test_overcooked import fake_sdist
+    from xcook.logs.overcooked import fetch
+
+    sdist = tmp_path / fetch.SDIST
+    fake_sdist(sdist)
+    assert main(["data", "fetch", "overcooked", "--dir", str(tmp_path / "d"), "--sdist", str(sdist)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning: not the file of the public overcooked-ai 1.1.0 release") == 2

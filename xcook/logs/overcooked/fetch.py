@@ -29,6 +29,12 @@ SDIST = f"overcooked_ai-{VERSION}.tar.gz"
 INDEX = "https://pypi.org/simple/overcooked-ai/"
 _HUMAN_DATA = f"overcooked_ai-{VERSION}/src/overcooked_ai_py/data/human_data"
 MEMBERS = {name: f"{_HUMAN_DATA}/{name}" for name in ("clean_train_trials.pickle", "clean_test_trials.pickle")}
+# sha256 of the two pickles in the public release (checked after extraction; a file that differs is
+# still read only through the restricted unpickler of xcook.logs.overcooked.source)
+KNOWN_SHA256 = {
+    "clean_train_trials.pickle": "28659cfd09ee033d82b56bed905b239f078877e1b09d1f1b916e4bc0480ca4fa",
+    "clean_test_trials.pickle": "59979552a053f1efe762de976f37dd83e269d70d19b67613c61e856c86705666",
+}
 
 
 def cache_dir() -> Path:
@@ -111,7 +117,12 @@ def fetch(where: Path | None = None, *, sdist: Path | None = None, force: bool =
     d = where or data_dir()
     if present(d) and not force:
         return d, False
-    d.mkdir(parents=True, exist_ok=True)
+    if d.exists() and not d.is_dir():
+        raise XcookError(f"{d}: cannot fetch into it: it is not a directory", Kind.IO)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise XcookError(f"{d}: cannot create the directory: {err.strerror or err}", Kind.IO) from None
     with tempfile.TemporaryDirectory(dir=d) as tmpd:
         tmp = Path(tmpd)
         if sdist is None:
@@ -122,5 +133,9 @@ def fetch(where: Path | None = None, *, sdist: Path | None = None, force: bool =
             except (OSError, ValueError) as err:
                 sys.stderr.write(f"the package index could not be read ({err}); trying pip download\n")
                 sdist = _pip_download(tmp)
-        extract(sdist, d)
+        for path in extract(sdist, d):
+            digest = hashlib.sha256(path.read_bytes()).hexdigest()
+            if digest != KNOWN_SHA256.get(path.name):
+                sys.stderr.write(f"{path}: warning: not the file of the public {PACKAGE} {VERSION} release "
+                                 f"(sha256 {digest[:16]}...)\n")
     return d, True

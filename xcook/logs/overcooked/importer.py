@@ -16,7 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from xcook.compiler.pipeline import compile_file
+from xcook.compiler.parse import parse_spec
+from xcook.compiler.pipeline import compile_spec
 from xcook.diagnostics import XcookError
 from xcook.fileio import write_atomic
 from xcook.logs import schema as L
@@ -133,28 +134,35 @@ def import_overcooked(path: str | Path, out: str | Path,
                       progress: Callable[[int, int], None] | None = None) -> Imported:
     """Write ``OUT/specs/<layout>.xcook`` and ``OUT/logs/<layout>__<trial>.jsonl``. Names are made
     safe and unique (two layouts or trials never share a file); each spec is compiled, and its
-    AoG hash goes into the header of its logs."""
+    AoG hash goes into the header of its logs. Every row and every layout is checked before
+    anything is written, so bad input leaves ``OUT`` as it was."""
     trials = read_trials(path)
     out = Path(out)
     source = Path(path).name
-    specs: dict[tuple[str, tuple[str, ...]], tuple[Path, str]] = {}  # (layout, grid) -> (spec file, AoG hash)
     spec_names, log_names = UniqueNames(), UniqueNames()
-    logs = []
-    total = 0
-    for n, trial in enumerate(trials):
+    # (layout, grid) -> (spec file, spec text, AoG hash); every kitchen is checked before writing
+    specs: dict[tuple[str, tuple[str, ...]], tuple[Path, str, str]] = {}
+    kitchens = []
+    for trial in trials:
+        key = (trial.layout_name, tuple(trial.grid))
         try:
             k = kitchen_for(trial)
-            key = (trial.layout_name, tuple(trial.grid))
             if key not in specs:
                 stem = spec_names(trial.layout_name)
                 sp = out / "specs" / f"{stem}.xcook"
-                write_atomic(sp, spec_text(k, source=source, problem=stem))
-                specs[key] = (sp, aog_digest(compile_file(sp).aog))
+                text = spec_text(k, source=source, problem=stem)
+                specs[key] = (sp, text, aog_digest(compile_spec(parse_spec(text, str(sp))).aog))
         except XcookError as err:
             d = err.diagnostics[0]
             raise row_error(path, trial.rows[0].index if trial.rows else 0,
                             f"layout {trial.layout_name!r}, trial {trial.trial!r}", d.message, d.kind) from None
-        sp, digest = specs[key]
+        kitchens.append((trial, k, key))
+    for sp, text, _ in specs.values():
+        write_atomic(sp, text)
+    logs = []
+    total = 0
+    for n, (trial, k, key) in enumerate(kitchens):
+        sp, _, digest = specs[key]
         header, ticks = trial_log(trial, k, source_file=source, spec_name=sp.name, aog=digest)
         lp = out / "logs" / f"{log_names(f'{sp.stem}__{trial.trial}')}.jsonl"
         L.write_log(lp, header, ticks)
@@ -162,7 +170,7 @@ def import_overcooked(path: str | Path, out: str | Path,
         total += len(ticks)
         if progress:
             progress(n + 1, len(trials))
-    return Imported(specs=[sp for sp, _ in specs.values()], logs=logs, ticks=total)
+    return Imported(specs=[sp for sp, _, _ in specs.values()], logs=logs, ticks=total)
 
 
 def print_progress(done: int, total: int) -> None:
