@@ -380,7 +380,8 @@ def _describe(err: ValidationError) -> str:
     parts = []
     for e in err.errors()[:3]:
         loc = ".".join(str(x) for x in e["loc"])
-        msg = e["msg"].removeprefix("Value error, ")
+        msg = _cut(e["msg"].removeprefix("Value error, "), 200)
+        loc = _cut(loc, 80)
         parts.append(f"{loc}: {msg}" if loc else msg)
     more = len(err.errors()) - 3
     return "; ".join(parts) + (f" (and {more} more)" if more > 0 else "")
@@ -541,12 +542,13 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
         if isinstance(rec, Tick):
             unknown = set(rec.agents) - agents
             if unknown:
-                bad(no, f"tick {rec.tick}: agents not declared in the header: {', '.join(sorted(unknown))}")
+                names = ", ".join(_cut(a, 40) for a in sorted(unknown)[:3]) + (" ..." if len(unknown) > 3 else "")
+                bad(no, f"tick {rec.tick}: agents not declared in the header: {names}")
                 continue
             off = next((a for a, st in rec.agents.items() if not header.layout.on_grid(st.pos)), None)
             if off is not None:
                 size = header.layout.size() or (0, 0)
-                bad(no, f"tick {rec.tick}: agent {off!r} at {list(rec.agents[off].pos)} is off the "
+                bad(no, f"tick {rec.tick}: agent {_short(off)} at {list(rec.agents[off].pos)} is off the "
                         f"{size[0]}x{size[1]} grid")
                 continue
             ticks.append((no, rec))
@@ -566,10 +568,13 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
     return Log(path=path, header=header, ticks=kept, messages=messages, outcome=outcome, problems=problems)
 
 
+def _cut(text: str, n: int) -> str:
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
 def _short(value: object) -> str:
     """A value for a message, cut short."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return _cut(repr(value), 60)
 
 
 def problems_summary(log: Log, limit: int = 5) -> list[str]:

@@ -1,0 +1,263 @@
+"""Property-based fuzzing of the log reader and the Overcooked trials reader (issue 11).
+
+Random bytes, random nesting, NaN/inf/huge numbers, truncation and Unicode line separators, on
+top of valid inputs. What must hold: the command exits 0 or 1, a failure is one located message
+(``FILE...: error: ...``) and never a traceback, nothing in the output directory changes on
+failure, and whatever the reader accepts is clean (bounded, ordered, and written back unchanged).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import pickle
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+
+from xcook.cli import main
+from xcook.compiler.pipeline import compile_file
+from xcook.diagnostics import Kind, XcookError
+from xcook.logs import schema as L
+
+MINI = Path(__file__).parent / "data" / "mini.xcook"
+CSV = Path(__file__).parent / "data" / "overcooked" / "hh_2020_sample.csv"
+SEPARATORS = "\n\r\u2028\u2029\u0085\x0b\x0c\x1c\x1d\x1e"
+def fuzz(n: int) -> settings:
+    return settings(max_examples=n, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                           HealthCheck.function_scoped_fixture])
+
+numbers = st.one_of(
+    st.integers(min_value=-(10**40), max_value=10**40),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -1, 1e-300, 1e300, 2**63, 10**30, -0.0]),
+)
+texts = st.text(alphabet=st.characters(codec="utf-8") | st.sampled_from(SEPARATORS), max_size=20)
+json_values = st.recursive(st.none() | st.booleans() | numbers | texts,
+                           lambda c: st.lists(c, max_size=4) | st.dictionaries(texts, c, max_size=4),
+                           max_leaves=12)
+
+
+def deep(n: int) -> str:
+    return "[" * n + "]" * n
+
+
+def dump(value: object) -> str:
+    return json.dumps(value, allow_nan=True, ensure_ascii=False)
+
+
+@st.composite
+def mutated_lines(draw: st.DrawFn, lines: list[str]) -> bytes:
+    """A valid log with a few random mutations, as bytes."""
+    out = list(lines)
+    for _ in range(draw(st.integers(1, 3))):
+        i = draw(st.integers(0, len(out) - 1) if draw(st.integers(0, 9)) == 0 else st.integers(1, len(out) - 1))
+        op = draw(st.sampled_from(["value", "field", "separator", "deep", "drop", "duplicate"]))
+        if op == "value":
+            out[i] = dump(draw(json_values))
+        elif op == "field":
+            try:
+                rec = json.loads(out[i])
+                if isinstance(rec, dict) and rec:
+                    key = draw(st.sampled_from(sorted(rec)))
+                    rec[key] = draw(json_values)
+                    out[i] = dump(rec)
+            except (ValueError, RecursionError):  # a line an earlier mutation made unreadable
+                continue
+        elif op == "separator":
+            j = draw(st.integers(0, len(out[i])))
+            out[i] = out[i][:j] + draw(st.sampled_from(SEPARATORS)) + out[i][j:]
+        elif op == "deep":
+            out[i] = out[i].replace("{", '{"x":' + deep(draw(st.integers(500, 50_000))) + ",", 1)
+        elif op == "drop":
+            out.pop(i)
+            if not out:
+                out = [""]
+        else:
+            out.insert(i, out[i])
+    data = "\n".join(out).encode("utf-8")
+    how = draw(st.sampled_from(["as is", "truncate", "bytes"]))
+    if how == "truncate":
+        data = data[:draw(st.integers(0, len(data)) if draw(st.integers(0, 9)) == 0 else
+                          st.integers(len(data) // 2, len(data)))]
+    elif how == "bytes":
+        j = draw(st.integers(0, len(data)))
+        data = data[:j] + draw(st.binary(min_size=1, max_size=8)) + data[j:]
+    return data
+
+
+@pytest.fixture(scope="module")
+def mini_log(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    log = tmp_path_factory.mktemp("run") / "mini.jsonl"
+    assert main(["run", str(MINI), "--log", str(log), "--json"]) == 0
+    return log.read_text(encoding="utf-8").split("\n")[:40]
+
+
+def check_accepted(log: L.Log, n_lines: int) -> None:
+    """Whatever the lenient reader keeps is ordered, bounded and written back unchanged."""
+    assert all(1 <= p.line <= n_lines and len(p.message) < 500 for p in log.problems)
+    ticks = [t.tick for t in log.ticks]
+    assert ticks == sorted(set(ticks))
+    assert all(a.t <= b.t for a, b in zip(log.ticks, log.ticks[1:], strict=False))
+    for tk in log.ticks:
+        for st_ in tk.agents.values():
+            assert all(math.isfinite(x) and abs(x) <= L.MAX_COORD for x in st_.pos)
+    with tempfile.TemporaryDirectory() as d:
+        L.write_log_obj(Path(d) / "again.jsonl", log)
+        again = L.read_log(Path(d) / "again.jsonl", strict=True)
+    assert again.header == log.header and again.ticks == log.ticks and again.outcome == log.outcome
+    assert sorted(m.model_dump_json() for m in again.messages) == sorted(m.model_dump_json() for m in log.messages)
+
+
+@fuzz(150)
+@given(data=st.data())
+def test_the_log_reader_never_fails_unlocated(mini_log: list[str], data: st.DataObject) -> None:
+    raw = data.draw(mutated_lines(mini_log))
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "log.jsonl"
+        path.write_bytes(raw)
+        n_lines = raw.count(b"\n") + 1
+        try:
+            log = L.read_log(path)
+        except XcookError as err:
+            event("header refused")
+            (diag,) = err.diagnostics
+            assert diag.kind == Kind.BAD_LOG and diag.span is not None and diag.span.path == str(path)
+            assert 1 <= diag.span.line <= n_lines and len(diag.message) < 500
+            return
+        check_accepted(log, n_lines)
+        event(f"read, {'some' if log.problems else 'no'} lines skipped")
+        if log.problems:
+            with pytest.raises(XcookError) as err:
+                L.read_log(path, strict=True)
+            span = err.value.diagnostics[0].span
+            assert span is not None and span.line == log.problems[0].line
+
+
+@fuzz(40)
+@given(raw=st.binary(max_size=300) | st.text(alphabet=st.sampled_from(SEPARATORS + '{}[]":,0e.-x'),
+                                            max_size=300).map(str.encode))
+def test_random_bytes_are_a_located_error(raw: bytes) -> None:
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "log.jsonl"
+        path.write_bytes(raw)
+        with pytest.raises(XcookError) as err:
+            L.read_log(path)
+        span = err.value.diagnostics[0].span
+        assert span is not None and span.path == str(path) and span.line >= 1
+
+
+@fuzz(20)
+@given(data=st.data())
+def test_replay_of_a_fuzzed_log_exits_0_or_1_and_changes_nothing_on_failure(
+        mini_log: list[str], data: st.DataObject, capsys: pytest.CaptureFixture[str]) -> None:
+    raw = data.draw(mutated_lines(mini_log))
+    with tempfile.TemporaryDirectory() as d:
+        log, report = Path(d) / "log.jsonl", Path(d) / "report"
+        log.write_bytes(raw)
+        report.mkdir()
+        (report / "index.html").write_text("the previous report")
+        capsys.readouterr()
+        code = main(["replay", str(MINI), str(log), "--policy", "control", "--report", str(report)])
+        err = capsys.readouterr().err
+        assert code in (0, 1) and "Traceback" not in err
+        event(f"replay exit {code}")
+        if code == 1:
+            first = err.splitlines()[0]
+            assert first.startswith(str(log)) and ": error: " in first, err
+            assert (report / "index.html").read_text() == "the previous report"
+            assert [p.name for p in report.iterdir()] == ["index.html"]
+
+
+# -- the Overcooked trials reader -------------------------------------------------------------------
+
+TRIAL = pd.read_csv(CSV).iloc[:10]
+COLUMNS = ["state", "joint_action", "layout", "time_elapsed", "score", "cur_gameloop", "layout_name", "trial_id"]
+
+
+@st.composite
+def trial_cell(draw: st.DrawFn) -> str:
+    """A random replacement for a cell: random JSON, a state with a random part changed, deep nesting."""
+    kind = draw(st.sampled_from(["json", "state part", "deep", "text"]))
+    if kind == "json":
+        return dump(draw(json_values))
+    if kind == "deep":
+        return deep(draw(st.integers(100, 100_000)))
+    if kind == "text":
+        return draw(texts)
+    state = json.loads(TRIAL["state"].iloc[0])
+    player = state["players"][draw(st.integers(0, 1))]
+    key = draw(st.sampled_from(["position", "orientation", "held_object"]))
+    player[key] = draw(json_values)
+    if draw(st.booleans()):
+        state["players"] = state["players"][:draw(st.integers(0, 1))]
+    return dump(state)
+
+
+def import_result(src: Path, out: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    capsys.readouterr()
+    code = main(["import", "overcooked", str(src), "--out", str(out), "--json"])
+    cap = capsys.readouterr()
+    assert code in (0, 1) and "Traceback" not in cap.err
+    event(f"import exit {code}")
+    if code == 1:
+        first = cap.err.splitlines()[0]
+        assert first.startswith(str(src)) and ": error: " in first and len(first) < 600, cap.err
+        assert [p.name for p in out.iterdir()] == ["keep.txt"] and (out / "keep.txt").read_text() == "mine"
+        return
+    written = json.loads(cap.out)
+    assert len(set(written["logs"])) == len(written["logs"])
+    for spec in written["specs"]:
+        compile_file(spec)  # every spec written is valid
+    for log in written["logs"]:
+        assert L.read_log(log, strict=True).ticks  # every log written reads back without a bad line
+
+
+@fuzz(40)
+@given(changes=st.lists(st.tuples(st.integers(0, len(TRIAL) - 1), st.sampled_from(COLUMNS), trial_cell()),
+                        min_size=1, max_size=3))
+def test_the_trials_reader_on_fuzzed_csv_cells(changes: list[tuple[int, str, str]],
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    df = TRIAL.copy().astype(object)
+    for row, col, value in changes:
+        df.loc[row, col] = value
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / "trials.csv"
+        df.to_csv(src, index=False)
+        import_result(src, Path(d) / "out", capsys)
+
+
+@fuzz(25)
+@given(data=st.data())
+def test_the_trials_reader_on_truncated_and_random_files(data: st.DataObject,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    buf = io.StringIO()
+    TRIAL.to_csv(buf, index=False)
+    text = buf.getvalue().encode("utf-8")
+    kind = data.draw(st.sampled_from(["truncated csv", "random csv", "random pickle", "pickled value",
+                                      "pickled frame"]))
+    if kind == "truncated csv":
+        raw, suffix = text[:data.draw(st.integers(0, len(text)))], ".csv"
+    elif kind == "random csv":
+        raw, suffix = data.draw(st.binary(max_size=400)), ".csv"
+    elif kind == "random pickle":
+        raw, suffix = b"\x80\x04" + data.draw(st.binary(max_size=200)), ".pkl"
+    elif kind == "pickled value":
+        raw, suffix = pickle.dumps(data.draw(json_values)), ".pickle"
+    else:
+        cols = data.draw(st.dictionaries(st.sampled_from(COLUMNS + ["workerid_num", "x"]),
+                                         st.lists(json_values, min_size=2, max_size=2), max_size=9))
+        assume(cols)
+        raw, suffix = pickle.dumps(pd.DataFrame(cols)), ".pickle"
+    with tempfile.TemporaryDirectory() as d:
+        src = Path(d) / f"trials{suffix}"
+        src.write_bytes(raw)
+        import_result(src, Path(d) / "out", capsys)
