@@ -239,8 +239,8 @@ ALLOWED_GLOBALS: dict[str, frozenset[str]] = {
     "numpy._core.multiarray": frozenset({"_reconstruct", "scalar"}),
     "numpy.core.numeric": frozenset({"_frombuffer"}),
     "numpy._core.numeric": frozenset({"_frombuffer"}),
-    "builtins": frozenset({"slice", "set", "frozenset", "complex", "range", "bytearray"}),
-    "__builtin__": frozenset({"slice", "set", "frozenset", "complex", "range", "bytearray"}),
+    "builtins": frozenset({"slice", "set", "frozenset"}),
+    "__builtin__": frozenset({"slice", "set", "frozenset"}),
     "_codecs": frozenset({"encode"}),  # protocol 2 writes bytes as _codecs.encode(str, "latin1")
 }
 
