@@ -161,3 +161,17 @@ def test_sigterm_of_the_run_command(tmp_path: Path) -> None:
     proc.send_signal(signal.SIGTERM)
     assert seen and proc.wait(60) == -signal.SIGTERM  # killed while it was writing
     assert leftovers(tmp_path) == [] and not log.exists()
+
+
+def test_fmt_in_place_keeps_links_and_mode(tmp_path: Path) -> None:
+    spec = tmp_path / "mini.xcook"
+    spec.write_text(SPEC.read_text())
+    spec.chmod(0o664)
+    other = tmp_path / "other-name.xcook"
+    os.link(spec, other)
+    link = tmp_path / "link.xcook"
+    link.symlink_to(spec)
+    assert main(["fmt", "-i", str(link)]) == 0
+    assert link.is_symlink() and os.stat(spec).st_ino == os.stat(other).st_ino
+    assert other.read_text() == spec.read_text() != SPEC.read_text()
+    assert stat.S_IMODE(spec.stat().st_mode) == 0o664 and leftovers(tmp_path) == []

@@ -166,3 +166,15 @@ def test_bad_records_are_one_located_line(tmp_path: Path, line: str, what: str) 
     assert [t.tick for t in log.ticks] == [0, 1, 2, 6]
     assert [p.line for p in log.problems] == [4] and what in log.problems[0].message, log.problems
     assert len(log.problems[0].message) < 400
+
+
+def test_the_writer_refuses_what_the_reader_would_skip(tmp_path: Path) -> None:
+    h = header(layout=L.LayoutInfo(rows=["XXXX", "X  X", "XXXX"]))
+    with pytest.raises(ValueError, match="is before t = 0.5"):
+        with L.LogWriter(tmp_path / "w.jsonl", h) as w:
+            w.write(tick(0, t=0.5))
+            w.write(tick(1, t=0.2))
+    off = L.Tick(tick=0, t=0.0, agents={"human": L.AgentState(pos=(9.0, 1.0))})
+    with pytest.raises(ValueError, match="'human' at \\[9.0, 1.0\\] is off the grid"):
+        L.write_log(tmp_path / "w.jsonl", h, [off])
+    assert list(tmp_path.iterdir()) == []

@@ -323,8 +323,9 @@ class LogWriter:
 
     def __init__(self, path: str | Path, header: Header) -> None:
         self.path = Path(path)
-        self._last_tick = -1
+        self._last_tick, self._last_t = -1, 0.0
         self._agents = set(header.agent_names())
+        self._layout = header.layout
         self._file = AtomicFile(self.path, text=True)
         self._write(header)
 
@@ -335,10 +336,16 @@ class LogWriter:
         if isinstance(record, Tick):
             if record.tick <= self._last_tick:
                 raise ValueError(f"tick {record.tick} written after tick {self._last_tick}")
+            if record.t < self._last_t:
+                raise ValueError(f"tick {record.tick}: t = {record.t} is before t = {self._last_t}")
             unknown = set(record.agents) - self._agents
             if unknown:
                 raise ValueError(f"tick {record.tick}: agents not in the header: {sorted(unknown)}")
-            self._last_tick = record.tick
+            off = [a for a, st in record.agents.items() if not self._layout.on_grid(st.pos)]
+            if off:
+                raise ValueError(f"tick {record.tick}: agent {off[0]!r} at {list(record.agents[off[0]].pos)} "
+                                 "is off the grid")
+            self._last_tick, self._last_t = record.tick, record.t
         self._write(record)
 
     def write_all(self, records: Iterable[Tick | Message | Outcome]) -> None:
