@@ -145,7 +145,7 @@ def test_bad_headers_are_located_errors(tmp_path: Path, fields: dict[str, object
 
 BAD_TICKS = [
     ('{"record":"tick","tick":5,"t":0.5,"agents":{"human":{"pos":[NaN,1]}}}', "NaN is not a JSON number"),
-    ('{"record":"tick","tick":5,"t":0.5,"agents":{"human":{"pos":[1e309,1]}}}', "out of range"),
+    ('{"record":"tick","tick":5,"t":0.5,"agents":{"human":{"pos":[1e309,1]}}}', "finite number"),
     ('{"record":"tick","tick":5,"t":Infinity,"agents":{}}', "Infinity is not a JSON number"),
     ('{"record":"tick","tick":5,"t":0.5,"agents":{"human":{"pos":[40,1]}}}', "off the 3x4 grid"),
     ('{"record":"tick","tick":5,"t":0.5,"agents":{"human":{"pos":[-0.6,1]}}}', "off the 3x4 grid"),

@@ -114,7 +114,7 @@ def test_no_records_for_the_replayed_player(mini_log: Path, tmp_path: Path,
 
 @pytest.mark.parametrize(("old", "new", "what"), [
     ('"pos":[1.0,3.0]', '"pos":[NaN,3.0]', "NaN is not a JSON number"),
-    ('"pos":[1.0,3.0]', '"pos":[1e400,3.0]', "out of range"),
+    ('"pos":[1.0,3.0]', '"pos":[1e400,3.0]', "finite number"),
     ('"pos":[1.0,3.0]', '"pos":[7.0,3.0]', "off the 3x5 grid"),
     ('"tick":3,', '"tick":1e-300,', "bad tick record: tick"),
     ('"tick":3,', f'"tick":{10**30},', "bad tick record: tick"),

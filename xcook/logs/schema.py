@@ -42,15 +42,20 @@ VERSION = 1
 
 def _json_value(value: Any) -> Any:
     """Any JSON value but NaN and the infinities (pydantic would write them as null)."""
-    stack = [value]
-    while stack:
-        v = stack.pop()
-        if isinstance(v, float) and not math.isfinite(v):
-            raise ValueError(f"{v} is not JSON (numbers must be finite)")
-        if isinstance(v, dict):
-            stack.extend(v.values())
-        elif isinstance(v, list | tuple):
-            stack.extend(v)
+    kind = type(value)
+    if kind is float:
+        if not math.isfinite(value):
+            raise ValueError(f"{value} is not JSON (numbers must be finite)")
+    elif kind is dict or kind is list or kind is tuple:
+        stack = [value]
+        while stack:
+            v = stack.pop()
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"{v} is not JSON (numbers must be finite)")
+            if isinstance(v, dict):
+                stack.extend(v.values())
+            elif isinstance(v, list | tuple):
+                stack.extend(v)
     return value
 
 
@@ -402,16 +407,13 @@ def _no_constant(name: str) -> float:
     raise ValueError(f"{name} is not a JSON number")
 
 
-def _finite(text: str) -> float:
-    x = float(text)
-    if not math.isfinite(x):
-        raise ValueError(f"number {text[:20]}{'...' if len(text) > 20 else ''} is out of range")
-    return x
+_DECODER = json.JSONDecoder(parse_constant=_no_constant)
 
 
 def _json(raw: str) -> Any:
-    """Strict JSON: no NaN/Infinity literals, no numbers that overflow a float."""
-    return json.loads(raw, parse_constant=_no_constant, parse_float=_finite)
+    """Strict JSON: no NaN/Infinity literals (a number that overflows a float, ``1e309``, becomes
+    an infinity that the models refuse)."""
+    return _DECODER.decode(raw)
 
 
 def read_log(path: str | Path, *, strict: bool = False) -> Log:
@@ -483,6 +485,7 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
     outcome: Outcome | None = None
     problems: list[Problem] = []
     agents: set[str] = set()
+    lo = hi_r = hi_c = math.inf
 
     def bad(line: int, message: str) -> None:
         problems.append(Problem(line=line, message=message))
@@ -534,6 +537,8 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
                 why = _describe(err) if isinstance(err, ValidationError) else "nested too deeply"
                 raise _fail(path, no, f"bad header: {why}") from None
             agents = set(header.agent_names())
+            size = header.layout.size()
+            lo, hi_r, hi_c = (-0.5, size[0] - 0.5, size[1] - 0.5) if size else (-math.inf, math.inf, math.inf)
             continue
         if kind == "header":
             bad(no, "a second header")
@@ -552,7 +557,8 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
                 names = ", ".join(_cut(a, 40) for a in sorted(unknown)[:3]) + (" ..." if len(unknown) > 3 else "")
                 bad(no, f"tick {rec.tick}: agents not declared in the header: {names}")
                 continue
-            off = next((a for a, st in rec.agents.items() if not header.layout.on_grid(st.pos)), None)
+            off = next((a for a, st in rec.agents.items()
+                        if not (lo <= st.pos[0] <= hi_r and lo <= st.pos[1] <= hi_c)), None)
             if off is not None:
                 size = header.layout.size() or (0, 0)
                 bad(no, f"tick {rec.tick}: agent {_short(off)} at {list(rec.agents[off].pos)} is off the "
