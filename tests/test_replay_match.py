@@ -131,3 +131,15 @@ def test_bad_ticks_are_skipped_in_replay_and_strict_names_the_line(
     assert code == 0 and f"{log}:{n + 1}: warning: skipped: " in err and what in err, err
     code, err = replay(MINI, log, capsys, "--strict")
     assert code == 1 and f"{log}:{n + 1}:1: error: " in err and what in err and "Traceback" not in err
+
+
+def test_evaluate_refuses_a_log_of_another_spec(mini_log: Path, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "specs").mkdir()
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "specs" / "apple_juice.xcook").write_text((SPECS / "apple_juice.xcook").read_text())
+    edit_header(mini_log, tmp_path / "logs" / "x.jsonl", {"spec": "apple_juice.xcook"})
+    capsys.readouterr()
+    assert main(["evaluate", "--specs", str(tmp_path / "specs"), "--logs", str(tmp_path / "logs")]) == 1
+    err = capsys.readouterr().err
+    assert "x.jsonl: error: the log does not match the spec" in err and "the layout differs" in err

@@ -19,6 +19,7 @@ from xcook.evaluation.evaluate import (
     table,
 )
 from xcook.evaluation.replay import MindPredictor, load_aog
+from xcook.logs.match import check_log
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
 
@@ -61,11 +62,14 @@ def run(args: argparse.Namespace) -> int:
     mind = None
     if not args.no_mind:
         specs = Path(args.specs)
-        aogs = {}
+        aogs, spec_of = {}, {}
         for log in [*logs, *train_logs]:
             lay = log.header.layout.name or "?"
             if lay not in aogs:
-                aogs[lay] = load_aog(spec_for(specs, log))
+                spec_of[lay] = spec_for(specs, log)
+                aogs[lay] = load_aog(spec_of[lay])
+            for line in check_log(log, aogs[lay], str(spec_of[lay]), args.player):  # the log belongs to it
+                print(line, file=sys.stderr)
         by_name = {Path(log.path or "?").name: log for log in [*train_logs, *logs]}
         mind = MindPredictor(aogs, by_name, params)
         predictors.append(mind)
