@@ -12,6 +12,7 @@ from xcook.evaluation.evaluate import all_tracks, check_train, load_logs
 from xcook.evaluation.fit import fit_params, print_progress
 from xcook.evaluation.replay import load_aog
 from xcook.fileio import emit
+from xcook.logs.match import check_log
 from xcook.runtime.params import Params, load_params
 
 
@@ -39,11 +40,14 @@ def run(args: argparse.Namespace) -> int:
                 kept.append(log)
                 count[lay] = count.get(lay, 0) + 1
         logs = kept
-    aogs = {}
+    aogs, spec_of = {}, {}
     for log in logs:
         lay = log.header.layout.name or "?"
         if lay not in aogs:
-            aogs[lay] = load_aog(spec_for(Path(args.specs), log))
+            spec_of[lay] = spec_for(Path(args.specs), log)
+            aogs[lay] = load_aog(spec_of[lay])
+        for line in check_log(log, aogs[lay], str(spec_of[lay]), args.player):  # the log belongs to it
+            print(line, file=sys.stderr)
     tracks = all_tracks(logs, args.player)
     by_name = {Path(log.path or "?").name: log for log in logs}
     result = fit_params(aogs, by_name, tracks, start, rounds=args.rounds,
