@@ -186,12 +186,6 @@ class Header(_Model):
         humans = [a.name for a in self.agents if a.role == "human"]
         return humans[0] if humans else self.agents[0].name
 
-    def planned(self, agent: str) -> list[str]:
-        """The sub-tasks ``meta.plan`` gives ``agent``, in order (none when the log has no plan)."""
-        if "plan" not in self.meta:
-            return []
-        return [s.subtask for s in _Plan.model_validate(self.meta["plan"]).agents.get(agent, [])]
-
 
 # -- records ------------------------------------------------------------------------------------
 
