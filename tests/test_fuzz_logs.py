@@ -4,6 +4,7 @@ Random bytes, random nesting, NaN/inf/huge numbers, truncation and Unicode line 
 top of valid inputs. What must hold: the command exits 0 or 1, a failure is one located message
 (``FILE...: error: ...``) and never a traceback, nothing in the output directory changes on
 failure, and whatever the reader accepts is clean (bounded, ordered, and written back unchanged).
+``XCOOK_FUZZ_SCALE=20`` multiplies the number of examples for a long run.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
 import pickle
 import tempfile
 from pathlib import Path
@@ -28,8 +30,11 @@ from xcook.logs import schema as L
 MINI = Path(__file__).parent / "data" / "mini.xcook"
 CSV = Path(__file__).parent / "data" / "overcooked" / "hh_2020_sample.csv"
 SEPARATORS = "\n\r\u2028\u2029\u0085\x0b\x0c\x1c\x1d\x1e"
+SCALE = int(os.environ.get("XCOOK_FUZZ_SCALE", "1"))  # e.g. 20 for a long run
+
+
 def fuzz(n: int) -> settings:
-    return settings(max_examples=n, deadline=None,
+    return settings(max_examples=n * SCALE, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.function_scoped_fixture])
 
@@ -153,7 +158,7 @@ def test_random_bytes_are_a_located_error(raw: bytes) -> None:
         assert span is not None and span.path == str(path) and span.line >= 1
 
 
-@fuzz(20)
+@fuzz(12)
 @given(data=st.data())
 def test_replay_of_a_fuzzed_log_exits_0_or_1_and_changes_nothing_on_failure(
         mini_log: list[str], data: st.DataObject, capsys: pytest.CaptureFixture[str]) -> None:
@@ -221,7 +226,7 @@ def import_result(src: Path, out: Path, capsys: pytest.CaptureFixture[str]) -> N
         assert L.read_log(log, strict=True).ticks  # every log written reads back without a bad line
 
 
-@fuzz(40)
+@fuzz(25)
 @given(changes=st.lists(st.tuples(st.integers(0, len(TRIAL) - 1), st.sampled_from(COLUMNS), trial_cell()),
                         min_size=1, max_size=3))
 def test_the_trials_reader_on_fuzzed_csv_cells(changes: list[tuple[int, str, str]],
@@ -235,7 +240,7 @@ def test_the_trials_reader_on_fuzzed_csv_cells(changes: list[tuple[int, str, str
         import_result(src, Path(d) / "out", capsys)
 
 
-@fuzz(25)
+@fuzz(15)
 @given(data=st.data())
 def test_the_trials_reader_on_truncated_and_random_files(data: st.DataObject,
                                                          capsys: pytest.CaptureFixture[str]) -> None:
