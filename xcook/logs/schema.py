@@ -42,15 +42,20 @@ VERSION = 1
 
 def _json_value(value: Any) -> Any:
     """Any JSON value but NaN and the infinities (pydantic would write them as null)."""
-    stack = [value]
-    while stack:
-        v = stack.pop()
-        if isinstance(v, float) and not math.isfinite(v):
-            raise ValueError(f"{v} is not JSON (numbers must be finite)")
-        if isinstance(v, dict):
-            stack.extend(v.values())
-        elif isinstance(v, list | tuple):
-            stack.extend(v)
+    kind = type(value)
+    if kind is float:
+        if not math.isfinite(value):
+            raise ValueError(f"{value} is not JSON (numbers must be finite)")
+    elif kind is dict or kind is list or kind is tuple:
+        stack = [value]
+        while stack:
+            v = stack.pop()
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"{v} is not JSON (numbers must be finite)")
+            if isinstance(v, dict):
+                stack.extend(v.values())
+            elif isinstance(v, list | tuple):
+                stack.extend(v)
     return value
 
 
@@ -180,12 +185,6 @@ class Header(_Model):
         """The agent replay infers when none is named: the first human, else the first agent."""
         humans = [a.name for a in self.agents if a.role == "human"]
         return humans[0] if humans else self.agents[0].name
-
-    def planned(self, agent: str) -> list[str]:
-        """The sub-tasks ``meta.plan`` gives ``agent``, in order (none when the log has no plan)."""
-        if "plan" not in self.meta:
-            return []
-        return [s.subtask for s in _Plan.model_validate(self.meta["plan"]).agents.get(agent, [])]
 
 
 # -- records ------------------------------------------------------------------------------------
@@ -323,8 +322,9 @@ class LogWriter:
 
     def __init__(self, path: str | Path, header: Header) -> None:
         self.path = Path(path)
-        self._last_tick = -1
+        self._last_tick, self._last_t = -1, 0.0
         self._agents = set(header.agent_names())
+        self._layout = header.layout
         self._file = AtomicFile(self.path, text=True)
         self._write(header)
 
@@ -335,10 +335,16 @@ class LogWriter:
         if isinstance(record, Tick):
             if record.tick <= self._last_tick:
                 raise ValueError(f"tick {record.tick} written after tick {self._last_tick}")
+            if record.t < self._last_t:
+                raise ValueError(f"tick {record.tick}: t = {record.t} is before t = {self._last_t}")
             unknown = set(record.agents) - self._agents
             if unknown:
                 raise ValueError(f"tick {record.tick}: agents not in the header: {sorted(unknown)}")
-            self._last_tick = record.tick
+            off = [a for a, st in record.agents.items() if not self._layout.on_grid(st.pos)]
+            if off:
+                raise ValueError(f"tick {record.tick}: agent {off[0]!r} at {list(record.agents[off[0]].pos)} "
+                                 "is off the grid")
+            self._last_tick, self._last_t = record.tick, record.t
         self._write(record)
 
     def write_all(self, records: Iterable[Tick | Message | Outcome]) -> None:
@@ -380,7 +386,8 @@ def _describe(err: ValidationError) -> str:
     parts = []
     for e in err.errors()[:3]:
         loc = ".".join(str(x) for x in e["loc"])
-        msg = e["msg"].removeprefix("Value error, ")
+        msg = _cut(e["msg"].removeprefix("Value error, "), 200)
+        loc = _cut(loc, 80)
         parts.append(f"{loc}: {msg}" if loc else msg)
     more = len(err.errors()) - 3
     return "; ".join(parts) + (f" (and {more} more)" if more > 0 else "")
@@ -394,16 +401,13 @@ def _no_constant(name: str) -> float:
     raise ValueError(f"{name} is not a JSON number")
 
 
-def _finite(text: str) -> float:
-    x = float(text)
-    if not math.isfinite(x):
-        raise ValueError(f"number {text[:20]}{'...' if len(text) > 20 else ''} is out of range")
-    return x
+_DECODER = json.JSONDecoder(parse_constant=_no_constant)
 
 
 def _json(raw: str) -> Any:
-    """Strict JSON: no NaN/Infinity literals, no numbers that overflow a float."""
-    return json.loads(raw, parse_constant=_no_constant, parse_float=_finite)
+    """Strict JSON: no NaN/Infinity literals (a number that overflows a float, ``1e309``, becomes
+    an infinity that the models refuse)."""
+    return _DECODER.decode(raw)
 
 
 def read_log(path: str | Path, *, strict: bool = False) -> Log:
@@ -475,6 +479,7 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
     outcome: Outcome | None = None
     problems: list[Problem] = []
     agents: set[str] = set()
+    lo = hi_r = hi_c = math.inf
 
     def bad(line: int, message: str) -> None:
         problems.append(Problem(line=line, message=message))
@@ -526,6 +531,8 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
                 why = _describe(err) if isinstance(err, ValidationError) else "nested too deeply"
                 raise _fail(path, no, f"bad header: {why}") from None
             agents = set(header.agent_names())
+            size = header.layout.size()
+            lo, hi_r, hi_c = (-0.5, size[0] - 0.5, size[1] - 0.5) if size else (-math.inf, math.inf, math.inf)
             continue
         if kind == "header":
             bad(no, "a second header")
@@ -541,12 +548,14 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
         if isinstance(rec, Tick):
             unknown = set(rec.agents) - agents
             if unknown:
-                bad(no, f"tick {rec.tick}: agents not declared in the header: {', '.join(sorted(unknown))}")
+                names = ", ".join(_cut(a, 40) for a in sorted(unknown)[:3]) + (" ..." if len(unknown) > 3 else "")
+                bad(no, f"tick {rec.tick}: agents not declared in the header: {names}")
                 continue
-            off = next((a for a, st in rec.agents.items() if not header.layout.on_grid(st.pos)), None)
+            off = next((a for a, st in rec.agents.items()
+                        if not (lo <= st.pos[0] <= hi_r and lo <= st.pos[1] <= hi_c)), None)
             if off is not None:
                 size = header.layout.size() or (0, 0)
-                bad(no, f"tick {rec.tick}: agent {off!r} at {list(rec.agents[off].pos)} is off the "
+                bad(no, f"tick {rec.tick}: agent {_short(off)} at {list(rec.agents[off].pos)} is off the "
                         f"{size[0]}x{size[1]} grid")
                 continue
             ticks.append((no, rec))
@@ -566,10 +575,13 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
     return Log(path=path, header=header, ticks=kept, messages=messages, outcome=outcome, problems=problems)
 
 
+def _cut(text: str, n: int) -> str:
+    return text if len(text) <= n else text[:n - 3] + "..."
+
+
 def _short(value: object) -> str:
     """A value for a message, cut short."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    return _cut(repr(value), 60)
 
 
 def problems_summary(log: Log, limit: int = 5) -> list[str]:
