@@ -20,7 +20,7 @@ from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 MiB = 1 << 20
 # input kind -> the default largest file, in bytes (shipped specs are a few kB; IPC HDDL problems < 2 MB)
 LIMITS: dict[str, int] = {
-    "spec": 4 * MiB,
+    "spec": 1 * MiB,
     "pddl": 32 * MiB,
     "plan": 32 * MiB,
     "schedule": 16 * MiB,
@@ -71,7 +71,7 @@ def read_input(path: str | Path, kind: str) -> str:
         raise XcookError(Diagnostic(Kind.IO, f"cannot read: {err.strerror or err}", Span(name, 0, 0))) from None
     if len(data) > cap:
         raise XcookError(Diagnostic(
-            Kind.IO, f"the file is larger than the {kind} size limit of {cap / MiB:g} MB (raise it with "
+            Kind.IO, f"the file is larger than the {kind} size limit of {_size(cap)} (raise it with "
             f"xcook --max-input-mb N or ${ENV_LIMIT})", Span(name, 0, 0)))
     try:
         return data.decode("utf-8")
@@ -80,6 +80,10 @@ def read_input(path: str | Path, kind: str) -> str:
         col = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
         raise XcookError(Diagnostic(Kind.IO, f"not UTF-8 text: byte 0x{data[err.start]:02x} cannot be decoded",
                                     Span(name, line, col))) from None
+
+
+def _size(n: int) -> str:
+    return f"{n / MiB:.4g} MB" if n >= MiB else f"{n} bytes"
 
 
 def _no_constant(name: str) -> Any:

@@ -410,6 +410,9 @@ class _ToModel(Transformer[Token, Any]):
         return c[0]
 
 
+_STARTS_LIKE_PDDL = re.compile(r"(?:\s|;[^\n]*)*\(\s*define\s*\(\s*(?:domain|problem)\b", re.I)
+
+
 def parse_pddl(text: str, path: str, diags: Diagnostics | None = None, fast: bool = True) -> M.Domain | M.Problem:
     """Parse one PDDL/HDDL file (a domain or a problem). Raises :class:`XcookError` on syntax errors.
 
@@ -417,7 +420,7 @@ def parse_pddl(text: str, path: str, diags: Diagnostics | None = None, fast: boo
     - on any error or construct outside its subset - the file is parsed with the reference LALR grammar,
     which reports the diagnostics. ``fast=False`` uses only the reference grammar.
     """
-    if fast:
+    if fast and _STARTS_LIKE_PDDL.match(text):  # else the lazy LALR parser reports the error at once
         quiet = Diagnostics()
         try:
             got = read_fast(text, path, _ToModel(path, text, quiet))
