@@ -88,7 +88,7 @@ class Diagnostic:
         line = _source_line(self.span.path, self.span.line) if source is None else _nth_line(source, self.span.line)
         if line is None:
             return text
-        line = line.expandtabs(1)
+        line = line.expandtabs(1).translate(_BREAKS_AS_SPACE)  # a quoted U+2028 must not break the quote
         col = self.span.col
         if len(line) > QUOTE_WIDTH:  # quote a window around the column, never a whole huge line
             first = max(0, min(col - 1 - QUOTE_WIDTH // 2, len(line) - QUOTE_WIDTH))
@@ -104,23 +104,23 @@ class Diagnostic:
 
 QUOTE_WIDTH = 160  # characters of a source line a diagnostic quotes at most
 MESSAGE_WIDTH = 600  # characters of a message (one quoting a huge token is cut)
-_LINE_BREAKS = re.compile(r"\r\n|[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]")
+_BREAKS_AS_SPACE = {c: " " for c in (0x0B, 0x0C, 0x0D, 0x1C, 0x1D, 0x1E, 0x85, 0x2028, 0x2029)}
 
 
 def _nth_line(source: str, n: int) -> str | None:
-    """Line ``n`` (1-based) as ``str.splitlines`` counts lines, or None."""
+    """Line ``n`` (1-based, lines end at "\n" as the parsers count them), without its end, or None."""
     if n <= 0:
         return None
     start = 0
     for _ in range(n - 1):
-        m = _LINE_BREAKS.search(source, start)
-        if m is None:
+        start = source.find("\n", start) + 1
+        if start == 0:
             return None
-        start = m.end()
-    m = _LINE_BREAKS.search(source, start)
-    if start >= len(source) and m is None:
+    if start >= len(source) and n > 1:
         return None
-    return source[start:m.start() if m else len(source)][: 4 * QUOTE_WIDTH + 8 * 1024]
+    end = source.find("\n", start)
+    line = source[start:end if end >= 0 else len(source)][: 4 * QUOTE_WIDTH + 8 * 1024]
+    return line.removesuffix("\r")
 
 
 def _source_line(path: str, n: int) -> str | None:
@@ -128,11 +128,11 @@ def _source_line(path: str, n: int) -> str | None:
     parts: list[str] = []
     breaks = size = 0
     try:
-        with open(path, encoding="utf-8", errors="replace", newline="") as f:
+        with open(path, encoding="utf-8", errors="replace", newline="") as f:  # newline="": no translation
             while breaks < n and size < 16 << 20 and (chunk := f.read(1 << 20)):
                 parts.append(chunk)
                 size += len(chunk)
-                breaks += sum(1 for _ in _LINE_BREAKS.finditer(chunk))
+                breaks += chunk.count("\n")
     except OSError:
         return None
     return _nth_line("".join(parts), n)

@@ -47,6 +47,14 @@ class _Loader(yaml.SafeLoader):
         finally:
             self.depth -= 1
 
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, TypeError, OverflowError) as err:  # e.g. `!!float x`, `!!timestamp 2020-99-99`
+            raise yaml.constructor.ConstructorError(None, None, f"cannot read {node.tag.rsplit(':', 1)[-1]} value "
+                                                    f"{str(getattr(node, 'value', ''))[:40]!r}: {err}",
+                                                    node.start_mark) from None
+
     def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
         digits = sum(ch.isdigit() for ch in str(node.value))
         if digits > MAX_INT_DIGITS:
@@ -92,7 +100,11 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|Tr
 
 
 def load_yaml(text: str, path: str) -> Any:
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)  # the reader checks every character here
+    except yaml.reader.ReaderError as err:
+        raise XcookError([Diagnostic(Kind.YAML, f"character U+{err.character:04X} is not allowed in YAML",
+                                     _offset_span(text, path, err.position))]) from None
     loader.path = path
     try:
         return loader.get_single_data()
@@ -101,10 +113,18 @@ def load_yaml(text: str, path: str) -> Any:
         span = Span(path, mark.line + 1, mark.column + 1) if mark else Span(path, 1, 1)
         message = " ".join(str(x) for x in (err.context, err.problem) if x)
         raise XcookError([Diagnostic(Kind.YAML, message or "invalid YAML", span)]) from None
+    except yaml.reader.ReaderError as err:
+        raise XcookError([Diagnostic(Kind.YAML, f"character U+{err.character:04X} is not allowed in YAML",
+                                     _offset_span(text, path, err.position))]) from None
     except yaml.YAMLError as err:
         raise XcookError([Diagnostic(Kind.YAML, str(err), Span(path, 1, 1))]) from None
     finally:
         loader.dispose()
+
+
+def _offset_span(text: str, path: str, offset: int) -> Span:
+    line = text.count("\n", 0, offset) + 1
+    return Span(path, line, offset - (text.rfind("\n", 0, offset) + 1) + 1)
 
 
 def _locate(data: Any, loc: tuple[int | str, ...], path: str) -> Span:
