@@ -457,3 +457,13 @@ def test_evaluate_looked_for_lists_each_name_once(tmp_path: Path) -> None:
         spec_for(tmp_path, SimpleNamespace(path="x.jsonl", header=header))  # type: ignore[arg-type]
     message = str(info.value)
     assert message.startswith("x.jsonl: error: no spec for it") and "(looked for room.xcook)" in message
+
+
+@pytest.mark.parametrize("kwargs", [{"time_limit": float("nan")}, {"time_limit": 0}, {"seed": -1},
+                                    {"seed": 2**40}, {"workers": 0}])
+def test_solver_options_are_checked_at_entry(kwargs: dict[str, float]) -> None:
+    from xcook.diagnostics import XcookError
+    from xcook.solvers import SolveOptions
+
+    with pytest.raises(XcookError):
+        SolveOptions(**kwargs)  # type: ignore[arg-type]

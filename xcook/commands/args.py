@@ -6,7 +6,8 @@ import argparse
 import math
 from collections.abc import Callable
 
-MAX_SEED = 2**31 - 1  # CP-SAT's random_seed is a 32-bit integer
+from xcook.solvers.options import MAX_SEED
+
 MAX_TIME_LIMIT = 1e6  # seconds
 
 
