@@ -111,9 +111,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         _detach_stdout()
         return 0
-    except OSError as err:  # writing to standard output failed: closed, or a full device
-        if err.filename is not None:
-            raise
+    except OSError as err:
+        if err.filename is not None:  # a file no boundary turned into a diagnostic
+            print(f"{err.filename}: error: {err.strerror or err}", file=sys.stderr)
+            return 1
+        # writing to standard output failed: closed, or a full device
         print(f"xcook: error: cannot write to standard output: {err.strerror or err}", file=sys.stderr)
         _detach_stdout()
         return 1

@@ -7,9 +7,9 @@ so the user sees every mistake at once. Tests assert on ``kind``, not on message
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 
@@ -62,6 +62,10 @@ class Kind(StrEnum):
     AGENT_START = "agent-start"
     ENDLESS_RECURSION = "endless-recursion"
     UNREACHABLE_GOAL = "unreachable-goal"
+    UNREACHABLE_FLUENT = "unreachable-fluent"
+    NEED_AFTER = "need-made-after"
+    COMPOUND_AMONG_ACTIONS = "compound-among-actions"
+    UNUSED_PARAMETER = "unused-parameter"
     NO_METHOD = "no-method"
     MISSING_SECTION = "missing-section"
     BAD_VALUE = "bad-value"
@@ -76,6 +80,7 @@ class Diagnostic:
     message: str
     span: Span | None = None
     severity: str = "error"  # "error" | "warning" | "note"
+    node: str | None = None  # the AoG node it is about (a solver knows ids, the command attaches the span)
 
     def render(self, sources: dict[str, str] | None = None) -> str:
         """``path:line:col: error: message`` followed by the source line and a caret."""
@@ -105,22 +110,23 @@ class Diagnostic:
 QUOTE_WIDTH = 160  # characters of a source line a diagnostic quotes at most
 MESSAGE_WIDTH = 600  # characters of a message (one quoting a huge token is cut)
 _BREAKS_AS_SPACE = {c: " " for c in (0x0B, 0x0C, 0x0D, 0x1C, 0x1D, 0x1E, 0x85, 0x2028, 0x2029)}
+_LINE_BREAKS = re.compile("\n")  # line numbers count \n only (as lark and the log reader do)
 
 
 def _nth_line(source: str, n: int) -> str | None:
-    """Line ``n`` (1-based, lines end at "\n" as the parsers count them), without its end, or None."""
+    """Line ``n`` (1-based), counting \n only, or None."""
     if n <= 0:
         return None
     start = 0
     for _ in range(n - 1):
-        start = source.find("\n", start) + 1
-        if start == 0:
+        m = _LINE_BREAKS.search(source, start)
+        if m is None:
             return None
-    if start >= len(source) and n > 1:
+        start = m.end()
+    m = _LINE_BREAKS.search(source, start)
+    if start >= len(source) and m is None:
         return None
-    end = source.find("\n", start)
-    line = source[start:end if end >= 0 else len(source)][: 4 * QUOTE_WIDTH + 8 * 1024]
-    return line.removesuffix("\r")
+    return source[start:m.start() if m else len(source)].removesuffix("\r")[: 4 * QUOTE_WIDTH + 8 * 1024]
 
 
 def _source_line(path: str, n: int) -> str | None:
@@ -128,11 +134,11 @@ def _source_line(path: str, n: int) -> str | None:
     parts: list[str] = []
     breaks = size = 0
     try:
-        with open(path, encoding="utf-8", errors="replace", newline="") as f:  # newline="": no translation
+        with open(path, encoding="utf-8", errors="replace", newline="") as f:
             while breaks < n and size < 16 << 20 and (chunk := f.read(1 << 20)):
                 parts.append(chunk)
                 size += len(chunk)
-                breaks += chunk.count("\n")
+                breaks += sum(1 for _ in _LINE_BREAKS.finditer(chunk))
     except OSError:
         return None
     return _nth_line("".join(parts), n)
@@ -188,9 +194,10 @@ def _from_message(message: str, kind: Kind) -> Diagnostic:
 class XcookError(Exception):
     """The only error type xcook raises for bad input. Carries every diagnostic."""
 
-    def __init__(self, diagnostics: list[Diagnostic] | Diagnostic | str, kind: Kind = Kind.BAD_VALUE) -> None:
+    def __init__(self, diagnostics: list[Diagnostic] | Diagnostic | str, kind: Kind = Kind.BAD_VALUE,
+                 node: str | None = None) -> None:
         if isinstance(diagnostics, str):
-            diagnostics = [_from_message(diagnostics, kind)]
+            diagnostics = [replace(_from_message(diagnostics, kind), node=node)]
         elif isinstance(diagnostics, Diagnostic):
             diagnostics = [diagnostics]
         self.diagnostics: list[Diagnostic] = diagnostics
@@ -199,8 +206,7 @@ class XcookError(Exception):
     def at(self, path: str) -> XcookError:
         """This error with every diagnostic that has no position placed at the file ``path``."""
         where = Span(path, 0, 0)
-        return XcookError([d if d.span is not None else Diagnostic(d.kind, d.message, where, d.severity)
-                           for d in self.diagnostics])
+        return XcookError([d if d.span is not None else replace(d, span=where) for d in self.diagnostics])
 
     @property
     def kinds(self) -> list[Kind]:
@@ -209,11 +215,17 @@ class XcookError(Exception):
     def render(self, sources: dict[str, str] | None = None) -> str:
         return "\n".join(d.render(sources) for d in self.diagnostics)
 
+    def located(self, span_of: Callable[[str], Span | None]) -> XcookError:
+        """This error with each diagnostic about a node (and no position yet) placed at that node's span."""
+        return XcookError([replace(d, span=span_of(d.node)) if d.node and d.span is None else d
+                           for d in self.diagnostics])
+
 
 @contextmanager
-def located_at(path: str) -> Iterator[None]:
-    """Errors raised inside (by a solver, say, which knows no file) are reported at the file ``path``."""
+def located_at(path: str, span_of: Callable[[str], Span | None] | None = None) -> Iterator[None]:
+    """Errors raised inside (by a solver, say, which knows no file) are reported at the spec position of
+    the node they are about (``span_of``), else at the file ``path``."""
     try:
         yield
     except XcookError as err:
-        raise err.at(path) from None
+        raise (err.located(span_of) if span_of else err).at(path) from None

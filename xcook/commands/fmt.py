@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from xcook.compiler import load_spec
 from xcook.compiler.fmt import fmt_spec
@@ -19,7 +20,7 @@ def run(args: argparse.Namespace) -> int:
     text = fmt_spec(load_spec(args.spec))
     if args.in_place:
         if not args.spec.endswith(".xcook"):
-            print(f"xcook fmt: error: --in-place rewrites .xcook files only, not {args.spec}")
+            print(f"xcook fmt: error: --in-place rewrites .xcook files only, not {args.spec}", file=sys.stderr)
             return 2
         emit(text, args.spec)
     else:
