@@ -160,6 +160,22 @@ def test_fuzz_hddl(which: str, data: st.DataObject, tmp_path: Path) -> None:
     assert_located(code, err, domain, problem)
 
 
+@settings(FAST, max_examples=max(EXAMPLES // 3, 1))
+@given(depth=st.integers(1, 20_000), where=st.sampled_from(["precondition", "subtasks", "anywhere"]))
+def test_fuzz_hddl_nesting(depth: int, where: str, tmp_path: Path) -> None:
+    text = ROUTE_D.read_text()
+    deep = "(and " * depth + "(at ?p)" + ")" * depth
+    if where == "precondition":
+        text = text.replace(":precondition (and", f":precondition (and {deep}", 1)
+    elif where == "subtasks":
+        text = text.replace(":subtasks (and", ":subtasks (and " + "(" * depth + "t (get-to ?p)" + ")" * depth, 1)
+    else:
+        text = "(" * depth + text + ")" * depth
+    domain = fuzz_file(tmp_path, "deep-domain.hddl", text.encode())
+    code, err = xcli("check", domain, ROUTE_P)
+    assert_located(code, err, domain, ROUTE_P)
+
+
 @FAST
 @given(data=inputs(PDDL / "move-domain.pddl"))
 def test_fuzz_pddl_domain(data: bytes, tmp_path: Path) -> None:

@@ -467,3 +467,12 @@ def test_solver_options_are_checked_at_entry(kwargs: dict[str, float]) -> None:
 
     with pytest.raises(XcookError):
         SolveOptions(**kwargs)  # type: ignore[arg-type]
+
+
+def test_hddl_nested_5000_deep_is_located(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    text = Path(ROUTE_D).read_text()
+    deep = "(and " * 5000 + "(at ?from)" + ")" * 5000
+    domain = tmp_path / "deep.hddl"
+    domain.write_text(text.replace(":precondition (and", f":precondition (and {deep}", 1))
+    err = bad(capsys, f"{domain}:17:", "check", str(domain), ROUTE_P)
+    assert "nested too deeply" in err

@@ -108,6 +108,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except RecursionError:  # a reader without its own bound met deeper nesting than Python's stack allows
+        print("xcook: error: the input is nested too deeply to process", file=sys.stderr)
+        return 1
     except BrokenPipeError:
         _detach_stdout()
         return 0

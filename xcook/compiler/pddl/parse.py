@@ -18,7 +18,7 @@ from lark.exceptions import UnexpectedInput, VisitError
 from xcook.compiler.parse import syntax_diagnostic
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.fastparse import Bail, Prop, read_fast
-from xcook.diagnostics import Diagnostics, Kind, Span, XcookError
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 
 @cache
@@ -420,6 +420,16 @@ def parse_pddl(text: str, path: str, diags: Diagnostics | None = None, fast: boo
     - on any error or construct outside its subset - the file is parsed with the reference LALR grammar,
     which reports the diagnostics. ``fast=False`` uses only the reference grammar.
     """
+    try:
+        return _parse(text, path, diags, fast)
+    except RecursionError:  # the readers recurse per nesting level
+        deep = _too_deep(text, path)
+        if diags is not None:
+            diags.items.append(deep)
+        raise XcookError(deep) from None
+
+
+def _parse(text: str, path: str, diags: Diagnostics | None, fast: bool) -> M.Domain | M.Problem:
     if fast and _STARTS_LIKE_PDDL.match(text):  # else the lazy LALR parser reports the error at once
         quiet = Diagnostics()
         try:
@@ -439,11 +449,31 @@ def parse_pddl(text: str, path: str, diags: Diagnostics | None = None, fast: boo
         raise XcookError(diags.items) from None
     try:
         result: M.Domain | M.Problem = _ToModel(path, text, diags).transform(tree)
-    except VisitError as err:  # pragma: no cover - a bug, not bad input
+    except VisitError as err:  # a RecursionError (deep nesting) is reported by parse_pddl; else a bug
         raise err.orig_exc from None
     if own:
         diags.check()
     return result
+
+
+MAX_NESTING = 100  # parentheses: IPC domains nest about 10 deep
+
+
+def _too_deep(text: str, path: str) -> Diagnostic:
+    """The diagnostic for a file nested too deeply to read, at the first parenthesis beyond MAX_NESTING."""
+    depth, at = 0, 0
+    for m in re.finditer(r";[^\n]*|[()]", text):
+        if m.group() == "(":
+            depth += 1
+            if depth > MAX_NESTING:
+                at = m.start()
+                break
+        elif m.group() == ")":
+            depth -= 1
+    line = text.count("\n", 0, at) + 1
+    span = Span(path, line, at - (text.rfind("\n", 0, at) + 1) + 1)
+    return Diagnostic(Kind.SYNTAX, f"expressions are nested too deeply to read (at most about {MAX_NESTING} "
+                      "parentheses deep)", span)
 
 
 def is_name(text: str) -> bool:
