@@ -476,3 +476,15 @@ def test_hddl_nested_5000_deep_is_located(tmp_path: Path, capsys: pytest.Capture
     domain.write_text(text.replace(":precondition (and", f":precondition (and {deep}", 1))
     err = bad(capsys, f"{domain}:17:", "check", str(domain), ROUTE_P)
     assert "nested too deeply" in err
+
+
+def test_yaml_alias_bomb_is_refused_before_it_expands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    text = SALAD_YAML.read_text()
+    first = "        - {id: t1, task: (prepare lettuce1)}\n"
+    assert first in text
+    text = text.replace(first, "        - &s {id: t1, task: (prepare lettuce1)}\n" + "        - *s\n" * 999, 1)
+    text = text.replace("    - name: make-salad-with-plate\n", "    - &m\n      name: make-salad-with-plate\n", 1)
+    text = text.replace("    # the Or node of the paper", "    - *m\n" * 1000 + "    # the Or node of the paper", 1)
+    spec = tmp_path / "bomb.yaml"
+    spec.write_text(text)  # 26 kB that stand for a million sub-tasks
+    assert "expands to more than 500,000 values through its aliases" in bad(capsys, spec, "check", str(spec))

@@ -28,6 +28,22 @@ def _span(path: str, node: yaml.Node) -> Span:
 
 MAX_DEPTH = 64  # nesting of YAML collections (a spec needs about 6)
 MAX_INT_DIGITS = 30
+MAX_VALUES = 500_000  # values of the document with every alias expanded (a 1 MB file without aliases has fewer)
+
+
+def _expanded_size(node: yaml.Node, memo: dict[int, int]) -> int:
+    """How many values ``node`` stands for once aliases (shared nodes) are expanded."""
+    got = memo.get(id(node))
+    if got is not None:
+        return got
+    if isinstance(node, yaml.SequenceNode):
+        size = 1 + sum(_expanded_size(c, memo) for c in node.value)
+    elif isinstance(node, yaml.MappingNode):
+        size = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in node.value)
+    else:
+        size = 1
+    memo[id(node)] = size
+    return size
 
 
 class _Loader(yaml.SafeLoader):
@@ -46,6 +62,15 @@ class _Loader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self.depth -= 1
+
+    def get_single_data(self) -> Any:
+        node = self.get_single_node()
+        if node is None:
+            return None
+        if _expanded_size(node, {}) > MAX_VALUES:  # an alias bomb: few bytes, a huge document
+            raise yaml.composer.ComposerError(None, None, f"the document expands to more than {MAX_VALUES:,} "
+                                              "values through its aliases", node.start_mark)
+        return self.construct_document(node)
 
     def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
         try:
