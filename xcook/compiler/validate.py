@@ -114,8 +114,8 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
         if name != "*" and key(name) not in sym.agents:
             diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration", where)
         if not math.isfinite(seconds) or seconds <= 0:
-            diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not positive",
-                        where)
+            diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not a positive, "
+                        "finite number of seconds", where)
         elif not TICK_SECONDS <= seconds <= MAX_SECONDS:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} s of '{action.name}' for '{name}' is outside "
                         f"[{TICK_SECONDS:g}, {MAX_SECONDS:g}] s (one planner tick to about 11 days)", where)
