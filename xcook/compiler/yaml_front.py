@@ -126,7 +126,7 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|Tr
 
 def load_yaml(text: str, path: str) -> Any:
     try:
-        loader = _Loader(text)  # the reader checks every character here
+        loader = _Loader(text)  # the reader checks every character of a str here
     except yaml.reader.ReaderError as err:
         raise XcookError([Diagnostic(Kind.YAML, f"character U+{err.character:04X} is not allowed in YAML",
                                      _offset_span(text, path, err.position))]) from None
@@ -138,9 +138,6 @@ def load_yaml(text: str, path: str) -> Any:
         span = Span(path, mark.line + 1, mark.column + 1) if mark else Span(path, 1, 1)
         message = " ".join(str(x) for x in (err.context, err.problem) if x)
         raise XcookError([Diagnostic(Kind.YAML, message or "invalid YAML", span)]) from None
-    except yaml.reader.ReaderError as err:
-        raise XcookError([Diagnostic(Kind.YAML, f"character U+{err.character:04X} is not allowed in YAML",
-                                     _offset_span(text, path, err.position))]) from None
     except yaml.YAMLError as err:
         raise XcookError([Diagnostic(Kind.YAML, str(err), Span(path, 1, 1))]) from None
     finally:
