@@ -79,13 +79,13 @@ def test_flat_plan_ignoring_the_htn_is_rejected(tmp_path: Path, capsys: pytest.C
     assert code == 0 and "valid HDDL plan" in out
 
 
-def test_empty_pddl_plan_without_goal_is_rejected_with_goal_checked(tmp_path: Path,
-                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+def test_empty_pddl_plan_fails_the_goal(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     empty = tmp_path / "e.plan"
     empty.write_text("; nothing\n")
-    err = bad(capsys, PDDL / "move-problem.pddl", "validate", str(PDDL / "move-domain.pddl"),
-              str(PDDL / "move-problem.pddl"), str(empty))
-    assert "the goal does not hold" in err
+    domain, problem = str(PDDL / "move-domain.pddl"), PDDL / "move-problem.pddl"
+    assert "the goal does not hold" in bad(capsys, problem, "validate", domain, str(problem), str(empty))
+    no_goal = edit(tmp_path, problem, "nogoal.pddl", "\n  (:goal (and (at ball1 roomb))))", ")")
+    assert "has no :goal" in bad(capsys, no_goal, "validate", domain, str(no_goal), str(empty))  # nothing to check
 
 
 def test_plan_line_of_only_parentheses_is_a_located_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

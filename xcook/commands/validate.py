@@ -59,9 +59,6 @@ def validate_plan_files(domain: str, problem: str, plan_path: str) -> int:
     else:
         steps = parse_plan(text, plan_path, diags)
         diags.check()
-        if not steps and checked.problem.goal is None:
-            raise XcookError(Diagnostic(Kind.PLAN, "the plan has no steps and the problem no goal: there is nothing "
-                                        "to validate", Span(plan_path, 1, 1)))
         result = validate_pddl_plan(checked.symbols, checked.problem, init, steps, diags)
         kind = "plan"
     if diags.errors:
