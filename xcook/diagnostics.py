@@ -93,7 +93,7 @@ class Diagnostic:
         line = _source_line(self.span.path, self.span.line) if source is None else _nth_line(source, self.span.line)
         if line is None:
             return text
-        line = line.expandtabs(1)
+        line = line.expandtabs(1).translate(_BREAKS_AS_SPACE)  # a quoted U+2028 must not break the quote
         col = self.span.col
         if len(line) > QUOTE_WIDTH:  # quote a window around the column, never a whole huge line
             first = max(0, min(col - 1 - QUOTE_WIDTH // 2, len(line) - QUOTE_WIDTH))
@@ -109,6 +109,7 @@ class Diagnostic:
 
 QUOTE_WIDTH = 160  # characters of a source line a diagnostic quotes at most
 MESSAGE_WIDTH = 600  # characters of a message (one quoting a huge token is cut)
+_BREAKS_AS_SPACE = {c: " " for c in (0x0B, 0x0C, 0x0D, 0x1C, 0x1D, 0x1E, 0x85, 0x2028, 0x2029)}
 _LINE_BREAKS = re.compile("\n")  # line numbers count \n only (as lark and the log reader do)
 
 

@@ -28,6 +28,22 @@ def _span(path: str, node: yaml.Node) -> Span:
 
 MAX_DEPTH = 64  # nesting of YAML collections (a spec needs about 6)
 MAX_INT_DIGITS = 30
+MAX_VALUES = 500_000  # values of the document with every alias expanded (a 1 MB file without aliases has fewer)
+
+
+def _expanded_size(node: yaml.Node, memo: dict[int, int]) -> int:
+    """How many values ``node`` stands for once aliases (shared nodes) are expanded."""
+    got = memo.get(id(node))
+    if got is not None:
+        return got
+    if isinstance(node, yaml.SequenceNode):
+        size = 1 + sum(_expanded_size(c, memo) for c in node.value)
+    elif isinstance(node, yaml.MappingNode):
+        size = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in node.value)
+    else:
+        size = 1
+    memo[id(node)] = size
+    return size
 
 
 class _Loader(yaml.SafeLoader):
@@ -46,6 +62,23 @@ class _Loader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self.depth -= 1
+
+    def get_single_data(self) -> Any:
+        node = self.get_single_node()
+        if node is None:
+            return None
+        if _expanded_size(node, {}) > MAX_VALUES:  # an alias bomb: few bytes, a huge document
+            raise yaml.composer.ComposerError(None, None, f"the document expands to more than {MAX_VALUES:,} "
+                                              "values through its aliases", node.start_mark)
+        return self.construct_document(node)
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, TypeError, OverflowError) as err:  # e.g. `!!float x`, `!!timestamp 2020-99-99`
+            raise yaml.constructor.ConstructorError(None, None, f"cannot read {node.tag.rsplit(':', 1)[-1]} value "
+                                                    f"{str(getattr(node, 'value', ''))[:40]!r}: {err}",
+                                                    node.start_mark) from None
 
     def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
         digits = sum(ch.isdigit() for ch in str(node.value))
@@ -92,7 +125,11 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|Tr
 
 
 def load_yaml(text: str, path: str) -> Any:
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)  # the reader checks every character of a str here
+    except yaml.reader.ReaderError as err:
+        raise XcookError([Diagnostic(Kind.YAML, f"character U+{err.character:04X} is not allowed in YAML",
+                                     _offset_span(text, path, err.position))]) from None
     loader.path = path
     try:
         return loader.get_single_data()
@@ -105,6 +142,11 @@ def load_yaml(text: str, path: str) -> Any:
         raise XcookError([Diagnostic(Kind.YAML, str(err), Span(path, 1, 1))]) from None
     finally:
         loader.dispose()
+
+
+def _offset_span(text: str, path: str, offset: int) -> Span:
+    line = text.count("\n", 0, offset) + 1
+    return Span(path, line, offset - (text.rfind("\n", 0, offset) + 1) + 1)
 
 
 def _locate(data: Any, loc: tuple[int | str, ...], path: str) -> Span:
