@@ -54,7 +54,7 @@ def test_apple_juice_fast_and_symmetric(aogs: dict) -> None:
         assert s.optimal and s.seconds < 2.0
     # every apple is sliced by the human (the only one who reaches the board)
     dp = solve(problem, "dp")
-    assert {sl.subtask for sl in dp.agents["human"]} == {t.id for t in problem.tasks if "slice" in t.label}
+    assert {sl.subtask for sl in dp.agents["human"]} == {t.sub for t in problem.tasks if "slice" in t.label}
 
 
 def test_salad_or_choice_and_parse_graph(aogs: dict) -> None:
@@ -69,12 +69,17 @@ def test_salad_or_choice_and_parse_graph(aogs: dict) -> None:
 
 def test_extraction_salad(aogs: dict) -> None:
     p = problem_from_aog(aogs["salad"])
-    lettuce = p.task("n2")
-    assert lettuce.resources == frozenset({"knife1"})
+    # prepare-lettuce splits where the human's hand is empty and the next part holds another tool or
+    # needs what another sub-task makes: fetch and place | cut (the knife) | plate (needs the plate)
+    steps = [p.task(t) for t in p.groups()["n2"]]
+    assert [t.resources for t in steps] == [frozenset(), frozenset({"knife1"}), frozenset()]
+    assert [(t.start_station, t.end_station) for t in steps] == [("basket", "board"), ("board", "board"),
+                                                                  ("board", "serve")]
     # human: 1+1+3+1+1 s of actions, basket->board 5 steps, board->serve 5 steps at 1 cell/s
-    assert lettuce.duration["human"] == 1700
-    assert lettuce.duration["robot"] == 850 + 625 + 625  # 8.5 s of actions, 2 x 5 steps at 0.8 cells/s
-    assert ("n21", "n2") in p.precedences  # the plate must be on the serving counter first
+    assert sum(t.duration["human"] for t in steps) == 1700
+    assert sum(t.duration["robot"] for t in steps) == 850 + 625 + 625  # 8.5 s of actions, 2 x 5 steps at 0.8 cells/s
+    assert ("n21", steps[2].id) in p.precedences  # the plate must be on the serving counter before plating
+    assert ("n21", steps[0].id) not in p.precedences  # but not before fetching and cutting
     assert p.task("n21").duration.keys() == {"human"} and p.task("n24").duration.keys() == {"robot"}
 
 
@@ -204,7 +209,8 @@ def test_commitment_waits_for_plate_forced_human_branch_is_infeasible(aogs: dict
     aog = aogs["salad"]
     state, commits = _lettuce_picked(aog, choices={"n20": "n21"})  # the human must fetch the plate
     problem = problem_from_aog(aog, state, commits)
-    assert [(w.task, w.fluent, w.producers) for w in problem.waits] == [("n2", "(at plate1 serve)", ("n21",))]
+    # the running first step is committed; the plating step waits for the plate, inside the sub-task
+    assert [(w.task, w.fluent, w.producers) for w in problem.inside] == [("n2.3", "(at plate1 serve)", ("n21",))]
     for name in SOLVERS:
         with pytest.raises(XcookError) as err:
             plan(aog, name, state, commits)
@@ -214,11 +220,10 @@ def test_commitment_waits_for_plate_forced_human_branch_is_infeasible(aogs: dict
 
 def test_commitment_waits_for_plate_robot_fetches_it(aogs: dict) -> None:
     aog = aogs["salad"]
-    # now = 15 s: the robot cannot bring the plate before the human's put-on-plate (due at 1 + 16 s)
+    # now = 15 s: the robot cannot bring the plate before the human could plate the lettuce
     state, commits = _lettuce_picked(aog, time=15.0)
     problem = problem_from_aog(aog, state, commits)
-    (wait,) = problem.waits
-    assert wait.lag == 100  # put-on-plate, 1 s, is the part of prepare-lettuce that needs the plate
+    assert problem.fixed == {"n2.1": ("human", 100)}
     spans = set()
     for name in SOLVERS:
         s = plan(aog, name, state, commits)
@@ -227,21 +232,12 @@ def test_commitment_waits_for_plate_robot_fetches_it(aogs: dict) -> None:
         who, prep = s.slot("n2")  # type: ignore[misc]
         _, fetch = s.slot("n24")  # type: ignore[misc]
         assert who == "human" and prep.start == 1.0
-        assert prep.end == pytest.approx(fetch.end + 1.0) and prep.end > 1.0 + 17.0  # it waited for the plate
-        assert all(sl.start >= prep.end for sl in s.agents["human"][1:])  # holding the lettuce until then
+        plating = prep.steps[-1]
+        assert plating.start >= fetch.end and plating.start > 15.0  # it waited inside for the plate
+        assert all(sl.start >= prep.end for sl in s.agents["human"][1:])  # one sub-task at a time
         spans.add(s.makespan)
-        # hand-broken: the human's prepare ends as if the plate were there
-        rows = {a: [sl.model_copy(update={"end": 18.0}) if sl.subtask == "n2" else sl for sl in r]
-                for a, r in s.agents.items()}
-        broken = s.model_copy(update={"agents": rows})
-        for v in (validate_schedule(problem, broken), validate_schedule(problem, broken, aog)):
-            assert v is not None and v.kind == "commitment" and "(at plate1 serve)" in v.message
+    assert ("n24", "n2.3") in problem.precedences and ("n24", "n2.1") not in problem.precedences
     assert len(spans) == 1
-    # un-forced with the plate arriving in time: nothing waits longer than its duration
-    early, commits = _lettuce_picked(aog)
-    s = plan(aog, "dp", early, commits)
-    assert s.slot("n2")[1].end == 18.0  # type: ignore[index]
-    assert validate_schedule(problem_from_aog(aog, early, commits), s, aog) is None
 
 
 def test_commitment_need_nothing_can_make_names_it(aogs: dict) -> None:

@@ -236,7 +236,8 @@ def test_three_agents_exact_and_the_only_capable_agent_gets_its_steps() -> None:
     aog = aog_of(text)
     assert [a.name for a in aog.agents] == ["human", "robot", "helper"]
     problem = problem_from_aog(aog)
-    prepares = {t.id for t in problem.tasks if t.label.startswith("prepare")}
-    assert len(prepares) == 3 and all(problem.task(p).agents == ("helper",) for p in prepares)
+    prepares = {t.sub for t in problem.tasks if t.label.startswith("prepare")}
+    assert len(prepares) == 3
+    assert all(t.agents == ("helper",) for t in problem.tasks if t.sub in prepares)
     for name, s in plans(aog).items():
         assert {sl.subtask for sl in s.agents["helper"]} >= prepares, name  # type: ignore[attr-defined]

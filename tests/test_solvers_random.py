@@ -22,7 +22,8 @@ def problems(draw: st.DrawFn) -> Problem:
     return random_problem(
         n, draw(st.integers(0, 10**6)), edge_p=draw(st.sampled_from([0.05, 0.15, 0.3])),
         only_p=draw(st.floats(0, 0.6)), resources=draw(st.integers(0, 2)), stations=stations,
-        or_nodes=draw(st.integers(0, 2)), twins=draw(st.integers(0, 2)), max_duration=draw(st.sampled_from([5, 20])))
+        or_nodes=draw(st.integers(0, 2)), twins=draw(st.integers(0, 2)), max_duration=draw(st.sampled_from([5, 20])),
+        steps=draw(st.integers(0, 3)), processes=draw(st.integers(0, 2)), capacity=draw(st.integers(1, 2)))
 
 
 @settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

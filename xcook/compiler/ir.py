@@ -39,6 +39,8 @@ class Terminal(Frozen):
     agents: list[str] = Field(description="agents that may perform it")
     duration: dict[str, float] = Field(description="seconds, per agent")
     station: str | None = Field(description="where the agent must stand")
+    passive: bool = Field(default=False, description="a process: the agent starts it and leaves; the effects "
+                                                     "come after the duration")
     pre: list[str] = []
     pre_not: list[str] = []
     add: list[str] = []
@@ -88,6 +90,7 @@ class Station(Frozen):
     symbol: str
     cells: list[tuple[int, int]]
     access: list[tuple[int, int]] = Field(description="floor cells an agent works from")
+    capacity: int | None = Field(default=None, description="processes it runs at once (None: any number)")
 
 
 class Layout(Frozen):

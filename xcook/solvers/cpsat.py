@@ -45,7 +45,8 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     tasks = list(problem.tasks)
     base = max([problem.t0, *problem.release.values(),
                 *(s + problem.task(t).duration[a] for t, (a, s) in problem.fixed.items())])
-    horizon = base + sum(max(t.duration.values()) + max(_max_travel(problem, a) for a in agents) for t in tasks)
+    horizon = base + sum(max(t.duration.values()) + t.process + max(_max_travel(problem, a) for a in agents)
+                         for t in tasks)
 
     opt_lit = {o.id: m.new_bool_var(f"opt[{o.id}]") for o in problem.options}
     for _or_node, (parent, opts) in problem.or_groups().items():
@@ -56,23 +57,24 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     m.add(true == 1)
     present = {t.id: opt_lit[t.option] if t.option is not None else true for t in tasks}
 
-    start, end, choose = {}, {}, {}
+    start, end, busy_end, choose = {}, {}, {}, {}
     agent_iv: dict[str, list[tuple[str, cp_model.IntervalVar]]] = {a: [] for a in agents}
-    task_iv = []
+    task_iv: dict[str, cp_model.IntervalVar] = {}
+    busy_iv = []
     waiting = {w.task for w in problem.waits}  # committed tasks whose end waits for a producer
     for t in tasks:
         lo = problem.fixed[t.id][1] if t.id in problem.fixed else problem.t0
         s = m.new_int_var(lo, horizon, f"s[{t.id}]")
-        e = m.new_int_var(lo, horizon, f"e[{t.id}]")
+        ae = m.new_int_var(lo, horizon, f"ae[{t.id}]")  # the agent's part ends
         size = m.new_int_var(0, horizon if t.id in waiting else max(t.duration.values()), f"d[{t.id}]")
-        start[t.id], end[t.id] = s, e
+        start[t.id], busy_end[t.id] = s, ae
         lits = []
         for a, d in t.duration.items():
             x = m.new_bool_var(f"x[{t.id},{a}]")
             choose[t.id, a] = x
             lits.append((x, d))
             if t.id in waiting:  # busy (holding its object) until it ends
-                agent_iv[a].append((t.id, m.new_optional_interval_var(s, size, e, x, f"iv[{t.id},{a}]")))
+                agent_iv[a].append((t.id, m.new_optional_interval_var(s, size, ae, x, f"iv[{t.id},{a}]")))
             else:
                 agent_iv[a].append((t.id, m.new_optional_fixed_size_interval_var(s, d, x, f"iv[{t.id},{a}]")))
         m.add(sum(x for x, _ in lits) == present[t.id])
@@ -80,12 +82,24 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             m.add(size >= sum(d * x for x, d in lits))
         else:
             m.add(size == sum(d * x for x, d in lits))
-        m.add(e == s + size)
-        task_iv.append(m.new_optional_interval_var(s, size, e, present[t.id], f"task[{t.id}]"))
+        m.add(ae == s + size)
+        if t.process:
+            eff = m.new_int_var(lo, horizon, f"e[{t.id}]")
+            m.add(eff == ae + t.process)
+        else:
+            eff = ae
+        end[t.id] = eff
+        task_iv[t.id] = m.new_optional_interval_var(s, size + t.process, eff, present[t.id], f"task[{t.id}]")
+        busy_iv.append(m.new_optional_interval_var(s, size, ae, present[t.id], f"busy[{t.id}]"))
         if t.id in problem.fixed:
             agent, at = problem.fixed[t.id]
             m.add(s == at)
             m.add(choose[t.id, agent] == 1)
+    nxt = {t.id: problem.next_step(t.id) for t in tasks}
+    for prev, then in nxt.items():  # the steps of a sub-task: one agent
+        if then is not None:
+            for a in problem.task(prev).duration:
+                m.add(choose[then, a] == choose[prev, a]) if (then, a) in choose else m.add(choose[prev, a] == 0)
 
     for a, b in problem.precedences:
         if a in start and b in start:
@@ -111,17 +125,37 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add(lit == 0)
 
     fixed_on = {a: t for t, (a, _) in problem.fixed.items()}
+    heads = {t.id: t.id for t in tasks}
+    for t in sorted(tasks, key=lambda t: t.step):
+        follow = nxt[t.id]
+        if follow is not None:
+            heads[follow] = heads[t.id]
+    lasts = {heads[t.id]: t.id for t in sorted(tasks, key=lambda t: t.step)}
     for a in agents:
         ivs = agent_iv[a]
-        m.add_no_overlap([iv for _, iv in ivs])
-        if not _travels(problem, a, [tid for tid, _ in ivs]):
-            # no travel: the no-overlap is the whole sequencing constraint (no circuit needed)
+        # one sub-task at a time: its steps' span (the agent may wait inside it) never overlaps another
+        blocks = []
+        for tid, iv in ivs:
+            if heads[tid] != tid:
+                continue
+            final = lasts[tid]
+            if final == tid:
+                blocks.append(iv)
+            else:
+                length = m.new_int_var(0, horizon, f"len[{tid},{a}]")
+                blocks.append(m.new_optional_interval_var(start[tid], length, busy_end[final], choose[tid, a],
+                                                          f"span[{tid},{a}]"))
+        m.add_no_overlap(blocks)
+        instant = any(problem.task(tid).duration[a] == 0 for tid, _ in ivs)
+        if not _travels(problem, a, [tid for tid, _ in ivs]) and not (instant and len(blocks) < len(ivs)):
+            # no travel: the no-overlap is the whole sequencing constraint (no circuit needed), unless an
+            # instant (a process start) could slip between two steps of a sub-task
             for tid, _ in ivs:
                 if tid == fixed_on.get(a):
                     continue
                 x = choose[tid, a]
                 if a in fixed_on:
-                    m.add(start[tid] >= end[fixed_on[a]]).only_enforce_if(x)
+                    m.add(start[tid] >= busy_end[fixed_on[a]]).only_enforce_if(x)
                 else:
                     m.add(start[tid] >= problem.agent_release(a)).only_enforce_if(x)
             continue
@@ -145,12 +179,18 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 lit = m.new_bool_var(f"next[{a},{ti},{tj}]")
                 arcs.append((i, j, lit))
                 gap = problem.travel_time(a, problem.task(ti).end_station, problem.task(tj).start_station)
-                m.add(start[tj] >= end[ti] + gap).only_enforce_if(lit)
+                m.add(start[tj] >= busy_end[ti] + gap).only_enforce_if(lit)
+                if nxt[ti] == tj:  # the next step of its sub-task comes right after it
+                    m.add(lit == xi)
         m.add_circuit(arcs)
 
     resources = sorted({r for t in tasks for r in t.resources})
-    for r in resources:
-        m.add_no_overlap([iv for a in agents for tid, iv in agent_iv[a] if r in problem.task(tid).resources])
+    for r in resources:  # a tool is held from the task's start to its end (its process included)
+        m.add_no_overlap([task_iv[t.id] for t in tasks if r in t.resources])
+    for c, room in sorted(problem.capacity.items()):  # processes at a station of limited capacity
+        cap_ivs = [task_iv[t.id] for t in tasks if t.station_use == c]
+        if cap_ivs:
+            m.add_cumulative(cap_ivs, [1] * len(cap_ivs), room)
 
     makespan = m.new_int_var(base, horizon, "makespan")
     for t in tasks:
@@ -165,11 +205,11 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 + [problem.travel_time(a, u.end_station, t.start_station) for u in mine if u.id != t.id])
                 for t in mine}
             m.add(makespan >= first_at + sum((t.duration[a] + walk_in[t.id]) * choose[t.id, a] for t in mine))
-        m.add_cumulative(task_iv, [1] * len(task_iv), len(agents))
+        m.add_cumulative(busy_iv, [1] * len(busy_iv), len(agents))
         for r in resources:
             users = [t for t in tasks if r in t.resources]
             if not any(u.id in problem.fixed for u in users):
-                m.add(makespan >= problem.t0 + sum(d * choose[u.id, a] for u in users
+                m.add(makespan >= problem.t0 + sum((d + u.process) * choose[u.id, a] for u in users
                                                    for a, d in u.duration.items()))
     m.minimize(makespan)
 

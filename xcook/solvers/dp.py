@@ -44,19 +44,29 @@ class _Node:
     parent: _Node | None = None
     move: tuple[int, int, int] | None = None  # (task, agent, start)
     alive: bool = True
+    open: tuple[int, ...] = ()  # per agent: the next step of the sub-task it is inside (-1: none)
 
 
 @dataclass
 class _Model:
-    """One parse graph's tasks, in integer arrays for speed."""
+    """One parse graph's tasks, in integer arrays for speed.
+
+    The time vector of a state is ``(span, *agent free, *resource free, *capacity slots free,
+    *task ready, last start)``; ``span`` is the latest end so far.
+    """
 
     ids: list[str]
     n_agents: int
-    dur: list[list[int]]  # task -> agent -> ticks (BIG = incapable)
+    dur: list[list[int]]  # task -> agent -> ticks of the agent's time (BIG = incapable)
+    proc: list[int]  # task -> ticks from the agent's part to its effects (a passive process)
     capable: list[list[int]]
     start_loc: list[int]  # -1 = no station
     end_loc: list[int]
     res: list[list[int]]
+    cap: list[int]  # task -> the capacity-limited station its process occupies (-1: none)
+    cap_slots: list[tuple[int, int]]  # station -> (offset in the capacity part, capacity)
+    nxt: list[int]  # task -> the next step of its sub-task (-1: none)
+    head: list[bool]  # the first step of its sub-task (any free agent may take it)
     preds: list[int]  # bitmasks
     succs: list[int]
     pred_list: list[list[int]]
@@ -66,6 +76,7 @@ class _Model:
     min_dur: list[int]
     only: list[int]  # the single capable agent, or -1
     res_users: list[int]  # resource -> bitmask of tasks (not the committed ones)
+    cap_users: list[int]  # capacity station -> bitmask of tasks
     t0: int
     full: int
     lag: list[dict[int, int]]  # producer -> {waiting committed task: lag}; end(task) >= end(producer) + lag
@@ -73,6 +84,20 @@ class _Model:
     fixed_at: list[int]  # pending task -> its committed start (else -1)
     agent_block: list[int]  # agent -> bitmask of its pending committed task (it is busy until that ends)
     init: _Node = field(init=False)
+
+    @property
+    def n_res(self) -> int:
+        return len(self.res_users)
+
+    @property
+    def n_cap(self) -> int:
+        return sum(c for _, c in self.cap_slots)
+
+    def split(self, vec: tuple[int, ...]) -> tuple[int, list[int], list[int], list[int], list[int], int]:
+        """(span, agent free, resource free, capacity slots free, task ready, last start)."""
+        a, r, c = self.n_agents, self.n_res, self.n_cap
+        return (vec[0], list(vec[1:1 + a]), list(vec[1 + a:1 + a + r]), list(vec[1 + a + r:1 + a + r + c]),
+                list(vec[1 + a + r + c:-1]), vec[-1])
 
 
 def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], prune: bool) -> _Model | None:
@@ -89,14 +114,28 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
                for i, x in enumerate(locs)] for a in agents]
     res_names = sorted({r for t in tasks for r in t.resources})
     r_idx = {r: i for i, r in enumerate(res_names)}
+    cap_names = sorted({t.station_use for t in tasks if t.station_use is not None})
+    c_idx = {c: i for i, c in enumerate(cap_names)}
+    cap_slots, off = [], 0
+    for c in cap_names:
+        cap_slots.append((off, problem.capacity[c]))
+        off += problem.capacity[c]
     m = len(tasks)
     dur = [[t.duration.get(a, BIG) for a in agents] for t in tasks]
+    proc = [t.process for t in tasks]
     preds = [0] * m
     succs = [0] * m
     for a, b in problem.precedences:
         if a in pos_of and b in pos_of:
             preds[pos_of[b]] |= 1 << pos_of[a]
             succs[pos_of[a]] |= 1 << pos_of[b]
+    nxt = [pos_of.get(problem.next_step(t.id) or "", -1) for t in tasks]
+    head = [True] * m
+    for j, k in enumerate(nxt):
+        if k >= 0:
+            head[k] = False
+            preds[k] |= 1 << j
+            succs[j] |= 1 << k
     lag: list[dict[int, int]] = [{} for _ in range(m)]
     pending = 0
     for (p, c), wait in problem.lags().items():
@@ -110,6 +149,7 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
     agent_block = [0] * len(agents)
     for tid, (agent, at) in problem.fixed.items():
         j = pos_of[tid]
+        head[j] = True  # its agent is given
         if pending >> j & 1:
             fixed_at[j] = at
             agent_block[a_idx[agent]] |= 1 << j
@@ -132,30 +172,38 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
     if order is None:
         return None
     for j in reversed(order):
-        tail[j] = min_dur[j] + max((tail[s] if s not in lag[j] else lag[j][s] + tail[s] - min_dur[s]
-                                    for s in range(m) if succs[j] >> s & 1), default=0)
+        tail[j] = min_dur[j] + proc[j] + max((tail[s] if s not in lag[j] else lag[j][s] + tail[s] - min_dur[s]
+                                              for s in range(m) if succs[j] >> s & 1), default=0)
     res_users = [0] * len(res_names)
+    cap_users = [0] * len(cap_names)
     for j, t in enumerate(tasks):
+        if t.station_use is not None:
+            cap_users[c_idx[t.station_use]] |= 1 << j
         if t.id in problem.fixed:
             continue
         for r in t.resources:
             res_users[r_idx[r]] |= 1 << j
-    model = _Model(ids=ids, n_agents=len(agents), dur=dur,
+    model = _Model(ids=ids, n_agents=len(agents), dur=dur, proc=proc,
                    capable=[[i for i, d in enumerate(row) if d < BIG] for row in dur],
                    start_loc=[l_idx[t.start_station] if t.start_station is not None else -1 for t in tasks],
                    end_loc=[l_idx[t.end_station] if t.end_station is not None else -1 for t in tasks],
-                   res=[[r_idx[r] for r in t.resources] for t in tasks], preds=preds, succs=succs,
+                   res=[[r_idx[r] for r in t.resources] for t in tasks],
+                   cap=[c_idx[t.station_use] if t.station_use is not None else -1 for t in tasks],
+                   cap_slots=cap_slots, nxt=nxt, head=head, preds=preds, succs=succs,
                    pred_list=[[p for p in range(m) if preds[j] >> p & 1] for j in range(m)],
                    chain_prev=chain_prev, travel=travel, tail=tail, min_dur=min_dur,
                    only=[row[0] if len(row) == 1 else -1
                          for row in ([i for i, d in enumerate(r) if d < BIG] for r in dur)],
-                   res_users=res_users, t0=problem.t0, full=(1 << m) - 1, lag=lag, pending=pending,
-                   fixed_at=fixed_at, agent_block=agent_block)
+                   res_users=res_users, cap_users=cap_users, t0=problem.t0, full=(1 << m) - 1, lag=lag,
+                   pending=pending, fixed_at=fixed_at, agent_block=agent_block)
     # the initial state: commitments already appended
     avail = [problem.agent_release(a) for a in agents]
     pos = [l_idx[problem.origin[a]] for a in agents]
     rfree = [0] * len(res_names)
+    cfree = [0] * model.n_cap
     ready = [0] * m
+    opened = [-1] * len(agents)
+    span = problem.t0
     done = 0
     moves: list[tuple[int, int, int]] = []
     for tid, (agent, at) in problem.fixed.items():
@@ -163,27 +211,39 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
         end = at + dur[j][v]
         avail[v] = end
         pos[v] = model.end_loc[j]
+        opened[v] = nxt[j]
         for ri in model.res[j]:
-            rfree[ri] = max(rfree[ri], end)
+            rfree[ri] = max(rfree[ri], end + proc[j])
+        if model.cap[j] >= 0:
+            _take_slot(model, cfree, model.cap[j], end + proc[j])
         if pending >> j & 1:  # appended later, once its producers are: it ends at ready[j]
             ready[j] = max(ready[j], end)
             continue
+        span = max(span, end + proc[j])
         done |= 1 << j
         moves.append((j, v, at))
     for tid in problem.fixed:
         j = pos_of[tid]
         if done >> j & 1:
-            end = problem.fixed[tid][1] + min_dur[j]
+            end = problem.fixed[tid][1] + min_dur[j] + proc[j]
             for k in range(m):
                 if succs[j] >> k & 1:
                     ready[k] = max(ready[k], end + lag[j].get(k, 0))
-    vec = _normalise(model, done, avail, rfree, ready, 0)
+    vec = _normalise(model, done, span, avail, rfree, cfree, ready, 0)
     node: _Node | None = None
     for mv in moves:
         node = _Node(done=0, pos=(), vec=(), lb=0, parent=node, move=mv)
-    model.init = _Node(done=done, pos=tuple(pos), vec=vec, lb=0, parent=node)
-    model.init.lb = _lower_bound(model, model.init) if prune else max(avail)
+    model.init = _Node(done=done, pos=tuple(pos), vec=vec, lb=0, parent=node, open=tuple(opened))
+    model.init.lb = _lower_bound(model, model.init) if prune else max(span, *avail)
     return model
+
+
+def _take_slot(model: _Model, cfree: list[int], c: int, until: int) -> None:
+    """The earliest free slot of capacity station c is busy until ``until``."""
+    off, size = model.cap_slots[c]
+    slots = cfree[off:off + size]
+    slots[slots.index(min(slots))] = until
+    cfree[off:off + size] = sorted(slots)
 
 
 def _topo(preds: list[int], m: int) -> list[int] | None:
@@ -200,12 +260,10 @@ def _topo(preds: list[int], m: int) -> list[int] | None:
     return order
 
 
-def _normalise(model: _Model, done: int, avail: list[int], rfree: list[int], ready: list[int],
-               last: int) -> tuple[int, ...]:
+def _normalise(model: _Model, done: int, span: int, avail: list[int], rfree: list[int], cfree: list[int],
+               ready: list[int], last: int) -> tuple[int, ...]:
     """The canonical time vector of a state.
 
-    Layout: when each agent is free, when each resource is free, for each open task the latest end of
-    its assigned predecessors, and the latest start so far (sub-tasks are appended in start order).
     A component is raised to the least value every future transition would anyway impose (an open
     task cannot start before one of its capable agents is free, nor before the latest start so far,
     nor before its unassigned predecessors can end), which leaves the future unchanged and lets
@@ -226,7 +284,7 @@ def _normalise(model: _Model, done: int, avail: list[int], rfree: list[int], rea
             r = max(ready[j], floor[j])
             for p in model.pred_list[j]:
                 if rest >> p & 1:
-                    least = ready[p] if model.pending >> p & 1 else floor[p] + model.min_dur[p]
+                    least = ready[p] if model.pending >> p & 1 else floor[p] + model.min_dur[p] + model.proc[p]
                     if least > r:
                         r = least
             rd[j] = r
@@ -235,17 +293,20 @@ def _normalise(model: _Model, done: int, avail: list[int], rfree: list[int], rea
         todo = users & rest
         if todo:
             rf[r] = max(rfree[r], min(floor[j] for j in range(len(ready)) if (todo >> j) & 1))
-    return (*avail, *rf, *rd, last)
+    cf = [0] * len(cfree)
+    for c, users in enumerate(model.cap_users):
+        todo = users & rest
+        if todo:
+            least = min(floor[j] for j in range(len(ready)) if (todo >> j) & 1)
+            off, size = model.cap_slots[c]
+            cf[off:off + size] = [max(x, least) for x in cfree[off:off + size]]
+    return (span, *avail, *rf, *cf, *rd, last)
 
 
 def _lower_bound(model: _Model, node: _Node) -> int:
     a_n = model.n_agents
-    n_res = len(model.res_users)
-    vec = node.vec
-    avail = vec[:a_n]
-    rfree = vec[a_n:a_n + n_res]
-    ready = vec[a_n + n_res:-1]
-    lb = max(avail)
+    span, avail, rfree, _, ready, _ = model.split(node.vec)
+    lb = max(span, *avail)
     rest = model.full & ~node.done
     if not rest:
         return lb
@@ -269,19 +330,14 @@ def _lower_bound(model: _Model, node: _Node) -> int:
     for r, users in enumerate(model.res_users):
         todo = users & rest
         if todo:
-            lb = max(lb, rfree[r] + sum(model.min_dur[j] for j in range(len(model.ids)) if (todo >> j) & 1))
+            lb = max(lb, rfree[r] + sum(model.min_dur[j] + model.proc[j]
+                                        for j in range(len(model.ids)) if (todo >> j) & 1))
     return lb
 
 
 def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) -> list[_Node]:
     out: list[_Node] = []
-    a_n = model.n_agents
-    n_res = len(model.res_users)
-    vec = node.vec
-    avail = vec[:a_n]
-    rfree = vec[a_n:a_n + n_res]
-    ready_vec = vec[a_n + n_res:-1]
-    last = vec[-1]
+    span, avail, rfree, cfree, ready_vec, last = model.split(node.vec)
     done = node.done
     for j in range(len(model.ids)):
         if done >> j & 1 or model.preds[j] & ~done:
@@ -295,60 +351,76 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
         for r in model.res[j]:
             if rfree[r] > ready:
                 ready = rfree[r]
+        slot_free = 0
+        if model.cap[j] >= 0:
+            off, size = model.cap_slots[model.cap[j]]
+            slot_free = min(cfree[off:off + size])
         new_done = done | 1 << j
         succ = model.succs[j]
-        for v in model.capable[j]:
+        if model.head[j]:
+            who = [v for v in model.capable[j] if node.open[v] < 0]
+        else:
+            who = [v for v in range(model.n_agents) if node.open[v] == j]
+        for v in who:
             if model.agent_block[v] & ~done:
                 continue  # busy with its committed sub-task until that ends
             here, there = node.pos[v], model.start_loc[j]
             arrive = avail[v] + (model.travel[v][here][there] if there >= 0 and here >= 0 and here != there else 0)
             if arrive >= BIG:
                 continue
-            start = max(ready, arrive)
+            start = max(ready, arrive, slot_free - model.dur[j][v])
             if prune and monotone and start < last:
                 continue  # generated by appending in start order instead
             end = start + model.dur[j][v]
+            finish = end + model.proc[j]
             new_avail = list(avail)
             new_avail[v] = end
             new_rfree = list(rfree)
             for r in model.res[j]:
-                new_rfree[r] = end
+                new_rfree[r] = finish
+            new_cfree = cfree
+            if model.cap[j] >= 0:
+                new_cfree = list(cfree)
+                _take_slot(model, new_cfree, model.cap[j], finish)
             new_ready = list(ready_vec)
             if succ:
                 lag = model.lag[j]
                 for k in range(len(new_ready)):
-                    if succ >> k & 1 and new_ready[k] < end + lag.get(k, 0):
-                        new_ready[k] = end + lag.get(k, 0)
+                    if succ >> k & 1 and new_ready[k] < finish + lag.get(k, 0):
+                        new_ready[k] = finish + lag.get(k, 0)
             pos = node.pos  # after a task without a station the agent is "anywhere" (-1: no travel)
             if model.end_loc[j] != pos[v]:
                 pos = (*pos[:v], model.end_loc[j], *pos[v + 1:])
+            opened = node.open if node.open[v] == model.nxt[j] else (
+                *node.open[:v], model.nxt[j], *node.open[v + 1:])
             child = _Node(done=new_done, pos=pos,
-                          vec=_normalise(model, new_done, new_avail, new_rfree, new_ready, start if prune else 0),
-                          lb=0, parent=node, move=(j, v, start))
-            child.lb = _lower_bound(model, child) if prune else max(new_avail)
+                          vec=_normalise(model, new_done, max(span, finish), new_avail, new_rfree, new_cfree,
+                                         new_ready, start if prune else 0),
+                          lb=0, parent=node, move=(j, v, start), open=opened)
+            child.lb = _lower_bound(model, child) if prune else max(span, finish, *new_avail)
             out.append(child)
     return out
 
 
 def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
     """Append the waiting committed task j (all its producers assigned): it ends at its ready time."""
-    a_n, n_res = model.n_agents, len(model.res_users)
-    vec = node.vec
-    avail, rfree, ready = list(vec[:a_n]), list(vec[a_n:a_n + n_res]), list(vec[a_n + n_res:-1])
+    span, avail, rfree, cfree, ready, last = model.split(node.vec)
     v = model.capable[j][0]
     end = ready[j]
+    finish = end + model.proc[j]
     avail[v] = end
     for r in model.res[j]:
-        rfree[r] = max(rfree[r], end)
+        rfree[r] = max(rfree[r], finish)
     for k in range(len(ready)):
-        if model.succs[j] >> k & 1 and ready[k] < end + model.lag[j].get(k, 0):
-            ready[k] = end + model.lag[j].get(k, 0)
+        if model.succs[j] >> k & 1 and ready[k] < finish + model.lag[j].get(k, 0):
+            ready[k] = finish + model.lag[j].get(k, 0)
     pos = node.pos
     if model.end_loc[j] != pos[v]:
         pos = (*pos[:v], model.end_loc[j], *pos[v + 1:])
     done = node.done | 1 << j
-    child = _Node(done=done, pos=pos, vec=_normalise(model, done, avail, rfree, ready, vec[-1]), lb=0,
-                  parent=node, move=(j, v, model.fixed_at[j]))
+    opened = (*node.open[:v], model.nxt[j], *node.open[v + 1:])
+    child = _Node(done=done, pos=pos, vec=_normalise(model, done, max(span, finish), avail, rfree, cfree, ready, last),
+                  lb=0, parent=node, move=(j, v, model.fixed_at[j]), open=opened)
     child.lb = _lower_bound(model, child)
     return child
 
@@ -360,7 +432,7 @@ def _greedy(model: _Model) -> _Node | None:
         kids = _children(model, node, True, monotone=False)
         if not kids:
             return None
-        node = min(kids, key=lambda c: (c.lb, max(c.vec[:model.n_agents]), c.move))
+        node = min(kids, key=lambda c: (c.lb, max(c.vec[:1 + model.n_agents]), c.move))
     return node
 
 
@@ -380,7 +452,7 @@ class _Timeout(Exception):
 
 def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[str, int]) -> tuple[_Node | None, int]:
     """Best-first search; returns (the best complete node if better than ub, the proven bound)."""
-    fronts: dict[tuple[int, tuple[int, ...]], list[_Node]] = {}
+    fronts: dict[tuple[int, tuple[int, ...], tuple[int, ...]], list[_Node]] = {}
     counter = itertools.count()
     heap: list[tuple[int, int, int, _Node]] = [(model.init.lb, 0, next(counter), model.init)]
     while heap:
@@ -398,7 +470,7 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
         for child in _children(model, node, prune):
             if child.lb >= ub:
                 continue
-            key = (child.done, child.pos)
+            key = (child.done, child.pos, child.open)
             front = fronts.setdefault(key, [])
             if prune:
                 if any(all(x <= y for x, y in zip(o.vec, child.vec, strict=True)) for o in front):
@@ -438,8 +510,8 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
     if prune:
         for chosen, model in models:
             g = _greedy(model)
-            if g is not None and max(g.vec[:model.n_agents]) < ub:
-                ub, best = max(g.vec[:model.n_agents]), (chosen, model, g)
+            if g is not None and g.vec[0] < ub:
+                ub, best = g.vec[0], (chosen, model, g)
     stats = self_stats = {"expanded": 0, "states": 0}
     bounds: list[int] = []
     timed_out = False
@@ -452,7 +524,7 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
             bounds += [m.init.lb for _, m in models[i + 1:]]
             break
         if found is not None:
-            ub, best = max(found.vec[:model.n_agents]), (chosen, model, found)
+            ub, best = found.vec[0], (chosen, model, found)
         bounds.append(min(bound, ub))
     if best is None:
         from xcook.diagnostics import Kind, XcookError

@@ -53,11 +53,13 @@ class _Walk:
         self.below: dict[str, list[str]] = {}
         self.terms: dict[str, list[ir.Terminal]] = {}
         self.inherited: dict[str, tuple[str, ...]] = {}
+        self.units: dict[str, list[str]] = {}  # sub-task id -> its steps' task ids
+        self.capacity = {st.name: st.capacity for st in aog.layout.stations if st.capacity is not None}
 
     def visit(self, node_id: str, option: str | None, inherited: tuple[str, ...]) -> list[str]:
         node = self.aog.node(node_id)
         if isinstance(node, ir.Terminal):
-            found = [self.task(node, [node], option, inherited)]
+            found = self.task(node, [node], option, inherited)
         elif isinstance(node, ir.OrNode):
             found = []
             for child in node.children:
@@ -65,7 +67,7 @@ class _Walk:
                 self.options.append(opt)
                 found += self.visit(child, opt.id, inherited)
         elif node.subtask:
-            found = [self.task(node, self.flatten(node), option, inherited + tuple(node.pre))]
+            found = self.task(node, self.flatten(node), option, inherited + tuple(node.pre))
         else:
             found = []
             for child in node.children:
@@ -101,40 +103,94 @@ class _Walk:
         return any(arg in self.agent_names or arg == ir.AGENT for arg in ir.atom_parts(atom)[1:])
 
     def task(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal], option: str | None,
-             inherited: tuple[str, ...]) -> str:
+             inherited: tuple[str, ...]) -> list[str]:
+        """The sub-task's steps as tasks (one task when it has a single step); returns their ids."""
         agents = [a.name for a in self.aog.agents if all(a.name in t.agents for t in terms)]
         if not agents:
             raise _error(Kind.STATION_UNREACHABLE,
                          f"no single agent can perform every action of sub-task '{node.label}'", node)
-        duration: dict[str, int] = {}
-        needs: dict[str, bool] = {a: True for a in inherited}
-        effects: dict[str, bool] = {}
-        for v in agents:
-            d, v_needs, v_effects = self.simulate(node, terms, v)
-            if d is None:
-                continue
-            if not duration:  # the public (agent-free) fluents are the same for every performer
-                needs.update({a: val for a, val in v_needs.items() if not self.private(a)})
-                effects = {a: val for a, val in v_effects.items() if not self.private(a)}
-            duration[v] = d
-        if not duration:
+        able = [v for v in agents if self.simulate(node, terms, v, [], whole=True)[0] is not None]
+        if not able:
             raise _error(Kind.STATION_UNREACHABLE,
                          f"no agent can walk between the stations of sub-task '{node.label}'", node)
-        stations = [t.station for t in terms if t.station is not None]
         changed = {arg for t in terms for a in [*t.add, *t.delete] for arg in ir.atom_parts(a)[1:]}
-        mentioned = {arg for t in terms for arg in t.args} | {arg for a in needs for arg in ir.atom_parts(a)[1:]}
-        tools = frozenset(o for o in mentioned - changed
-                          if o in self.aog.objects and o not in self.agent_names
-                          and self.aog.objects[o] != "station")
-        key = tuple(tok for t in terms for tok in (t.action, *t.args, "|"))
-        nodes = (node.id, *[t.id for t in terms if t.id != node.id])
-        self.tasks.append(Task(id=node.id, label=node.label, duration=duration,
-                               start_station=stations[0] if stations else None,
-                               end_station=stations[-1] if stations else None, resources=tools,
-                               option=option, key=key, nodes=nodes))
-        self.needs[node.id], self.effects[node.id] = needs, effects
-        self.terms[node.id], self.inherited[node.id] = terms, inherited
-        return node.id
+        parts = self.split(node, terms, able[0], changed)
+        ids: list[str] = []
+        key_all = tuple(tok for t in terms for tok in (t.action, *t.args, "|"))
+        for k, (lo, hi) in enumerate(parts):
+            tid = node.id if len(parts) == 1 else f"{node.id}.{k + 1}"
+            chunk = terms[lo:hi]
+            duration: dict[str, int] = {}
+            needs: dict[str, bool] = {a: True for a in inherited} if k == 0 else {}
+            effects: dict[str, bool] = {}
+            for v in able:
+                d, v_needs, v_effects = self.simulate(node, chunk, v, terms[:lo])
+                assert d is not None
+                if not duration:  # the public (agent-free) fluents are the same for every performer
+                    needs.update({a: val for a, val in v_needs.items() if not self.private(a)})
+                    effects = {a: val for a, val in v_effects.items() if not self.private(a)}
+                duration[v] = d
+            stations = [t.station for t in chunk if t.station is not None]
+            passive = chunk[0].passive
+            process = max(ticks(chunk[0].duration[v], self.scale) for v in able) if passive else 0
+            if passive:
+                duration = dict.fromkeys(duration, 0)
+            tools = self.tools(chunk, needs, changed)
+            key = key_all if k == 0 else (*key_all, f"#{k}")
+            nodes = ((node.id,) if k == 0 and node.id not in [t.id for t in chunk] else ()) + tuple(t.id for t in chunk)
+            cap = self.capacity.get(chunk[0].station or "") if passive else None
+            self.tasks.append(Task(id=tid, label=node.label, duration=duration,
+                                   start_station=stations[0] if stations else None,
+                                   end_station=stations[-1] if stations else None, resources=tools,
+                                   option=option, key=key, nodes=nodes, group=node.id if len(parts) > 1 else "",
+                                   step=k, process=process, station_use=chunk[0].station if cap else None))
+            self.needs[tid], self.effects[tid] = needs, effects
+            self.terms[tid], self.inherited[tid] = chunk, inherited if k == 0 else ()
+            ids.append(tid)
+        self.order += list(zip(ids, ids[1:], strict=False))
+        self.units[node.id] = ids
+        return ids
+
+    def tools(self, chunk: list[ir.Terminal], needs: dict[str, bool], changed: set[str]) -> frozenset[str]:
+        """Objects the actions mention but the sub-task never changes (``knife1``): held while they run."""
+        mentioned = {arg for t in chunk for arg in t.args} | {arg for a in needs for arg in ir.atom_parts(a)[1:]}
+        return frozenset(o for o in mentioned - changed
+                         if o in self.aog.objects and o not in self.agent_names and self.aog.objects[o] != "station")
+
+    def split(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal], v: str,
+              changed: set[str]) -> list[tuple[int, int]]:
+        """Where the sub-task splits into steps: at a point where the agent's hand is empty, when the
+        next actions need a fluent from outside the sub-task or hold other tools, and around every
+        passive process. Returns (first, end) index ranges."""
+        cuts = [0]
+        state: set[str] = set()
+        for i, t in enumerate(terms[:-1]):
+            state = (state - {ir.bind_agent(a, v) for a in t.delete}) | {ir.bind_agent(a, v) for a in t.add}
+            if not any(ir.atom_parts(f)[0] == "holding" and v in ir.atom_parts(f) for f in state):
+                cuts.append(i + 1)
+        chunks = [(a, b) for a, b in zip(cuts, [*cuts[1:], len(terms)], strict=True)]
+        merged: list[tuple[int, int]] = []
+        for lo, hi in chunks:
+            if merged:
+                plo, phi = merged[-1]
+                a, b = terms[plo:phi], terms[lo:hi]
+                _, needs_a, _ = self.simulate(node, a, v, terms[:plo])
+                _, needs_b, _ = self.simulate(node, b, v, terms[:lo])
+                outside = any(not self.private(f) for f in needs_b)
+                passive = a[0].passive or b[0].passive
+                if not outside and not passive and self.tools(a, needs_a, changed) == self.tools(b, needs_b, changed):
+                    merged[-1] = (plo, hi)
+                    continue
+            merged.append((lo, hi))
+        out: list[tuple[int, int]] = []  # a passive action is a step of its own
+        for lo, hi in merged:
+            for i in range(lo, hi):
+                if terms[i].passive:
+                    out += [(x, y) for x, y in ((lo, i), (i, i + 1)) if y > x]
+                    lo = i + 1
+            if hi > lo:
+                out.append((lo, hi))
+        return out
 
     def tail(self, task_id: str, v: str, atom: str, value: bool) -> int:
         """Ticks from the start of the first action of ``task_id`` that needs ``atom`` = ``value`` (for
@@ -169,13 +225,16 @@ class _Walk:
                 return True
         return False
 
-    def simulate(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal],
-                 v: str) -> tuple[int | None, dict[str, bool], dict[str, bool]]:
-        """Duration for agent v, the fluents needed from outside and the net effects."""
+    def simulate(self, node: ir.Terminal | ir.AndNode, terms: list[ir.Terminal], v: str,
+                 before: list[ir.Terminal], whole: bool = False) -> tuple[int | None, dict[str, bool], dict[str, bool]]:
+        """Duration for agent v of ``terms`` (after the sub-task's actions ``before``), the fluents they
+        need from outside the sub-task and their net effects. A ``whole`` sub-task must end with the
+        agent's hand empty."""
         dist = self.aog.layout.distances.get(v, {})
         total, here = 0, None
         needs: dict[str, bool] = {}
         made: dict[str, bool] = {}
+        early: set[str] = {ir.bind_agent(a, v) for t in before for a in [*t.add, *t.delete]}
         for t in terms:
             if t.station is not None:
                 if here is not None and here != t.station:
@@ -188,14 +247,14 @@ class _Walk:
             for atoms, value in ((t.pre, True), (t.pre_not, False)):
                 for a in atoms:
                     b = ir.bind_agent(a, v)
-                    if b not in made:
+                    if b not in made and b not in early:
                         needs.setdefault(b, value)
             for a in t.delete:
                 made[ir.bind_agent(a, v)] = False
             for a in t.add:
                 made[ir.bind_agent(a, v)] = True
         full = [a for a, val in made.items() if val and ir.atom_parts(a)[0] == "holding" and v in ir.atom_parts(a)]
-        if full or made.get(ir.atom("hand-empty", [v])) is False:
+        if whole and (full or made.get(ir.atom("hand-empty", [v])) is False):
             raise _error(Kind.UNSUPPORTED, f"sub-task '{node.label}' leaves {v}'s hand full; every sub-task "
                          "must end with the agent's hand empty", node)
         return total, needs, made
@@ -258,15 +317,23 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     index = {t.id: t for t in walk.tasks}
     option_of = {o.id: o for o in walk.options}
 
+    done: set[str] = set()
     for d in state.done:
-        if d not in index:
+        if d in walk.units:
+            done.update(walk.units[d])
+        elif d in index:
+            done.add(d)
+        else:
             raise XcookError(f"done sub-task '{d}' is not a sub-task of {aog.name}", Kind.BAD_VALUE)
-    done = set(state.done)
+    for com in commitments:  # a commitment to a later step: the steps before it are done
+        if com.subtask in index and index[com.subtask].group:
+            steps = walk.units[index[com.subtask].group]
+            done.update(steps[:steps.index(com.subtask)])
     fluents = set(aog.init)
     if state.fluents is not None:
         fluents = set(state.fluents)
     else:
-        for d in state.done:
+        for d in sorted(done, key=[t.id for t in walk.tasks].index):
             for a, val in walk.effects[d].items():
                 (fluents.add if val else fluents.discard)(a)
 
@@ -277,7 +344,7 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
             forced.add(opt)
             opt = option_of[opt].parent
 
-    for d in state.done:
+    for d in done:
         force(index[d].option)
     for or_node, child in state.choices.items():
         opt = f"{or_node}/{child}"
@@ -287,6 +354,9 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
 
     fixed: dict[str, tuple[str, int]] = {}
     for com in commitments:
+        if com.subtask in walk.units:  # a whole sub-task: its first open step runs now
+            com = com.model_copy(update={"subtask": next(
+                (u for u in walk.units[com.subtask] if u not in done), com.subtask)})
         if com.subtask not in index or com.subtask in done:
             raise XcookError(f"commitment to '{com.subtask}', which is not an open sub-task", Kind.BAD_VALUE)
         if com.agent not in index[com.subtask].duration:
@@ -313,6 +383,8 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     precedences: set[tuple[str, str]] = {(a, b) for a, b in walk.order if a not in done and b not in done}
     requires: list[tuple[str, tuple[str, ...]]] = []
     waits: list[Wait] = []
+    inside: list[Wait] = []
+    committed_subs = {index[f].sub: fixed[f][0] for f in fixed}
     for c in open_ids:
         for a, val in walk.needs[c].items():
             for d in producers.get((a, not val), []):
@@ -320,7 +392,9 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
                     precedences.add((c, d))
             if (a in fluents) == val:
                 continue
-            ps = tuple(p for p in producers.get((a, val), []) if p != c)
+            ps = tuple(p for p in producers.get((a, val), []) if p != c and index[p].sub != index[c].sub)
+            if index[c].option is None or compatible(index[c].option):
+                ps = tuple(p for p in ps if compatible(index[p].option))
             if c in fixed:
                 agent = fixed[c][0]
                 if walk.undoes(c, agent, a, val):
@@ -332,8 +406,10 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
                                      "makes true", Kind.PLAN)
                 waits.append(Wait(task=c, fluent=a, value=val, producers=ps, lag=walk.tail(c, agent, a, val)))
             elif not ps and index[c].option is None:
-                raise XcookError(f"sub-task '{index[c].label}' needs {'' if val else 'not '}{a}, which no open "
-                                 "sub-task makes true", Kind.PLAN)
+                raise XcookError(f"sub-task '{index[c].label}' ({index[c].sub}) needs {'' if val else 'not '}{a}, "
+                                 "which does not hold and no open sub-task makes true", Kind.PLAN)
+            elif index[c].sub in committed_subs:  # a later step of a running sub-task
+                inside.append(Wait(task=c, fluent=a, value=val, producers=ps, lag=0))
             if c not in fixed:
                 precedences.update((p, c) for p in ps)
             if (c, ps) not in requires:
@@ -365,9 +441,9 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     return Problem(name=aog.name, agents=tuple(a.name for a in aog.agents),
                    tasks=tuple(index[t] for t in open_ids), travel=travel, origin=origin,
                    precedences=tuple(sorted(precedences)), requires=tuple(requires), waits=tuple(waits),
-                   goals=goals,
+                   goals=goals, inside=tuple(inside),
                    options=tuple(walk.options), forced=frozenset(forced), fixed=fixed,
                    t0=ticks(state.time, scale), ticks_per_second=scale,
                    objects=frozenset(o for o, ty in aog.objects.items() if ty not in ("agent", "station")),
                    tree=tree, or_nodes=frozenset(n.id for n in aog.nodes if isinstance(n, ir.OrNode)),
-                   root=aog.root, fluents=frozenset(fluents), done=frozenset(done))
+                   root=aog.root, fluents=frozenset(fluents), done=frozenset(done), capacity=dict(walk.capacity))

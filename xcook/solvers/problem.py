@@ -7,7 +7,10 @@ DP and CP-SAT optimise exactly the same numbers. It is built from a compiled AoG
 Semantics (shared by both solvers and the validator):
 
 - every *present* task is done once, by one agent in ``duration`` (its capable agents), without
-  pre-emption, taking ``duration[agent]`` ticks;
+  pre-emption, taking ``duration[agent]`` ticks of the agent's time; its effects come ``process``
+  ticks later (a passive process: the agent has left); it *ends* then;
+- the steps of one sub-task (tasks of one ``group``, by ``step``) are done by one agent, one right
+  after the other: between two of them that agent does nothing else (it may wait);
 - an agent does one task at a time; between two of its tasks, and from ``origin[agent]`` at
   ``release[agent]`` to its first one, it needs ``travel`` from the previous end station to the
   next start station (no travel for a task without a station);
@@ -16,7 +19,8 @@ Semantics (shared by both solvers and the validator):
 - ``goals``: each goal literal holds at the end: one of its ``makers`` is present, or it holds now
   and none of its ``breakers`` is present; every present breaker ends before every present maker
   starts (in ``precedences``);
-- ``resources``: two tasks sharing a resource never overlap;
+- ``resources``: two tasks sharing a resource never overlap (from start to end);
+- ``capacity``: at most ``capacity[s]`` tasks with ``station_use`` s run at once (start to end);
 - ``options``: at every Or node whose parent option is chosen (or that has none) exactly one option
   is chosen; a task is present iff its ``option`` is chosen (or it has none); ``forced`` options are
   chosen;
@@ -53,10 +57,19 @@ class Task:
     option: str | None = None  # the innermost Or option this task lies under
     key: tuple[str, ...] = ()  # signature tokens; renaming objects in it gives the symmetric task
     nodes: tuple[str, ...] = ()  # the AoG nodes this task covers (its And node and terminals)
+    group: str = ""  # the sub-task this task is a step of ("" = the task is a whole sub-task)
+    step: int = 0  # its index among the group's steps
+    process: int = 0  # ticks from the end of the agent's part to its effects (a passive process)
+    station_use: str | None = None  # the capacity-limited station its process occupies
 
     @property
     def agents(self) -> tuple[str, ...]:
         return tuple(self.duration)
+
+    @property
+    def sub(self) -> str:
+        """The sub-task id (the group, or the task itself)."""
+        return self.group or self.id
 
 
 @dataclass(frozen=True)
@@ -115,6 +128,7 @@ class Problem:
     requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
     waits: tuple[Wait, ...] = ()  # committed tasks that must wait for a need (see Wait)
     goals: tuple[Goal, ...] = ()  # the goal literals (see Goal)
+    inside: tuple[Wait, ...] = ()  # needs of the later steps of committed sub-tasks (lag 0; for messages)
     options: tuple[Option, ...] = ()
     forced: frozenset[str] = frozenset()  # option ids already decided
     fixed: dict[str, tuple[str, int]] = field(default_factory=dict)  # task -> (agent, start tick)
@@ -128,6 +142,33 @@ class Problem:
     root: str = ""
     fluents: frozenset[str] = frozenset()  # the current fluents (for the validator's simulation)
     done: frozenset[str] = frozenset()  # finished sub-task ids (not in tasks)
+    capacity: dict[str, int] = field(default_factory=dict)  # station -> processes it runs at once
+
+    def next_step(self, task_id: str) -> str | None:
+        """The step that follows ``task_id`` in its sub-task (same agent, right after it), or None."""
+        cached = self.__dict__.get("_next")
+        if cached is None:
+            cached = self._next_steps()
+            object.__setattr__(self, "_next", cached)
+        return cached.get(task_id)
+
+    def _next_steps(self) -> dict[str, str]:
+        by_group: dict[str, list[Task]] = {}
+        for t in self.tasks:
+            if t.group:
+                by_group.setdefault(t.group, []).append(t)
+        out: dict[str, str] = {}
+        for steps in by_group.values():
+            steps.sort(key=lambda t: t.step)
+            out.update({a.id: b.id for a, b in zip(steps, steps[1:], strict=False)})
+        return out
+
+    def groups(self) -> dict[str, list[str]]:
+        """Sub-task id -> its open steps in order."""
+        out: dict[str, list[Task]] = {}
+        for t in self.tasks:
+            out.setdefault(t.sub, []).append(t)
+        return {g: [t.id for t in sorted(ts, key=lambda t: t.step)] for g, ts in out.items()}
 
     def task(self, task_id: str) -> Task:
         return self.index[task_id]
@@ -186,8 +227,9 @@ class Problem:
         feasible choice of methods, what a committed sub-task waits for can only be made by its own
         agent, who is busy with it until it ends. Empty when there is no such reason."""
         choices = [c for c in self.choice_sets() if self.feasible_choice(c)]
-        for w in self.waits:
-            agent = self.fixed[w.task][0]
+        agent_of = {self.task(f).sub: a for f, (a, _) in self.fixed.items()}
+        for w in (*self.waits, *self.inside):
+            agent = agent_of[self.task(w.task).sub]
             stuck = []
             for chosen in choices:
                 present = {t.id for t in self.present(chosen)}
@@ -196,7 +238,8 @@ class Problem:
                     stuck.append(makers)
             if choices and len(stuck) == len(choices):
                 by = ", ".join(sorted({f"'{self.task(p).label}' ({p})" for ms in stuck for p in ms}))
-                return (f"committed sub-task '{self.task(w.task).label}' ({w.task}) of {agent} needs {w.literal}, "
+                t = self.task(w.task)
+                return (f"committed sub-task '{t.label}' ({t.sub}) of {agent} needs {w.literal}, "
                         f"which only {agent} can make ({by}), but {agent} is busy with it until it ends")
         return ""
 
@@ -281,12 +324,16 @@ class Problem:
 
 def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, only_p: float = 0.25,
                    resources: int = 2, resource_p: float = 0.3, stations: int = 4, or_nodes: int = 0,
-                   twins: int = 0, max_duration: int = 20) -> Problem:
+                   twins: int = 0, max_duration: int = 20, steps: int = 0, processes: int = 0,
+                   capacity: int = 1) -> Problem:
     """A seeded random instance: a precedence DAG, capabilities, resources, durations, travel.
 
     ``only_p`` is the chance that a task is restricted to a single agent; ``or_nodes`` adds Or nodes
     of two options each over disjoint groups of tasks; ``twins`` duplicates tasks (same signature,
-    preds and succs) to exercise symmetry pruning. Agents move on a line of ``stations``.
+    preds and succs) to exercise symmetry pruning. Agents move on a line of ``stations``. ``steps``
+    tasks become sub-tasks of two steps (the first holds the task's resources, the second none);
+    ``processes`` tasks become passive processes (the agent starts them in no time, the effects come
+    after the duration) at the station "oven" of ``capacity``.
     """
     rng = random.Random(seed)
     names = [f"a{i}" for i in range(agents)]
@@ -333,15 +380,31 @@ def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, 
             opt = Option(id=f"{or_id}/{or_id}{child}", or_node=or_id, child=f"{or_id}{child}", parent=None)
             options.append(opt)
             tasks = [replace(t, option=opt.id) if t.id in group else t for t in tasks]
+    picked = rng.sample(range(len(tasks)), min(len(tasks), steps + processes))
+    for k in picked[steps:]:
+        t = tasks[k]
+        tasks[k] = replace(t, duration=dict.fromkeys(t.duration, 0), process=min(t.duration.values()),
+                           station_use="oven")
+    for k in sorted(picked[:steps], reverse=True):
+        t = tasks[k]
+        one = Task(id=f"{t.id}.1", label=t.label, duration={a: max(1, d // 2) for a, d in t.duration.items()},
+                   start_station=t.start_station, end_station=t.end_station, resources=t.resources, option=t.option,
+                   key=t.key, nodes=t.nodes, group=t.id, step=0)
+        two = Task(id=f"{t.id}.2", label=t.label, duration={a: d - d // 2 for a, d in t.duration.items()},
+                   start_station=t.end_station, end_station=t.end_station, option=t.option, key=(*t.key, "#1"),
+                   nodes=(), group=t.id, step=1)
+        tasks[k:k + 1] = [one, two]
+        edges = [(one.id if a == t.id else a, one.id if b == t.id else b) for a, b in edges]
+        edges = [(two.id if a == one.id and b != two.id else a, b) for a, b in edges] + [(one.id, two.id)]
     tree: dict[str, tuple[str, ...]] = {}
-    top: list[str] = [t.id for t in tasks if t.option is None] + or_ids
+    top: list[str] = [t.sub for t in tasks if t.option is None and t.step == 0] + or_ids
     for or_id in or_ids:
         tree[or_id] = tuple(o.child for o in options if o.or_node == or_id)
         for o in options:
             if o.or_node == or_id:
-                tree[o.child] = tuple(t.id for t in tasks if t.option == o.id)
+                tree[o.child] = tuple(t.sub for t in tasks if t.option == o.id and t.step == 0)
     tree["root"] = tuple(top)
     return Problem(name=f"random-n{n}-s{seed}", agents=tuple(names), tasks=tuple(tasks), travel=travel,
                    origin={a: "@start" for a in names}, precedences=tuple(edges), options=tuple(options),
-                   ticks_per_second=10,
-                   objects=frozenset(t.id for t in tasks), tree=tree, or_nodes=frozenset(or_ids), root="root")
+                   ticks_per_second=10, objects=frozenset(t.sub for t in tasks), tree=tree,
+                   or_nodes=frozenset(or_ids), root="root", capacity={"oven": capacity} if processes else {})

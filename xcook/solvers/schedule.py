@@ -11,13 +11,29 @@ class _Frozen(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
 
+class Step(_Frozen):
+    """One step of a sub-task split where its agent may wait (see docs/planning.md, the model of time)."""
+
+    id: str
+    start: float = Field(description="seconds, absolute: the agent begins it")
+    end: float = Field(description="seconds, absolute: the agent is done with it")
+    ready: float = Field(description="seconds, absolute: its effects hold (later than end for a passive process)")
+
+
 class Slot(_Frozen):
     """One sub-task in an agent's row of the schedule."""
 
     subtask: str
     label: str
     start: float = Field(description="seconds, absolute")
-    end: float = Field(description="seconds, absolute")
+    end: float = Field(description="seconds, absolute: the sub-task's effects all hold")
+    steps: list[Step] = Field(default=[], description="its steps, when it has several or a passive process")
+
+    def units(self) -> list[tuple[str, float, float, float]]:
+        """(problem task id, start, agent's end, effects) of each step (the slot itself when it has none)."""
+        if not self.steps:
+            return [(self.subtask, self.start, self.end, self.end)]
+        return [(s.id, s.start, s.end, s.ready) for s in self.steps]
 
 
 class Schedule(_Frozen):
@@ -66,11 +82,20 @@ def build_schedule(problem: Problem, solver: str, assignment: dict[str, tuple[st
     ends = {tid: start + problem.task(tid).duration[agent] for tid, (agent, start) in assignment.items()
             if tid not in problem.fixed}
     ends.update(problem.fixed_ends(ends))  # a committed sub-task waiting for a need ends later
-    for task_id, (agent, start) in assignment.items():
-        t = problem.task(task_id)
-        end = ends[task_id]
-        end_max = max(end_max, end)
-        rows[agent].append((start, Slot(subtask=t.id, label=t.label, start=start / scale, end=end / scale)))
+    by_sub: dict[str, list[str]] = {}
+    for task_id in sorted(assignment, key=lambda t: (problem.task(t).step, assignment[t][1])):
+        by_sub.setdefault(problem.task(task_id).sub, []).append(task_id)
+    for sub, steps in by_sub.items():
+        agent = assignment[steps[0]][0]
+        first = problem.task(steps[0])
+        parts = [(tid, assignment[tid][1], ends[tid], ends[tid] + problem.task(tid).process) for tid in steps]
+        done = max(r for _, _, _, r in parts)
+        end_max = max(end_max, done)
+        detail = [Step(id=tid, start=a / scale, end=b / scale, ready=r / scale) for tid, a, b, r in parts]
+        if len(parts) == 1 and not first.group and not first.process:
+            detail = []
+        rows[agent].append((parts[0][1], Slot(subtask=sub, label=first.label, start=parts[0][1] / scale,
+                                              end=done / scale, steps=detail)))
     agents = {a: [s for _, s in sorted(r, key=lambda x: (x[0], x[1].subtask))] for a, r in rows.items()}
     choices = {problem.option(o).or_node: problem.option(o).child for o in sorted(chosen)}
     return Schedule(solver=solver, problem=problem.name, agents=agents, choices=choices,

@@ -34,7 +34,8 @@ def _canon(key: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def _signature(t: Task) -> tuple[object, ...]:
-    return (tuple(sorted(t.duration.items())), t.start_station, t.end_station, t.option)
+    return (tuple(sorted(t.duration.items())), t.start_station, t.end_station, t.option, t.step, t.process,
+            t.station_use)
 
 
 def swap_map(problem: Problem, a: str, b: str) -> dict[str, str] | None:
@@ -92,7 +93,8 @@ def symmetry_chains(problem: Problem) -> list[list[str]]:
         if len(members) < 2:
             continue
         first = members[0]
-        reps = [t for t in problem.tasks if {tok for tok in t.key if tok in classed} == {first}]
+        # a sub-task's first step stands for it (its later steps follow it with the same agent)
+        reps = [t for t in problem.tasks if t.step == 0 and {tok for tok in t.key if tok in classed} == {first}]
         for rep in sorted(reps, key=lambda t: order[t.id]):
             chain = [rep.id]
             for other in members[1:]:

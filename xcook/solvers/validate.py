@@ -25,7 +25,7 @@ from xcook.solvers.schedule import Schedule, Slot
 @dataclass(frozen=True)
 class Violation:
     kind: str  # missing unknown duplicate capability duration start overlap travel precedence resource
-    #          choice commitment precondition hand goal makespan
+    #          capacity choice commitment precondition hand goal makespan
     message: str
     subtask: str | None = None
 
@@ -36,16 +36,19 @@ class Violation:
 def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None = None) -> Violation | None:
     """The first violation of ``schedule``, or None when it is valid."""
     scale = problem.ticks_per_second
-    placed: dict[str, tuple[str, int, int, Slot]] = {}
+    placed: dict[str, tuple[str, int, int, Slot]] = {}  # task -> (agent, start, end of the agent's part, slot)
+    ready: dict[str, int] = {}  # task -> when its effects hold (its end)
     for agent, slots in schedule.agents.items():
         if agent not in problem.agents:
             return Violation("unknown", f"unknown agent '{agent}'")
         for s in slots:
-            if s.subtask not in problem.index:
-                return Violation("unknown", f"'{s.subtask}' is not an open sub-task", s.subtask)
-            if s.subtask in placed:
-                return Violation("duplicate", f"'{s.subtask}' is scheduled twice", s.subtask)
-            placed[s.subtask] = (agent, ticks(s.start, scale), ticks(s.end, scale), s)
+            for tid, start, busy, done in s.units():
+                if tid not in problem.index or problem.task(tid).sub != s.subtask:
+                    return Violation("unknown", f"'{tid}' is not an open step of sub-task '{s.subtask}'", s.subtask)
+                if tid in placed:
+                    return Violation("duplicate", f"'{tid}' is scheduled twice", tid)
+                placed[tid] = (agent, ticks(start, scale), ticks(busy, scale), s)
+                ready[tid] = ticks(done, scale)
 
     # Or choices: one option at every active Or node, consistent with what is forced
     groups = problem.or_groups()
@@ -89,6 +92,9 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
         elif end - start != t.duration[agent]:
             return Violation("duration", f"'{tid}' lasts {(end - start) / scale:g} s, "
                                          f"{agent} needs {t.duration[agent] / scale:g} s", tid)
+        if ready[tid] != end + t.process:
+            return Violation("duration", f"the effects of '{tid}' hold at {ready[tid] / scale:g} s, not "
+                                         f"{t.process / scale:g} s after {agent}'s part ends", tid)
         if tid in problem.fixed:
             if problem.fixed[tid] != (agent, start):
                 return Violation("commitment", f"'{tid}' is committed to {problem.fixed[tid][0]} at "
@@ -98,7 +104,8 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
                                       f"({problem.t0 / scale:g} s)", tid)
 
     for agent in problem.agents:
-        row = sorted((placed[s.subtask][1], s.subtask) for s in schedule.agents.get(agent, []))
+        row = [(st, tid) for st, _, tid in sorted((st, busy, tid) for tid, (a, st, busy, _) in placed.items()
+                                                  if a == agent)]
         committed = [tid for tid, (a, _) in problem.fixed.items() if a == agent]
         if committed and row and row[0][1] != committed[0]:
             return Violation("commitment", f"{agent} must finish '{committed[0]}' first", row[0][1])
@@ -106,6 +113,10 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
         free = problem.agent_release(agent)
         for k, (start, tid) in enumerate(row):
             t = problem.task(tid)
+            follow = problem.next_step(tid)
+            if follow is not None and follow in placed and (k + 1 == len(row) or row[k + 1][1] != follow):
+                return Violation("overlap", f"{agent} leaves sub-task '{t.sub}' between its steps '{tid}' and "
+                                            f"'{follow}' (an agent does one sub-task at a time)", follow)
             if k == 0 and tid in problem.fixed:
                 here, free = t.end_station, placed[tid][2]
                 continue
@@ -123,39 +134,47 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
             continue
         end = placed[w.task][2]
         for p in w.producers:
-            if p in placed and end < placed[p][2] + w.lag:
+            if p in placed and end < ready[p] + w.lag:
                 return Violation("commitment", f"committed '{w.task}' ends at {end / scale:g} s, but its last "
                                                f"{w.lag / scale:g} s need {w.literal}, which '{p}' makes only at "
-                                               f"{placed[p][2] / scale:g} s", w.task)
+                                               f"{ready[p] / scale:g} s", w.task)
     for a, b in problem.precedences:
-        if a in placed and b in placed and placed[b][1] < placed[a][2]:
+        if a in placed and b in placed and placed[b][1] < ready[a]:
             return Violation("precedence", f"'{b}' starts at {placed[b][1] / scale:g} s before '{a}' ends at "
-                                           f"{placed[a][2] / scale:g} s", b)
+                                           f"{ready[a] / scale:g} s", b)
     by_res: dict[str, list[tuple[int, int, str]]] = {}
-    for tid, (_, start, end, _) in placed.items():
+    for tid, (_, start, _, _) in placed.items():
         for r in problem.task(tid).resources:
-            by_res.setdefault(r, []).append((start, end, tid))
+            by_res.setdefault(r, []).append((start, ready[tid], tid))
     for r, uses in sorted(by_res.items()):
         uses.sort()
         for (_, e1, t1), (s2, _, t2) in zip(uses, uses[1:], strict=False):
             if s2 < e1:
                 return Violation("resource", f"'{t1}' and '{t2}' both use {r} at {s2 / scale:g} s", t2)
+    for station, room in sorted(problem.capacity.items()):
+        runs = sorted((placed[tid][1], ready[tid], tid) for tid in placed if problem.task(tid).station_use == station)
+        for s1, _, t1 in runs:
+            running = [t for s2, e2, t in runs if s2 <= s1 < e2]
+            if len(running) > room:
+                return Violation("capacity", f"{len(running)} processes run at {station} at {s1 / scale:g} s "
+                                             f"({', '.join(running)}); it runs {room} at once", t1)
 
-    last = max([problem.t0, *(e for _, _, e, _ in placed.values())])
+    last = max([problem.t0, *ready.values()])
     if ticks(schedule.makespan, scale) != last:
         return Violation("makespan", f"makespan {schedule.makespan:g} s, the last sub-task ends at {last / scale:g} s")
     if aog is not None:
-        return _simulate(problem, placed, aog)
+        return _simulate(problem, placed, ready, aog)
     return None
 
 
-def _simulate(problem: Problem, placed: dict[str, tuple[str, int, int, Slot]], aog: ir.AoG) -> Violation | None:
+def _simulate(problem: Problem, placed: dict[str, tuple[str, int, int, Slot]], ready: dict[str, int],
+              aog: ir.AoG) -> Violation | None:
     """Fluents through the IR's terminals: pre-conditions at each start, effects at each end."""
     state = set(problem.fluents)
     events: list[tuple[int, int, str, int]] = []  # (time, 0 = end / 1 = wait check / 2 = start, sub-task, wait)
-    for tid, (_, start, end, _) in placed.items():
+    for tid, (_, start, _, _) in placed.items():
         events.append((start, 2, tid, -1))
-        events.append((end, 0, tid, -1))
+        events.append((ready[tid], 0, tid, -1))
     for k, w in enumerate(problem.waits):
         if w.task in placed:
             events.append((placed[w.task][2] - w.lag, 1, w.task, k))
