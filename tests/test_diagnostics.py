@@ -66,6 +66,11 @@ CASES: list[tuple[str, str, str, Kind]] = [
     ("endless recursion", "  (:task cook", "  (:task @@loop)\n  (:method loop-forever :task (loop) "
      ":subtasks (loop))\n  (:task cook", Kind.ENDLESS_RECURSION),
     ("a task with no method", "  (:task cook", "  (:task @@idle)\n  (:task cook", Kind.NO_METHOD),
+    ("a passive process with no duration", ":duration 1.0\n", "@@:passive\n", Kind.MISSING_DURATION),
+    ("a station of capacity 0", "(:stations (S shelf) (C counter))", "(:stations (S shelf) (C counter :capacity @@0))",
+     Kind.BAD_VALUE),
+    ("a fractional capacity", "(:stations (S shelf) (C counter))",
+     "(:stations (S shelf) (C counter :capacity @@1.5))", Kind.BAD_VALUE),
     ("equality in an effect", "(and (done ?f) (hand-empty ?a)", "(and (done ?f) @@(= ?a ?a) (hand-empty ?a)",
      Kind.BAD_VALUE),
 ]

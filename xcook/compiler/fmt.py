@@ -88,6 +88,8 @@ def fmt_domain(d: S.Domain) -> str:
         elif a.duration:
             pairs = " ".join(f"({agent} {fmt_number(s)})" for agent, s in a.duration.items())
             out.append(f"{p2}:duration ({pairs})")
+        if a.passive:
+            out.append(f"{p2}:passive")
         out.append(f"{p2}:precondition {fmt_conjunction(a.precondition)}")
         out.append(f"{p2}:effect {fmt_conjunction(a.effect)})")
     if d.tasks:
@@ -128,7 +130,9 @@ def fmt_problem(p: S.Problem) -> str:
         rows = [f'"{row}"' for row in p.layout]
         out.append(f"{pad}(:layout " + f"\n{pad}{' ' * 9}".join(rows) + ")")
     if p.stations:
-        out.append(f"{pad}(:stations " + " ".join(f"({s.symbol} {s.name})" for s in p.stations) + ")")
+        out.append(f"{pad}(:stations " + " ".join(
+            f"({s.symbol} {s.name}" + (f" :capacity {fmt_number(s.capacity)}" if s.capacity is not None else "") + ")"
+            for s in p.stations) + ")")
     out.append(f"{pad}(:init " + f"\n{pad}{' ' * 7}".join(fmt_literal(lit) for lit in p.init) + ")")
     if p.htn is not None:
         lines = [f"{pad}(:htn"]

@@ -33,6 +33,7 @@ class GTerminal:
     add: list[str]
     delete: list[str]
     span: Span | None
+    passive: bool = False
 
 
 @dataclass
@@ -210,7 +211,8 @@ class _Grounder:
         given = {key(name): seconds for name, seconds in action.duration.items()}
         duration = {key(a): given.get(key(a), given.get("*", 0.0)) for a in agents}
         return GTerminal(action=key(action.name), args=args, agents=[key(a) for a in agents], duration=duration,
-                         station=station, pre=pre, pre_not=pre_not, add=add, delete=delete, span=span)
+                         station=station, pre=pre, pre_not=pre_not, add=add, delete=delete, span=span,
+                         passive=action.passive)
 
 
 def _order(ordered: bool, n: int, pairs: list[tuple[str, str]], index: dict[str, int]) -> list[tuple[int, int]]:

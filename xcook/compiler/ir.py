@@ -99,6 +99,9 @@ class Layout(Frozen):
     distances: dict[str, dict[str, dict[str, int]]] = Field(
         description="per agent, steps between stations ('@start' = the agent's start cell); unreachable omitted"
     )
+    work_cells: dict[str, dict[str, tuple[int, int]]] = Field(
+        default={}, description="per agent, the access cell it works from at each station it reaches (the "
+                                "distances are between these cells)")
 
 
 class AoG(Frozen):

@@ -67,7 +67,8 @@ class _Lowerer:
         shown = [a for a in t.args if a != ir.AGENT]
         return ir.Terminal(id=node_id, label=" ".join([t.action, *shown]), action=t.action, args=t.args,
                            agents=agents, duration={a: t.duration[a] for a in agents}, station=t.station,
-                           pre=t.pre, pre_not=t.pre_not, add=t.add, delete=t.delete, source=_source(t.span))
+                           pre=t.pre, pre_not=t.pre_not, add=t.add, delete=t.delete, source=_source(t.span),
+                           passive=t.passive)
 
     def can_reach(self, agent: str, station: str) -> bool:
         return bool(set(self.access.get(station, [])) & self.reach.get(agent, set()))
@@ -97,8 +98,11 @@ def lower(spec: S.Spec, sym: Symbols, grounding: Grounding, diags: Diagnostics) 
     assert root is not None
 
     stations = [ir.Station(name=key(st.name), symbol=st.symbol, cells=grid.station_cells.get(st.symbol, []),
-                           access=access[key(st.name)]) for st in p.stations if st.symbol in symbols]
-    distances = {a: _distances(grid, start_cell[a], access, reach[a]) for a in sorted(start_cell)}
+                           access=access[key(st.name)],
+                           capacity=int(st.capacity) if st.capacity is not None else None)
+                for st in p.stations if st.symbol in symbols]
+    work = {a: _work_cells(grid, start_cell[a], access, reach[a]) for a in sorted(start_cell)}
+    distances = {a: _distances(grid, start_cell[a], work[a]) for a in sorted(start_cell)}
     agents = [ir.Agent(name=key(ag.name), speed=ag.speed, start=start_cell.get(key(ag.name), (0, 0)))
               for ag in p.agents]
     nodes = lw.nodes
@@ -107,25 +111,26 @@ def lower(spec: S.Spec, sym: Symbols, grounding: Grounding, diags: Diagnostics) 
                  back_edges=lw.back_edges, types=dict(sorted(sym.parents.items())),
                  objects=dict(sorted(sym.objects.items())), fluents=fluents, init=grounding.init,
                  goal=grounding.goal, goal_not=grounding.goal_not, agents=agents,
-                 layout=ir.Layout(rows=p.layout, stations=stations, distances=distances))
+                 layout=ir.Layout(rows=p.layout, stations=stations, distances=distances, work_cells=work))
     _goal_reachability(aog, spec, diags)
     return aog
 
 
-def _distances(grid: Grid, start: tuple[int, int], access: dict[str, list[tuple[int, int]]],
-               reach: set[tuple[int, int]]) -> dict[str, dict[str, int]]:
-    sources = {"@start": [start], **{s: [c for c in cells if c in reach] for s, cells in sorted(access.items())}}
+def _work_cells(grid: Grid, start: tuple[int, int], access: dict[str, list[tuple[int, int]]],
+                reach: set[tuple[int, int]]) -> dict[str, tuple[int, int]]:
+    """The access cell an agent works from at each station it reaches: the one nearest its start cell
+    (then the smallest), so that the planner's travel is between fixed cells, as the world walks it."""
+    dist = bfs(grid, [start])
+    return {s: min((c for c in cells if c in reach), key=lambda c: (dist.get(c, 1 << 30), c))
+            for s, cells in sorted(access.items()) if any(c in reach for c in cells)}
+
+
+def _distances(grid: Grid, start: tuple[int, int], work: dict[str, tuple[int, int]]) -> dict[str, dict[str, int]]:
+    sources = {"@start": start, **work}
     out: dict[str, dict[str, int]] = {}
-    for name, cells in sources.items():
-        if not cells:
-            continue
-        dist = bfs(grid, cells)
-        row = {}
-        for other, other_cells in sorted(access.items()):
-            steps = [dist[c] for c in other_cells if c in dist]
-            if steps:
-                row[other] = min(steps)
-        out[name] = row
+    for name, cell in sources.items():
+        dist = bfs(grid, [cell])
+        out[name] = {other: dist[c] for other, c in sorted(work.items()) if c in dist}
     return out
 
 

@@ -204,6 +204,9 @@ class _ToSpec(Transformer[Token, Any]):
     def location(self, meta: Any, c: list[S.Term]) -> _Prop:
         return _Prop("location", c[0], self._span(meta))
 
+    def passive(self, meta: Any, c: list[Any]) -> _Prop:
+        return _Prop("passive", True, self._span(meta))
+
     def precondition(self, meta: Any, c: list[Any]) -> _Prop:
         return _Prop("precondition", c[0], self._span(meta))
 
@@ -262,7 +265,7 @@ class _ToSpec(Transformer[Token, Any]):
 
     def action(self, meta: Any, c: list[Any]) -> S.Action:
         name, *props = c
-        allowed = {"parameters", "agent", "agents", "duration", "location", "precondition", "effect"}
+        allowed = {"parameters", "agent", "agents", "duration", "location", "precondition", "effect", "passive"}
         values, spans = self._props(f"action '{name.name}'", props, allowed)
         return S.Action(name=name.name, span=name.span, spans=spans, **values)
 
@@ -338,9 +341,15 @@ class _ToSpec(Transformer[Token, Any]):
         rows = [str(t)[1:-1] for t in c]
         return _Prop("layout", rows, self._span(meta), {f"layout.{i}": self._tok(t) for i, t in enumerate(c)})
 
-    def station(self, meta: Any, c: list[S.Term]) -> S.StationDecl:
-        return S.StationDecl(symbol=c[0].name, name=c[1].name, span=self._span(meta),
-                             spans={"symbol": c[0].span, "name": c[1].span})
+    def station(self, meta: Any, c: list[Any]) -> S.StationDecl:
+        spans = {"symbol": c[0].span, "name": c[1].span}
+        capacity = None
+        if len(c) > 2:
+            capacity, spans["capacity"] = c[2]
+        return S.StationDecl(symbol=c[0].name, name=c[1].name, capacity=capacity, span=self._span(meta), spans=spans)
+
+    def station_capacity(self, meta: Any, c: list[Token]) -> tuple[float, Span | None]:
+        return float(c[0]), self._tok(c[0])
 
     def stations(self, meta: Any, c: list[S.StationDecl]) -> _Prop:
         return _Prop("stations", list(c), self._span(meta))

@@ -140,6 +140,8 @@ class Action(Node):
         default_factory=dict, description="seconds per agent, or one number for every agent (key '*')"
     )
     location: Term | None = Field(default=None, description="the station where the agent must stand")
+    passive: bool = Field(default=False, description="a process: the agent starts it and leaves, the effects "
+                                                     "come after the duration")
     precondition: list[LiteralField] = []
     effect: list[LiteralField] = []
 
@@ -221,6 +223,7 @@ class AgentDecl(Node):
 class StationDecl(Node):
     symbol: str = Field(description="a single character used in the layout rows")
     name: str
+    capacity: float | None = Field(default=None, description="passive processes it runs at once (default: any)")
 
 
 class Problem(Node):

@@ -115,7 +115,10 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
         if not math.isfinite(seconds) or seconds <= 0:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not positive",
                         where)
-    if "*" not in action.duration:
+    if action.passive and not action.duration:
+        diags.error(Kind.MISSING_DURATION, f"passive process '{action.name}' has no ':duration' (how long it runs "
+                    "after its agent starts it)", action.at("passive"))
+    elif "*" not in action.duration:
         allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
         given = {key(n) for n in action.duration}
         for agent in allowed:
@@ -222,6 +225,15 @@ def _problem(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
         if ag.speed <= 0 or not math.isfinite(ag.speed):
             diags.error(Kind.BAD_VALUE, f"speed {ag.speed:g} of agent '{ag.name}' is not positive", ag.at("speed"))
     _layout(p, sym, diags)
+    _capacities(p, diags)
+
+
+def _capacities(p: S.Problem, diags: Diagnostics) -> None:
+    for st in p.stations:
+        c = st.capacity
+        if c is not None and (not math.isfinite(c) or c < 1 or c != int(c)):
+            diags.error(Kind.BAD_VALUE, f"capacity {c:g} of station '{st.name}' is not a positive whole number "
+                        "(how many processes it runs at once)", st.at("capacity"))
 
 
 def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:

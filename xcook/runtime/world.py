@@ -7,8 +7,12 @@ obstacles, floor cells are free, and an agent moves along a path of waypoints at
 
 An atomic action (an AoG terminal) takes its duration. Its preconditions are checked when it
 starts; its delete effects apply when it starts (so two agents cannot pick the same apple) and its
-add effects when it ends (the transition rule T). Agents do not block each other (the paper's
-kitchen has separate workspaces; in a shared one they may pass through each other).
+add effects when it ends (the transition rule T). A *passive* action (a process: grilling, juicing)
+frees its agent at once; it runs for its duration on its own. A running action holds its tools -
+the objects it mentions that no action of its sub-task changes (the knife) - and no other action
+that needs one starts meanwhile; a station with a capacity runs at most that many processes at
+once. Agents do not block each other otherwise (the paper's kitchen has separate workspaces; in a
+shared one they may pass through each other).
 
 The same object serves the simulation (``command_*`` then ``step``), the replay of a log
 (``place_agent`` and ``force``) and the browser game.
@@ -163,6 +167,8 @@ class World:
             a.name: Body(a.name, a.speed, np.array(a.start, dtype=float)) for a in aog.agents
         }
         self._bound: dict[tuple[str, str], Bound] = {}
+        self.processes: dict[str, Activity] = {}  # passive actions running on their own
+        self._tools: dict[str, frozenset[str]] = {}
 
     @property
     def t(self) -> float:
@@ -186,6 +192,32 @@ class World:
         bd = self.bound(tid, agent)
         return bd.pre <= self.fluents and not (bd.pre_not & self.fluents)
 
+    def tools(self, tid: str) -> frozenset[str]:
+        """The objects the action holds while it runs: those it mentions that its sub-task never changes."""
+        if tid not in self._tools:
+            term = self.tasks.terminal(tid)
+            sid = self.tasks.subtask_of.get(tid)
+            group = [self.tasks.terminal(t) for t in self.tasks.subtasks[sid].terminals] if sid else [term]
+            changed = {arg for t in group for a in [*t.add, *t.delete] for arg in ir.atom_parts(a)[1:]}
+            mentioned = set(term.args) | {arg for a in [*term.pre, *term.pre_not] for arg in ir.atom_parts(a)[1:]}
+            objects = self.aog.objects
+            self._tools[tid] = frozenset(o for o in mentioned - changed
+                                         if objects.get(o) not in (None, "agent", "station"))
+        return self._tools[tid]
+
+    def tool_free(self, tid: str) -> bool:
+        """No running action holds one of this action's tools."""
+        mine = self.tools(tid)
+        return not mine or not any(self.tools(r) & mine for r in self.running)
+
+    def station_free(self, tid: str) -> bool:
+        """A passive action's station has room for one more process."""
+        term = self.tasks.terminal(tid)
+        if not term.passive or term.station is None or self.kitchen.stations[term.station].capacity is None:
+            return True
+        busy = sum(1 for r in self.processes if self.tasks.terminal(r).station == term.station)
+        return busy < (self.kitchen.stations[term.station].capacity or 0)
+
     def at_station(self, agent: str, station: str | None) -> bool:
         body = self.bodies[agent]
         if station is None:
@@ -207,6 +239,8 @@ class World:
             and self.at_station(agent, term.station)
             and self.holds(tid, agent)
             and self.in_order(agent, tid)
+            and self.tool_free(tid)
+            and self.station_free(tid)
         )
 
     def in_order(self, agent: str, tid: str) -> bool:
@@ -287,7 +321,10 @@ class World:
         body = self.bodies[agent]
         duration = term.duration.get(agent, 0.0)
         ticks = max(1, int(round(duration / self.tick)))
-        body.activity = Activity(tid, self.t, self.t + ticks * self.tick)
+        if term.passive:  # the agent starts it and is free at once
+            self.processes[tid] = Activity(tid, self.t, self.t + ticks * self.tick)
+        else:
+            body.activity = Activity(tid, self.t, self.t + ticks * self.tick)
         body.last_action_time = self.t
         self.fluents -= self.bound(tid, agent).delete
         self.running[tid] = agent
@@ -314,6 +351,13 @@ class World:
                 body.activity = None
                 body.last_action_time = now
                 events.append(Event("finish", body.name, tid, now))
+        for tid, act in list(self.processes.items()):
+            if act.end <= now + 1e-9:
+                agent = self.running.pop(tid)
+                self.fluents |= self.bound(tid, agent).add
+                self.done.add(tid)
+                del self.processes[tid]
+                events.append(Event("finish", agent, tid, now))
         self.events.extend(events)
         return events
 

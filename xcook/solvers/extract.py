@@ -268,8 +268,10 @@ def _origin_travel(aog: ir.AoG, agent: ir.Agent, cell: tuple[int, int], scale: i
         raise XcookError(f"position {cell} of {agent.name} is not a floor cell of the layout", Kind.BAD_VALUE)
     dist = bfs(grid, [cell])
     out: dict[str, int] = {}
+    work = aog.layout.work_cells.get(agent.name, {})
     for s in aog.layout.stations:
-        steps = [dist[c] for c in s.access if c in dist]
+        cells = [work[s.name]] if s.name in work else s.access  # the cell the agent works from
+        steps = [dist[c] for c in cells if c in dist]
         if steps:
             out[s.name] = ticks(min(steps) / agent.speed, scale)
     return out
