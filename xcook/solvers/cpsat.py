@@ -6,20 +6,25 @@ enforced on presence; per agent a circuit over its intervals carrying the sequen
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
 per-resource load constraints (load <= makespan) and a cumulative of capacity |agents| over all
-sub-tasks. Integer ticks, a fixed seed and worker count.
+sub-tasks, symmetry breaking between identical objects (their representative sub-tasks start in
+object order, as in the DP) and the DP's greedy schedule as a solution hint. Integer ticks, a fixed
+seed and worker count.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
 from ortools.sat.python import cp_model
 
 from xcook.diagnostics import Kind, XcookError
+from xcook.solvers.dp import greedy_schedule
 from xcook.solvers.options import SolveOptions
 from xcook.solvers.problem import Problem
 from xcook.solvers.schedule import Schedule, build_schedule
+from xcook.solvers.symmetry import symmetry_chains
 
 
 def _max_travel(problem: Problem, agent: str) -> int:
@@ -37,7 +42,8 @@ def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
 
 
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True) -> Schedule:
-    """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline."""
+    """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
+    constraints, no symmetry breaking, no hint)."""
     options = options or SolveOptions()
     t_start = time.monotonic()
     m = cp_model.CpModel()
@@ -211,6 +217,24 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             if not any(u.id in problem.fixed for u in users):
                 m.add(makespan >= problem.t0 + sum((d + u.process) * choose[u.id, a] for u in users
                                                    for a, d in u.duration.items()))
+    if redundant:
+        # identical objects (the apples): their representative sub-tasks start in object order
+        for chain in symmetry_chains(problem):
+            for a, b in itertools.pairwise(chain):
+                if a in start and b in start:
+                    m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
+        # the DP's greedy schedule as a hint
+        greedy = greedy_schedule(problem)
+        if greedy is not None:
+            chosen, placed = greedy
+            for o, lit in opt_lit.items():
+                m.add_hint(lit, o in chosen)
+            for t in tasks:
+                if t.id in placed:
+                    agent, at = placed[t.id]
+                    m.add_hint(start[t.id], at)
+                    for a in t.duration:
+                        m.add_hint(choose[t.id, a], a == agent)
     m.minimize(makespan)
 
     solver = cp_model.CpSolver()

@@ -74,6 +74,8 @@ class _Model:
     travel: list[list[list[int]]]  # agent -> from -> to
     tail: list[int]
     min_dur: list[int]
+    cost: list[list[int]]  # task -> agent -> its duration plus the least travel into it (load bounds)
+    min_cost: list[int]
     only: list[int]  # the single capable agent, or -1
     res_users: list[int]  # resource -> bitmask of tasks (not the committed ones)
     cap_users: list[int]  # capacity station -> bitmask of tasks
@@ -183,7 +185,27 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
             continue
         for r in t.resources:
             res_users[r_idx[r]] |= 1 << j
-    model = _Model(ids=ids, n_agents=len(agents), dur=dur, proc=proc,
+    starts = [l_idx[t.start_station] if t.start_station is not None else -1 for t in tasks]
+    ends = [l_idx[t.end_station] if t.end_station is not None else -1 for t in tasks]
+    prev = {k: j for j, k in enumerate(nxt) if k >= 0}
+    cost = []
+    for j in range(m):
+        row = []
+        for v, a in enumerate(agents):
+            if dur[j][v] >= BIG:
+                row.append(BIG)
+                continue
+            if starts[j] < 0:
+                walk = 0
+            elif j in prev:  # right after its sub-task's previous step
+                e = ends[prev[j]]
+                walk = travel[v][e][starts[j]] if e >= 0 else 0
+            else:
+                froms = [l_idx[problem.origin[a]]] + [ends[k] for k in range(m) if k != j and dur[k][v] < BIG]
+                walk = min(0 if x < 0 else travel[v][x][starts[j]] for x in froms)
+            row.append(dur[j][v] + min(walk, BIG))
+        cost.append(row)
+    model = _Model(ids=ids, n_agents=len(agents), dur=dur, proc=proc, cost=cost, min_cost=[min(r) for r in cost],
                    capable=[[i for i, d in enumerate(row) if d < BIG] for row in dur],
                    start_loc=[l_idx[t.start_station] if t.start_station is not None else -1 for t in tasks],
                    end_loc=[l_idx[t.end_station] if t.end_station is not None else -1 for t in tasks],
@@ -323,9 +345,9 @@ def _lower_bound(model: _Model, node: _Node) -> int:
         est = max(model.t0, ready[j], earliest_agent if only < 0 else avail[only])
         if est + model.tail[j] > lb:
             lb = est + model.tail[j]
-        total += model.min_dur[j]
+        total += model.min_cost[j]
         if only >= 0:
-            load[only] += model.min_dur[j]
+            load[only] += model.cost[j][only]
     lb = max(lb, max(load), -(-total // a_n))
     for r, users in enumerate(model.res_users):
         todo = users & rest
@@ -426,14 +448,23 @@ def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
 
 
 def _greedy(model: _Model) -> _Node | None:
-    """An incumbent: repeatedly take the child that ends earliest, breaking ties by the lower bound."""
-    node = model.init
-    while node.done != model.full:
-        kids = _children(model, node, True, monotone=False)
-        if not kids:
-            return None
-        node = min(kids, key=lambda c: (c.lb, max(c.vec[:1 + model.n_agents]), c.move))
-    return node
+    """An incumbent: the better of two list schedules - repeatedly take the child with the least lower
+    bound, or the one that starts earliest (the longest tail first)."""
+    def run(rule: str) -> _Node | None:
+        node = model.init
+        while node.done != model.full:
+            kids = _children(model, node, True, monotone=False)
+            if not kids:
+                return None
+            if rule == "bound":
+                node = min(kids, key=lambda c: (c.lb, max(c.vec[:1 + model.n_agents]), c.move))
+            else:
+                node = min(kids, key=lambda c: (c.move[2], -model.tail[c.move[0]], c.lb, c.move)
+                           if c.move else (0, 0, c.lb, (0, 0, 0)))
+        return node
+
+    found = [g for g in (run("bound"), run("start")) if g is not None]
+    return min(found, key=lambda g: g.vec[0]) if found else None
 
 
 def _moves(node: _Node) -> list[tuple[int, int, int]]:
@@ -490,6 +521,29 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
             stats["states"] += 1
             heapq.heappush(heap, (child.lb, -bin(child.done).count("1"), next(counter), child))
     return None, ub
+
+
+def greedy_schedule(problem: Problem,
+                    max_choices: int = 64) -> tuple[frozenset[str], dict[str, tuple[str, int]]] | None:
+    """A quick feasible schedule (the DP's greedy incumbent over up to ``max_choices`` parse graphs, the
+    most promising first): (chosen options, task -> (agent, start)), or None. CP-SAT's hint."""
+    chains = symmetry_chains(problem)
+    models = []
+    for chosen in problem.choice_sets():
+        if problem.feasible_choice(chosen):
+            model = _build(problem, chosen, chains, True)
+            if model is not None:
+                models.append((chosen, model))
+    models.sort(key=lambda cm: cm[1].init.lb)
+    best: tuple[int, frozenset[str], _Model, _Node] | None = None
+    for chosen, model in models[:max_choices]:
+        g = _greedy(model)
+        if g is not None and (best is None or g.vec[0] < best[0]):
+            best = (g.vec[0], chosen, model, g)
+    if best is None:
+        return None
+    _, chosen, model, node = best
+    return chosen, {model.ids[j]: (problem.agents[v], start) for j, v, start in _moves(node)}
 
 
 def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bool = True) -> Schedule:

@@ -384,7 +384,7 @@ def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, 
     for k in picked[steps:]:
         t = tasks[k]
         tasks[k] = replace(t, duration=dict.fromkeys(t.duration, 0), process=min(t.duration.values()),
-                           station_use="oven")
+                           end_station=t.start_station, station_use="oven")  # a process runs at one place
     for k in sorted(picked[:steps], reverse=True):
         t = tasks[k]
         one = Task(id=f"{t.id}.1", label=t.label, duration={a: max(1, d // 2) for a, d in t.duration.items()},
