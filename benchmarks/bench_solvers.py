@@ -9,10 +9,12 @@ issue's reference figures). Columns:
   (done set, agents' running tasks), time-driven, without pruning (the baseline);
 - "3 agents": the same family with three agents; "2 res.": two exclusive resources (each sub-task
   uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel);
-- the two apple-juice rows: the paper's two-order task, both solvers.
+- "10 Or": ten Or nodes of two options each (1024 parse graphs);
+- recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers; the
+  shipped two-order juice task with and without the DP's pruning.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
-    .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick]
+    .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--only dp|cpsat|recipes]
 """
 
 from __future__ import annotations
@@ -20,16 +22,20 @@ from __future__ import annotations
 import argparse
 import heapq
 import itertools
+import re
 import statistics
 import sys
 import time
 from pathlib import Path
 
-from xcook.compiler.pipeline import compile_file
+from xcook.compiler.parse import parse_spec
+from xcook.compiler.pipeline import compile_file, compile_spec
 from xcook.diagnostics import XcookError
 from xcook.solvers import Problem, SolveOptions, problem_from_aog, random_problem, validate_schedule
 from xcook.solvers.cpsat import solve_cpsat
 from xcook.solvers.dp import solve_dp
+
+ROOT = Path(__file__).parent.parent
 
 
 def dijkstra(problem: Problem, time_limit: float) -> tuple[int | None, bool]:
@@ -80,6 +86,25 @@ def dijkstra(problem: Problem, time_limit: float) -> tuple[int | None, bool]:
     return None, True
 
 
+def juice_orders(k: int) -> str:
+    """specs/apple_juice.xcook with ``k`` unordered orders (3 apples and a cup each)."""
+    text = (ROOT / "specs" / "apple_juice.xcook").read_text()
+    head, prob = text[:text.index("(define (problem")], text[text.index("(define (problem"):]
+    apples = " ".join(f"apple{i}" for i in range(1, 3 * k + 1))
+    cups = " ".join(f"cup{i}" for i in range(1, k + 1))
+    init = " ".join([f"(at apple{i} box)" for i in range(1, 3 * k + 1)]
+                    + [f"(at cup{i} cups)" for i in range(1, k + 1)])
+    orders = " ".join(f"(o{j} (make-juice cup{j} apple{3 * j - 2} apple{3 * j - 1} apple{3 * j}))"
+                      for j in range(1, k + 1))
+    goal = " ".join(f"(delivered cup{j})" for j in range(1, k + 1))
+    prob = re.sub(r"\(:objects.*?- cup\)", f"(:objects {apples} - apple {cups} - cup)", prob, flags=re.S)
+    prob = re.sub(r"\(:init.*?\(hand-empty human\)", f"(:init {init} (at knife1 board) (at juicer1 juicer) "
+                  "(hand-empty human)", prob, flags=re.S)
+    prob = re.sub(r"\(:htn.*?\)\)\)\)\n", f"(:htn :subtasks (and {orders}))\n", prob, flags=re.S)
+    prob = re.sub(r"\(:goal.*", f"(:goal (and {goal})))\n", prob, flags=re.S)
+    return head + prob
+
+
 def _median(xs: list[float]) -> float:
     return statistics.median(xs) if xs else float("nan")
 
@@ -89,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--time-limit", type=float, default=20.0)
     ap.add_argument("--quick", action="store_true", help="small sizes only")
+    ap.add_argument("--only", choices=["dp", "cpsat", "recipes"], help="one part of the table")
     args = ap.parse_args(argv)
     opts = SolveOptions(time_limit=args.time_limit, seed=0, workers=2)
     cp_sizes = [5, 10, 20] if args.quick else [5, 10, 20, 30, 50, 100]
@@ -136,24 +162,52 @@ def main(argv: list[str] | None = None) -> int:
                 bsecs.append(b.seconds)
             row(n, label, ok, secs, "cpsat-plain", bok, bsecs)
 
-    dp_rows("dp", dp_sizes)
-    dp_rows("dp 3 agents", [10] if args.quick else [10, 14], agents=3)
-    cp_rows("cpsat", cp_sizes)
-    cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
+    part = args.only
+    if part in (None, "dp"):
+        dp_rows("dp", dp_sizes)
+        dp_rows("dp 3 agents", [10] if args.quick else [10, 14], agents=3)
+    if part in (None, "cpsat"):
+        cp_rows("cpsat", cp_sizes)
+        cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
+        if not args.quick:
+            cp_rows("cpsat 2 res.", [50], resources=2)
+            cp_rows("cpsat travel", [50], stations=4)
+    if part not in (None, "recipes"):
+        return 0
     if not args.quick:
-        cp_rows("cpsat 2 res.", [50], resources=2)
-        cp_rows("cpsat travel", [50], stations=4)
-    spec = Path(__file__).parent.parent / "specs" / "apple_juice.xcook"
+        cp_rows("cpsat 10 Or", [30], or_nodes=10)
+        for n in (14,):
+            ok, secs = 0, []
+            for seed in range(args.seeds):
+                p = random_problem(n, seed, stations=0, resources=0, or_nodes=10)
+                s = solve_dp(p, opts)
+                ok += s.optimal
+                secs.append(s.seconds)
+            print(f"{n:>4} {'dp 10 Or':<12} {ok:>4}/{len(secs):<3} {_median(secs):>9.3f} (1024 parse graphs)",
+                  flush=True)
+    recipes = [(f"apple juice, {k} unordered orders", juice_orders(k)) for k in (2, 3, 4)]
+    recipes.append(("two burgers in parallel (specs/burger.xcook)", (ROOT / "specs" / "burger.xcook").read_text()))
+    for label, text in recipes:
+        aog = compile_spec(parse_spec(text, "bench.xcook")).aog
+        problem = problem_from_aog(aog)
+        cells = []
+        for name, solver in (("dp", solve_dp), ("cpsat", solve_cpsat)):
+            print(f"  {label}: {name} ...", file=sys.stderr)
+            try:
+                s = solver(problem, opts)
+            except XcookError as err:
+                cells.append(f"{name} failed ({err})")
+                continue
+            assert validate_schedule(problem, s, aog) is None
+            proof = "optimal" if s.optimal else f"bound {s.bound:g} s"
+            cells.append(f"{name} {s.makespan:g} s ({proof}) in {s.seconds:.2f} s")
+        print(f"{label} ({len(problem.tasks)} steps): " + ", ".join(cells), flush=True)
+    spec = ROOT / "specs" / "apple_juice.xcook"
     aog = compile_file(spec).aog
     problem = problem_from_aog(aog)
-    n = len(problem.tasks)
+    t = time.monotonic()
     dp = solve_dp(problem, opts)
-    cp = solve_cpsat(problem, opts)
-    for s in (dp, cp):
-        assert validate_schedule(problem, s, aog) is None
-    print(f"apple juice (two orders, {n} sub-tasks): dp {dp.makespan:g} s in {dp.seconds:.3f} s "
-          f"(optimal {dp.optimal}), cpsat {cp.makespan:g} s in {cp.seconds:.3f} s (optimal {cp.optimal}), "
-          f"agree {dp.makespan == cp.makespan}")
+    took_dp = time.monotonic() - t
     t = time.monotonic()
     try:
         plain = solve_dp(problem, opts, prune=False)
@@ -161,8 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     except XcookError:
         result = "no schedule"
     took = time.monotonic() - t
-    print(f"apple juice, DP without pruning: {result} in {took:.3f} s; "
-          f"pruning speed-up >= {took / max(dp.seconds, 1e-4):.0f}x")
+    print(f"apple juice (two ordered orders), DP {dp.makespan:g} s in {took_dp:.3f} s; without pruning: {result} "
+          f"in {took:.3f} s; pruning speed-up {took / max(took_dp, 1e-4):.0f}x")
     return 0
 
 

@@ -75,3 +75,15 @@ def test_schema_describes_the_yaml_format() -> None:
     assert set(schema["properties"]) == {"domain", "problem"}
     assert "span" not in text  # positions are internal
     assert {"Action", "Method", "Problem", "TypedName"} <= set(schema["$defs"])
+
+
+def test_passive_processes_and_capacity_in_yaml() -> None:
+    text = SALAD.replace("""      duration: {human: 3.0, robot: 4.5}""", """      duration: 3.0
+      passive: true""").replace("{symbol: C, name: board}", "{symbol: C, name: board, capacity: 1}")
+    aog = compile_spec(parse_yaml(text, "salad.yaml")).aog
+    cut = [t for t in aog.terminals() if t.action == "cut"]
+    assert cut and all(t.passive for t in cut)
+    assert {s.name: s.capacity for s in aog.layout.stations}["board"] == 1
+    bad = text.replace("{symbol: C, name: board, capacity: 1}", "{symbol: C, name: board, capacity: 0}")
+    err = _error(bad)
+    assert Kind.BAD_VALUE in err.kinds and "capacity 0 of station 'board'" in str(err)
