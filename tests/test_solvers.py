@@ -249,3 +249,33 @@ def test_commitment_need_nothing_can_make_names_it(aogs: dict) -> None:
         problem_from_aog(aog, state, commits)
     assert "(n2)" in str(err.value) and "(at plate1 serve)" in str(err.value)
     assert err.value.diagnostics[0].kind.name == "PLAN"
+
+
+def test_a_commitment_can_be_a_running_action_and_the_sub_task_continues(aogs: dict) -> None:
+    aog = aogs["salad"]
+    cut = next(t for t in aog.terminals() if t.label == "cut lettuce1 knife1")
+    plate = next(t for t in aog.terminals() if t.label == "put-on-plate lettuce1 plate1")
+    # the human is cutting lettuce1 since 6 s (it fetched it and put it on the board before)
+    state = WorldState(time=7.0, positions={"human": "board"})
+    commit = Commitment(agent="human", subtask=cut.id, start=6.0)
+    problem = problem_from_aog(aog, state, [commit])
+    (step,) = problem.fixed
+    assert problem.fixed[step] == ("human", 600) and problem.task(step).sub == "n2"
+    assert "n2.1" not in problem.index  # the fetch step is done: the sub-task continues where it is
+    spans = set()
+    for name in SOLVERS:
+        s = plan(aog, name, state, [commit])
+        assert validate_schedule(problem, s, aog) is None
+        who, slot = s.slot("n2")  # type: ignore[misc]
+        assert who == "human" and [st.id for st in slot.steps] == ["n2.2", "n2.3"] and slot.start == 6.0
+        spans.add(s.makespan)
+    assert len(spans) == 1
+    # committed to its last action, put-on-plate, started at 20 s: its step began 1 s (the pick) and
+    # 5 s of walking earlier
+    later = WorldState(time=20.5, done=["n24"], positions={"human": "serve"}, fluents=sorted(
+        set(aog.init) - {"(at lettuce1 basket)", "(at plate1 plate-rack)", "(hand-empty human)"}
+        | {"(chopped lettuce1)", "(holding human lettuce1)", "(at plate1 serve)"}))
+    problem = problem_from_aog(aog, later, [Commitment(agent="human", subtask=plate.id, start=20.0)])
+    assert problem.fixed == {"n2.3": ("human", 2000 - 100 - 500)}
+    s = plan(aog, "dp", later, [Commitment(agent="human", subtask=plate.id, start=20.0)])
+    assert validate_schedule(problem, s, aog) is None and s.slot("n2")[1].end == 21.0  # type: ignore[index]

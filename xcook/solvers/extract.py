@@ -216,6 +216,20 @@ class _Walk:
             total += ticks(t.duration[v], self.scale)
         return total
 
+    def offset(self, task_id: str, v: str, terminal: str) -> int:
+        """Ticks from the start of step ``task_id`` for agent v to the start of its action ``terminal``."""
+        dist = self.aog.layout.distances.get(v, {})
+        total, here = 0, None
+        for t in self.terms[task_id]:
+            if t.station is not None:
+                if here is not None and here != t.station:
+                    total += ticks(dist[here][t.station] / self.speed[v], self.scale)
+                here = t.station
+            if t.id == terminal:
+                return total
+            total += ticks(t.duration[v], self.scale)
+        return 0
+
     def undoes(self, task_id: str, v: str, atom: str, value: bool) -> bool:
         """Whether the sub-task's own actions set ``atom`` away from ``value`` (pick removes the lettuce
         from the basket): then a need that no longer holds was used by the part already done."""
@@ -327,6 +341,17 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
             done.add(d)
         else:
             raise XcookError(f"done sub-task '{d}' is not a sub-task of {aog.name}", Kind.BAD_VALUE)
+    step_of = {t.id: u for u, terms in walk.terms.items() for t in terms}  # action -> its step
+    running_action: dict[str, int] = {}  # step -> ticks from its start to the committed action's start
+    resolved = []
+    for com in commitments:  # a running action: its step runs, started that much earlier
+        if com.subtask not in index and com.subtask not in walk.units and com.subtask in step_of:
+            u = step_of[com.subtask]
+            if com.agent in index[u].duration:
+                running_action[u] = walk.offset(u, com.agent, com.subtask)
+                com = com.model_copy(update={"subtask": u})
+        resolved.append(com)
+    commitments = resolved
     for com in commitments:  # a commitment to a later step: the steps before it are done
         if com.subtask in index and index[com.subtask].group:
             steps = walk.units[index[com.subtask].group]
@@ -365,7 +390,7 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
             raise XcookError(f"{com.agent} cannot do sub-task '{com.subtask}'", Kind.BAD_VALUE)
         if any(a == com.agent for a, _ in fixed.values()):
             raise XcookError(f"{com.agent} has more than one commitment", Kind.BAD_VALUE)
-        fixed[com.subtask] = (com.agent, ticks(com.start, scale))
+        fixed[com.subtask] = (com.agent, ticks(com.start, scale) - running_action.get(com.subtask, 0))
         force(index[com.subtask].option)
 
     def compatible(opt: str | None) -> bool:
