@@ -118,6 +118,9 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
     if action.passive and not action.duration:
         diags.error(Kind.MISSING_DURATION, f"passive process '{action.name}' has no ':duration' (how long it runs "
                     "after its agent starts it)", action.at("passive"))
+    elif action.passive and len(set(action.duration.values())) > 1:
+        diags.error(Kind.BAD_DURATION, f"passive process '{action.name}' runs on its own: give one ':duration' for "
+                    "every agent", action.at("duration"))
     elif "*" not in action.duration:
         allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
         given = {key(n) for n in action.duration}

@@ -177,7 +177,7 @@ class _Walk:
                 _, needs_a, _ = self.simulate(node, a, v, terms[:plo])
                 _, needs_b, _ = self.simulate(node, b, v, terms[:lo])
                 outside = any(not self.private(f) for f in needs_b)
-                passive = a[0].passive or b[0].passive
+                passive = any(t.passive for t in a + b)
                 if not outside and not passive and self.tools(a, needs_a, changed) == self.tools(b, needs_b, changed):
                     merged[-1] = (plo, hi)
                     continue
