@@ -6,9 +6,9 @@ enforced on presence; per agent a circuit over its intervals carrying the sequen
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
 per-resource load constraints (load <= makespan) and a cumulative of capacity |agents| over all
-sub-tasks, symmetry breaking between identical objects (their representative sub-tasks start in
-object order, as in the DP) and the DP's greedy schedule as a solution hint. Integer ticks, a fixed
-seed and worker count.
+sub-tasks, and symmetry breaking between identical objects (their representative sub-tasks start in
+object order, as in the DP); ``hint=True`` adds the DP's greedy schedule as a solution hint. Integer
+ticks, a fixed seed and worker count.
 """
 
 from __future__ import annotations
@@ -41,9 +41,11 @@ def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
         return True
 
 
-def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True) -> Schedule:
+def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
+                hint: bool = False) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
-    constraints, no symmetry breaking, no hint)."""
+    constraints, no symmetry breaking). ``hint=True`` starts the search from the DP's greedy schedule
+    (off by default: measured slower, see docs/planning.md)."""
     options = options or SolveOptions()
     t_start = time.monotonic()
     m = cp_model.CpModel()
@@ -223,7 +225,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             for a, b in itertools.pairwise(chain):
                 if a in start and b in start:
                     m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
-        # the DP's greedy schedule as a hint
+    if hint:  # the DP's greedy schedule as a solution hint
         greedy = greedy_schedule(problem)
         if greedy is not None:
             chosen, placed = greedy
