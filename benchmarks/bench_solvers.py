@@ -9,7 +9,7 @@ issue's reference figures). Columns:
   (done set, agents' running tasks), time-driven, without pruning (the baseline);
 - "3 agents": the same family with three agents; "2 res.": two exclusive resources (each sub-task
   uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel);
-- "10 Or": ten Or nodes of two options each (1024 parse graphs);
+- "10 Or": 26 sub-tasks, ten Or nodes over two groups of 1-2 sub-tasks each (1024 parse graphs);
 - recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers; the
   shipped two-order juice task with and without the DP's pruning.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
@@ -175,8 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     if part not in (None, "recipes"):
         return 0
     if not args.quick:
-        cp_rows("cpsat 10 Or", [30], or_nodes=10)
-        for n in (14,):
+        cp_rows("cpsat 10 Or", [26], or_nodes=10)
+        for n in (26,):
             ok, secs = 0, []
             for seed in range(args.seeds):
                 p = random_problem(n, seed, stations=0, resources=0, or_nodes=10)

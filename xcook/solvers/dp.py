@@ -561,8 +561,10 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
     models.sort(key=lambda cm: cm[1].init.lb)
     best: tuple[frozenset[str], _Model, _Node] | None = None
     ub = BIG
-    if prune:
-        for chosen, model in models:
+    if prune:  # incumbents from the most promising parse graphs (all of them until one is found)
+        for k, (chosen, model) in enumerate(models):
+            if k >= 8 and best is not None:
+                break
             g = _greedy(model)
             if g is not None and g.vec[0] < ub:
                 ub, best = g.vec[0], (chosen, model, g)
