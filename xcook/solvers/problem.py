@@ -141,7 +141,7 @@ class Problem:
     or_nodes: frozenset[str] = frozenset()
     root: str = ""
     fluents: frozenset[str] = frozenset()  # the current fluents (for the validator's simulation)
-    done: frozenset[str] = frozenset()  # finished sub-task ids (not in tasks)
+    done: frozenset[str] = frozenset()  # finished task (step) ids (not in tasks)
     capacity: dict[str, int] = field(default_factory=dict)  # station -> processes it runs at once
 
     def next_step(self, task_id: str) -> str | None:

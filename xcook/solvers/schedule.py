@@ -68,6 +68,9 @@ class Schedule(_Frozen):
         for agent, slots in self.agents.items():
             for s in slots:
                 lines.append(f"  {agent:<8} {s.start:8.2f} {s.end:8.2f}  {s.subtask:<6} {s.label}")
+                for st in s.steps:
+                    ready = f" (ready {st.ready:.2f})" if st.ready != st.end else ""
+                    lines.append(f"  {'':<8} {st.start:8.2f} {st.end:8.2f}    {st.id}{ready}")
         for node, child in sorted(self.choices.items()):
             lines.append(f"  choice   {node} -> {child}")
         return "\n".join(lines)
