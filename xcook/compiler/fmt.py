@@ -194,6 +194,8 @@ class _Formatter:
                 pairs = [(f"({agent} {fmt_number(s)})", _line(a.spans.get(f"duration.{agent}")))
                          for agent, s in a.duration.items()]
                 out += self.packed(f"{p2}:duration (", pairs, ")", _line(a.spans.get("duration")))
+            if a.passive:
+                out.append((f"{p2}:passive", _line(a.spans.get("passive"))))
             out += self.conjunction(f"{p2}:precondition ", a.precondition, _line(a.spans.get("precondition")))
             out += self.conjunction(f"{p2}:effect ", a.effect, _line(a.spans.get("effect")))
             out[-1] = (out[-1][0] + ")", out[-1][1])
@@ -238,7 +240,9 @@ class _Formatter:
             rows = [(f'"{row}"', _line(p.spans.get(f"layout.{i}"))) for i, row in enumerate(p.layout)]
             out += self._column(f"{pad}(:layout ", rows, _line(p.spans.get("layout")))
         if p.stations:
-            stations = [(f"({s.symbol} {s.name})", _line(s.span)) for s in p.stations]
+            stations = [(f"({s.symbol} {s.name}"
+                         + (f" :capacity {fmt_number(s.capacity)}" if s.capacity is not None else "") + ")",
+                         _line(s.span)) for s in p.stations]
             out += self.packed(f"{pad}(:stations ", stations, ")", _line(p.spans.get("stations")))
         init = [(fmt_literal(lit), _line(lit.span)) for lit in p.init]
         out += self._column(f"{pad}(:init ", init, _line(p.spans.get("init")))

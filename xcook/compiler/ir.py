@@ -43,6 +43,8 @@ class Terminal(Frozen):
     agents: list[str] = Field(description="agents that may perform it")
     duration: dict[str, float] = Field(description="seconds, per agent")
     station: str | None = Field(description="where the agent must stand")
+    passive: bool = Field(default=False, description="a process: the agent starts it and leaves; the effects "
+                                                     "come after the duration")
     pre: list[str] = []
     pre_not: list[str] = []
     add: list[str] = []
@@ -98,6 +100,7 @@ class Station(Frozen):
     symbol: str
     cells: list[tuple[int, int]]
     access: list[tuple[int, int]] = Field(description="floor cells an agent works from")
+    capacity: int | None = Field(default=None, description="processes it runs at once (None: any number)")
 
 
 class Layout(Frozen):
@@ -106,6 +109,9 @@ class Layout(Frozen):
     distances: dict[str, dict[str, dict[str, int]]] = Field(
         description="per agent, steps between stations ('@start' = the agent's start cell); unreachable omitted"
     )
+    work_cells: dict[str, dict[str, tuple[int, int]]] = Field(
+        default={}, description="per agent, the access cell it works from at each station it reaches (the "
+                                "distances are between these cells)")
 
 
 class AoG(Frozen):

@@ -132,7 +132,13 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
         elif not TICK_SECONDS <= seconds <= MAX_SECONDS:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} s of '{action.name}' for '{name}' is outside "
                         f"[{TICK_SECONDS:g}, {MAX_SECONDS:g}] s (one planner tick to about 11 days)", where)
-    if "*" not in action.duration:
+    if action.passive and not action.duration:
+        diags.error(Kind.MISSING_DURATION, f"passive process '{action.name}' has no ':duration' (how long it runs "
+                    "after its agent starts it)", action.at("passive"))
+    elif action.passive and len(set(action.duration.values())) > 1:
+        diags.error(Kind.BAD_DURATION, f"passive process '{action.name}' runs on its own: give one ':duration' for "
+                    "every agent", action.at("duration"))
+    elif "*" not in action.duration:
         allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
         given = {key(n) for n in action.duration}
         for agent in allowed:
@@ -279,6 +285,15 @@ def _problem(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
             diags.error(Kind.BAD_VALUE, f"kind '{ag.kind}' of agent '{ag.name}' must be 'human' or 'robot'",
                         ag.at("kind"))
     _layout(p, sym, diags)
+    _capacities(p, diags)
+
+
+def _capacities(p: S.Problem, diags: Diagnostics) -> None:
+    for st in p.stations:
+        c = st.capacity
+        if c is not None and (not math.isfinite(c) or c < 1 or c != int(c)):
+            diags.error(Kind.BAD_VALUE, f"capacity {c:g} of station '{st.name}' is not a positive whole number "
+                        "(how many processes it runs at once)", st.at("capacity"))
 
 
 def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
