@@ -12,9 +12,9 @@ from xcook.cli import main
 from xcook.diagnostics import XcookError
 from xcook.evaluation.baselines import Frequent, GoalRecogniser, Markov, Nearest, Product, tracks_of
 from xcook.evaluation.evaluate import Score, check_train, evaluate
+from xcook.evaluation.model import load_model
 from xcook.logs import schema as L
 from xcook.logs.overcooked.importer import import_overcooked
-from xcook.runtime.params import load_params
 
 DATA = Path(__file__).parent / "data" / "overcooked"
 
@@ -126,23 +126,55 @@ def test_test_trials_are_never_fitted_on() -> None:
 def test_evaluate_and_fit_commands_on_imported_trials(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import_overcooked(DATA / "train_2019_sample.pickle", tmp_path)
     args = ["--specs", str(tmp_path / "specs"), "--logs", str(tmp_path / "logs")]
-    assert main(["evaluate", *args, "--json"]) == 0
+    assert main(["evaluate", *args, "--in-sample", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
+    assert doc["evaluation"] == "in-sample"
     res = doc["results"]
     assert set(res) == {"frequent", "nearest", "markov", "goal", "product", "xcook"}
     for pred in res.values():
         assert set(pred) == {"cramped_room", "random0", "overall"}
         assert 0.0 <= pred["overall"]["top1"] <= 1.0 and pred["overall"]["mean_ll"] <= 0.0
     assert res["xcook"]["overall"]["top1"] > res["frequent"]["overall"]["top1"]
-    out = tmp_path / "params.json"
-    assert main(["fit", *args, "-o", str(out), "--rounds", "1"]) == 0
-    assert "lambda kept" in capsys.readouterr().err
-    fitted = load_params(out)
-    assert main(["evaluate", *args, "--params", str(out), "--json", "--baselines", "frequent"]) == 0
+    out = tmp_path / "model.json"
+    assert main(["fit", *args, "-o", str(out), "--rounds", "1", "--folds", "2"]) == 0
+    assert "lambda kept" in " ".join(load_model(out).notes)
+    model = load_model(out)
+    assert set(model.layouts) == {"cramped_room", "random0"}
+    assert {t.name for t in model.training} == {p.name for p in (tmp_path / "logs").glob("*.jsonl")}
+    assert model.scores is not None and model.scores.kind == "cross-validated" and model.scores.folds == 2
+    capsys.readouterr()
+    assert main(["evaluate", *args, "--model", str(out), "--in-sample", "--json", "--baselines", "frequent"]) == 0
     again = json.loads(capsys.readouterr().out)
-    assert again["params"]["temperature"] == fitted.temperature
+    assert again["evaluation"] == "in-sample"  # the model was fitted on these logs, and says so
+    assert again["params"]["temperature"] == model.params.temperature
     # the fitted parameters are at least as likely as the defaults on the logs they were fitted on
     assert again["results"]["xcook"]["overall"]["mean_ll"] >= res["xcook"]["overall"]["mean_ll"] - 1e-9
+
+
+def test_evaluate_cross_validates_by_trial_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import_overcooked(DATA / "train_2019_sample.pickle", tmp_path)
+    args = ["--specs", str(tmp_path / "specs"), "--logs", str(tmp_path / "logs"), "--json", "--baselines", "markov"]
+    assert main(["evaluate", *args]) == 0
+    cv = json.loads(capsys.readouterr().out)
+    assert cv["evaluation"] == "cross-validated" and cv["folds"] == 5
+    assert main(["evaluate", *args, "--in-sample"]) == 0
+    ins = json.loads(capsys.readouterr().out)
+    # the same ticks are scored, but a held-out trial is harder than one fitted on
+    assert cv["results"]["markov"]["overall"]["ticks"] == ins["results"]["markov"]["overall"]["ticks"]
+    assert cv["results"]["markov"]["overall"]["mean_ll"] < ins["results"]["markov"]["overall"]["mean_ll"]
+    assert main(["evaluate", *args, "--folds", "1"]) == 2
+
+
+def test_folds_keep_a_trials_players_together_and_spread_layouts() -> None:
+    from xcook.evaluation.evaluate import folds_by_trial
+
+    tracks = [tr for k in range(6) for tr in tracks_of(shuttle(k + 1), name=f"{'ab'[k % 2]}{k}.jsonl")]
+    for tr in tracks:
+        tr.layout = tr.log[0]
+    folds = folds_by_trial(tracks, 3)
+    assert sorted(len(f) for f in folds) == [2, 2, 2]
+    assert set().union(*folds) == {tr.log for tr in tracks}
+    assert all({lg[0] for lg in f} == {"a", "b"} or len(f) < 2 for f in folds)
 
 
 def test_progress_evidence_counts_each_step_once_and_facing_is_not_accumulated() -> None:
@@ -186,14 +218,14 @@ def test_progress_fit_is_per_layout_and_improves_the_likelihood(tmp_path: Path,
     args = ["--specs", str(tmp_path / "specs"), "--logs", str(tmp_path / "logs")]
     start = tmp_path / "start.json"
     start.write_text('{"evidence": "progress"}')
-    assert main(["evaluate", *args, "--params", str(start), "--json", "--baselines", "frequent"]) == 0
+    assert main(["evaluate", *args, "--params", str(start), "--json", "--baselines", "frequent", "--in-sample"]) == 0
     before = json.loads(capsys.readouterr().out)["results"]["xcook"]["overall"]["mean_ll"]
-    out = tmp_path / "params.json"
-    assert main(["fit", *args, "--params", str(start), "-o", str(out), "--rounds", "1"]) == 0
-    fitted = load_params(out)
+    out = tmp_path / "model.json"
+    assert main(["fit", *args, "--params", str(start), "-o", str(out), "--rounds", "1", "--folds", "0"]) == 0
+    fitted = load_model(out).params
     assert set(fitted.by_layout) == {"cramped_room", "random0"}
     assert set(fitted.by_layout["random0"]) >= {"progress_beta", "facing_likelihood", "off_task"}
     capsys.readouterr()
-    assert main(["evaluate", *args, "--params", str(out), "--json", "--baselines", "frequent"]) == 0
+    assert main(["evaluate", *args, "--model", str(out), "--json", "--baselines", "frequent", "--in-sample"]) == 0
     after = json.loads(capsys.readouterr().out)["results"]["xcook"]["overall"]["mean_ll"]
     assert after >= before - 1e-9

@@ -198,3 +198,47 @@ def test_rrtstar_sampler_with_ompl_is_collision_free_and_deterministic() -> None
         assert np.allclose(p[-1], k.access("board")[0])
         for u, v in zip(p[:-1], p[1:], strict=True):
             assert a.segment_free(u, v)
+
+
+def test_the_engine_sees_only_what_a_robot_observes() -> None:
+    """The engine's whole input is Observations (and the candidate set, from observed events): a
+    fresh engine fed the recorded inputs, built without the world or the simulated human, gives the
+    same posteriors; the participant's true speed (a hidden trait) is never given to it."""
+    import dataclasses
+    import typing
+
+    from xcook.runtime.episode import Episode, EpisodeConfig
+    from xcook.runtime.humans import HumanTraits
+    from xcook.runtime.inference import Observation, Posterior
+    from xcook.runtime.mind import default_planner
+
+    assert {f.name for f in dataclasses.fields(Observation)} == {
+        "t", "pos", "held", "facing", "action", "interacted", "messages"}
+    hints = typing.get_type_hints(Inference.update)
+    assert hints["obs"] is Observation and hints["return"] is Posterior
+    aog = aog_of("salad.xcook")
+    params = Params(evidence="dtw", window=2.0, temperature=0.2)
+    ep = Episode(aog, EpisodeConfig(condition="control", seed=4, params=params,
+                                    traits=HumanTraits(error="order", speed=1.25)), default_planner())
+    spec_speed = next(a.speed for a in aog.agents if a.name == "human")
+    assert ep.world.bodies["human"].speed == pytest.approx(1.25 * spec_speed)
+    assert ep.inference.speed == spec_speed  # told the spec's speed, not the participant's
+    seen: list[tuple[Observation, list[Candidate], dict[str, float]]] = []
+    update = ep.inference.update
+
+    def record(obs: Observation, cands: list[Candidate]) -> Posterior:
+        assert type(obs) is Observation
+        post = update(obs, cands)
+        seen.append((obs, list(cands), post.probs))
+        return post
+
+    ep.inference.update = record  # type: ignore[method-assign]
+    for _ in range(120):
+        ep.tick()
+    assert ep.inference.speed > spec_speed * 1.1  # estimated from the observed movement
+    fresh = Inference(World(aog).kitchen, GridSampler(World(aog).kitchen, params.samples, params.sample_noise, 4),
+                      params, speed=spec_speed, tick=0.1)
+    for obs, cands, probs in seen:
+        again = fresh.update(obs, cands).probs
+        assert again.keys() == probs.keys()
+        assert all(again[k] == pytest.approx(probs[k], abs=1e-12) for k in probs)

@@ -1,24 +1,30 @@
-"""``xcook evaluate --specs DIR --logs DIR``: predicting real humans' next interaction, beside baselines."""
+"""``xcook evaluate --specs DIR --logs DIR``: predicting real humans' next interaction, beside baselines:
+K-fold cross-validation by trial (default), a separate train set, or in-sample (named so)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
+from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
-from xcook.evaluation.baselines import BASELINES, Track
+from xcook.evaluation.baselines import BASELINES, Predictor, Track
 from xcook.evaluation.evaluate import (
     all_tracks,
     baseline_predictors,
     check_train,
+    cross_validate,
     evaluate,
     load_logs,
     print_progress,
     table,
 )
-from xcook.evaluation.replay import MindPredictor, load_aog
+from xcook.evaluation.fit import fit_params
+from xcook.evaluation.model import load_model, sha256_of
+from xcook.evaluation.replay import MindPredictor, load_aog, model_predictor
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
 
@@ -26,9 +32,17 @@ from xcook.runtime.params import Params, load_params
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--specs", required=True, metavar="DIR", help="the specs of the logs' layouts")
     p.add_argument("--logs", required=True, metavar="DIR", help="logs to score")
-    p.add_argument("--train", default=None, metavar="DIR",
-                   help="logs to fit the baselines and the AoG branch weights on (default: --logs; never test trials)")
-    p.add_argument("--params", default=None, metavar="P", help="inference parameters (JSON, from xcook fit)")
+    how = p.add_mutually_exclusive_group()
+    how.add_argument("--folds", type=int, default=5, metavar="K",
+                     help="K-fold cross-validation by trial over --logs (default 5)")
+    how.add_argument("--train", default=None, metavar="DIR",
+                     help="fit on these logs instead and score --logs held out (never test trials)")
+    how.add_argument("--in-sample", action="store_true",
+                     help="fit on --logs and score them (in-sample; with --model: its tables as they are)")
+    p.add_argument("--refit", action="store_true", help="cross-validation: refit the parameters in every fold too")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--model", default=None, metavar="M", help="the mind model (xcook-model/1, from xcook fit)")
+    src.add_argument("--params", default=None, metavar="P", help="inference parameters (JSON)")
     p.add_argument("--baselines", default=",".join(BASELINES), help=f"comma-separated subset of {','.join(BASELINES)}")
     p.add_argument("--no-mind", action="store_true", help="baselines only")
     p.add_argument("--player", default=None, help="score only this agent (default: every agent of each log)")
@@ -45,41 +59,81 @@ def spec_for(specs: Path, log: Log) -> Path:
                      Kind.IO)
 
 
+def load_aogs(specs: Path, logs: list[Log]) -> dict[str, ir.AoG]:
+    """The AoG of each log's layout (one spec per layout)."""
+    aogs: dict[str, ir.AoG] = {}
+    for log in logs:
+        lay = log.header.layout.name or "?"
+        if lay not in aogs:
+            aogs[lay] = load_aog(spec_for(specs, log))
+    return aogs
+
+
 def run(args: argparse.Namespace) -> int:
-    params = load_params(args.params) if args.params else Params()
     names = [n for n in args.baselines.split(",") if n]
     bad = [n for n in names if n not in BASELINES]
     if bad:
         print(f"xcook evaluate: error: unknown baseline(s) {', '.join(bad)}", file=sys.stderr)
         return 2
+    if args.folds < 2:
+        print("xcook evaluate: error: --folds must be at least 2", file=sys.stderr)
+        return 2
+    if args.refit and (args.train or args.in_sample):
+        print("xcook evaluate: error: --refit is for cross-validation", file=sys.stderr)
+        return 2
+    model = load_model(args.model) if args.model else None
+    params = model.params if model else (load_params(args.params) if args.params else Params())
     logs = load_logs(args.logs, strict=args.strict)
     train_logs = load_logs(args.train, strict=args.strict) if args.train else logs
     check_train(train_logs)
     test: list[Track] = all_tracks(logs, args.player)
     train: list[Track] = all_tracks(train_logs, args.player)
-    predictors = baseline_predictors(names)
+    every = [*logs, *train_logs] if args.train else logs
+    aogs = {} if args.no_mind else load_aogs(Path(args.specs), every)
+    by_name = {Path(log.path or "?").name: log for log in every}
+    as_is = model is not None and args.in_sample
     mind = None
     if not args.no_mind:
-        specs = Path(args.specs)
-        aogs = {}
-        for log in [*logs, *train_logs]:
-            lay = log.header.layout.name or "?"
-            if lay not in aogs:
-                aogs[lay] = load_aog(spec_for(specs, log))
-        by_name = {Path(log.path or "?").name: log for log in [*train_logs, *logs]}
-        mind = MindPredictor(aogs, by_name, params)
-        predictors.append(mind)
+        mind = model_predictor(model, aogs, by_name) if model else MindPredictor(aogs, by_name, params)
     progress = print_progress if sys.stderr.isatty() else None
-    results = evaluate(train, test, predictors, progress)
+    if args.train or args.in_sample:
+        kind = "held-out" if args.train else "in-sample"
+        if as_is:
+            known = {t.sha256 for t in model.training}  # type: ignore[union-attr]
+            kind = "in-sample" if any(log.path and sha256_of(log.path) in known for log in logs) else "held-out"
+        results = evaluate(train, test, baseline_predictors(names), progress)
+        if mind is not None:
+            results.update(evaluate(None if as_is else train, test, [mind], progress))
+        folds = None
+    else:
+        def make() -> list[Predictor]:
+            return [*baseline_predictors(names), *([mind] if mind is not None else [])]
+
+        refit = _refitter(aogs, by_name, params) if args.refit else None
+        results = cross_validate(test, make, args.folds, refit, progress)
+        kind, folds = "cross-validated", args.folds
     if args.json:
-        doc = {"logs": len(logs), "train_logs": len(train_logs), "tracks": len(test),
-               "params": params.model_dump(), "results": results}
+        doc = {"logs": len(logs), "train_logs": len(train_logs), "tracks": len(test), "evaluation": kind,
+               "folds": folds, "refit": bool(args.refit), "params": params.model_dump(), "results": results}
         if mind is not None:
             doc["mind_ticks_per_second"] = round(mind.ticks / max(mind.seconds, 1e-9), 1)
         print(json.dumps(doc, indent=2))
         return 0
-    print(f"{len(test)} tracks of {len(logs)} logs; baselines fitted on {len(train_logs)} logs")
+    what = {"cross-validated": f"{folds}-fold cross-validation by trial (fitted on the other folds"
+                               + (", parameters refitted" if args.refit else "") + ")",
+            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else "the model's tables, held out",
+            "in-sample": "IN-SAMPLE: fitted on the logs it scores" if not as_is else
+                         "IN-SAMPLE: the model's tables on logs it was fitted on"}[kind]
+    print(f"{len(test)} tracks of {len(logs)} logs; {what}")
     print(table(results, "top1"))
     print()
     print(table(results, "mean_ll"))
     return 0
+
+
+def _refitter(aogs: dict[str, ir.AoG], logs: dict[str, Log], start: Params) -> Callable[[Predictor, list[Track]], None]:
+    """--refit: the mind's parameters fitted on each fold's train tracks (as ``xcook fit`` does)."""
+    def refit(pred: Predictor, train: list[Track]) -> None:
+        if isinstance(pred, MindPredictor):
+            pred.params = fit_params(aogs, logs, train, start, rounds=1).params
+    return refit

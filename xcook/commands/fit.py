@@ -1,25 +1,27 @@
-"""``xcook fit --specs DIR --logs DIR -o params.json``: maximum-likelihood inference parameters."""
+"""``xcook fit --specs DIR --logs DIR -o model.json``: fit the mind model (``xcook-model/1``) on train logs."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from xcook.commands.evaluate import spec_for
-from xcook.evaluation.evaluate import all_tracks, check_train, load_logs
+from xcook.commands.evaluate import load_aogs
+from xcook.evaluation.evaluate import all_tracks, baseline_predictors, check_train, cross_validate, load_logs
 from xcook.evaluation.fit import fit_params, print_progress
-from xcook.evaluation.replay import load_aog
-from xcook.fileio import emit
+from xcook.evaluation.model import Model, Scores, TrainingLog, save_model, sha256_of
+from xcook.evaluation.replay import MindPredictor
 from xcook.runtime.params import Params, load_params
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--specs", required=True, metavar="DIR")
     p.add_argument("--logs", required=True, metavar="DIR", help="train logs (test trials are refused)")
-    p.add_argument("-o", "--out", default=None, metavar="FILE", help="write the parameters here (default stdout)")
-    p.add_argument("--params", default=None, metavar="P", help="start from these parameters")
+    p.add_argument("-o", "--out", required=True, metavar="FILE", help="write the model (xcook-model/1 JSON) here")
+    p.add_argument("--params", default=None, metavar="P", help="start the parameter search from these parameters")
+    p.add_argument("--no-search", action="store_true", help="keep --params as they are; fit the tables only")
+    p.add_argument("--folds", type=int, default=5, metavar="K",
+                   help="cross-validate the fitted model by trial with K folds (tables refitted per fold; 0 = no)")
     p.add_argument("--per-layout", type=int, default=0, metavar="N",
                    help="use only the first N logs of each layout (0 = all; faster)")
     p.add_argument("--rounds", type=int, default=2, help="coordinate-search rounds")
@@ -28,6 +30,9 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.folds == 1 or args.folds < 0:
+        print("xcook fit: error: --folds must be 0 or at least 2", file=sys.stderr)
+        return 2
     start = load_params(args.params) if args.params else Params()
     logs = load_logs(args.logs, strict=args.strict)
     check_train(logs)
@@ -39,23 +44,33 @@ def run(args: argparse.Namespace) -> int:
                 kept.append(log)
                 count[lay] = count.get(lay, 0) + 1
         logs = kept
-    aogs = {}
-    for log in logs:
-        lay = log.header.layout.name or "?"
-        if lay not in aogs:
-            aogs[lay] = load_aog(spec_for(Path(args.specs), log))
+    aogs = load_aogs(Path(args.specs), logs)
     tracks = all_tracks(logs, args.player)
     by_name = {Path(log.path or "?").name: log for log in logs}
-    result = fit_params(aogs, by_name, tracks, start, rounds=args.rounds,
-                        progress=print_progress if sys.stderr.isatty() else None)
-    emit(json.dumps(result.params.model_dump(), indent=2), args.out)
-    fitted = result.params
-    if fitted.evidence == "progress":
-        what = f"per-layout parameters for {', '.join(sorted(fitted.by_layout)) or 'no layout'}"
+    progress = print_progress if sys.stderr.isatty() else None
+    notes: list[str] = []
+    if args.no_search:
+        params = start
     else:
-        what = f"T={fitted.temperature:g} switch={fitted.switch_probability:g} window={fitted.window:g} s"
-    print(f"fitted on {len(logs)} logs, {result.ticks} ticks, {result.evaluations} evaluations: {what}; "
-          f"mean log-likelihood {result.mean_ll:.4f}, top-1 {result.top1:.4f}", file=sys.stderr)
-    for note in result.notes:
-        print(f"note: {note}", file=sys.stderr)
+        result = fit_params(aogs, by_name, tracks, start, rounds=args.rounds, progress=progress)
+        params, notes = result.params, result.notes
+        print(f"parameters: {result.evaluations} evaluations on {result.ticks} ticks, in-sample mean "
+              f"log-likelihood {result.mean_ll:.4f}, top-1 {result.top1:.4f}", file=sys.stderr)
+    mind = MindPredictor(aogs, by_name, params)
+    mind.fit(tracks)
+    scores = None
+    if args.folds >= 2:
+        cv = MindPredictor(aogs, by_name, params)
+        results = cross_validate(tracks, lambda: [*baseline_predictors(["markov", "product"]), cv], args.folds)
+        scores = Scores(kind="cross-validated", folds=args.folds, refit=False, results=results)
+        notes.append(f"scores: {args.folds}-fold cross-validation by trial, the tables and baselines fitted on "
+                     "the other folds, the parameters fitted once on all these logs")
+        overall = results["xcook"]["overall"]
+        print(f"cross-validated ({args.folds} folds): top-1 {overall['top1']:.4f}, mean log-likelihood "
+              f"{overall['mean_ll']:.4f}", file=sys.stderr)
+    training = [TrainingLog(name=Path(log.path or "?").name, sha256=sha256_of(log.path), layout=log.header.layout.name
+                            or "?", ticks=len(log.ticks)) for log in logs if log.path]
+    model = Model(params=params, layouts=mind.tables, training=training, scores=scores, notes=notes)
+    save_model(model, args.out)
+    print(f"model: {args.out} ({len(mind.tables)} layouts, {len(training)} training logs)", file=sys.stderr)
     return 0

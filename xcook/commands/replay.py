@@ -7,6 +7,7 @@ import json
 import sys
 
 from xcook.evaluation.baselines import tracks_of
+from xcook.evaluation.model import load_model
 from xcook.evaluation.replay import iter_json, load_aog, replay
 from xcook.logs.schema import problems_summary, read_log
 from xcook.runtime.params import Params, load_params
@@ -18,7 +19,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policy", choices=["mind", "heuristic", "control"], default="mind",
                    help="explanation timing policy whose decisions are reported (default mind)")
     p.add_argument("--player", default=None, help="which agent of the log is the human to infer")
-    p.add_argument("--params", default=None, metavar="P", help="parameters (JSON, e.g. from xcook fit)")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--model", default=None, metavar="M",
+                     help="the mind model (xcook-model/1, from xcook fit): its parameters and this layout's tables")
+    src.add_argument("--params", default=None, metavar="P", help="parameters only (JSON)")
     p.add_argument("--report", default=None, metavar="DIR", help="write an HTML report to DIR")
     p.add_argument("--json", action="store_true", help="JSON Lines on stdout: a header, then one record per tick")
     p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
@@ -26,12 +30,17 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    params = load_params(args.params) if args.params else Params()
+    model = load_model(args.model) if args.model else None
+    params = model.params if model else (load_params(args.params) if args.params else Params())
     log = read_log(args.log, strict=args.strict)
     for line in problems_summary(log):
         print(line, file=sys.stderr)
     aog = load_aog(args.spec)
-    result = replay(aog, log, args.player, params, seed=args.seed, policy=args.policy)
+    tables = model.tables(log.header.layout.name) if model else None
+    if model is not None and tables is None:
+        print(f"{args.model}: warning: no tables for layout {log.header.layout.name!r} (the model has "
+              f"{', '.join(sorted(model.layouts)) or 'none'}); using its parameters only", file=sys.stderr)
+    result = replay(aog, log, args.player, params, seed=args.seed, policy=args.policy, tables=tables)
     if args.report:
         from xcook.evaluation.report import write_report
 
@@ -41,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
         header = {"record": "header", "format": "xcook-replay/1", "spec": args.spec, "log": args.log,
                   "player": result.player, "policy": result.policy, "kinds": result.kinds,
                   "candidates_from": result.mode, "ticks": len(result.ticks), "skipped_lines": log.skipped,
-                  "seconds": round(result.seconds, 3), "params": params.model_dump()}
+                  "seconds": round(result.seconds, 3), "params": params.model_dump(),
+                  "model": args.model}
         out = sys.stdout
         out.write(json.dumps(header) + "\n")
         for rec in iter_json(result):

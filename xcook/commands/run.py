@@ -22,7 +22,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--belief", choices=(*ERRORS, "sampled"), default="sampled",
                    help="the simulated human's belief error; 'sampled' draws a participant from the "
                    "population with the seed (default)")
-    p.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
+    src.add_argument("--model", metavar="M", help="a mind model (xcook-model/1): its parameters for this spec")
     p.add_argument("--level", type=int, choices=(1, 2, 3), help="explanation content level shown")
     p.add_argument("--solver", default="dp", help="planner (default: dp)")
     p.add_argument("--log", metavar="OUT.jsonl", help="write the episode log here")
@@ -37,7 +39,12 @@ def run(args: argparse.Namespace) -> int:
     compiled = compile_paths(args.spec)
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
-    params = load_params(args.params) if args.params else DEFAULT
+    if args.model:
+        from xcook.evaluation.model import load_model
+
+        params = load_model(args.model).params.for_layout(compiled.aog.name)
+    else:
+        params = load_params(args.params) if args.params else DEFAULT
     if args.level is not None:
         params = params.model_copy(update={"level": args.level})
     if args.belief == "sampled":

@@ -42,7 +42,7 @@ from xcook.evaluation.baselines import (
     tracks_of,
     transition_table,
 )
-from xcook.evaluation.model import LayoutTables, Transition
+from xcook.evaluation.model import LayoutTables, Model, Transition
 from xcook.logs.schema import Log
 from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
 from xcook.runtime.inference import Candidate, Inference, Observation, Posterior, candidates
@@ -422,6 +422,13 @@ class MindPredictor:
 
     def predict(self, track: Track) -> np.ndarray:
         return next_target_matrix(self.replay(track), track)
+
+
+def model_predictor(model: Model, aogs: dict[str, ir.AoG], logs: dict[str, Log]) -> MindPredictor:
+    """The predictor of a fitted model as it is: its parameters and its tables, nothing refitted."""
+    mind = MindPredictor(aogs, logs, model.params)
+    mind.tables = dict(model.layouts)
+    return mind
 
 
 def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:

@@ -20,7 +20,7 @@ from xcook.logs import schema as logs
 from xcook.runtime.explain import Content, content, human_parse_graph, make_policy
 from xcook.runtime.explain import Signals as ExplainSignals
 from xcook.runtime.humans import HumanTraits, SimulatedHuman, make_belief
-from xcook.runtime.inference import Inference, Posterior, candidates
+from xcook.runtime.inference import Inference, Posterior, candidates, observe_agent
 from xcook.runtime.mind import Planner, RobotMind, default_planner
 from xcook.runtime.params import DEFAULT, Params
 from xcook.runtime.sampling import make_sampler
@@ -136,8 +136,8 @@ class Episode:
         self.human = SimulatedHuman(self.world, cfg.traits, belief, rng, name=cfg.human)
         sampler = make_sampler(p.sampler, self.world.kitchen, p.samples, cfg.seed, beta=p.sample_noise,
                                iterations=p.rrt_iterations, max_range=p.rrt_range)
-        self.inference = Inference(self.world.kitchen, sampler, p, speed=self.world.bodies[cfg.human].speed,
-                                   tick=cfg.tick)
+        spec_speed = next(a.speed for a in self.aog.agents if a.name == cfg.human)  # not the participant's
+        self.inference = Inference(self.world.kitchen, sampler, p, speed=spec_speed, tick=cfg.tick)
         self.policy = make_policy(cfg.condition, p)
 
     # -- one tick -----------------------------------------------------------------------------
@@ -149,8 +149,7 @@ class Episode:
         events, w.events = w.events, []
         t0 = time.perf_counter()
         cands = candidates(w, cfg.human, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
-        self.posterior = self.inference.observe(w.t, tuple(w.bodies[cfg.human].pos), cands,
-                                                action=w.running_action(cfg.human))
+        self.posterior = self.inference.update(observe_agent(w, cfg.human), cands)
         self.update_seconds.append(time.perf_counter() - t0)
         self.posteriors.append(self.posterior)
         self.mind.step(self.posterior, events)

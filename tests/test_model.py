@@ -1,0 +1,100 @@
+"""The mind model file (xcook-model/1): written by fit, read strictly, the same numbers in replay and evaluate."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from xcook.cli import main
+from xcook.diagnostics import XcookError
+from xcook.evaluation.evaluate import all_tracks, load_logs
+from xcook.evaluation.model import LayoutTables, Model, load_model, save_model
+from xcook.evaluation.replay import load_aog, model_predictor
+from xcook.logs.overcooked.importer import import_overcooked
+from xcook.runtime.params import Params
+
+DATA = Path(__file__).resolve().parent / "data" / "overcooked"
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("model")
+    import_overcooked(DATA / "train_2019_sample.pickle", root)
+    out = root / "model.json"
+    start = root / "start.json"
+    start.write_text('{"evidence": "progress", "off_task": 0.1}')
+    assert main(["fit", "--specs", str(root / "specs"), "--logs", str(root / "logs"), "--params", str(start),
+                 "--no-search", "--folds", "0", "-o", str(out)]) == 0
+    return root, out
+
+
+def test_replay_with_a_model_gives_the_probabilities_evaluate_scores(
+        fitted: tuple[Path, Path], capsys: pytest.CaptureFixture[str]) -> None:
+    root, out = fitted
+    model = load_model(out)
+    logs = load_logs(root / "logs", quiet=True)
+    by_name = {Path(lg.path or "?").name: lg for lg in logs}
+    tracks = all_tracks(logs)
+    aogs = {tr.layout: load_aog(root / "specs" / f"{tr.layout}.xcook") for tr in tracks}
+    mind = model_predictor(model, aogs, by_name)  # what `xcook evaluate --model M --in-sample` scores
+    compared = 0
+    for tr in tracks:
+        scored = mind.predict(tr)
+        capsys.readouterr()
+        assert main(["replay", str(root / "specs" / f"{tr.layout}.xcook"), str(root / "logs" / tr.log),
+                     "--player", tr.player, "--model", str(out), "--json"]) == 0
+        recs = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+        assert recs[0]["model"] == str(out)
+        ticks = [r for r in recs if r["record"] == "tick"]
+        assert len(ticks) == len(scored)
+        replayed = np.array([[r["next_target"][k] for k in tr.kinds] for r in ticks])
+        eps = 1e-3
+        assert np.allclose((1 - eps) * replayed + eps / len(tr.kinds), scored, atol=2e-5)
+        compared += len(ticks)
+    assert compared >= 4 * 100  # every player of every log, tick by tick
+
+
+def test_model_holds_the_tables_and_the_training_logs(fitted: tuple[Path, Path]) -> None:
+    root, out = fitted
+    model = load_model(out)
+    assert model.format == "xcook-model" and model.version == 1
+    assert model.params.evidence == "progress"
+    for tables in model.layouts.values():
+        assert tables.template_weights and tables.transitions and tables.ticks > 0
+        assert tables.context[:2] == ["held", "last"]
+    import hashlib
+
+    for t in model.training:
+        assert t.sha256 == hashlib.sha256((root / "logs" / t.name).read_bytes()).hexdigest()
+    # the tables change what replay predicts: without them (the AoG's own weights) it differs
+    logs = load_logs(root / "logs", quiet=True)
+    tr = all_tracks(logs)[0]
+    aogs = {tr.layout: load_aog(root / "specs" / f"{tr.layout}.xcook")}
+    with_tables = model_predictor(model, aogs, {tr.log: logs[0]}).predict(tr)
+    bare = model_predictor(model.model_copy(update={"layouts": {}}), aogs, {tr.log: logs[0]}).predict(tr)
+    assert not np.allclose(with_tables, bare)
+
+
+def test_model_files_are_validated_strictly(tmp_path: Path) -> None:
+    good = Model(params=Params(), layouts={"x": LayoutTables(kinds=["a"])})
+    path = tmp_path / "m.json"
+    save_model(good, path)
+    assert load_model(path) == good
+    doc = json.loads(path.read_text())
+    for change, message in [({"version": 2}, "version 2 is not supported"),
+                            ({"format": "xcook-log"}, "not an xcook-model"),
+                            ({"surprise": 1}, "surprise: Extra inputs"),
+                            ({"params": {"temperature": -1}}, "params.temperature")]:
+        bad = tmp_path / "bad.json"
+        bad.write_text(json.dumps({**doc, **change}, indent=1))
+        with pytest.raises(XcookError, match=message) as err:
+            load_model(bad)
+        assert "bad.json:" in str(err.value)
+    (tmp_path / "broken.json").write_text("{")
+    with pytest.raises(XcookError, match="not valid JSON"):
+        load_model(tmp_path / "broken.json")
+    broken = str(tmp_path / "broken.json")
+    assert main(["evaluate", "--specs", str(tmp_path), "--logs", str(tmp_path), "--model", broken]) == 1
