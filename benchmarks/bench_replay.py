@@ -1,12 +1,14 @@
-"""Replay throughput on an imported Overcooked trial, and the evaluation table on the train split.
+"""Replay throughput on an imported Overcooked trial, and the cross-validated evaluation table.
 
-    .venv/bin/python benchmarks/bench_replay.py [--params P] [--per-layout N] [--skip-table]
+    .venv/bin/python benchmarks/bench_replay.py [--model M] [--folds K] [--per-layout N] [--skip-table]
 
 Needs the trials (``xcook data fetch overcooked``); imports the train split into a temporary
-folder. Part 1: replay of one ~1,200-tick trial (both players) against the target of 5 s per
-trial. Part 2: top-1 accuracy and mean log-likelihood of the next interaction's station kind,
-xcook's mind inference beside the five baselines (fitted per layout on the train trials), by layout,
-with xcook's ratio to the best baseline. Only train trials are used.
+folder. Part 1: replay throughput of one ~1,200-tick trial (both players) with the model (target
+10,000 ticks/s), beside the same engine with the paper's window update (DTW of the last window
+every tick: the old engine's evidence). Part 2: K-fold cross-validation by trial on the train
+trials (the model's tables and the baselines fitted on the other folds; its parameters as given):
+top-1 and mean log-likelihood of the next interaction's station kind, xcook beside the baselines,
+by layout, with xcook minus the best baseline. Only train trials are used.
 """
 
 from __future__ import annotations
@@ -19,30 +21,25 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from xcook.evaluation.evaluate import (  # noqa: E402
-    all_tracks,
-    baseline_predictors,  # noqa: E402
-    evaluate,
-    load_logs,
-)
+from xcook.evaluation.evaluate import all_tracks, baseline_predictors, cross_validate, load_logs  # noqa: E402
+from xcook.evaluation.model import load_model  # noqa: E402
 from xcook.evaluation.replay import MindPredictor, load_aog, replay  # noqa: E402
 from xcook.logs.overcooked import fetch  # noqa: E402
 from xcook.logs.overcooked.importer import import_overcooked  # noqa: E402
 from xcook.logs.schema import read_log  # noqa: E402
-from xcook.runtime.params import Params, load_params  # noqa: E402
 
-TARGET_SECONDS = 5.0
+TARGET_TICKS_PER_SECOND = 10_000.0
 
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    fitted = Path(__file__).resolve().parent.parent / "params" / "overcooked-2019-train.json"
-    ap.add_argument("--params", default=str(fitted) if fitted.is_file() else None,
-                    help="inference parameters (default: the committed fit, params/overcooked-2019-train.json)")
+    shipped = Path(__file__).resolve().parent.parent / "models" / "overcooked-2019-train.json"
+    ap.add_argument("--model", default=str(shipped), help="the mind model (default: models/overcooked-2019-train.json)")
+    ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--per-layout", type=int, default=0, help="only N train trials per layout in the table (0 = all)")
     ap.add_argument("--skip-table", action="store_true")
     args = ap.parse_args()
-    params = load_params(args.params) if args.params else Params()
+    model = load_model(args.model)
     where, _ = fetch.fetch()
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -51,14 +48,18 @@ def main() -> int:
         log_path = next(p for p in sorted(imp.logs) if "cramped_room" in p.name)
         log = read_log(log_path)
         aog = load_aog(Path(tmp) / "specs" / "cramped_room.xcook")
+        tables = model.tables("cramped_room")
         print(f"\n== replay throughput: {log_path.name}, {len(log.ticks)} ticks ==")
-        print(f"{'player':<8}{'seconds':>10}{'ticks/s':>10}{'target s':>10}{'ratio':>8}")
-        for player in ("p0", "p1"):
-            t1 = time.perf_counter()
-            res = replay(aog, log, player, params)
-            sec = time.perf_counter() - t1
-            print(f"{player:<8}{sec:>10.2f}{len(res.ticks) / sec:>10.0f}{TARGET_SECONDS:>10.1f}"
-                  f"{sec / TARGET_SECONDS:>8.2f}")
+        print(f"{'engine':<28}{'player':<8}{'seconds':>9}{'ticks/s':>10}{'target':>9}{'ratio':>7}")
+        old = model.params.model_copy(update={"evidence": "window", "by_layout": {}})
+        for name, params in ((f"model ({model.params.evidence})", model.params), ("paper's window update", old)):
+            for player in ("p0", "p1"):
+                t1 = time.perf_counter()
+                res = replay(aog, log, player, params, tables=tables)
+                sec = time.perf_counter() - t1
+                rate = len(res.ticks) / sec
+                print(f"{name:<28}{player:<8}{sec:>9.2f}{rate:>10.0f}{TARGET_TICKS_PER_SECOND:>9.0f}"
+                      f"{rate / TARGET_TICKS_PER_SECOND:>7.2f}")
         if args.skip_table:
             return 0
         logs = load_logs(Path(tmp) / "logs", quiet=True)
@@ -73,11 +74,12 @@ def main() -> int:
             logs = keep
         tracks = all_tracks(logs)
         aogs = {lay: load_aog(Path(tmp) / "specs" / f"{lay}.xcook") for lay in {t.layout for t in tracks}}
-        mind = MindPredictor(aogs, {Path(lg.path or "?").name: lg for lg in logs}, params)
+        mind = MindPredictor(aogs, {Path(lg.path or "?").name: lg for lg in logs}, model.params)
         t2 = time.perf_counter()
-        results = evaluate(tracks, tracks, [*baseline_predictors(), mind])
-        print(f"\n== next-interaction prediction on {len(logs)} train trials ({len(tracks)} players), "
-              f"{time.perf_counter() - t2:.0f} s; mind replay {mind.ticks / max(mind.seconds, 1e-9):.0f} ticks/s ==")
+        results = cross_validate(tracks, lambda: [*baseline_predictors(), mind], args.folds)
+        print(f"\n== next-interaction prediction, {args.folds}-fold cross-validation by trial on {len(logs)} train "
+              f"trials ({len(tracks)} players), {time.perf_counter() - t2:.0f} s; "
+              f"mind replay {mind.ticks / max(mind.seconds, 1e-9):.0f} ticks/s ==")
         preds = list(results)
         layouts = [k for k in results["xcook"] if k != "overall"] + ["overall"]
         for metric in ("top1", "mean_ll"):

@@ -1,8 +1,9 @@
 """Runtime latency: one inference update by number of candidates and window length (median, p95),
 DTW (dtaidistance C vs numpy), the samplers, and a full simulated two-order apple-juice episode.
 
-Targets (issue 5): an update under 5 ms median with 8 candidates (20x headroom at 10 Hz); a full
-episode under 10 s. Run: ``.venv/bin/python benchmarks/bench_runtime.py``.
+Targets (issues 5 and 13): an update under 5 ms median with 8 candidates (20x headroom at 10 Hz),
+for each evidence mode, beside the paper's window update (the old engine); a full episode under
+10 s. Run: ``.venv/bin/python benchmarks/bench_runtime.py [--quick]`` (``--quick``: the first table).
 """
 
 from __future__ import annotations
@@ -25,7 +26,14 @@ from xcook.runtime.world import World
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def update_latency(n_candidates: int, window: float, sampler: str) -> tuple[float, float]:
+ENGINES = {  # evidence mode -> the parameters it runs with
+    "window": {"evidence": "window"},  # the paper's update as written: the old engine's
+    "dtw": {"evidence": "dtw", "window": 2.0, "temperature": 0.2},  # params/dtw.json: counted once
+    "progress": {"evidence": "progress"},
+}
+
+
+def update_latency(n_candidates: int, window: float, sampler: str, evidence: str = "window") -> tuple[float, float]:
     """Median and p95 (ms) of Inference.observe along walks: ``n_candidates - 2`` sub-task candidates
     spread over the kitchen's 4 stations (candidates with the same target share the likelihood, as
     in the runtime), plus idle and other; the sampler's caches warm up as in an episode."""
@@ -35,7 +43,7 @@ def update_latency(n_candidates: int, window: float, sampler: str) -> tuple[floa
     stations = [s.name for s in aog.layout.stations]
     cands = [Candidate(f"c{i}", f"c{i}", stations[i % len(stations)]) for i in range(n_candidates - 2)]
     cands += [Candidate(IDLE, IDLE, None), Candidate(OTHER, OTHER, None)]
-    params = Params(window=window, sampler=sampler)  # type: ignore[arg-type]
+    params = Params.model_validate({**ENGINES[evidence], "window": window, "sampler": sampler})
     samp = GridSampler(k, params.samples, params.sample_noise, 0) if sampler == "grid" else \
         RRTStarSampler(k, 8, params.rrt_iterations, params.rrt_range, 0)
     inf = Inference(k, samp, params, speed=1.0, tick=0.1)
@@ -54,7 +62,17 @@ def update_latency(n_candidates: int, window: float, sampler: str) -> tuple[floa
 
 
 def main() -> int:
-    print("inference update latency (ms), salad kitchen (4 stations), idle and other included")
+    print("inference update latency (ms), 8 candidates, salad kitchen: the evidence modes of the one engine")
+    print(f"{'evidence':<10} {'window s':>8} {'median':>8} {'p95':>8} {'target':>8} {'ratio':>7} {'vs window':>10}")
+    base, _ = update_latency(8, 1.5, "grid", "window")
+    for evidence, cfg in ENGINES.items():
+        window = float(cfg.get("window", 1.5))  # type: ignore[arg-type]
+        med, p95 = update_latency(8, window, "grid", evidence)
+        print(f"{evidence:<10} {window:>8.1f} {med:>8.3f} {p95:>8.3f} {5.0:>8.1f} {med / 5.0:>7.3f} "
+              f"{med / base:>10.2f}")
+    if "--quick" in sys.argv:
+        return 0
+    print("\ninference update latency (ms), salad kitchen (4 stations), idle and other included")
     print(f"{'sampler':<8} {'cands':>5} {'window s':>8} {'median':>8} {'p95':>8} {'target':>8} {'ratio':>7}")
     for sampler in ("grid", "rrtstar"):
         for n in (4, 8, 16):

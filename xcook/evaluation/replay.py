@@ -280,6 +280,8 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     pg_r = set(log.header.meta.get("plan", {}).get("parse_graph", []) if isinstance(log.header.meta.get("plan"), dict)
                else [])
     explained = _explained_by_tick(log, player)
+    last_state: tuple[object, ...] | None = None
+    cands: list[Candidate] = []
     last_action = 0.0
     started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
@@ -294,10 +296,14 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
             cands = candidates(world, player, idle=params.idle_candidate, other=params.other_candidate)
             action = st.action if (st is not None and st.action in aog.index) else None
         else:
-            found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
-            row = dict(zip(kinds, (float(x) for x in kind_prior[i]), strict=True)) if kind_prior is not None else None
-            cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
-                                params.blocked_floor) if found else []
+            state = (track.held[i], track.objects[i], track.coming[i],
+                     tuple(kind_prior[i]) if kind_prior is not None else None)
+            if state != last_state:  # the candidates change only with what is held, the objects, the context
+                found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
+                row = dict(zip(kinds, state[3], strict=True)) if state[3] is not None else None
+                cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
+                                    params.blocked_floor) if found else []
+                last_state = state
             action = None
         obs = Observation(tk.t, (float(pos[0]), float(pos[1])), st.held if st is not None else None,
                           st.facing if st is not None else None, action, interacted, explained.get(tk.tick, ()))

@@ -50,7 +50,7 @@ OTHER = "other"  # pursuing something that is none of the candidates
 Cell = tuple[int, int]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Observation:
     """What a robot can observe of one agent on one tick (nothing of its mind)."""
 
@@ -191,6 +191,14 @@ class Inference:
         self._prev: Observation | None = None
         self._evidence: dict[str, float] = {}  # this tick's prediction-only terms
         self._station_cells: dict[Cell, str] | None = None
+        self._set: list[Candidate] | None = None  # the candidate list last prepared
+        self._ids: list[str] = []
+        self._w: list[float] = []
+        self._dists: list[dict[Cell, int] | None] = []
+        self._labels: dict[str, str] = {}
+        self._choices: dict[str, tuple[tuple[str, str], ...]] = {}
+        self._station_of: list[str] = []
+        self._startable = False
         self.t = 0.0
 
     # -- inputs -------------------------------------------------------------------------------
@@ -209,51 +217,67 @@ class Inference:
         p = self.params
         prev = self._prev
         self.t = obs.t
-        self._estimate_speed(obs, prev)
         new_action = obs.action is not None and (prev is None or prev.action != obs.action)
-        if obs.action is not None and (new_action or p.evidence == "window") or obs.interacted:
-            self.history.clear()  # compare only the movement since the last action
-        self.history.append(np.asarray(obs.pos, dtype=float))
-        new_options = bool(self.logp) and any(c.id not in self.logp for c in cands)
+        if p.evidence != "progress":  # the trajectory is compared by DTW
+            self._estimate_speed(obs, prev)
+            if obs.action is not None and (new_action or p.evidence == "window") or obs.interacted:
+                self.history.clear()  # compare only the movement since the last action
+            self.history.append(np.asarray(obs.pos, dtype=float))
+        new_options = False
+        if cands is not self._set:
+            self._prepare(cands)
+            new_options = bool(self.logp) and any(c not in self.logp for c in self._ids)
         eps = p.redecide_probability if (obs.interacted or new_options or not self.logp) else p.switch_probability
-        logp = self._transition(cands, eps)
-        self.cands = {c.id: c for c in cands}
+        logp = self._transition(eps)
         if p.evidence == "window":
             self._window_evidence(logp, cands, obs)
         else:
             if p.evidence == "progress" and prev is not None:
                 self._step_evidence(logp, cands, obs, prev)
-            log_miss = math.log(p.action_likelihood)
-            log_dwell = math.log(p.dwell_likelihood)
-            for c in cands:
-                if new_action:
-                    logp[c.id] += 0.0 if obs.action in c.terminals else log_miss
-                elif obs.action is None and c.startable:
-                    logp[c.id] += log_dwell
-        explained = [*self._pending, *obs.messages]
-        self._pending = []
-        log_lambda = math.log(p.explanation_weight)
-        for cid in explained:
-            if cid in logp:
-                logp[cid] += log_lambda
+            if new_action:
+                log_miss = math.log(p.action_likelihood)
+                for c in cands:
+                    if obs.action not in c.terminals:
+                        logp[c.id] += log_miss
+            elif obs.action is None and self._startable:
+                log_dwell = math.log(p.dwell_likelihood)
+                for c in cands:
+                    if c.startable:
+                        logp[c.id] += log_dwell
+        if self._pending or obs.messages:
+            log_lambda = math.log(p.explanation_weight)
+            for cid in [*self._pending, *obs.messages]:
+                if cid in logp:
+                    logp[cid] += log_lambda
+            self._pending = []
         z = _lse(logp.values())
         self.logp = {c: v - z for c, v in logp.items()}
-        self._evidence = self._prediction_terms(cands, obs)
+        self._evidence = self._prediction_terms(cands, obs) if (obs.facing is not None or p.evidence == "dtw") else {}
         self._prev = obs
         return self.posterior()
 
     # -- the filter's terms ---------------------------------------------------------------------
 
-    def _transition(self, cands: list[Candidate], eps: float) -> dict[str, float]:
+    def _prepare(self, cands: list[Candidate]) -> None:
+        """What depends on the candidate set only (callers that pass the same list object again
+        skip this): ids, normalised prior weights, target distances, labels."""
+        self._set = cands
+        self.cands = {c.id: c for c in cands}
+        self._ids = [c.id for c in cands]
         total = sum(max(c.prior, 0.0) for c in cands)
-        w = [max(c.prior, 0.0) / total if total > 0 else 1.0 / len(cands) for c in cands]
-        old = {c.id: math.exp(self.logp[c.id]) for c in cands if c.id in self.logp}
-        lost = max(0.0, 1.0 - sum(old.values())) if old else 1.0
-        out = {}
-        for c, wc in zip(cands, w, strict=True):
-            q = old.get(c.id, 0.0) + lost * wc
-            out[c.id] = math.log((1 - eps) * q + eps * wc + 1e-300)
-        return out
+        self._w = [max(c.prior, 0.0) / total if total > 0 else 1.0 / len(cands) for c in cands]
+        self._dists = [None if c.id == IDLE else self._distances(c) for c in cands]
+        self._labels = {c.id: c.label for c in cands}
+        self._choices = {c.id: c.choices for c in cands if c.choices}
+        self._station_of = [c.station or IDLE for c in cands]
+        self._startable = any(c.startable for c in cands)
+
+    def _transition(self, eps: float) -> dict[str, float]:
+        logp = self.logp
+        old = [math.exp(logp[i]) if i in logp else 0.0 for i in self._ids]
+        lost = max(0.0, 1.0 - sum(old)) if logp else 1.0
+        return {i: math.log((1 - eps) * (q + lost * wc) + eps * wc + 1e-300)
+                for i, q, wc in zip(self._ids, old, self._w, strict=True)}
 
     def _distances(self, c: Candidate) -> dict[Cell, int] | None:
         d = self.distances.get(c.id)
@@ -269,13 +293,11 @@ class Inference:
         cell, before = _cell(obs.pos), _cell(prev.pos)
         if cell == before or beta <= 0:
             return
-        for c in cands:
-            if c.id == IDLE:
-                logp[c.id] -= beta
-                continue
-            d = self._distances(c)
-            if d is not None and cell in d and before in d:
-                logp[c.id] -= beta * (d[cell] - d[before])
+        for cid, d in zip(self._ids, self._dists, strict=True):
+            if cid == IDLE:
+                logp[cid] -= beta
+            elif d is not None and cell in d and before in d:
+                logp[cid] -= beta * (d[cell] - d[before])
 
     def _window_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation) -> None:
         """The paper's update: the DTW likelihood of the whole window, every tick (re-counted)."""
@@ -295,19 +317,19 @@ class Inference:
     def _prediction_terms(self, cands: list[Candidate], obs: Observation) -> dict[str, float]:
         """Evidence about the current moment only: facing, and (evidence dtw) the window's DTW term."""
         p = self.params
-        out = dict.fromkeys(self.logp, 0.0)
+        out: dict[str, float] = {}
         faced = self._faced(obs)
         if faced is not None and p.facing_likelihood != 1.0 and p.evidence != "window":
             bonus = math.log(p.facing_likelihood)
             for c in cands:
                 if c.station == faced:
-                    out[c.id] += bonus
+                    out[c.id] = bonus
         if p.evidence == "dtw":
             window = _since_moving(np.array(self.history))
             if len(window) >= 2:
                 memo: dict[str, float] = {}
                 for c in cands:
-                    out[c.id] += self._trajectory(c, window, memo)
+                    out[c.id] = out.get(c.id, 0.0) + self._trajectory(c, window, memo)
         return out
 
     def _trajectory(self, c: Candidate, window: np.ndarray, memo: dict[str, float]) -> float:
@@ -360,15 +382,16 @@ class Inference:
 
     def posterior(self) -> Posterior:
         """The prediction: the belief times this tick's prediction-only terms, normalised."""
-        logp = {c: v + self._evidence.get(c, 0.0) for c, v in self.logp.items()}
-        z = _lse(logp.values())
-        probs = {c: math.exp(v - z) for c, v in logp.items()}
+        ev = self._evidence
+        logp = [self.logp[c] + ev.get(c, 0.0) for c in self._ids] if ev else [self.logp[c] for c in self._ids]
+        m = max(logp)
+        ex = [math.exp(v - m) for v in logp]
+        z = sum(ex)
+        probs = {c: x / z for c, x in zip(self._ids, ex, strict=True)}
         stations: dict[str, float] = {}
-        for cid, pr in probs.items():
-            key = self.cands[cid].station or IDLE
+        for key, pr in zip(self._station_of, probs.values(), strict=True):
             stations[key] = stations.get(key, 0.0) + pr
-        return Posterior(self.t, probs, stations, {c: self.cands[c].label for c in probs},
-                         {c: self.cands[c].choices for c in probs if self.cands[c].choices})
+        return Posterior(self.t, probs, stations, self._labels, self._choices)
 
 
 def _cell(pos: tuple[float, float] | np.ndarray) -> Cell:
