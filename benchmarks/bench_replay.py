@@ -4,7 +4,8 @@
 
 Needs the trials (``xcook data fetch overcooked``); imports the train split into a temporary
 folder. Part 1: replay throughput of one ~1,200-tick trial (both players) with the model (target
-10,000 ticks/s), beside the same engine with the paper's window update (DTW of the last window
+10,000 ticks/s; wall and CPU time, the CPU figure is the one that does not depend on how busy a
+shared machine is), beside the same engine with the paper's window update (DTW of the last window
 every tick: the old engine's evidence). Part 2: K-fold cross-validation by trial on the train
 trials (the model's tables and the baselines fitted on the other folds; its parameters as given):
 top-1 and mean log-likelihood of the next interaction's station kind, xcook beside the baselines,
@@ -50,16 +51,17 @@ def main() -> int:
         aog = load_aog(Path(tmp) / "specs" / "cramped_room.xcook")
         tables = model.tables("cramped_room")
         print(f"\n== replay throughput: {log_path.name}, {len(log.ticks)} ticks ==")
-        print(f"{'engine':<28}{'player':<8}{'seconds':>9}{'ticks/s':>10}{'target':>9}{'ratio':>7}")
+        print(f"{'engine':<28}{'player':<8}{'wall s':>9}{'ticks/s':>10}{'CPU s':>8}{'CPU ticks/s':>12}"
+              f"{'target':>9}{'ratio':>7}")
         old = model.params.model_copy(update={"evidence": "window", "by_layout": {}})
         for name, params in ((f"model ({model.params.evidence})", model.params), ("paper's window update", old)):
             for player in ("p0", "p1"):
-                t1 = time.perf_counter()
-                res = replay(aog, log, player, params, tables=tables)
-                sec = time.perf_counter() - t1
+                t1, c1 = time.perf_counter(), time.process_time()
+                res = replay(aog, log, player, params, tables=tables, policy="control")
+                sec, cpu = time.perf_counter() - t1, time.process_time() - c1
                 rate = len(res.ticks) / sec
-                print(f"{name:<28}{player:<8}{sec:>9.2f}{rate:>10.0f}{TARGET_TICKS_PER_SECOND:>9.0f}"
-                      f"{rate / TARGET_TICKS_PER_SECOND:>7.2f}")
+                print(f"{name:<28}{player:<8}{sec:>9.2f}{rate:>10.0f}{cpu:>8.2f}{len(res.ticks) / cpu:>12.0f}"
+                      f"{TARGET_TICKS_PER_SECOND:>9.0f}{rate / TARGET_TICKS_PER_SECOND:>7.2f}")
         if args.skip_table:
             return 0
         logs = load_logs(Path(tmp) / "logs", quiet=True)

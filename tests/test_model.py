@@ -98,3 +98,21 @@ def test_model_files_are_validated_strictly(tmp_path: Path) -> None:
         load_model(tmp_path / "broken.json")
     broken = str(tmp_path / "broken.json")
     assert main(["evaluate", "--specs", str(tmp_path), "--logs", str(tmp_path), "--model", broken]) == 1
+
+
+def test_run_takes_a_model_and_uses_its_parameters(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from xcook.logs.schema import read_log
+
+    model = tmp_path / "m.json"
+    save_model(Model(params=Params(evidence="dtw", window=2.0, temperature=0.2,
+                                   by_layout={"salad-two-agents": {"switch_probability": 0.05}})), model)
+    log = tmp_path / "ep.jsonl"
+    salad = str(Path(__file__).resolve().parent.parent / "specs" / "salad.xcook")
+    assert main(["run", salad, "--condition", "control", "--seed", "1", "--model", str(model), "--json",
+                 "--log", str(log)]) == 0
+    assert json.loads(capsys.readouterr().out)["success"]
+    used = read_log(log).header.meta["params"]
+    assert used["evidence"] == "dtw" and used["switch_probability"] == 0.05  # the spec's overrides applied
+    with pytest.raises(SystemExit) as err:  # one source of parameters
+        main(["run", salad, "--model", str(model), "--params", str(model)])
+    assert err.value.code == 2

@@ -421,7 +421,8 @@ class MindPredictor:
         params = self.params.for_layout(track.layout)
         key = (track.log, track.player, _window_ticks(params, self.logs[track.log].header.tick))
         res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track,
-                     cache=self.caches.setdefault(key, {}), tables=self.tables.get(track.layout))
+                     cache=self.caches.setdefault(key, {}), tables=self.tables.get(track.layout),
+                     policy="control")  # explanation decisions do not change the prediction
         self.seconds += res.seconds
         self.ticks += len(res.ticks)
         return res
