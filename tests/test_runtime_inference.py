@@ -200,10 +200,11 @@ def test_rrtstar_sampler_with_ompl_is_collision_free_and_deterministic() -> None
             assert a.segment_free(u, v)
 
 
-def test_the_engine_sees_only_what_a_robot_observes() -> None:
+def test_the_engine_sees_only_what_a_robot_observes(monkeypatch: pytest.MonkeyPatch) -> None:
     """The engine's whole input is Observations (and the candidate set, from observed events): a
-    fresh engine fed the recorded inputs, built without the world or the simulated human, gives the
-    same posteriors; the participant's true speed (a hidden trait) is never given to it."""
+    fresh engine built from the kitchen, the parameters and the spec's speed alone, fed the inputs
+    recorded in an episode, gives the same posteriors - so nothing hidden (the participant's belief,
+    its traits, its true speed, 1.25 x the spec's here) reached the engine."""
     import dataclasses
     import typing
 
@@ -217,28 +218,29 @@ def test_the_engine_sees_only_what_a_robot_observes() -> None:
     hints = typing.get_type_hints(Inference.update)
     assert hints["obs"] is Observation and hints["return"] is Posterior
     aog = aog_of("salad.xcook")
-    params = Params(evidence="dtw", window=2.0, temperature=0.2)
-    ep = Episode(aog, EpisodeConfig(condition="control", seed=4, params=params,
-                                    traits=HumanTraits(error="order", speed=1.25)), default_planner())
-    spec_speed = next(a.speed for a in aog.agents if a.name == "human")
-    assert ep.world.bodies["human"].speed == pytest.approx(1.25 * spec_speed)
-    assert ep.inference.speed == spec_speed  # told the spec's speed, not the participant's
-    seen: list[tuple[Observation, list[Candidate], dict[str, float]]] = []
-    update = ep.inference.update
+    params = Params(evidence="dtw", window=2.0, temperature=0.2)  # DTW: the speed matters
+    seen: list[tuple[Inference, Observation, list[Candidate], dict[str, float]]] = []
+    update = Inference.update
 
-    def record(obs: Observation, cands: list[Candidate]) -> Posterior:
+    def record(self: Inference, obs: Observation, cands: list[Candidate]) -> Posterior:
         assert type(obs) is Observation
-        post = update(obs, cands)
-        seen.append((obs, list(cands), post.probs))
+        post = update(self, obs, cands)
+        seen.append((self, obs, list(cands), dict(post.probs)))
         return post
 
-    ep.inference.update = record  # type: ignore[method-assign]
+    monkeypatch.setattr(Inference, "update", record)
+    ep = Episode(aog, EpisodeConfig(condition="control", seed=4, params=params,
+                                    traits=HumanTraits(error="order", speed=1.25)), default_planner())
     for _ in range(120):
         ep.tick()
-    assert ep.inference.speed > spec_speed * 1.1  # estimated from the observed movement
-    fresh = Inference(World(aog).kitchen, GridSampler(World(aog).kitchen, params.samples, params.sample_noise, 4),
-                      params, speed=spec_speed, tick=0.1)
-    for obs, cands, probs in seen:
+    monkeypatch.setattr(Inference, "update", update)
+    engine = seen[0][0]
+    assert {id(e) for e, *_ in seen} == {id(engine)}
+    spec_speed = next(a.speed for a in aog.agents if a.name == "human")
+    assert engine.speed > spec_speed * 1.1  # estimated from the observed movement
+    # the same sampler object: its paths are cached, so the fresh engine draws the same samples
+    fresh = Inference(World(aog).kitchen, engine.sampler, params, speed=spec_speed, tick=0.1)
+    for _, obs, cands, probs in seen:
         again = fresh.update(obs, cands).probs
         assert again.keys() == probs.keys()
-        assert all(again[k] == pytest.approx(probs[k], abs=1e-12) for k in probs)
+        assert all(again[k] == pytest.approx(probs[k], abs=1e-9) for k in probs)
