@@ -12,7 +12,7 @@ import pytest
 from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.runtime.dtw import dtw_distance, dtw_numpy
-from xcook.runtime.inference import IDLE, Candidate, Inference, candidates
+from xcook.runtime.inference import IDLE, Candidate, Inference, candidates, observe_agent
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import GridSampler, RRTStarSampler, noisy_path, timed
 from xcook.runtime.world import World
@@ -244,3 +244,29 @@ def test_the_engine_sees_only_what_a_robot_observes(monkeypatch: pytest.MonkeyPa
         again = fresh.update(obs, cands).probs
         assert again.keys() == probs.keys()
         assert all(again[k] == pytest.approx(probs[k], abs=1e-9) for k in probs)
+
+
+def test_the_aogs_or_probabilities_are_the_prior_and_the_posterior_has_or_choices() -> None:
+    """A sub-task below an Or branch gets the branch's P as prior weight; walking to the plate rack
+    makes the human's branch of 'fetch-plate' the likely choice."""
+    aog = aog_of("salad.xcook")
+    world = World(aog)
+    cands = candidates(world, "human")
+    by_label = {c.label.split(" ")[0]: c for c in cands}
+    fetch = next(n for n in aog.nodes if n.label.startswith("fetch-plate"))
+    human_branch = by_label["human-fetches-plate"]
+    probs = dict(zip(fetch.children, fetch.probabilities, strict=True))  # type: ignore[attr-defined]
+    assert human_branch.prior == pytest.approx(probs[human_branch.choices[0][1]])
+    assert human_branch.choices[0][0] == fetch.id
+    assert by_label["prepare-lettuce"].prior == 1.0  # on no Or branch
+    inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
+    first = inf.update(observe_agent(world, "human"), cands)
+    # before any movement the posterior is the prior: the branch's share, P normalised over the candidates
+    assert first.probs[human_branch.id] == pytest.approx(human_branch.prior / sum(c.prior for c in cands), rel=0.05)
+    path = world.kitchen.shortest_path(world.cell("human"), "plate-rack")
+    assert path is not None
+    walk(world, inf, cands, path)
+    post = inf.posterior()
+    assert post.probs[human_branch.id] > 0.6
+    # only candidates below an Or node speak about it: here the human's branch is the only one
+    assert post.or_choices() == {fetch.id: {human_branch.choices[0][1]: pytest.approx(1.0)}}
