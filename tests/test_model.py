@@ -116,3 +116,22 @@ def test_run_takes_a_model_and_uses_its_parameters(tmp_path: Path, capsys: pytes
     with pytest.raises(SystemExit) as err:  # one source of parameters
         main(["run", salad, "--model", str(model), "--params", str(model)])
     assert err.value.code == 2
+
+
+def test_scoring_a_model_as_it_is_says_whether_the_people_were_in_its_training(
+        fitted: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    root, out = fitted
+    src = next((root / "logs").glob("random0*.jsonl"))
+    cases = {"copy": ("train_2019_sample.pickle", "another_export.pickle"),  # same trial, other file
+             "other": ('"trial":"2"', '"trial":"99"')}  # a trial the model never saw
+    kinds = {}
+    for name, (old, new) in cases.items():
+        text = src.read_text()
+        assert old in text.splitlines()[0]
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / src.name).write_text(text.replace(old, new, 1))
+        assert main(["evaluate", "--specs", str(root / "specs"), "--logs", str(folder), "--model", str(out),
+                     "--in-sample", "--json", "--baselines", "frequent"]) == 0
+        kinds[name] = json.loads(capsys.readouterr().out)["evaluation"]
+    assert kinds == {"copy": "in-sample", "other": "held-out"}

@@ -23,7 +23,7 @@ from xcook.evaluation.evaluate import (
     table,
 )
 from xcook.evaluation.fit import fit_params
-from xcook.evaluation.model import load_model, sha256_of
+from xcook.evaluation.model import load_model, seen_in_training
 from xcook.evaluation.replay import MindPredictor, load_aog, model_predictor
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
@@ -98,9 +98,8 @@ def run(args: argparse.Namespace) -> int:
     progress = print_progress if sys.stderr.isatty() else None
     if args.train or args.in_sample:
         kind = "held-out" if args.train else "in-sample"
-        if as_is:
-            known = {t.sha256 for t in model.training}  # type: ignore[union-attr]
-            kind = "in-sample" if any(log.path and sha256_of(log.path) in known for log in logs) else "held-out"
+        if model is not None and as_is:
+            kind = "in-sample" if any(seen_in_training(model, log) for log in logs) else "held-out"
         results = evaluate(train, test, baseline_predictors(names), progress)
         if mind is not None:
             results.update(evaluate(None if as_is else train, test, [mind], progress))

@@ -9,7 +9,7 @@ from pathlib import Path
 from xcook.commands.evaluate import load_aogs
 from xcook.evaluation.evaluate import all_tracks, baseline_predictors, check_train, cross_validate, load_logs
 from xcook.evaluation.fit import fit_params, print_progress
-from xcook.evaluation.model import Model, Scores, TrainingLog, save_model, sha256_of
+from xcook.evaluation.model import Model, Scores, save_model, training_log
 from xcook.evaluation.replay import MindPredictor
 from xcook.runtime.params import Params, load_params
 
@@ -68,8 +68,7 @@ def run(args: argparse.Namespace) -> int:
         overall = results["xcook"]["overall"]
         print(f"cross-validated ({args.folds} folds): top-1 {overall['top1']:.4f}, mean log-likelihood "
               f"{overall['mean_ll']:.4f}", file=sys.stderr)
-    training = [TrainingLog(name=Path(log.path or "?").name, sha256=sha256_of(log.path), layout=log.header.layout.name
-                            or "?", ticks=len(log.ticks)) for log in logs if log.path]
+    training = [training_log(log) for log in logs if log.path]
     model = Model(params=params, layouts=mind.tables, training=training, scores=scores, notes=notes)
     save_model(model, args.out)
     print(f"model: {args.out} ({len(mind.tables)} layouts, {len(training)} training logs)", file=sys.stderr)

@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.fileio import write_atomic
+from xcook.logs.schema import Log
 from xcook.runtime.params import Params
 
 FORMAT = "xcook-model"
@@ -64,6 +65,26 @@ class TrainingLog(BaseModel):
     sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     layout: str
     ticks: int = Field(ge=0)
+    trial: str | None = Field(default=None, description="the recorded trial's identity, kind/layout/trial of "
+                              "the header's source (the same people, whichever file they were imported from)")
+
+
+def trial_id(log: Log) -> str | None:
+    """kind/layout/trial of a log's provenance, or None when the source does not name a trial."""
+    src = log.header.source
+    return f"{src.kind}/{src.layout or log.header.layout.name}/{src.trial}" if src.trial else None
+
+
+def training_log(log: Log) -> TrainingLog:
+    return TrainingLog(name=Path(log.path or "?").name, sha256=sha256_of(log.path or ""),
+                       layout=log.header.layout.name or "?", ticks=len(log.ticks), trial=trial_id(log))
+
+
+def seen_in_training(model: Model, log: Log) -> bool:
+    """Whether ``log`` (or another file of the same recorded trial) was among the model's training logs."""
+    tid = trial_id(log)
+    digest = sha256_of(log.path) if log.path else None
+    return any(t.sha256 == digest or (tid is not None and t.trial == tid) for t in model.training)
 
 
 class Scores(BaseModel):
