@@ -70,16 +70,16 @@ def floor_cells(rows: list[str], stations: dict[str, list[Cell]]) -> set[Cell]:
             if ch not in "X#" and (r, c) not in blocked}
 
 
-def kind_distances(log: Log, *, by_station: bool = False) -> dict[str, dict[Cell, int]]:
-    """kind (or, ``by_station``, station name) -> BFS steps from each floor cell to the nearest floor
-    cell next to a station of that kind (or that station)."""
+def kind_distances(log: Log) -> dict[str, dict[Cell, int]]:
+    """Station kind -> BFS steps from each floor cell to the nearest floor cell next to a station of
+    that kind."""
     lay = log.header.layout
     rows = lay.rows or []
     floor = floor_cells(rows, lay.stations)
     out: dict[str, dict[Cell, int]] = {}
     by_kind: dict[str, list[Cell]] = defaultdict(list)
     for st, cells in lay.stations.items():
-        key = st if by_station else lay.station_kinds.get(st, st)
+        key = lay.station_kinds.get(st, st)
         by_kind[key].extend(tuple(c) for c in cells)  # type: ignore[misc]
     for kind, cells in by_kind.items():
         goals = {(r + dr, c + dc) for r, c in cells for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1))} & floor

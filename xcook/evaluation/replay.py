@@ -2,8 +2,9 @@
 
 The recorded trajectory is taken as it happened (positions are placed, not simulated). Each tick,
 the candidate sub-tasks of the inferred player come from the spec's AoG and the recorded state,
-and :class:`~xcook.runtime.inference.Inference` updates its posterior from the player's recent
-trajectory. Two sources of candidates:
+and the runtime's engine, :class:`~xcook.runtime.inference.Inference`, folds in an
+:class:`~xcook.runtime.inference.Observation` of what was recorded (position, facing, held object,
+running action, interactions, the explanations the log's messages gave). Two sources of candidates:
 
 * **terminal events** (logs written by ``xcook run``): events that name AoG terminals are applied to
   a :class:`~xcook.runtime.world.World` (``force``), and the candidates are the sub-tasks available
@@ -14,7 +15,9 @@ trajectory. Two sources of candidates:
   holds matches one of its steps and the recorded objects allow the step (a pot that is not full
   for an onion, a cooking or ready soup for a dish, an object on a counter to pick up), and its
   target is that step's station. Templates keep their identity across steps, so the posterior
-  carries the sub-task the player is in from one interaction to the next.
+  carries the sub-task the player is in from one interaction to the next. Their prior weights come
+  from a model's :class:`~xcook.evaluation.model.LayoutTables` (:func:`with_priors`), which
+  :func:`fit_tables` counts on train logs.
 
 Per tick the result has the posterior over candidates and ``next_target``: the probability of
 each station kind being the target of the player's next interaction.
