@@ -2,8 +2,9 @@
 
 The recorded trajectory is taken as it happened (positions are placed, not simulated). Each tick,
 the candidate sub-tasks of the inferred player come from the spec's AoG and the recorded state,
-and :class:`~xcook.runtime.inference.Inference` updates its posterior from the player's recent
-trajectory. Two sources of candidates:
+and the runtime's engine, :class:`~xcook.runtime.inference.Inference`, folds in an
+:class:`~xcook.runtime.inference.Observation` of what was recorded (position, facing, held object,
+running action, interactions, the explanations the log's messages gave). Two sources of candidates:
 
 * **terminal events** (logs written by ``xcook run``): events that name AoG terminals are applied to
   a :class:`~xcook.runtime.world.World` (``force``), and the candidates are the sub-tasks available
@@ -14,7 +15,9 @@ trajectory. Two sources of candidates:
   holds matches one of its steps and the recorded objects allow the step (a pot that is not full
   for an onion, a cooking or ready soup for a dish, an object on a counter to pick up), and its
   target is that step's station. Templates keep their identity across steps, so the posterior
-  carries the sub-task the player is in from one interaction to the next.
+  carries the sub-task the player is in from one interaction to the next. Their prior weights come
+  from a model's :class:`~xcook.evaluation.model.LayoutTables` (:func:`with_priors`), which
+  :func:`fit_tables` counts on train logs.
 
 Per tick the result has the posterior over candidates and ``next_target``: the probability of
 each station kind being the target of the player's next interaction.
@@ -42,7 +45,7 @@ from xcook.evaluation.baselines import (
     tracks_of,
     transition_table,
 )
-from xcook.evaluation.model import LayoutTables, Transition
+from xcook.evaluation.model import LayoutTables, Model, Transition
 from xcook.logs.schema import Log
 from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
 from xcook.runtime.inference import Candidate, Inference, Observation, Posterior, candidates
@@ -279,6 +282,8 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     plan_data = log.header.meta.get("plan")
     robot = next((a.name for a in log.header.agents if a.role == "robot"), None)
     explained = _explained_by_tick(log, player)
+    last_state: tuple[object, ...] | None = None
+    cands: list[Candidate] = []
     last_action = 0.0
     started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
@@ -293,10 +298,14 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
             cands = candidates(world, player, idle=params.idle_candidate, other=params.other_candidate)
             action = st.action if (st is not None and st.action in aog.index) else None
         else:
-            found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
-            row = dict(zip(kinds, (float(x) for x in kind_prior[i]), strict=True)) if kind_prior is not None else None
-            cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
-                                params.blocked_floor) if found else []
+            state = (track.held[i], track.objects[i], track.coming[i],
+                     tuple(kind_prior[i]) if kind_prior is not None else None)
+            if state != last_state:  # the candidates change only with what is held, the objects, the context
+                found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
+                row = dict(zip(kinds, state[3], strict=True)) if state[3] is not None else None
+                cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
+                                    params.blocked_floor) if found else []
+                last_state = state
             action = None
         obs = Observation(tk.t, (float(pos[0]), float(pos[1])), st.held if st is not None else None,
                           st.facing if st is not None else None, action, interacted, explained.get(tk.tick, ()))
@@ -422,13 +431,21 @@ class MindPredictor:
         params = self.params.for_layout(track.layout)
         key = (track.log, track.player, _window_ticks(params, self.logs[track.log].header.tick))
         res = replay(aog, self.logs[track.log], track.player, self.params, seed=self.seed, track=track,
-                     cache=self.caches.setdefault(key, {}), tables=self.tables.get(track.layout))
+                     cache=self.caches.setdefault(key, {}), tables=self.tables.get(track.layout),
+                     policy="control")  # explanation decisions do not change the prediction
         self.seconds += res.seconds
         self.ticks += len(res.ticks)
         return res
 
     def predict(self, track: Track) -> np.ndarray:
         return next_target_matrix(self.replay(track), track)
+
+
+def model_predictor(model: Model, aogs: dict[str, ir.AoG], logs: dict[str, Log]) -> MindPredictor:
+    """The predictor of a fitted model as it is: its parameters and its tables, nothing refitted."""
+    mind = MindPredictor(aogs, logs, model.params)
+    mind.tables = dict(model.layouts)
+    return mind
 
 
 def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:

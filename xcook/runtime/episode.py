@@ -29,7 +29,7 @@ from xcook.render.diff import ExplanationPicture
 from xcook.runtime.explain import Content, content, diagnose, human_parse_graph, make_policy, waiting_for
 from xcook.runtime.explain import Signals as ExplainSignals
 from xcook.runtime.humans import Heard, HumanTraits, SimulatedHuman, make_belief
-from xcook.runtime.inference import Inference, Posterior, candidates
+from xcook.runtime.inference import Inference, Posterior, candidates, observe_agent
 from xcook.runtime.mind import Planner, RobotMind, default_planner
 from xcook.runtime.params import DEFAULT, Params
 from xcook.runtime.sampling import make_sampler
@@ -181,7 +181,7 @@ class Episode:
         for h, inf in self.inference.items():
             t0 = time.perf_counter()
             cands = candidates(w, h, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
-            self.posteriors[h] = inf.observe(w.t, tuple(w.bodies[h].pos), cands, action=w.running_action(h))
+            self.posteriors[h] = inf.update(observe_agent(w, h), cands)
             self.update_seconds.append(time.perf_counter() - t0)
         self.history.append(dict(self.posteriors))
         self.mind.step(self.posteriors, events)
