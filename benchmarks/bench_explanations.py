@@ -1,0 +1,68 @@
+"""Mind-modelling explanations on simulated participants: precision and recall per cause of
+disparity (order, assignment, fluent), how often the robot names the right cause, and false
+alarms for right-belief humans.
+
+For each spec and each belief error, ``--n`` participants are drawn from
+:func:`xcook.runtime.humans.sample_population` (their rationality, retention, patience and speed;
+the error replaced by the one measured) and run with the ``mind`` condition, seed = participant.
+
+* precision: explanations given while the human's belief misled it / explanations given;
+* recall: misled episodes (the belief misled the human for at least ``--misled`` seconds) with an
+  explanation while it did / misled episodes;
+* cause right: explanations given while misled whose diagnosed cause is the error's (order for
+  ``order`` and ``precondition``, assignment, fluent);
+* false alarms: explanations to right-belief humans, over ``--right`` episodes.
+
+Targets (issue 13): precision and recall >= 0.85, at most one false alarm in 20 right-belief
+episodes. Run: ``.venv/bin/python benchmarks/bench_explanations.py`` (about 5 minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+from xcook.compiler.pipeline import compile_file
+from xcook.runtime.episode import EpisodeConfig, run_episode
+from xcook.runtime.humans import CAUSE, sample_population
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10, help="participants per belief error (default 10)")
+    ap.add_argument("--right", type=int, default=20, help="right-belief episodes per spec (default 20)")
+    ap.add_argument("--misled", type=float, default=1.0, help="seconds misled for an episode to count")
+    ap.add_argument("--specs", nargs="*", default=["salad.xcook", "salad_plated.xcook", "apple_juice.xcook"])
+    args = ap.parse_args()
+    print("| spec | belief (cause) | episodes misled | explanations | precision | recall | cause right |")
+    print("|---|---|---|---|---|---|---|")
+    for name in args.specs:
+        aog = compile_file(SPECS / name).aog
+        for error in ("order", "precondition", "assignment", "fluent"):
+            given = warranted = misled = caught = right_cause = 0
+            for i, traits in enumerate(sample_population(args.n, seed=100)):
+                s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error)))
+                given += len(s.explanations)
+                good = [e for e in s.explanations if e.human_erring]
+                warranted += len(good)
+                right_cause += sum(1 for e in good if isinstance(e.data.get("cause"), dict)
+                                   and e.data["cause"].get("kind") == CAUSE[error])  # type: ignore[union-attr]
+                if s.erring_time >= args.misled:
+                    misled += 1
+                    caught += bool(good)
+            prec = f"{warranted / given:.2f}" if given else "-"
+            rec = f"{caught / misled:.2f} ({caught}/{misled})" if misled else "-"
+            cause = f"{right_cause / warranted:.2f}" if warranted else "-"
+            print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | {rec} | {cause} |")
+        alarms = 0
+        for i, traits in enumerate(sample_population(args.right, seed=200)):
+            s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none")))
+            alarms += len(s.explanations)
+        print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | |")
+
+
+if __name__ == "__main__":
+    main()
