@@ -39,10 +39,12 @@ from xcook.logs.schema import AgentState, Log
 from xcook.runtime.dtw import dtw_energy
 from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
 from xcook.runtime.inference import IDLE, Candidate, Inference, Posterior, candidates
+from xcook.runtime.mind import RobotMind
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import make_sampler, timed
 from xcook.runtime.tasks import build_task_model
 from xcook.runtime.world import Kitchen, World
+from xcook.solvers.schedule import Schedule
 
 HOLD_AFTER = {"place": None, "put-in-pot": None, "deliver": None, "scoop": "soup"}
 NOT_INTERACTIVE = frozenset({"cook"})  # 2019 rules: the pot starts cooking by itself
@@ -387,6 +389,8 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     timing = make_policy(policy, params)
     plan_data = log.header.meta.get("plan")
     robot = next((a.name for a in log.header.agents if a.role == "robot"), None)
+    # the run's disparity test and explanation content, over the plan the log holds (header, replans)
+    mind = _plan_reader(world, plan_data, params, robot, player)
     last_action = 0.0
     started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
@@ -412,12 +416,21 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
             last_action = tk.t
         if isinstance(tk.extra.get("replan"), dict):  # the run replanned: its new plan, as the log says
             plan_data = tk.extra["replan"].get("plan", plan_data)
+            if mind is not None and isinstance(plan_data, dict):
+                mind.schedule = Schedule.model_validate(plan_data)
+                mind.disparities = dict.fromkeys(mind.humans)
         if post is not None and policy != "control":
             plan = _planned(plan_data, player)
             pg_r = set(plan_data.get("parse_graph", [])) if isinstance(plan_data, dict) else set()
             expected = next((sid for sid in plan if world is None or not world.tasks.finished(sid, world.done)), None)
-            p_match = post.prob({expected}) if expected else max(post.probs.values())
-            trigger = timing.decide(Signals(tk.t, last_action, bool(action), p_match))
+            disparity = None
+            if mind is not None:
+                expected = mind.planned(player)[0]
+                disparity = mind.disparity(player, post)
+                p_match = mind.p_match(player, post)
+            else:
+                p_match = post.prob({expected}) if expected else max(post.probs.values())
+            trigger = timing.decide(Signals(tk.t, last_action, bool(action), p_match, disparity))
             if trigger is not None:
                 timing.fired(tk.t)
                 robot_plan = _planned(plan_data, robot) if robot else []
@@ -433,6 +446,15 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
                     world.force(name, ev.terminal)
     out.seconds = time.perf_counter() - started
     return out
+
+
+def _plan_reader(world: World | None, plan: object, params: Params, robot: str | None,
+                 player: str) -> RobotMind | None:
+    """The robot mind over the logged plan (it never plans: the log's replans replace its plan)."""
+    if world is None or not isinstance(plan, dict):
+        return None
+    schedule = Schedule.model_validate(plan)
+    return RobotMind(world, lambda *_: schedule, params, robots=[robot] if robot else [], humans=[player])
 
 
 def _planned(plan: object, player: str) -> list[str]:
