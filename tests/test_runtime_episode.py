@@ -16,7 +16,7 @@ from xcook.compiler.pipeline import compile_file
 from xcook.logs.schema import read_log
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
 from xcook.runtime.explain import Heuristic, Mind, Signals
-from xcook.runtime.humans import HumanTraits, sample_population
+from xcook.runtime.humans import Heard, HumanTraits, sample_population
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 
@@ -305,3 +305,84 @@ def test_agent_kinds_in_both_front_ends(tmp_path: Path, capsys: pytest.CaptureFi
     assert main(["check", str(bad)]) == 1
     err = capsys.readouterr().err
     assert f"{bad}:" in err and "kind 'droid' of agent 'robot' must be 'human' or 'robot'" in err
+
+
+# -- believed fluents and what the human takes in -------------------------------------------------
+
+
+def test_a_fluent_belief_skips_the_sub_task_and_looking_corrects_it() -> None:
+    """The ``fluent`` participant believes an effect of its first sub-task already holds (on the
+    plated salad: the plate is already at the serving counter), so it skips fetching the plate; its
+    f^h differs from the world's fluents in that one atom; standing at the plate rack corrects it."""
+    aog = aog_of(PLATED)
+    ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent")),
+                 default_planner())
+    human = ep.humans["human"]
+    plate = sub(aog, "human-fetches-plate plate1")
+    assert ep.mind.schedule.agents["human"][0].subtask == plate
+    assert human.belief.fluents == {"(at plate1 serve)": True}
+    assert human.belief.believed(ep.world.fluents) - ep.world.fluents == {"(at plate1 serve)"}
+    ep.tick()
+    assert human.current != plate and aog.node(human.current).label.startswith("prepare-lettuce")
+    assert human.erring  # without the error it would fetch the plate
+    rack = aog.node(aog.node(plate).children[0]).station
+    ep.world.place_agent("human", tuple(float(x) for x in ep.world.kitchen.access(rack)[0]))
+    human.act()
+    assert human.belief.fluents == {}
+
+
+def test_the_human_takes_in_what_was_said_not_what_the_plan_expects() -> None:
+    aog = aog_of(PLATED)
+    plate = sub(aog, "human-fetches-plate plate1")
+    ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent", retention=1.0)),
+                 default_planner())
+    human = ep.humans["human"]
+    ep.tick()
+    before = list(human.belief.queue)
+    assert human.receive(Heard())  # "you are expected to wait": nothing named, nothing changes
+    assert human.belief.queue == before and human.belief.fluents
+    assert human.receive(Heard(fluents={"(at plate1 serve)": False}))  # level 3 showed the fluent
+    assert human.belief.fluents == {}
+    ep2 = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent", retention=1.0)),
+                  default_planner())
+    h2 = ep2.humans["human"]
+    ep2.tick()
+    h2.receive(Heard(goal=plate))  # told its goal: it goes to do it although it believed it done
+    assert h2.belief.queue[0] == plate and h2.intention() == plate and not h2.erring
+
+
+def test_level_3_shows_the_wrong_fluent_and_the_report_draws_it(tmp_path: Path) -> None:
+    """A human who cut a lettuce and stands with it at the serving counter, where the plate is not
+    (it believes the plate is there): the robot diagnoses the fluent, and level 3 - after levels 1
+    and 2 - says it; the report marks it in the before/after picture."""
+    aog = aog_of(SALAD)
+    plate = sub(aog, "human-fetches-plate plate1")
+    fetch = next(n.id for n in aog.nodes if plate in getattr(n, "children", []))
+    config = EpisodeConfig(condition="mind", seed=0, params=Params(level=3),
+                           traits=HumanTraits(error="fluent", retention=0.0), choices={fetch: plate})
+    ep = Episode(aog, config, default_planner())
+    w = ep.world
+    first, lettuce = (s.subtask for s in ep.mind.schedule.agents["human"][:2])  # the plate, then a lettuce
+    assert first == plate and aog.node(lettuce).label.startswith("prepare-lettuce")
+    steps = w.tasks.subtasks[lettuce].terminals
+    for tid in steps[:4]:  # picked, placed, cut and picked up again: it holds the cut lettuce
+        w.force("human", tid)
+    put = w.tasks.terminal(steps[4])
+    w.place_agent("human", tuple(float(x) for x in w.kitchen.access(put.station or "")[0]))
+    ep.humans["human"].current = lettuce
+    while not ep.explanations and w.t < 5:
+        ep.tick()
+    e = ep.explanations[0]
+    assert e.data["cause"] == {"kind": "fluent", "inferred": lettuce, "fluent": "(at plate1 serve)", "truth": False,
+                               "waits_for": None}
+    one = e.text.split(" Meanwhile, ")[0]
+    assert one.startswith(("My current goal is", "I am waiting"))  # level 1 first, then 2, then 3
+    assert "Next, you are expected to" in e.text
+    assert "You seem to believe plate1 at serve, but it does not hold." in e.text
+    from xcook.render.diff import write_report
+
+    write_report(aog, ep.pictures(), tmp_path / "r")
+    index = json.loads((tmp_path / "r" / "explanations.json").read_text())
+    assert index["explanations"][0]["wrong_fluents"] == {"(at plate1 serve)": False}
+    dot = (tmp_path / "r" / "explanation-01-fluents.dot").read_text()
+    assert "(at plate1 serve) does NOT hold" in dot
