@@ -183,7 +183,10 @@ class Episode:
             self.posteriors[h] = inf.observe(w.t, tuple(w.bodies[h].pos), cands, action=w.running_action(h))
             self.update_seconds.append(time.perf_counter() - t0)
         self.history.append(dict(self.posteriors))
+        replans = len(self.mind.replans)
         self.mind.step(self.posteriors, events)
+        if any(r.ok for r in self.mind.replans[replans:]):
+            self._new_plan()
         messages = [m for h in self.humans for m in self._explain(h)]
         for human in self.humans.values():
             human.act()
@@ -195,6 +198,14 @@ class Episode:
             if root not in self.order_times and w.tasks.complete(root, w.done):
                 self.order_times[root] = w.t
         return messages
+
+    def _new_plan(self) -> None:
+        """The ground truth follows the robot's new plan: a human without the error would know what
+        pg^r now expects of it (the simulated humans themselves learn it only from explanations)."""
+        agents = self.mind.schedule.agents
+        for h, human in self.humans.items():
+            human.truth.queue = [s.subtask for s in agents.get(h, [])]
+            human.truth.robot = {s.subtask for a, slots in agents.items() if a != h for s in slots}
 
     def _account(self) -> None:
         w, dt = self.world, self.config.tick

@@ -22,9 +22,9 @@ Content, as data (:class:`Content`) and text; each level includes the ones below
    fluent as it is; drawn as pictures by :mod:`xcook.render.diff`.
 
 The robot also infers the *cause* of the disparity (:func:`diagnose`, Sec. V's three causes):
-``order`` (the human pursues another sub-task of its own, or one that must wait), ``assignment``
-(it pursues another agent's sub-task, or stays idle while its own is ready: it believes its
-sub-task is someone else's) or ``fluent`` (the sub-task it pursues cannot go on because a
+``order`` (the human pursues another sub-task of its own, or one that must wait: it stands at its
+station, or walks toward none of the possible ones), ``assignment`` (it pursues another agent's
+sub-task, or stays idle while its own is ready: it believes its sub-task is someone else's) or ``fluent`` (the sub-task it pursues cannot go on because a
 pre-condition does not hold: it believes that fluent true).
 """
 
@@ -346,6 +346,8 @@ def diagnose(world: World, mind_expected: set[str], inferred: str, human: str,
                 first = blocking_subtask(world, sid)
                 if first is not None:
                     return Cause("order", sid, waits_for=first)
+        elif inferred == "other":
+            return Cause("order", None)  # on its way to something that is not possible yet
         return Cause("assignment", None)
     first = blocking_subtask(world, inferred)
     if first is not None:

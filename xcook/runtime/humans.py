@@ -33,7 +33,8 @@ A retained explanation that names no goal for it changes nothing in its queue.
 
 ``erring`` is the ground truth the measurements use: the human's intention now (its current
 sub-task, or the one it would choose; none = idle) differs from what the same human would do with
-the error removed (a copy of its belief without the error, kept in step).
+the error removed (a copy of its belief without the error, kept in step with what it is told;
+the episode gives that copy the robot's new plan on every replan).
 """
 
 from __future__ import annotations
