@@ -24,8 +24,9 @@ Content, as data (:class:`Content`) and text; each level includes the ones below
 The robot also infers the *cause* of the disparity (:func:`diagnose`, Sec. V's three causes):
 ``order`` (the human pursues another sub-task of its own, or one that must wait: it stands at its
 station, or walks toward none of the possible ones), ``assignment`` (it pursues another agent's
-sub-task, or stays idle while its own is ready: it believes its sub-task is someone else's) or ``fluent`` (the sub-task it pursues cannot go on because a
-pre-condition does not hold: it believes that fluent true).
+sub-task, or stays idle while its own is ready: it believes its sub-task is someone else's) or
+``fluent`` (the sub-task it pursues cannot go on because a pre-condition does not hold: it believes
+that fluent true).
 """
 
 from __future__ import annotations
