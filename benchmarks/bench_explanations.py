@@ -13,6 +13,10 @@ the error replaced by the one measured) and run with the ``mind`` condition, see
   ``order`` and ``precondition``, assignment, fluent);
 * false alarms: explanations to right-belief humans, over ``--right`` episodes.
 
+A spec whose first plan does not take the first alternative of every Or node is also run with those
+alternatives forced (``first Or alternatives``: on the salad, the paper's setting where the human
+fetches the plate).
+
 Targets (issue 13): precision and recall >= 0.85, at most one false alarm in 20 right-belief
 episodes. Run: ``.venv/bin/python benchmarks/bench_explanations.py`` (about 5 minutes).
 """
@@ -23,9 +27,11 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
+from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_file
 from xcook.runtime.episode import EpisodeConfig, run_episode
 from xcook.runtime.humans import CAUSE, sample_population
+from xcook.runtime.mind import default_planner
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -39,29 +45,42 @@ def main() -> None:
     args = ap.parse_args()
     print("| spec | belief (cause) | episodes misled | explanations | precision | recall | cause right |")
     print("|---|---|---|---|---|---|---|")
-    for name in args.specs:
-        aog = compile_file(SPECS / name).aog
-        for error in ("order", "precondition", "assignment", "fluent"):
-            given = warranted = misled = caught = right_cause = 0
-            for i, traits in enumerate(sample_population(args.n, seed=100)):
-                s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error)))
-                given += len(s.explanations)
-                good = [e for e in s.explanations if e.human_erring]
-                warranted += len(good)
-                right_cause += sum(1 for e in good if isinstance(e.data.get("cause"), dict)
-                                   and e.data["cause"].get("kind") == CAUSE[error])  # type: ignore[union-attr]
-                if s.erring_time >= args.misled:
-                    misled += 1
-                    caught += bool(good)
-            prec = f"{warranted / given:.2f}" if given else "-"
-            rec = f"{caught / misled:.2f} ({caught}/{misled})" if misled else "-"
-            cause = f"{right_cause / warranted:.2f}" if warranted else "-"
-            print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | {rec} | {cause} |")
-        alarms = 0
-        for i, traits in enumerate(sample_population(args.right, seed=200)):
-            s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none")))
-            alarms += len(s.explanations)
-        print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | |")
+    for spec in args.specs:
+        aog = compile_file(SPECS / spec).aog
+        first = {n.id: n.children[0] for n in aog.nodes if isinstance(n, ir.OrNode)}
+        planned = default_planner()(aog, None, []).choices
+        variants: list[tuple[str, dict[str, str]]] = [(spec, {})]
+        if any(planned.get(o) != c for o, c in first.items()):
+            variants.append((f"{spec} (first Or alternatives)", first))
+        for name, choices in variants:
+            measure(aog, name, choices, args)
+
+
+def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Namespace) -> None:
+    """One table block: every belief error on ``aog`` with these Or choices forced, then right beliefs."""
+    for error in ("order", "precondition", "assignment", "fluent"):
+        given = warranted = misled = caught = right_cause = 0
+        for i, traits in enumerate(sample_population(args.n, seed=100)):
+            s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error),
+                                               choices=choices))
+            given += len(s.explanations)
+            good = [e for e in s.explanations if e.human_erring]
+            warranted += len(good)
+            right_cause += sum(1 for e in good if isinstance(e.data.get("cause"), dict)
+                               and e.data["cause"].get("kind") == CAUSE[error])  # type: ignore[union-attr]
+            if s.erring_time >= args.misled:
+                misled += 1
+                caught += bool(good)
+        prec = f"{warranted / given:.2f}" if given else "-"
+        rec = f"{caught / misled:.2f} ({caught}/{misled})" if misled else "-"
+        cause = f"{right_cause / warranted:.2f}" if warranted else "-"
+        print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | {rec} | {cause} |")
+    alarms = 0
+    for i, traits in enumerate(sample_population(args.right, seed=200)):
+        s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none"),
+                                           choices=choices))
+        alarms += len(s.explanations)
+    print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | |")
 
 
 if __name__ == "__main__":

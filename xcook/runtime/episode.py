@@ -176,7 +176,7 @@ class Episode:
         import time
 
         w, cfg = self.world, self.config
-        events, w.events = w.events, []
+        w.events = []  # the caller read the last tick's events (tick_record)
         for h, inf in self.inference.items():
             t0 = time.perf_counter()
             cands = candidates(w, h, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
@@ -184,7 +184,7 @@ class Episode:
             self.update_seconds.append(time.perf_counter() - t0)
         self.history.append(dict(self.posteriors))
         replans = len(self.mind.replans)
-        self.mind.step(self.posteriors, events)
+        self.mind.step(self.posteriors)
         if any(r.ok for r in self.mind.replans[replans:]):
             self._new_plan()
         messages = [m for h in self.humans for m in self._explain(h)]

@@ -239,6 +239,9 @@ class SimulatedHuman:
         """At a station it sees the fluents about the station and the objects there."""
         w = self.world
         body = w.bodies[self.name]
+        for atom, value in list(self.belief.fluents.items()):
+            if value == (atom in w.fluents):
+                del self.belief.fluents[atom]  # the world came to agree with it
         if body.moving or not self.belief.fluents:
             return
         cell = w.cell(self.name)
@@ -249,7 +252,7 @@ class SimulatedHuman:
             if any(p in here for p in parts[1:]):
                 seen.update(parts[1:])
         for atom in list(self.belief.fluents):
-            if any(p in seen for p in ir.atom_parts(atom)[1:]) or self.belief.fluents[atom] == (atom in w.fluents):
+            if any(p in seen for p in ir.atom_parts(atom)[1:]):
                 del self.belief.fluents[atom]
 
     def act(self) -> None:

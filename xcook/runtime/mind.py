@@ -21,8 +21,9 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
 3. acts for every robot: the next atomic action of its first unfinished sub-task in pg^r, walking
    to its station and executing it when its pre-conditions hold, otherwise waiting.
 
-The caller decides on explanations (:mod:`xcook.runtime.explain`) with :meth:`RobotMind.disparity`
-first, then calls :meth:`RobotMind.explained`, then :meth:`RobotMind.step`.
+Per tick the caller (:mod:`xcook.runtime.episode`) calls :meth:`RobotMind.step` (replan, act),
+then per human :meth:`RobotMind.disparity` for the timing policy (:mod:`xcook.runtime.explain`)
+and, when it explains, :meth:`RobotMind.explained`.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from dataclasses import dataclass
 from xcook.compiler import ir
 from xcook.runtime.inference import IDLE, OTHER, Posterior
 from xcook.runtime.params import Params
-from xcook.runtime.world import Event, World
+from xcook.runtime.world import World
 from xcook.solvers.schedule import Schedule, Slot
 from xcook.solvers.state import Commitment, WorldState
 
@@ -184,7 +185,8 @@ class RobotMind:
         if d is not None:
             d.explained = self.world.t
 
-    def step(self, posts: dict[str, Posterior | None], events: Sequence[Event]) -> None:
+    def step(self, posts: dict[str, Posterior | None]) -> None:
+        """Algorithm 1's planning half for this tick: replan if needed, then every robot acts."""
         reason, commit = self._replan_needed(posts)
         if reason is not None:
             self.replan(reason, commit)
