@@ -113,7 +113,12 @@ def test_the_robot_diagnoses_the_cause_and_level_3_shows_the_wrong_fluent() -> N
     lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
     robot_plate = sub(w, "robot-fetches-plate plate1")
     owners: dict[str, str | None] = {lettuce1: "human", plate: "human", robot_plate: None}
-    assert diagnose(w, {plate}, lettuce1, "human", owners).kind == "order"
+    order = diagnose(w, {plate}, lettuce1, "human", owners)
+    assert order.kind == "order" and order.inferred == lettuce1
+    said = content(w, "robot", None, None, "human", plate, w.tasks.subtasks[plate].terminals[0], order)
+    # level 3 of a skipped sub-task: it is not done (a human who believes the plate is there learns it)
+    assert "Fetching the plate is still to be done: plate1 at serve does not hold yet." in said.text(3)
+    assert said.shown_fluents(3)["(at plate1 serve)"] is False
     assert diagnose(w, {plate}, "idle", "human", owners).kind == "assignment"
     owners[lettuce1] = "robot"
     assert diagnose(w, {plate}, lettuce1, "human", owners).kind == "assignment"  # the robot's, it thinks its own

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
 from xcook.compiler import ir
+from xcook.runtime.humans import net_effects
 from xcook.runtime.params import Params
 from xcook.runtime.tasks import TaskModel
 from xcook.runtime.world import World
@@ -165,6 +166,7 @@ class Content:
     cause: Cause | None = None
     inferred_goal: str = ""  # phrase of the cause's inferred sub-task
     waits_for_goal: str = ""
+    pending: list[str] = field(default_factory=list)  # the expected sub-task's effects others need, not yet true
 
     def text(self, level: int) -> str:
         mine = (f"My current goal is {self.robot_goal}." if self.robot_subtask
@@ -190,6 +192,10 @@ class Content:
                          f"but {'it holds' if c.truth else 'it does not hold'}.")
         if c is not None and c.kind == "order" and c.waits_for is not None and self.inferred_goal:
             parts.append(f"{self.inferred_goal.capitalize()} must wait for {self.waits_for_goal}.")
+        if c is not None and c.kind == "order" and c.inferred is not None and self.human_subtask and self.pending:
+            # skipping the expected sub-task: it is not done (the human may believe its effect holds)
+            parts.append(f"{self.human_goal.capitalize()} is still to be done: "
+                         f"{', '.join(fluent_phrase(a) for a in self.pending)} does not hold yet.")
         if self.human_action:
             changes = [fluent_phrase(a) for a in self.after_add] + [
                 f"no longer {fluent_phrase(a)}" for a in self.after_delete]
@@ -203,6 +209,8 @@ class Content:
         if level < 3:
             return {}
         out = dict.fromkeys(self.before, True)
+        if self.cause is not None and self.cause.kind == "order" and self.cause.inferred is not None:
+            out.update(dict.fromkeys(self.pending, False))
         if self.cause is not None and self.cause.fluent is not None and self.cause.truth is not None:
             out[self.cause.fluent] = self.cause.truth
         return out
@@ -215,7 +223,7 @@ class Content:
             "robot_action": self.robot_action, "human_action": self.human_action,
             "robot_waiting": self.robot_waiting, "human_waiting": self.human_waiting,
             "before": self.before, "after_add": self.after_add, "after_delete": self.after_delete,
-            "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
+            "pending": self.pending, "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
                                              "truth": c.truth, "waits_for": c.waits_for},
         }
 
@@ -395,6 +403,11 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
     inferred_goal = _qualified(tasks, cause.inferred, subtask_phrase(tasks, cause.inferred)) \
         if cause is not None and cause.inferred is not None else ""
     waits_goal = subtask_phrase(tasks, cause.waits_for) if cause is not None and cause.waits_for else ""
+    pending: list[str] = []
+    if human_sub is not None:
+        inside = set(tasks.subtasks[human_sub].terminals)
+        needed = {a for t in tasks.aog.terminals() if t.id not in inside for a in t.pre}
+        pending = sorted((net_effects(world, human_sub, human) - world.fluents) & needed)
     return Content(
         robot_subtask=robot_sub, human_subtask=human_sub,
         robot_goal=robot_goal, human_goal=human_goal,
@@ -402,7 +415,7 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
         robot_action_text=action_phrase(tasks, robot_act), human_action_text=action_phrase(tasks, human_tid),
         robot_waiting="" if robot_act else robot_wait, human_waiting=human_wait,
         before=before, after_add=add, after_delete=delete, cause=cause,
-        inferred_goal=inferred_goal, waits_for_goal=waits_goal,
+        inferred_goal=inferred_goal, waits_for_goal=waits_goal, pending=pending,
     )
 
 
