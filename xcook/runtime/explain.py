@@ -223,7 +223,8 @@ class Content:
             "robot_action": self.robot_action, "human_action": self.human_action,
             "robot_waiting": self.robot_waiting, "human_waiting": self.human_waiting,
             "before": self.before, "after_add": self.after_add, "after_delete": self.after_delete,
-            "pending": self.pending, "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
+            "pending": self.pending,
+            "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
                                              "truth": c.truth, "waits_for": c.waits_for},
         }
 
