@@ -386,3 +386,24 @@ def test_level_3_shows_the_wrong_fluent_and_the_report_draws_it(tmp_path: Path) 
     assert index["explanations"][0]["wrong_fluents"] == {"(at plate1 serve)": False}
     dot = (tmp_path / "r" / "explanation-01-fluents.dot").read_text()
     assert "(at plate1 serve) does NOT hold" in dot
+
+
+def test_replay_reads_the_plans_in_the_log_for_its_explanations(tmp_path: Path) -> None:
+    """Replay of a run's log: the explanations' robot half comes from the logged plan (not "I am
+    waiting"), and the plan is replaced where the log records a replan."""
+    from xcook.evaluation.replay import replay
+
+    aog = aog_of(PLATED)
+    plate = sub(aog, "human-fetches-plate plate1")
+    fetch = next(n.id for n in aog.nodes if plate in getattr(n, "children", []))
+    log = tmp_path / "run.jsonl"
+    s = run_episode(aog, EpisodeConfig(condition="mind", seed=0, traits=HumanTraits(error="order", retention=0.0),
+                                       choices={fetch: plate}), log=log)
+    parsed = read_log(log, strict=True)
+    replanned = [tk for tk in parsed.ticks if "replan" in tk.extra]
+    assert len(replanned) == s.replans >= 1
+    result = replay(aog, parsed, seed=0)
+    assert result.decisions
+    first = result.decisions[0]
+    assert first.text.startswith("My current goal is preparing the lettuce.")
+    assert first.expected == plate
