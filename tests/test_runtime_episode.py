@@ -267,23 +267,30 @@ def test_agents_of_any_name_run_by_their_kind(tmp_path: Path, capsys: pytest.Cap
     assert "'chef', 'bot'" in err and ":kind human" in err and "Traceback" not in err
 
 
-def test_a_third_agent_that_alone_may_fetch_the_plate_gets_it_and_the_episode_ends(tmp_path: Path) -> None:
+@pytest.mark.parametrize("kind", ["robot", "human"])
+def test_a_third_agent_that_alone_may_fetch_the_plate_gets_it_and_the_episode_ends(tmp_path: Path, kind: str) -> None:
     text = Path(SALAD).read_text()
     # only 'helper' may fetch the plate: both fetch-plate methods name it
     for who in ("human", "robot"):
         text = text.replace(f"(pick {who} ?p plate-rack) (place {who} ?p serve)",
                             "(pick helper ?p plate-rack) (place helper ?p serve)")
     text = text.replace("(robot :start r :speed 0.8))",
-                        "(robot :start r :speed 0.8)\n           (helper :start g :speed 1.0 :kind robot))")
+                        f"(robot :start r :speed 0.8)\n           (helper :start g :speed 1.0 :kind {kind}))")
     text = text.replace('"X        X"\n           "X h    r P"', '"X   g    X"\n           "X h    r P"')
     text = text.replace("(hand-empty human) (hand-empty robot)",
                         "(hand-empty human) (hand-empty robot) (hand-empty helper)")
     text = text.replace("((human 3.0) (robot 4.5))", "((human 3.0) (robot 4.5) (helper 4.5))")
     spec = tmp_path / "three.xcook"
     spec.write_text(text)
-    s = run_episode(compile_file(spec).aog, EpisodeConfig(condition="mind", seed=0))
+    aog = compile_file(spec).aog
+    ep = Episode(aog, EpisodeConfig(condition="mind", seed=0), default_planner())
+    while not ep.done():
+        ep.tick()
+    s = ep.summary()
     assert s.outcome == "goal reached" and s.success
-    assert s.agents == {"human": "human", "robot": "robot", "helper": "robot"}
+    assert s.agents == {"human": "human", "robot": "robot", "helper": kind}
+    picks = [n.id for n in aog.nodes if n.label.startswith("pick helper plate1")]
+    assert any(ep.world.performer.get(t) == "helper" for t in picks)  # the helper fetched the plate
 
 
 def test_a_failed_episode_exits_non_zero_and_says_why(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
