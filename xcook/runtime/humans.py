@@ -218,20 +218,18 @@ class SimulatedHuman:
     @property
     def erring(self) -> bool:
         """Its belief misleads it now: what it pursues is not what it would pursue without the error."""
-        mine = self.intention()
-        if mine is not None and self._committed(mine):
-            return self.confused  # it finishes what it started; standing stuck at it is the error
-        return not self._alike(mine, self._choose(self.truth)) or self.confused
+        return not self._alike(self.intention(), self._choose(self.truth)) or self.confused
 
     def _alike(self, a: str | None, b: str | None) -> bool:
-        """The same sub-task, or one of the same method at the same station (another lettuce)."""
+        """The same sub-task, or one of the same method starting at the same station (another lettuce)."""
         if a is None or b is None:
             return a == b
         w = self.world
         na, nb = w.aog.node(a), w.aog.node(b)
+        first = w.tasks.terminal(w.tasks.subtasks[a].terminals[0]).station
         return a == b or (isinstance(na, ir.AndNode) and isinstance(nb, ir.AndNode) and na.method == nb.method
                           and na.method is not None
-                          and w.tasks.target_station(a, w.done) == w.tasks.target_station(b, w.done))
+                          and w.tasks.terminal(w.tasks.subtasks[b].terminals[0]).station == first)
 
     # -- acting -------------------------------------------------------------------------------
 
