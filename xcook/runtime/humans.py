@@ -33,7 +33,8 @@ A retained explanation that names no goal for it changes nothing in its queue.
 
 ``erring`` is the ground truth the measurements use: the human's intention now (its current
 sub-task, or the one it would choose; none = idle) differs from what the same human would do with
-the error removed (a copy of its belief without the error, kept in step).
+the error removed (a copy of its belief without the error, kept in step with what it is told;
+the episode gives that copy the robot's new plan on every replan).
 """
 
 from __future__ import annotations
@@ -217,20 +218,18 @@ class SimulatedHuman:
     @property
     def erring(self) -> bool:
         """Its belief misleads it now: what it pursues is not what it would pursue without the error."""
-        mine = self.intention()
-        if mine is not None and self._committed(mine):
-            return self.confused  # it finishes what it started; standing stuck at it is the error
-        return not self._alike(mine, self._choose(self.truth)) or self.confused
+        return not self._alike(self.intention(), self._choose(self.truth)) or self.confused
 
     def _alike(self, a: str | None, b: str | None) -> bool:
-        """The same sub-task, or one of the same method at the same station (another lettuce)."""
+        """The same sub-task, or one of the same method starting at the same station (another lettuce)."""
         if a is None or b is None:
             return a == b
         w = self.world
         na, nb = w.aog.node(a), w.aog.node(b)
+        first = w.tasks.terminal(w.tasks.subtasks[a].terminals[0]).station
         return a == b or (isinstance(na, ir.AndNode) and isinstance(nb, ir.AndNode) and na.method == nb.method
                           and na.method is not None
-                          and w.tasks.target_station(a, w.done) == w.tasks.target_station(b, w.done))
+                          and w.tasks.terminal(w.tasks.subtasks[b].terminals[0]).station == first)
 
     # -- acting -------------------------------------------------------------------------------
 
@@ -238,6 +237,9 @@ class SimulatedHuman:
         """At a station it sees the fluents about the station and the objects there."""
         w = self.world
         body = w.bodies[self.name]
+        for atom, value in list(self.belief.fluents.items()):
+            if value == (atom in w.fluents):
+                del self.belief.fluents[atom]  # the world came to agree with it
         if body.moving or not self.belief.fluents:
             return
         cell = w.cell(self.name)
@@ -248,7 +250,7 @@ class SimulatedHuman:
             if any(p in here for p in parts[1:]):
                 seen.update(parts[1:])
         for atom in list(self.belief.fluents):
-            if any(p in seen for p in ir.atom_parts(atom)[1:]) or self.belief.fluents[atom] == (atom in w.fluents):
+            if any(p in seen for p in ir.atom_parts(atom)[1:]):
                 del self.belief.fluents[atom]
 
     def act(self) -> None:
