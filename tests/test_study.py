@@ -90,6 +90,9 @@ def test_participant_seeds_depend_on_seed_condition_and_index_only() -> None:
     assert [(j.condition, j.index) for j in a] == [("control", 0), ("control", 1), ("mind", 0), ("mind", 1),
                                                    ("mind", 2)]
     assert a[2:] == b  # adding a condition does not change the others' participants
+    m = make_jobs({"control": 2, "mind": 2}, 7, Population(), EpisodeConfig().params, matched=True)
+    assert [(j.seed, j.traits) for j in m[:2]] == [(j.seed, j.traits) for j in m[2:]]
+    assert m[0].seed != a[0].seed
 
 
 def test_population_maps_onto_traits() -> None:

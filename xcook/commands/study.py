@@ -16,7 +16,7 @@ import sys
 
 FORMS = ("analyze", "sweep")
 SIMULATION = ("participants", "seed", "conditions", "workers", "executor", "scheduler", "model", "population",
-              "level", "max_time")
+              "level", "max_time", "matched")
 ONLY = {"logs": ("analyze",), "strict": ("analyze",), "vary": ("sweep",)}
 
 
@@ -45,6 +45,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     sim.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://10.0.0.5:8786")
     sim.add_argument("--model", metavar="M", help="runtime parameters (JSON, as xcook fit writes; docs/runtime.md)")
     sim.add_argument("--population", metavar="JSON", help="the participants' population (docs/studies.md)")
+    sim.add_argument("--matched", action="store_true",
+                     help="the same simulated participants in every condition (a counterfactual design)")
     sim.add_argument("--level", type=int, choices=(1, 2, 3), help="explanation content level shown")
     sim.add_argument("--max-time", type=float, metavar="S", help="stop an episode after S seconds (default 600)")
     ana = p.add_argument_group("analyze")
@@ -139,7 +141,7 @@ def _design(args: argparse.Namespace, spec: list[str]):  # type: ignore[no-untyp
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
     return compiled.aog, Design(spec=spec[0], conditions=conditions, seed=args.seed, population=population,
-                                params=params)
+                                params=params, matched=args.matched)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,8 +1,9 @@
 """One simulated participant: who it is (drawn from the population with a seed of its own), its
 episode with the robot, and what the study records of it.
 
-A participant's seed is derived from ``(study seed, condition, index)`` only, so a study gives the
-same participants whatever the number of workers and in whatever order they run.
+A participant's seed is derived from ``(study seed, condition, index)`` only (``(study seed,
+index)`` in a matched design), so a study gives the same participants whatever the number of
+workers and in whatever order they run.
 """
 
 from __future__ import annotations
@@ -74,12 +75,14 @@ def participant_seed(seed: int, condition: str, index: int) -> int:
 
 
 def make_jobs(conditions: dict[str, int], seed: int, population: Population, params: Params, *,
-              spec: str = "", point: str = "") -> list[Job]:
-    """``conditions`` maps each condition to its number of participants."""
+              spec: str = "", point: str = "", matched: bool = False) -> list[Job]:
+    """``conditions`` maps each condition to its number of participants. ``matched``: participant
+    ``i`` is the same person (traits and episode seed) in every condition, a counterfactual design
+    only a simulation can run; otherwise each condition draws its own participants."""
     jobs = []
     for condition, n in conditions.items():
         for i in range(n):
-            s = participant_seed(seed, condition, i)
+            s = participant_seed(seed, "matched" if matched else condition, i)
             traits = population.sample(np.random.default_rng(s))
             jobs.append(Job(condition, i, s, traits, params, spec, point))
     return jobs

@@ -79,7 +79,8 @@ def sweep(aog: ir.AoG, base: Design, points: Sequence[Point], *, workers: int = 
           scheduler: str | None = None, progress: bool = True) -> list[Participant]:
     jobs: list[Job] = []
     for pt in points:
-        jobs += make_jobs(base.conditions, base.seed, pt.population, pt.params, spec=base.spec, point=pt.key)
+        jobs += make_jobs(base.conditions, base.seed, pt.population, pt.params, spec=base.spec, point=pt.key,
+                          matched=base.matched)
     return run_jobs(aog, jobs, workers=workers, executor=executor, scheduler=scheduler,
                     progress=Progress(len(jobs), enabled=progress))
 
