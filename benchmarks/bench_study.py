@@ -8,6 +8,8 @@ Run: ``.venv/bin/python benchmarks/bench_study.py [--participants N] [--workers 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import time
 from pathlib import Path
 
@@ -22,6 +24,11 @@ from xcook.study.study import Design, simulate
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _cpu() -> float:
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--participants", type=int, default=30, help="per condition (default 30)")
@@ -34,15 +41,18 @@ def main() -> None:
                     args.participants), seed=args.seed, population=DEFAULT_POPULATION, params=DEFAULT)
     n = sum(design.conditions.values())
     print(f"{n} participants (apple juice, two orders, {args.participants} per condition), seed {args.seed}")
-    print(f"{'workers':>7} | {'wall (s)':>8} | {'participants/s':>14} | {'vs 1 worker':>11}")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at the start "
+          "(CPU s = this process and its workers; wall ~ CPU / K only on idle cores)")
+    print(f"{'workers':>7} | {'wall (s)':>8} | {'participants/s':>14} | {'vs 1 worker':>11} | {'CPU s':>6} | "
+          f"{'CPU s/participant':>17}")
     base, csvs, participants = None, [], []
     for k in [int(x) for x in args.workers.split(",")]:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu()
         participants = simulate(aog, design, workers=k, progress=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, _cpu() - c0
         base = base or wall
         csvs.append(results_csv(participants))
-        print(f"{k:>7} | {wall:>8.1f} | {n / wall:>14.2f} | {base / wall:>10.2f}x")
+        print(f"{k:>7} | {wall:>8.1f} | {n / wall:>14.2f} | {base / wall:>10.2f}x | {cpu:>6.1f} | {cpu / n:>17.2f}")
     print(f"identical results.csv across worker counts: {all(c == csvs[0] for c in csvs)}")
     stats = analyse(participants, design.describe())
     for block in stats["orders"]:  # type: ignore[attr-defined]
