@@ -42,7 +42,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     sim.add_argument("--workers", type=int, default=1, metavar="K", help="local worker processes (default: 1)")
     sim.add_argument("--executor", choices=("local", "dask"), default="local",
                      help="local processes, or a Dask cluster (needs --scheduler)")
-    sim.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    sim.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://scheduler-host:8786")
     sim.add_argument("--model", metavar="M", help="runtime parameters (JSON, as xcook fit writes; docs/runtime.md)")
     sim.add_argument("--population", metavar="JSON", help="the participants' population (docs/studies.md)")
     sim.add_argument("--matched", action="store_true",

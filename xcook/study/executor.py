@@ -56,7 +56,7 @@ def run_jobs(aog: ir.AoG, jobs: Sequence[Job], *, workers: int = 1, executor: st
     """Run every job; the result is in the order of ``jobs``."""
     if executor == "dask":
         if not scheduler:
-            raise XcookError("--executor dask needs --scheduler ADDRESS (e.g. tcp://10.0.0.5:8786)", Kind.BAD_VALUE)
+            raise XcookError("--executor dask needs --scheduler ADDRESS (e.g. tcp://scheduler-host:8786)", Kind.BAD_VALUE)
         pairs = _dask(aog, jobs, scheduler)
     elif executor == "local":
         pairs = _local(aog, jobs, workers)
