@@ -25,6 +25,8 @@ from xcook.study.study import FILES
 
 DATA = Path(__file__).resolve().parent / "data"
 SPEC = str(DATA / "study_two_orders.xcook")
+# confused participants work it out within 1-2 s, so that every episode stays short
+QUICK = str(DATA / "study_quick_population.json")
 
 # -- statistics ---------------------------------------------------------------------------------
 
@@ -135,7 +137,8 @@ def test_a_participant_records_its_episode() -> None:
 
 
 def _study(out: Path, *extra: str) -> int:
-    return main(["study", SPEC, "--participants", "5", "--seed", "3", "--out", str(out), "--quiet", *extra])
+    return main(["study", SPEC, "--participants", "5", "--seed", "3", "--population", QUICK, "--out", str(out),
+                 "--quiet", *extra])
 
 
 @pytest.fixture(scope="module")
@@ -177,53 +180,51 @@ def test_the_same_seed_gives_the_same_study_with_two_workers(study_one: Path, tm
         assert (tmp_path / name).read_text() == (study_one / name).read_text(), name
 
 
-def test_the_dask_path_gives_the_same_results(study_one: Path, tmp_path: Path) -> None:
+def test_the_dask_path_gives_the_same_results(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
+    small = ["--participants", "2", "--conditions", "control,mind"]
+    assert _study(tmp_path / "local", *small) == 0
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:
-        assert _study(tmp_path, "--executor", "dask", "--scheduler", cluster.scheduler_address) == 0
-    assert (tmp_path / "results.csv").read_text() == (study_one / "results.csv").read_text()
+        assert _study(tmp_path / "dask", *small, "--executor", "dask", "--scheduler", cluster.scheduler_address) == 0
+    assert (tmp_path / "dask" / "results.csv").read_text() == (tmp_path / "local" / "results.csv").read_text()
 
 
 def test_per_condition_counts_and_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["study", SPEC, "--participants", "2,3", "--conditions", "control,mind", "--seed", "1",
-                 "--out", str(tmp_path), "--json", "--quiet"]) == 0
+    assert main(["study", SPEC, "--participants", "1,2", "--conditions", "control,mind", "--seed", "1",
+                 "--population", QUICK, "--out", str(tmp_path), "--json", "--quiet"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["participants"] == {"control": 2, "mind": 3} and out["design"]["seed"] == 1
+    assert out["participants"] == {"control": 1, "mind": 2} and out["design"]["seed"] == 1
+    assert out["orders"][0]["tukey"] == [] and "two participants" in out["orders"][0]["tukey_note"]
 
 
 # -- recorded logs ------------------------------------------------------------------------------
 
 
-def test_analyze_reads_the_condition_from_each_log(tmp_path: Path) -> None:
+def test_analyze_reads_the_condition_from_each_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     logs = tmp_path / "logs"
     summaries = {}
     for cond in ("control", "heuristic", "mind"):
         for seed in (1, 2):
             path = logs / f"{cond}-{seed}.jsonl"
-            assert main(["run", SPEC, "--condition", cond, "--seed", str(seed), "--log", str(path),
-                         "--json"]) == 0
-            summaries[path.stem] = run_episode(compile_file(SPEC).aog, _config_of(cond, seed))
+            assert main(["run", SPEC, "--condition", cond, "--seed", str(seed), "--log", str(path), "--json"]) == 0
+            summaries[path.stem] = json.loads(capsys.readouterr().out)
     ps = {p.participant: p for p in participants_from_logs(logs)}
     assert set(ps) == set(summaries)
     for name, s in summaries.items():
         p = ps[name]
-        assert p.condition == s.condition and p.seed == s.seed
-        assert p.delivered == tuple(sorted(s.order_times)) and p.total_time == pytest.approx(s.total_time)
-        assert p.replans == s.replans and len(p.explanations) == len(s.explanations)
-        assert p.idle_time == pytest.approx(s.idle_time, abs=0.35)
+        assert p.condition == s["condition"] and p.seed == s["seed"]
+        assert p.delivered == tuple(sorted(s["order_times"])) and p.total_time == pytest.approx(s["total_time"])
+        assert p.replans == s["replans"] and len(p.explanations) == len(s["explanations"])
+        assert [e.time for e in p.explanations] == pytest.approx([e["time"] for e in s["explanations"]])
+        assert p.idle_time == pytest.approx(s["idle_time"], abs=0.35)
+        assert p.traits["error"] == s["human"]["error"]
     out = tmp_path / "out"
     assert main(["study", "analyze", "--logs", str(logs), "--out", str(out)]) == 0
     stats = json.loads((out / "stats.json").read_text())
     assert stats["participants"] == {"control": 2, "heuristic": 2, "mind": 2}
     assert stats["design"]["source"] == "logs"
     assert "recorded participants" in (out / "report.md").read_text()
-
-
-def _config_of(condition: str, seed: int) -> EpisodeConfig:
-    from xcook.runtime.humans import sample_population
-
-    return EpisodeConfig(condition=condition, seed=seed, traits=sample_population(1, seed)[0])
 
 
 def test_analyze_reports_every_bad_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -248,7 +249,8 @@ def test_analyze_reports_every_bad_log(tmp_path: Path, capsys: pytest.CaptureFix
 
 def test_sweep_tabulates_first_order_times(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["study", "sweep", SPEC, "--vary", "tau=0.1,0.9", "--vary", "population.knowledge=1",
-                 "--participants", "2", "--conditions", "control,mind", "--out", str(tmp_path), "--quiet"]) == 0
+                 "--participants", "1", "--conditions", "control,mind", "--population", QUICK,
+                 "--out", str(tmp_path), "--quiet"]) == 0
     table = capsys.readouterr().out
     assert "| tau | 0.1 |" in table and "| tau | 0.9 |" in table and "| population.knowledge | 1 |" in table
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
