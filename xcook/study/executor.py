@@ -19,6 +19,7 @@ from xcook.study.participant import Job, Participant, run_participant
 
 EXECUTORS = ("local", "dask")
 
+
 class Progress:
     """``[#####.....] 12/45 participants  9.3 s, ~25 s left`` on stderr."""
 
@@ -47,16 +48,14 @@ class Progress:
             self._last_tenth = tenth
             print(line, file=self.stream)
 
-    @property
-    def seconds(self) -> float:
-        return time.perf_counter() - self.start
 
 def run_jobs(aog: ir.AoG, jobs: Sequence[Job], *, workers: int = 1, executor: str = "local",
              scheduler: str | None = None, progress: Progress | None = None) -> list[Participant]:
     """Run every job; the result is in the order of ``jobs``."""
     if executor == "dask":
         if not scheduler:
-            raise XcookError("--executor dask needs --scheduler ADDRESS (e.g. tcp://scheduler-host:8786)", Kind.BAD_VALUE)
+            raise XcookError("--executor dask needs --scheduler ADDRESS (e.g. tcp://scheduler-host:8786)",
+                             Kind.BAD_VALUE)
         pairs = _dask(aog, jobs, scheduler)
     elif executor == "local":
         pairs = _local(aog, jobs, workers)
@@ -69,17 +68,21 @@ def run_jobs(aog: ir.AoG, jobs: Sequence[Job], *, workers: int = 1, executor: st
             progress.step()
     return [r for r in out if r is not None]
 
+
 # -- local processes ----------------------------------------------------------------------------
 
 _AOG: ir.AoG | None = None
+
 
 def _init_worker(aog: ir.AoG) -> None:
     global _AOG
     _AOG = aog
 
+
 def _run_in_worker(job: Job) -> Participant:
     assert _AOG is not None, "worker not initialised"
     return run_participant(_AOG, job)
+
 
 def _local(aog: ir.AoG, jobs: Sequence[Job], workers: int) -> Iterator[tuple[int, Participant]]:
     if workers < 1:
@@ -99,7 +102,9 @@ def _local(aog: ir.AoG, jobs: Sequence[Job], workers: int) -> Iterator[tuple[int
                 f.cancel()
             raise
 
+
 # -- dask.distributed ---------------------------------------------------------------------------
+
 
 def _dask(aog: ir.AoG, jobs: Sequence[Job], scheduler: str) -> Iterator[tuple[int, Participant]]:
     try:
@@ -121,6 +126,7 @@ def _dask(aog: ir.AoG, jobs: Sequence[Job], scheduler: str) -> Iterator[tuple[in
                 yield futures[f], f.result()
         finally:
             client.cancel(list(futures))
+
 
 def _key(job: Job) -> str:
     point = f"{job.point}-" if job.point else ""
