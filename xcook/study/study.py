@@ -1,7 +1,7 @@
 """A study from start to end: design -> participants -> statistics -> files.
 
-``run_study`` simulates; ``write_outputs`` is shared with ``analyze`` (recorded logs). Every file
-is written atomically, so a study interrupted half-way leaves the previous files as they were.
+``simulate`` runs the participants; ``write_outputs`` is shared with ``analyze`` (recorded logs).
+Nothing is written before every participant has run, and each file is written atomically.
 """
 
 from __future__ import annotations
