@@ -1,7 +1,7 @@
 """A study from start to end: design -> participants -> statistics -> files.
 
-``run_study`` simulates; ``write_outputs`` is shared with ``analyze`` (recorded logs). Every file
-is written atomically, so a study interrupted half-way leaves the previous files as they were.
+``simulate`` runs the participants; ``write_outputs`` is shared with ``analyze`` (recorded logs).
+Nothing is written before every participant has run, and each file is written atomically.
 """
 
 from __future__ import annotations
@@ -32,15 +32,18 @@ class Design:
     seed: int
     population: Population
     params: Params
+    matched: bool = False
 
     def describe(self) -> dict[str, object]:
         return {"source": "simulation", "spec": self.spec, "seed": self.seed, "conditions": self.conditions,
+                "matched": self.matched,
                 "population": self.population.model_dump(), "params": self.params.model_dump()}
 
 
 def simulate(aog: ir.AoG, design: Design, *, workers: int = 1, executor: str = "local",
              scheduler: str | None = None, progress: bool = True) -> list[Participant]:
-    jobs = make_jobs(design.conditions, design.seed, design.population, design.params, spec=design.spec)
+    jobs = make_jobs(design.conditions, design.seed, design.population, design.params, spec=design.spec,
+                     matched=design.matched)
     return run_jobs(aog, jobs, workers=workers, executor=executor, scheduler=scheduler,
                     progress=Progress(len(jobs), enabled=progress))
 
