@@ -43,10 +43,7 @@ _SCAN = re.compile(r'"[^"\n]*"|;[^\n]*')  # layout rows ("...") may contain ';'
 def read_comments(text: str) -> list[Comment]:
     """Every comment of an ``.xcook`` source, in order."""
     lines = text.split("\n")
-    starts = [0]
-    for i, ch in enumerate(text):
-        if ch == "\n":
-            starts.append(i + 1)
+    starts = [0] + [m.end() for m in re.finditer("\n", text)]
     out = []
     for m in _SCAN.finditer(text):
         if not m.group().startswith(";"):
@@ -60,10 +57,6 @@ def read_comments(text: str) -> list[Comment]:
 
 def _line(span: Span | None) -> int | None:
     return span.line if span is not None and span.line else None
-
-
-def fmt_term(t: S.Term) -> str:
-    return t.name
 
 
 def fmt_literal(lit: S.Literal) -> str:
@@ -87,10 +80,6 @@ def _typed_words(items: Sequence[S.TypedName]) -> list[Line]:
         last = i + 1 == len(items) or items[i + 1].type != item.type
         words.append((f"{item.name} - {item.type}" if last else item.name, _line(item.span)))
     return words
-
-
-def fmt_typed(items: Sequence[S.TypedName]) -> str:
-    return " ".join(w for w, _ in _typed_words(items))
 
 
 class _Formatter:
