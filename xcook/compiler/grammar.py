@@ -5,6 +5,7 @@ lark keeps them in a cache file whose first line is a hash of the grammar text, 
 and Python's versions; a file whose hash does not match (or that cannot be read) is ignored and rebuilt,
 so later processes load the tables in a few milliseconds. The cache lives in ``$XCOOK_CACHE``, else ``~/.cache/xcook``
 (where ``xcook data fetch`` keeps its downloads); where it cannot be written the parser is built each time.
+lark stores the tables with pickle, so the folder should be writable by you alone (as ``~/.cache`` is).
 """
 
 from __future__ import annotations
