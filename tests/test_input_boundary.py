@@ -405,7 +405,7 @@ def test_random_hddl_syntax_error_fails_fast(tmp_path: Path) -> None:
 
     rng = random.Random(3)
     path = tmp_path / "rand.hddl"
-    path.write_text("".join(rng.choice("ab() ;:-?\n\"x01") for _ in range(8 << 20)))
+    path.write_text("".join(rng.choices("ab() ;:-?\n\"x01", k=8 << 20)))
     got = _limited(["check", str(path)], 700)
     assert got.returncode == 1 and got.stderr.startswith(f"{path}:1:"), got.stderr[-2000:]
 
