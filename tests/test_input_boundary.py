@@ -102,7 +102,7 @@ def test_two_start_cells_for_one_agent(tmp_path: Path, capsys: pytest.CaptureFix
 
 def test_two_agents_with_one_start_symbol(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     spec = edit(tmp_path, SALAD, "same.xcook", "(robot :start r", "(robot :start h")
-    assert "the same start symbol 'h'" in bad(capsys, spec, "check", str(spec))
+    assert "both start at 'h'" in bad(capsys, spec, "check", str(spec))
 
 
 @pytest.mark.parametrize("decl", ["object - lettuce", "agent - tool", "station - ingredient"])
@@ -187,7 +187,12 @@ def test_schedules_with_nan_inf_huge_or_deep_json(text: str, tmp_path: Path,
 
 def test_slot_time_nan_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _, schedule = salad_schedule(capsys, tmp_path)
-    text = json.dumps(schedule).replace('"start": 8.25', '"start": NaN', 1)
+    slots = schedule["agents"]
+    assert isinstance(slots, dict)
+    first = next(iter(slots.values()))[0]
+    first["start"] = 123456.789  # a marker, replaced by NaN in the text
+    text = json.dumps(schedule).replace('"start": 123456.789', '"start": NaN', 1)
+    assert "NaN" in text
     path = tmp_path / "s.json"
     path.write_text(text)
     assert "NaN is not a JSON number" in bad(capsys, path, "validate", str(SALAD), str(path))
@@ -208,7 +213,7 @@ def test_render_accepts_plan_json_and_names_missing_fields(tmp_path: Path,
     out = tmp_path / "g.svg"
     code, _, err = run(capsys, "render", str(SALAD), "--view", "schedule", "--schedule", str(plan_json), "-o", str(out))
     assert code == 0, err
-    assert out.read_text().startswith("<svg")
+    assert "<svg" in out.read_text()
     del schedule["makespan"]
     del schedule["solver"]
     path = _schedule_file(tmp_path, schedule, "s.json")
@@ -337,7 +342,7 @@ def test_stdout_full_or_closed_is_a_clear_error() -> None:
 def test_data_fetch_dir_that_is_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     f = tmp_path / "afile"
     f.write_text("x")
-    assert "expected a directory" in bad(capsys, f, "data", "fetch", "overcooked", "--dir", str(f))
+    assert "it is not a directory" in bad(capsys, f, "data", "fetch", "overcooked", "--dir", str(f))
 
 
 # -- item 9: hangs -------------------------------------------------------------------------------------

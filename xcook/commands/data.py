@@ -19,8 +19,6 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.dir is not None and args.dir.exists() and not args.dir.is_dir():
-        raise XcookError(f"{args.dir}: --dir names an existing file, expected a directory", Kind.IO)
     if args.sdist is not None and not args.sdist.is_file():
         raise XcookError(f"{args.sdist}: --sdist: no such file", Kind.IO)
     where, fetched = F.fetch(args.dir, sdist=args.sdist, force=args.force)

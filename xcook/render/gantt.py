@@ -109,13 +109,14 @@ def walks(schedule: Schedule, aog: ir.AoG) -> dict[str, list[tuple[float, float]
         free = problem.agent_release(agent) / scale
         segments = []
         for s in slots:
-            if s.subtask not in problem.index:
+            units = [u[0] for u in s.units()]  # the problem's tasks of the slot: its steps, or itself
+            if any(u not in problem.index for u in units):
                 return {}
-            task = problem.task(s.subtask)
-            seconds = problem.travel_time(agent, here, task.start_station) / scale
+            first, last = problem.task(units[0]), problem.task(units[-1])
+            seconds = problem.travel_time(agent, here, first.start_station) / scale
             if seconds > 0:
                 segments.append((free, min(free + seconds, s.start)))
-            here = task.end_station or task.start_station or here
+            here = last.end_station or last.start_station or here
             free = s.end
         out[agent] = segments
     return out
