@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
 from xcook.compiler import ir
-from xcook.runtime.humans import net_effects
 from xcook.runtime.params import Params
 from xcook.runtime.tasks import TaskModel
 from xcook.runtime.world import World
@@ -404,11 +403,7 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
     inferred_goal = _qualified(tasks, cause.inferred, subtask_phrase(tasks, cause.inferred)) \
         if cause is not None and cause.inferred is not None else ""
     waits_goal = subtask_phrase(tasks, cause.waits_for) if cause is not None and cause.waits_for else ""
-    pending: list[str] = []
-    if human_sub is not None:
-        inside = set(tasks.subtasks[human_sub].terminals)
-        needed = {a for t in tasks.aog.terminals() if t.id not in inside for a in t.pre}
-        pending = sorted((net_effects(world, human_sub, human) - world.fluents) & needed)
+    pending = sorted(world.pending_effects(human_sub, human)) if human_sub is not None else []
     return Content(
         robot_subtask=robot_sub, human_subtask=human_sub,
         robot_goal=robot_goal, human_goal=human_goal,

@@ -105,15 +105,6 @@ class Belief:
         return (world_fluents - wrong_false) | wrong_true
 
 
-def net_effects(world: World, sid: str, agent: str) -> set[str]:
-    """The atoms a sub-task leaves true: its actions' adds minus what a later one of them deletes."""
-    out: set[str] = set()
-    for tid in world.tasks.subtasks[sid].terminals:
-        bd = world.bound(tid, agent)
-        out = (out - bd.delete) | bd.add
-    return out
-
-
 def make_belief(world: World, own: list[str], robot_own: list[str], traits: HumanTraits,
                 rng: np.random.Generator, agent: str = "human") -> Belief:
     """The belief ``traits.error`` gives, from the plan's sub-tasks for the human and the others."""
@@ -135,10 +126,7 @@ def make_belief(world: World, own: list[str], robot_own: list[str], traits: Huma
         # an effect of one of its sub-tasks that an action outside it needs (its first such one),
         # about the world, not about the human's own hands
         for sid in belief.queue:
-            inside = set(world.tasks.subtasks[sid].terminals)
-            needed = {a for t in world.aog.terminals() if t.id not in inside for a in t.pre}
-            effects = net_effects(world, sid, agent) - world.fluents
-            options = sorted(a for a in effects & needed if agent not in ir.atom_parts(a)[1:])
+            options = sorted(a for a in world.pending_effects(sid, agent) if agent not in ir.atom_parts(a)[1:])
             if options:
                 belief.fluents[options[int(rng.integers(len(options)))]] = True
                 break
@@ -173,7 +161,7 @@ class SimulatedHuman:
         if any(w.performer.get(t, self.name) != self.name for t in tasks.subtasks[sid].terminals):
             return False  # someone else took it
         if sid not in b.told and not tasks.started(sid, w.begun) and b.fluents:
-            effects = net_effects(w, sid, self.name)
+            effects = w.net_effects(sid, self.name)
             if effects and effects <= b.believed(w.fluents):
                 return False  # it believes the sub-task's effects already hold: nothing to do
         return sid in b.unaware or tasks.ready(sid, w.done)

@@ -181,6 +181,20 @@ class World:
             self._bound[key] = Bound(b(term.pre), b(term.pre_not), b(term.add), b(term.delete))
         return self._bound[key]
 
+    def net_effects(self, sid: str, agent: str) -> set[str]:
+        """The atoms a sub-task leaves true: its actions' adds minus what a later one of them deletes."""
+        out: set[str] = set()
+        for tid in self.tasks.subtasks[sid].terminals:
+            bd = self.bound(tid, agent)
+            out = (out - bd.delete) | bd.add
+        return out
+
+    def pending_effects(self, sid: str, agent: str) -> set[str]:
+        """The sub-task's effects that an action outside it needs and that do not hold now."""
+        inside = set(self.tasks.subtasks[sid].terminals)
+        needed = {a for t in self.aog.terminals() if t.id not in inside for a in t.pre}
+        return (self.net_effects(sid, agent) - self.fluents) & needed
+
     def holds(self, tid: str, agent: str) -> bool:
         """The action's fluent preconditions hold for this agent."""
         bd = self.bound(tid, agent)
