@@ -299,3 +299,20 @@ def test_bad_input_exits_1(argv: list[str], message: str, capsys: pytest.Capture
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_progress_prints_a_line_per_tenth_when_not_a_terminal() -> None:
+    import io
+
+    from xcook.study.executor import Progress
+
+    buf = io.StringIO()
+    bar = Progress(20, stream=buf)
+    for _ in range(20):
+        bar.step()
+    lines = buf.getvalue().splitlines()
+    assert len(lines) == 11  # the first step, then each time another tenth is done
+    assert lines[-1].startswith("[" + "#" * 30 + "] 20/20 participants")
+    quiet = io.StringIO()
+    Progress(5, stream=quiet, enabled=False).step()
+    assert quiet.getvalue() == ""
