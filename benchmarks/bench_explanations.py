@@ -32,6 +32,7 @@ from xcook.compiler.pipeline import compile_file
 from xcook.runtime.episode import EpisodeConfig, run_episode
 from xcook.runtime.humans import CAUSE, sample_population
 from xcook.runtime.mind import default_planner
+from xcook.runtime.params import DEFAULT, load_params
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -42,7 +43,9 @@ def main() -> None:
     ap.add_argument("--right", type=int, default=20, help="right-belief episodes per spec (default 20)")
     ap.add_argument("--misled", type=float, default=1.0, help="seconds misled for an episode to count")
     ap.add_argument("--specs", nargs="*", default=["salad.xcook", "salad_plated.xcook", "apple_juice.xcook"])
+    ap.add_argument("--params", default=None, metavar="JSON", help="runtime parameters (default: the defaults)")
     args = ap.parse_args()
+    args.params = load_params(args.params) if args.params else DEFAULT
     print("| spec | belief (cause) | episodes misled | explanations | precision | recall | cause right |")
     print("|---|---|---|---|---|---|---|")
     for spec in args.specs:
@@ -62,7 +65,7 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
         given = warranted = misled = caught = right_cause = 0
         for i, traits in enumerate(sample_population(args.n, seed=100)):
             s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error),
-                                               choices=choices))
+                                               choices=choices, params=args.params))
             given += len(s.explanations)
             good = [e for e in s.explanations if e.human_erring]
             warranted += len(good)
@@ -78,7 +81,7 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
     alarms = 0
     for i, traits in enumerate(sample_population(args.right, seed=200)):
         s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none"),
-                                           choices=choices))
+                                           choices=choices, params=args.params))
         alarms += len(s.explanations)
     print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | |")
 

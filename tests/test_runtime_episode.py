@@ -207,7 +207,7 @@ def test_episodes_are_deterministic_for_a_seed() -> None:
 
 def test_run_command_json_log_and_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log, report = tmp_path / "ep.jsonl", tmp_path / "report"
-    code = main(["run", SALAD, "--condition", "mind", "--human", "simulated", "--seed", "3",
+    code = main(["run", SALAD, "--condition", "mind", "--human", "simulated", "--seed", "2",
                  "--belief", "precondition", "--json", "--log", str(log), "--report", str(report)])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
@@ -215,7 +215,7 @@ def test_run_command_json_log_and_report(tmp_path: Path, capsys: pytest.CaptureF
     assert len(out["order_times"]) == 1 and out["order_times"][0] == out["total_time"]
     assert out["explanations"] and {"time", "level", "text", "trigger"} <= set(out["explanations"][0])
     parsed = read_log(log, strict=True)
-    assert parsed.header.condition == "mind" and parsed.header.seed == 3
+    assert parsed.header.condition == "mind" and parsed.header.seed == 2
     assert len(parsed.messages) == len(out["explanations"])
     assert parsed.outcome is not None and parsed.outcome.order_times == out["order_times"]
     assert parsed.ticks[-1].t == pytest.approx(out["total_time"])

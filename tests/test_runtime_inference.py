@@ -109,13 +109,14 @@ def test_posterior_follows_a_change_of_mind(params: Params, within: int) -> None
 
 
 def test_without_switching_the_posterior_is_slower_to_follow() -> None:
-    """The switching probability is what lets the posterior follow a change of mind."""
+    """In the paper's accumulating update, the switching probability is what lets the posterior follow
+    a change of mind."""
 
     def turn_latency(switch: float) -> int:
         world = World(aog_of("salad.xcook"))
         start = world.kitchen.cell_of(world.bodies["human"].pos)
         cands = station_candidates(world, start)
-        params = Params(switch_probability=switch)
+        params = Params(switch_probability=switch, evidence="window", window=1.5, temperature=0.3)
         inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), params, speed=1.0, tick=0.1)
         first = world.kitchen.shortest_path(start, "plate-rack")
         assert first is not None

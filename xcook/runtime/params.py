@@ -17,7 +17,7 @@ class Params(BaseModel):
 
     # -- human mind inference (Sec. IV-B) --
     temperature: float = Field(
-        default=0.3, gt=0, le=100,
+        default=0.2, gt=0, le=100,
         description="T: DTW distance (cells, averaged over the window) is the energy of exp(-diff / T)",
     )
     idle_temperature: float = Field(
@@ -37,7 +37,7 @@ class Params(BaseModel):
         description="switching probability on a tick when new candidates became available",
     )
     window: float = Field(
-        default=1.5, gt=0, le=60,
+        default=2.0, gt=0, le=60,
         description="seconds of observed trajectory compared by DTW (since the last action, at most this long)",
     )
     samples: int = Field(
@@ -56,15 +56,15 @@ class Params(BaseModel):
         "action could start (a person pursuing it would act)",
     )
     evidence: Literal["dtw", "progress", "window"] = Field(
-        default="window",
+        default="dtw",
         description="trajectory evidence (each observation counted once unless 'window'): 'dtw' = the "
         "paper's DTW of the recent window against sampled trajectories, applied to the current "
         "prediction only; 'progress' = the log-likelihood of the newest step, -progress_beta (d(now) - "
         "d(previous)) with d the shortest-path distance to the candidate's target, fed back (summed over "
         "a segment it is the Masters & Sardina cost difference); 'window' = the paper's update as "
         "written, the window's DTW likelihood multiplied into the belief every tick (overlapping "
-        "windows: each step counted about window/tick times), the default until the explanation policy "
-        "is retuned for the counted-once evidence (params/dtw.json: evidence dtw, window 2, T 0.2)",
+        "windows: each step counted about window/tick times), kept for comparison (params/window.json: "
+        "evidence window, window 1.5, T 0.3)",
     )
     progress_beta: float = Field(
         default=1.0, ge=0, le=100, description="evidence 'progress': rationality of each step toward the target",
