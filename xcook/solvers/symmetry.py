@@ -73,10 +73,16 @@ def symmetry_chains(problem: Problem) -> list[list[str]]:
             o = parent[o]
         return o
 
+    # a cheap necessary condition first: the tasks mentioning a and b look alike
+    profile: dict[str, list[tuple[object, ...]]] = {o: [] for o in used}
+    for t in problem.tasks:
+        for tok in set(t.key) & profile.keys():
+            profile[tok].append((_signature(t), tuple(sorted("*" if r == tok else r for r in t.resources))))
+    looks = {o: tuple(sorted(map(repr, ps))) for o, ps in profile.items()}
     perms: dict[tuple[str, str], dict[str, str]] = {}
     for i, a in enumerate(used):
         for b in used[i + 1:]:
-            if find(a) == find(b):
+            if find(a) == find(b) or looks[a] != looks[b]:
                 continue
             perm = swap_map(problem, a, b)
             if perm is not None and any(k != v for k, v in perm.items()):
