@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--time-limit", type=float, default=20.0)
     ap.add_argument("--quick", action="store_true", help="small sizes only")
-    ap.add_argument("--only", choices=["dp", "cpsat", "recipes"], help="one part of the table")
+    ap.add_argument("--only", choices=["dp", "cpsat", "travel", "recipes"], help="one part of the table")
     args = ap.parse_args(argv)
     opts = SolveOptions(time_limit=args.time_limit, seed=0, workers=2)
     cp_sizes = [5, 10, 20] if args.quick else [5, 10, 20, 30, 50, 100]
@@ -153,13 +153,20 @@ def main(argv: list[str] | None = None) -> int:
             for seed in range(args.seeds):
                 p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
                 print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
-                s = solve_cpsat(p, opts)
-                assert validate_schedule(p, s) is None
-                ok += s.optimal
-                secs.append(s.seconds)
-                b = solve_cpsat(p, opts, redundant=False)
-                bok += b.optimal
-                bsecs.append(b.seconds)
+                for redundant in (True, False):
+                    t = time.monotonic()
+                    try:
+                        s = solve_cpsat(p, opts, redundant=redundant)
+                    except XcookError:  # no schedule at all within the limit
+                        (secs if redundant else bsecs).append(time.monotonic() - t)
+                        continue
+                    assert validate_schedule(p, s) is None
+                    if redundant:
+                        ok += s.optimal
+                        secs.append(s.seconds)
+                    else:
+                        bok += s.optimal
+                        bsecs.append(s.seconds)
             row(n, label, ok, secs, "cpsat-plain", bok, bsecs)
 
     part = args.only
@@ -172,6 +179,8 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quick:
             cp_rows("cpsat 2 res.", [50], resources=2)
             cp_rows("cpsat travel", [50], stations=4)
+    if part == "travel":
+        cp_rows("cpsat travel", [50], stations=4)
     if part not in (None, "recipes"):
         return 0
     if not args.quick:
