@@ -12,28 +12,31 @@ from xcook.evaluation.model import load_model
 from xcook.evaluation.replay import iter_json, load_aog, replay
 from xcook.logs.match import check_log
 from xcook.logs.schema import problems_summary, read_log
-from xcook.runtime.params import Params, load_params
+from xcook.runtime.params import load_params
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", metavar="SPEC", help="the spec the log was recorded on")
     p.add_argument("log", metavar="LOG", help="an xcook log (.jsonl)")
-    p.add_argument("--policy", choices=["mind", "heuristic", "control"], default="mind",
-                   help="explanation timing policy whose decisions are reported (default mind)")
+    p.add_argument("--policy", choices=["mind", "heuristic", "control"], default=None,
+                   help="explanation timing policy whose decisions are reported (default: the log's "
+                   "condition, else mind)")
     p.add_argument("--player", default=None, help="which agent of the log is the human to infer")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--model", default=None, metavar="M",
                      help="the mind model (xcook-model/1, from xcook fit): its parameters and this layout's tables")
-    src.add_argument("--params", default=None, metavar="P", help="parameters only (JSON)")
+    src.add_argument("--params", default=None, metavar="P",
+                     help="parameters only (JSON; default: those the log's header records, else the defaults)")
     p.add_argument("--report", default=None, metavar="DIR", help="write an HTML report to DIR")
     p.add_argument("--json", action="store_true", help="JSON Lines on stdout: a header, then one record per tick")
     p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
-    p.add_argument("--seed", type=A.seed, default=0, help=f"random seed, 0-{A.MAX_SEED} (default 0)")
+    p.add_argument("--seed", type=A.seed, default=None,
+                   help=f"random seed, 0-{A.MAX_SEED} (default: the log's, else 0)")
 
 
 def run(args: argparse.Namespace) -> int:
     model = load_model(args.model) if args.model else None
-    params = model.params if model else (load_params(args.params) if args.params else Params())
+    params = model.params if model else (load_params(args.params) if args.params else None)
     log = read_log(args.log, strict=args.strict)
     for line in problems_summary(log):
         print(line, file=sys.stderr)
@@ -54,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         header = {"record": "header", "format": "xcook-replay/1", "spec": args.spec, "log": args.log,
                   "player": result.player, "policy": result.policy, "kinds": result.kinds,
                   "candidates_from": result.mode, "ticks": len(result.ticks), "skipped_lines": log.skipped,
-                  "seconds": round(result.seconds, 3), "params": params.model_dump(),
+                  "seconds": round(result.seconds, 3), "params": result.params.model_dump(),
                   "model": args.model}
         out = sys.stdout
         out.write(json.dumps(header) + "\n")

@@ -46,14 +46,22 @@ from xcook.evaluation.baselines import (
     transition_table,
 )
 from xcook.evaluation.model import LayoutTables, Model, Transition
-from xcook.logs.schema import Log
-from xcook.runtime.explain import Signals, content, human_parse_graph, make_policy
-from xcook.runtime.inference import Candidate, Inference, Observation, Posterior, candidates
+from xcook.logs.schema import Log, Tick
+from xcook.runtime.explain import CONDITIONS, Signals, TimingPolicy, human_parse_graph, make_policy
+from xcook.runtime.inference import (
+    Candidate,
+    Inference,
+    Observation,
+    Posterior,
+    candidates,
+    interacted,
+    observe_agent,
+)
 from xcook.runtime.mind import RobotMind
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import make_sampler
 from xcook.runtime.tasks import build_task_model
-from xcook.runtime.world import Kitchen, World
+from xcook.runtime.world import Event, Kitchen, World
 from xcook.solvers.schedule import Schedule
 
 HOLD_AFTER = {"place": None, "put-in-pot": None, "deliver": None, "scoop": "soup"}
@@ -229,6 +237,7 @@ class ReplayResult:
     seconds: float = 0.0
     mode: str = "templates"
     policy: str = "mind"
+    params: Params = field(default_factory=Params)  # those replayed with (the layout's overrides applied)
 
 
 def load_aog(spec: str | Path) -> ir.AoG:
@@ -239,22 +248,31 @@ def _uses_terminals(log: Log) -> bool:
     return any(st.event is not None and st.event.terminal for tk in log.ticks for st in tk.agents.values())
 
 
-def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | None = None, *, seed: int = 0,
-           track: Track | None = None, cache: dict[tuple[float, str], np.ndarray] | None = None,
-           tables: LayoutTables | None = None, policy: str = "mind") -> ReplayResult:
+def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | None = None, *,
+           seed: int | None = None, track: Track | None = None,
+           cache: dict[tuple[float, str], np.ndarray] | None = None,
+           tables: LayoutTables | None = None, policy: str | None = None) -> ReplayResult:
     """Run the human mind inference over the recorded trajectory of ``player``. ``tables``: what was
-    fitted on train logs for this layout (a model's; default: none, the AoG's own weights)."""
-    params = (params or Params()).for_layout(log.header.layout.name)
+    fitted on train logs for this layout (a model's; default: none, the AoG's own weights).
+    ``params``, ``seed`` and ``policy`` default to those the log's header records (``xcook run``'s),
+    else the defaults, seed 0 and ``mind``."""
+    h = log.header
+    if params is None:
+        params = _logged_params(log) or Params().for_layout(h.layout.name)
+    else:
+        params = params.for_layout(h.layout.name)
+    seed = seed if seed is not None else (h.seed if isinstance(h.seed, int) else 0)
+    policy = policy or (h.condition if h.condition in CONDITIONS else "mind")
     tables = tables or LayoutTables()
-    names = log.header.agent_names()
-    humans = [a.name for a in log.header.agents if a.role == "human"]
+    names = h.agent_names()
+    humans = [a.name for a in h.agents if a.role == "human"]
     player = player or (humans[0] if humans else names[0])
     if player not in names:
         raise XcookError(f"{log.path}: no agent {player!r} (agents: {', '.join(names)})", Kind.BAD_VALUE)
     if track is None:
         track = tracks_of(log, [player])[0]
     kinds = track.kinds
-    station_kinds = dict(log.header.layout.station_kinds)
+    station_kinds = dict(h.layout.station_kinds)
     for station in aog.layout.stations:
         station_kinds.setdefault(station.name, station.name)
     kitchen = Kitchen(aog)
@@ -262,92 +280,162 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
         params.sampler, kitchen, params.samples, seed, beta=params.sample_noise,
         iterations=params.rrt_iterations, max_range=params.rrt_range)
     speed = next((a.speed for a in aog.agents if a.name == player), 1.0)  # the spec's, not the recorded one's
-    engine = Inference(kitchen, sampler, params, speed=speed, tick=log.header.tick, cache=cache)
-    terminal_mode = _uses_terminals(log)
+    engine = Inference(kitchen, sampler, params, speed=speed, tick=h.tick, cache=cache)
+    out = ReplayResult(player=player, kinds=kinds, policy=policy, params=params)
+    started = time.perf_counter()
+    if _uses_terminals(log):
+        out.mode = "terminals"
+        _replay_terminals(aog, log, player, params, engine, make_policy(policy, params), out, station_kinds)
+    else:
+        _replay_templates(aog, log, player, params, engine, make_policy(policy, params), out, station_kinds,
+                          track, tables)
+    out.seconds = time.perf_counter() - started
+    return out
+
+
+def _logged_params(log: Log) -> Params | None:
+    """The parameters the run that wrote the log used, as its header records them (None: none, or
+    not valid for this version)."""
+    data = log.header.meta.get("params")
+    if not isinstance(data, dict):
+        return None
+    try:
+        return Params.model_validate(data)
+    except ValueError:
+        return None
+
+
+def _replay_terminals(aog: ir.AoG, log: Log, player: str, params: Params, engine: Inference,
+                      timing: TimingPolicy, out: ReplayResult, station_kinds: dict[str, str]) -> None:
+    """A log whose events name AoG terminals (``xcook run``'s): the run's world is rebuilt from the
+    recorded events and positions, and the engine, the disparity test, the timing policy and the
+    explanation content are fed exactly what the run fed them. A record holds the state after one
+    run tick; the run inferred, planned and explained on the state before it, so each record is
+    replayed on the previous record's state (the first on the spec's initial state), then applied."""
+    world = World(aog, tick=log.header.tick)
+    plan_data = log.header.meta.get("plan")
+    robots = [a.name for a in log.header.agents if a.role == "robot" and a.name in world.bodies]
+    mind = _plan_reader(world, plan_data, params, robots, player)
+    explained = _explained_by_tick(log, player)
+    last: list[Event] = []
+    for tk in log.ticks:
+        world.step_index = max(0, tk.tick - 1)  # the run's tick this record is the outcome of
+        obs = observe_agent(world, player, interacted=interacted(world, player, last),
+                            messages=explained.get(world.step_index, ()))
+        post = engine.update(obs, candidates(world, player, idle=params.idle_candidate,
+                                             other=params.other_candidate))
+        replan = tk.extra.get("replan")
+        if mind is not None and (isinstance(replan, dict) or "replan_failed" in tk.extra):
+            if isinstance(replan, dict) and isinstance(replan.get("plan"), dict):
+                mind.schedule = Schedule.model_validate(replan["plan"])  # the run replanned: its new plan
+            mind.disparities = dict.fromkeys(mind.humans)
+        if timing.name != "control":
+            body = world.bodies[player]
+            if mind is not None:
+                disparity, p_match = mind.disparity(player, post), mind.p_match(player, post)
+            else:
+                disparity, p_match = None, max(post.probs.values())
+            trigger = timing.decide(Signals(world.t, body.last_action_time, body.busy, p_match, disparity))
+            if trigger is not None and (robots or mind is None):
+                timing.fired(world.t)
+                out.decisions.append(_decision(world, mind, player, post, bool(disparity), params.level,
+                                               world.step_index, trigger))
+                if mind is not None:
+                    mind.explained(player)
+        st = tk.agents.get(player)
+        out.ticks.append(_result(world.step_index, world.t, tk.source_step, post, out.kinds, station_kinds,
+                                 st.event.kind + "@" + (st.event.station_kind or "?")
+                                 if st is not None and st.event is not None else None))
+        last = _apply(world, tk)
+
+
+def _apply(world: World, tk: Tick) -> list[Event]:
+    """Apply a record to the rebuilt world: its actions' starts (on the run's tick), then their ends
+    (one tick later), then the recorded positions. Returns the ends."""
+    finished = []
+    world.step_index = max(0, tk.tick - 1)
+    events = _events(world, tk)
+    for kind, agent, tid in events:
+        if kind == "start" and tid not in world.running and tid not in world.done:
+            world.replay_start(agent, tid)
+    world.step_index = tk.tick
+    for kind, agent, tid in events:
+        if kind in ("finish", "done") and tid not in world.done:
+            world.replay_finish(agent, tid)
+            finished.append(Event("finish", agent, tid, world.t))
+    for name, st in tk.agents.items():
+        if name in world.bodies:
+            world.place_agent(name, (float(st.pos[0]), float(st.pos[1])), moving=st.action == "move")
+    return finished
+
+
+def _events(world: World, tk: Tick) -> list[tuple[str, str, str]]:
+    """The record's actions in order: ``extra.events`` (all of them, from ``xcook run``), else each
+    agent's one interaction event; those not naming an agent and a terminal of the spec are skipped."""
+    raw = tk.extra.get("events")
+    found: list[tuple[str, str, str]] = []
+    if isinstance(raw, list):
+        for item in raw:
+            if isinstance(item, list) and len(item) == 3 and all(isinstance(x, str) for x in item):
+                found.append((item[0], item[1], item[2]))
+    else:
+        found = [(st.event.kind, name, st.event.terminal) for name, st in tk.agents.items()
+                 if st.event is not None and st.event.terminal]
+    return [(k, a, t) for k, a, t in found if a in world.bodies and t in world.aog.index
+            and isinstance(world.aog.node(t), ir.Terminal)]
+
+
+def _replay_templates(aog: ir.AoG, log: Log, player: str, params: Params, engine: Inference,
+                      timing: TimingPolicy, out: ReplayResult, station_kinds: dict[str, str], track: Track,
+                      tables: LayoutTables) -> None:
+    """An imported log (events name stations): template candidates from what is held and the objects."""
+    kinds = out.kinds
+    kitchen = engine.kitchen
     off_task: list[Candidate] = []
     kind_prior: np.ndarray | None = None
-    if not terminal_mode:
-        if params.off_task > 0:  # one per reachable kind, at its first station, its distance the kind's
-            by_kind = kind_distances(log)
-            for kind in kinds:
-                rep = next((s for s, k in station_kinds.items() if k == kind and s in kitchen.stations), None)
-                if rep is not None:
-                    off_task.append(Candidate(f"{OFF}{kind}", f"other ({kind})", rep))
-                    engine.distances[f"{OFF}{kind}"] = by_kind[kind]
-        if tables.transitions:
-            kind_prior = transition_rows(tables, track)
-    world = World(aog, tick=log.header.tick) if terminal_mode else None
+    if params.off_task > 0:  # one per reachable kind, at its first station, its distance the kind's
+        by_kind = kind_distances(log)
+        for kind in kinds:
+            rep = next((s for s, k in station_kinds.items() if k == kind and s in kitchen.stations), None)
+            if rep is not None:
+                off_task.append(Candidate(f"{OFF}{kind}", f"other ({kind})", rep))
+                engine.distances[f"{OFF}{kind}"] = by_kind[kind]
+    if tables.transitions:
+        kind_prior = transition_rows(tables, track)
     cells = {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations}
     source = TemplateCandidates(templates(aog, station_kinds), cells)
-    out = ReplayResult(player=player, kinds=kinds, mode="terminals" if terminal_mode else "templates", policy=policy)
-    timing = make_policy(policy, params)
-    plan_data = log.header.meta.get("plan")
-    robot = next((a.name for a in log.header.agents if a.role == "robot"), None)
     explained = _explained_by_tick(log, player)
     last_state: tuple[object, ...] | None = None
     cands: list[Candidate] = []
-    # the run's disparity test and explanation content, over the plan the log holds (header, replans)
-    mind = _plan_reader(world, plan_data, params, robot, player)
     last_action = 0.0
-    started = time.perf_counter()
     for i, tk in enumerate(log.ticks):
         st = tk.agents.get(player)
         pos = st.pos if st is not None else track.positions[i]
         prev = log.ticks[i - 1].agents.get(player) if i else None
         interacted = prev is not None and prev.event is not None and prev.event.kind != "noop"
-        if world is not None:
-            for name, other in tk.agents.items():
-                if name in world.bodies:
-                    world.place_agent(name, (float(other.pos[0]), float(other.pos[1])))
-            cands = candidates(world, player, idle=params.idle_candidate, other=params.other_candidate)
-            action = st.action if (st is not None and st.action in aog.index) else None
-        else:
-            state = (track.held[i], track.objects[i], track.coming[i],
-                     tuple(kind_prior[i]) if kind_prior is not None else None)
-            if state != last_state:  # the candidates change only with what is held, the objects, the context
-                found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
-                row = dict(zip(kinds, state[3], strict=True)) if state[3] is not None else None
-                cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
-                                    params.blocked_floor) if found else []
-                last_state = state
-            action = None
+        state = (track.held[i], track.objects[i], track.coming[i],
+                 tuple(kind_prior[i]) if kind_prior is not None else None)
+        if state != last_state:  # the candidates change only with what is held, the objects, the context
+            found, blocked = source(track.held[i], track.objects[i], player, track.coming[i])
+            row = dict(zip(kinds, state[3], strict=True)) if state[3] is not None else None
+            cands = with_priors(found + off_task, blocked, tables, row, station_kinds, params.off_task,
+                                params.blocked_floor) if found else []
+            last_state = state
         obs = Observation(tk.t, (float(pos[0]), float(pos[1])), st.held if st is not None else None,
-                          st.facing if st is not None else None, action, interacted, explained.get(tk.tick, ()))
+                          st.facing if st is not None else None, None, interacted, explained.get(tk.tick, ()))
         post = engine.update(obs, cands) if cands else None
         if st is not None and (st.event is not None and st.event.kind != "noop"):
             last_action = tk.t
-        if isinstance(tk.extra.get("replan"), dict):  # the run replanned: its new plan, as the log says
-            plan_data = tk.extra["replan"].get("plan", plan_data)
-            if mind is not None and isinstance(plan_data, dict):
-                mind.schedule = Schedule.model_validate(plan_data)
-                mind.disparities = dict.fromkeys(mind.humans)
-        if post is not None and policy != "control":
-            plan = _planned(plan_data, player)
-            pg_r = set(plan_data.get("parse_graph", [])) if isinstance(plan_data, dict) else set()
-            expected = next((sid for sid in plan if world is None or not world.tasks.finished(sid, world.done)), None)
-            disparity = None
-            if mind is not None:
-                expected = mind.planned(player)[0]
-                disparity = mind.disparity(player, post)
-                p_match = mind.p_match(player, post)
-            else:
-                p_match = post.prob({expected}) if expected else max(post.probs.values())
-            trigger = timing.decide(Signals(tk.t, last_action, bool(action), p_match, disparity))
+        if post is not None and timing.name != "control":
+            trigger = timing.decide(Signals(tk.t, last_action, False, max(post.probs.values()), None))
             if trigger is not None:
                 timing.fired(tk.t)
-                robot_plan = _planned(plan_data, robot) if robot else []
-                out.decisions.append(_decision(tk.tick, tk.t, trigger, post, expected, world, pg_r, player,
-                                               params.level, robot, robot_plan))
+                label = post.labels.get(post.best(), post.best())
+                out.decisions.append(Decision(tk.tick, tk.t, trigger, f"I think you are doing {label}; tell me if not.",
+                                              None, label))
         out.ticks.append(_result(tk.tick, tk.t, tk.source_step, post, kinds, station_kinds,
                                  st.event.kind + "@" + (st.event.station_kind or "?")
                                  if st is not None and st.event is not None else None))
-        if world is not None:
-            for name, other in tk.agents.items():
-                ev = other.event
-                if ev is not None and ev.terminal and ev.terminal in aog.index and ev.kind in ("finish", "done"):
-                    world.force(name, ev.terminal)
-    out.seconds = time.perf_counter() - started
-    return out
 
 
 def _explained_by_tick(log: Log, player: str) -> dict[int, tuple[str, ...]]:
@@ -366,40 +454,28 @@ def transition_rows(tables: LayoutTables, track: Track) -> np.ndarray:
     return transition_table(track, tables.target_counts, counts, tables.context)
 
 
-def _plan_reader(world: World | None, plan: object, params: Params, robot: str | None,
+def _plan_reader(world: World, plan: object, params: Params, robots: list[str],
                  player: str) -> RobotMind | None:
     """The robot mind over the logged plan (it never plans: the log's replans replace its plan)."""
-    if world is None or not isinstance(plan, dict):
+    if not isinstance(plan, dict):
         return None
     schedule = Schedule.model_validate(plan)
-    return RobotMind(world, lambda *_: schedule, params, robots=[robot] if robot else [], humans=[player])
+    return RobotMind(world, lambda *_: schedule, params, robots=robots, humans=[player])
 
 
-def _planned(plan: object, player: str) -> list[str]:
-    """The sub-tasks the logged plan gives the player, in order (none for imported logs)."""
-    if not isinstance(plan, dict):
-        return []
-    steps = plan.get("agents", {}).get(player, [])
-    return [s["subtask"] for s in steps if isinstance(s, dict) and "subtask" in s]
-
-
-def _decision(tick: int, t: float, trigger: str, post: Posterior, expected: str | None, world: World | None,
-              pg_r: set[str], player: str, level: int, robot: str | None = None,
-              robot_plan: list[str] | None = None) -> Decision:
+def _decision(world: World, mind: RobotMind | None, player: str, post: Posterior, disparity: bool,
+              level: int, tick: int, trigger: str) -> Decision:
+    """The explanation the run gives here: the robot mind's content over the logged plan."""
     inferred = post.best()
-    if world is not None:
-        tasks = world.tasks
-        tid = tasks.next_terminal(expected, world.done) if expected in tasks.subtasks else None
-        rsub = next((s for s in robot_plan or [] if s in tasks.subtasks and not tasks.finished(s, world.done)
-                     and not tasks.dead(s, world.begun)), None)
-        rtid = tasks.next_terminal(rsub, world.done) if rsub is not None else None
-        text = content(world, robot or "robot", rsub, rtid, player, expected, tid).text(level)
-        inferred_sub = inferred if inferred in tasks.subtasks else None
-        pg_h = human_parse_graph(tasks, pg_r, expected, inferred_sub) if pg_r else set()
-        return Decision(tick, t, trigger, text, expected, inferred, sorted(pg_r), sorted(pg_h))
-    label = post.labels.get(inferred, inferred)
-    text = f"I think you are doing {label}; tell me if not."
-    return Decision(tick, t, trigger, text, expected, label)
+    if mind is None:
+        label = post.labels.get(inferred, inferred)
+        return Decision(tick, world.t, trigger, f"I think you are doing {label}; tell me if not.", None, label)
+    c = mind.explanation(player, post, disparity)
+    expected = mind.planned(player)[0]
+    pg_r = set(mind.schedule.parse_graph)
+    inferred_sub = inferred if inferred in world.tasks.subtasks else None
+    pg_h = human_parse_graph(world.tasks, pg_r, expected, inferred_sub)
+    return Decision(tick, world.t, trigger, c.text(level), expected, inferred, sorted(pg_r), sorted(pg_h))
 
 
 def _result(tick: int, t: float, source_step: int | None, post: Posterior | None, kinds: list[str],

@@ -26,10 +26,10 @@ from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
 from xcook.logs.match import aog_digest
 from xcook.render.diff import ExplanationPicture
-from xcook.runtime.explain import Content, content, diagnose, human_parse_graph, make_policy, waiting_for
+from xcook.runtime.explain import Content, human_parse_graph, make_policy, waiting_for
 from xcook.runtime.explain import Signals as ExplainSignals
 from xcook.runtime.humans import Heard, HumanTraits, SimulatedHuman, make_belief
-from xcook.runtime.inference import Inference, Posterior, candidates, observe_agent
+from xcook.runtime.inference import Inference, Posterior, candidates, interacted, observe_agent
 from xcook.runtime.mind import Planner, RobotMind, default_planner
 from xcook.runtime.params import DEFAULT, Params
 from xcook.runtime.sampling import make_sampler
@@ -177,11 +177,11 @@ class Episode:
         import time
 
         w, cfg = self.world, self.config
-        w.events = []  # the caller read the last tick's events (tick_record)
+        last, w.events = w.events, []  # the caller read the last tick's events (tick_record)
         for h, inf in self.inference.items():
             t0 = time.perf_counter()
             cands = candidates(w, h, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
-            self.posteriors[h] = inf.update(observe_agent(w, h), cands)
+            self.posteriors[h] = inf.update(observe_agent(w, h, interacted=interacted(w, h, last)), cands)
             self.update_seconds.append(time.perf_counter() - t0)
         self.history.append(dict(self.posteriors))
         replans = len(self.mind.replans)
@@ -235,13 +235,10 @@ class Episode:
         policy.fired(w.t)
         mind.explained(h)
         speaker = self.robots[0]
-        rsub, rtid = mind.goal(speaker)
-        hsub, htid = mind.planned(h)
-        expected = mind.expected(h)
+        hsub = mind.planned(h)[0]
         inferred = post.best()
-        owners = {sid: mind.owner(sid) for sid in w.tasks.subtasks}
-        cause = diagnose(w, expected, inferred, h, owners) if disparity and inferred not in expected else None
-        c = content(w, speaker, rsub, rtid, h, hsub, htid, cause)
+        c = mind.explanation(h, post, disparity)
+        cause = c.cause
         level = cfg.params.level
         human = self.humans[h]
         erring = human.erring
@@ -351,7 +348,12 @@ class Episode:
         if post is not None and first is not None:
             extra["posterior"] = {k: round(v, 4) for k, v in post.probs.items()}
             extra["p_match"] = round(self.mind.p_match(first, post), 4)
+        if events:  # all of them, in order (an agent may start and finish actions on one tick)
+            extra["events"] = [[e.kind, e.agent, e.terminal] for e in events]  # type: ignore[attr-defined]
         new = [r for r in self.mind.replans[replans:] if r.ok]
+        failed = [r for r in self.mind.replans[replans:] if not r.ok]
+        if failed:  # the plan stays, but the disparities were reset (replay does the same)
+            extra["replan_failed"] = failed[-1].reason
         if new:
             extra["replan"] = {"reason": new[-1].reason, "plan": self.mind.schedule.model_dump(mode="json")}
         return logs.Tick(tick=w.step_index, t=w.t, agents=agents, fluents_added=sorted(w.fluents - before),

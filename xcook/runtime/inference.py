@@ -43,7 +43,7 @@ import numpy as np
 from xcook.runtime.dtw import dtw_energy
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import Sampler, timed
-from xcook.runtime.world import Kitchen, World
+from xcook.runtime.world import Event, Kitchen, World
 
 IDLE = "idle"
 OTHER = "other"  # pursuing something that is none of the candidates
@@ -69,6 +69,13 @@ def observe_agent(world: World, agent: str, *, interacted: bool = False,
     body = world.bodies[agent]
     return Observation(world.t, (float(body.pos[0]), float(body.pos[1])), world.held(agent),
                        action=world.running_action(agent), interacted=interacted, messages=tuple(messages))
+
+
+def interacted(world: World, agent: str, events: Sequence[Event]) -> bool:
+    """Whether ``agent`` finished an interaction (an action it performs itself, not a process) among
+    the events of the last tick."""
+    return any(e.kind == "finish" and e.agent == agent and not world.tasks.terminal(e.terminal).passive
+               for e in events)
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from xcook.compiler import ir
+from xcook.runtime.explain import Content, content, diagnose
 from xcook.runtime.inference import IDLE, OTHER, Posterior
 from xcook.runtime.params import Params
 from xcook.runtime.world import World
@@ -187,6 +188,20 @@ class RobotMind:
         d = self.disparities.get(human)
         if d is not None:
             d.explained = self.world.t
+
+    def explanation(self, human: str, post: Posterior, disparity: bool) -> Content:
+        """What the first robot says to the human now: both agents' goals in pg^r and, on a
+        disparity with the plan's expectation, the inferred cause (the run and replay both use it)."""
+        w = self.world
+        speaker = self.robots[0]
+        rsub, rtid = self.goal(speaker)
+        hsub, htid = self.planned(human)
+        inferred = post.best()
+        cause = None
+        if disparity and inferred not in self.expected(human):
+            cause = diagnose(w, self.expected(human), inferred, human,
+                             {sid: self.owner(sid) for sid in w.tasks.subtasks})
+        return content(w, speaker, rsub, rtid, human, hsub, htid, cause)
 
     def step(self, posts: dict[str, Posterior | None]) -> None:
         """Algorithm 1's planning half for this tick: replan if needed, then every robot acts."""

@@ -15,7 +15,8 @@ once. Agents do not block each other otherwise (the paper's kitchen has separate
 shared one they may pass through each other).
 
 The same object serves the simulation (``command_*`` then ``step``), the replay of a log
-(``place_agent`` and ``force``) and the browser game.
+(``place_agent``, ``replay_start``, ``replay_finish``; ``force`` applies an action at once) and the
+browser game.
 """
 
 from __future__ import annotations
@@ -377,10 +378,43 @@ class World:
 
     # -- replay -------------------------------------------------------------------------------
 
-    def place_agent(self, agent: str, pos: tuple[float, float]) -> None:
+    def place_agent(self, agent: str, pos: tuple[float, float], moving: bool = False) -> None:
+        """Put the agent at a recorded position; ``moving``: it was recorded walking (its path is
+        not recorded: it is kept as its own position, so that the agent counts as moving)."""
         body = self.bodies[agent]
         body.pos = np.array(pos, dtype=float)
         body.path.clear()
+        if moving:
+            body.path.append(body.pos.copy())
+
+    def replay_start(self, agent: str, tid: str) -> None:
+        """A recorded start of an action, as :meth:`start` without its checks."""
+        term = self.tasks.terminal(tid)
+        ticks = max(1, int(round(term.duration.get(agent, 0.0) / self.tick)))
+        act = Activity(tid, self.t, self.t + ticks * self.tick)
+        if term.passive:
+            self.processes[tid] = act
+        else:
+            self.bodies[agent].activity = act
+        self.bodies[agent].last_action_time = self.t
+        self.fluents -= self.bound(tid, agent).delete
+        self.running[tid] = agent
+        self.performer[tid] = agent
+        self._begun.add(tid)
+        self.started_at[tid] = self.t
+
+    def replay_finish(self, agent: str, tid: str) -> None:
+        """A recorded end of an action, as :meth:`step` does it (one never seen starting is
+        started first)."""
+        if tid not in self.running:
+            self.replay_start(agent, tid)
+        self.fluents |= self.bound(tid, agent).add
+        self.done.add(tid)
+        del self.running[tid]
+        if self.processes.pop(tid, None) is None:
+            body = self.bodies[agent]
+            body.activity = None
+            body.last_action_time = self.t
 
     def force(self, agent: str, tid: str) -> None:
         """Apply an action's effects at once, without checks (replaying a recorded action)."""
