@@ -41,7 +41,11 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10, help="participants per belief error (default 10)")
     ap.add_argument("--right", type=int, default=20, help="right-belief episodes per spec (default 20)")
     ap.add_argument("--misled", type=float, default=1.0, help="seconds misled for an episode to count")
-    ap.add_argument("--specs", nargs="*", default=["salad.xcook", "salad_plated.xcook", "apple_juice.xcook"])
+    ap.add_argument("--specs", nargs="*",
+                    default=["salad.xcook", "salad_plated.xcook", "apple_juice.xcook", "burger.xcook"])
+    ap.add_argument("--population", type=int, default=100,
+                    help="seed of the sampled participants (default 100; right-belief ones: this + 100); "
+                    "report another one as held out when the runtime was changed after looking at these")
     args = ap.parse_args()
     print("| spec | belief (cause) | episodes misled | explanations | precision | recall | cause right |")
     print("|---|---|---|---|---|---|---|")
@@ -60,7 +64,7 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
     """One table block: every belief error on ``aog`` with these Or choices forced, then right beliefs."""
     for error in ("order", "precondition", "assignment", "fluent"):
         given = warranted = misled = caught = right_cause = 0
-        for i, traits in enumerate(sample_population(args.n, seed=100)):
+        for i, traits in enumerate(sample_population(args.n, seed=args.population)):
             s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error),
                                                choices=choices))
             given += len(s.explanations)
@@ -76,7 +80,7 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
         cause = f"{right_cause / warranted:.2f}" if warranted else "-"
         print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | {rec} | {cause} |")
     alarms = 0
-    for i, traits in enumerate(sample_population(args.right, seed=200)):
+    for i, traits in enumerate(sample_population(args.right, seed=args.population + 100)):
         s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none"),
                                            choices=choices))
         alarms += len(s.explanations)
