@@ -32,6 +32,7 @@ from xcook.compiler.pipeline import compile_file
 from xcook.runtime.episode import EpisodeConfig, run_episode
 from xcook.runtime.humans import CAUSE, sample_population
 from xcook.runtime.mind import default_planner
+from xcook.runtime.params import DEFAULT, load_params
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
@@ -46,7 +47,9 @@ def main() -> None:
     ap.add_argument("--population", type=int, default=100,
                     help="seed of the sampled participants (default 100; right-belief ones: this + 100); "
                     "report another one as held out when the runtime was changed after looking at these")
+    ap.add_argument("--params", default=None, metavar="JSON", help="runtime parameters (default: the defaults)")
     args = ap.parse_args()
+    args.runtime = load_params(args.params) if args.params else DEFAULT
     print("| spec | belief (cause) | episodes misled | explanations | precision | recall | cause right |")
     print("|---|---|---|---|---|---|---|")
     for spec in args.specs:
@@ -66,7 +69,7 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
         given = warranted = misled = caught = right_cause = 0
         for i, traits in enumerate(sample_population(args.n, seed=args.population)):
             s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error),
-                                               choices=choices))
+                                               choices=choices, params=args.runtime))
             given += len(s.explanations)
             good = [e for e in s.explanations if e.human_erring]
             warranted += len(good)
@@ -82,7 +85,7 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
     alarms = 0
     for i, traits in enumerate(sample_population(args.right, seed=args.population + 100)):
         s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none"),
-                                           choices=choices))
+                                           choices=choices, params=args.runtime))
         alarms += len(s.explanations)
     print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | |")
 

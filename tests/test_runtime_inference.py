@@ -44,10 +44,11 @@ def walk(world: World, inf: Inference, cands: list[Candidate], path: list[tuple[
     return out
 
 
-DTW_ONCE = Params(evidence="dtw", window=2.0, temperature=0.2)  # params/dtw.json
+DTW_ONCE = Params(evidence="dtw", window=2.0, temperature=0.2)  # the defaults (params/dtw.json)
+WINDOW = Params(evidence="window", window=1.5, temperature=0.3)  # the paper's update (params/window.json)
 
 
-@pytest.mark.parametrize("params", [Params(), DTW_ONCE], ids=["window", "dtw"])
+@pytest.mark.parametrize("params", [WINDOW, DTW_ONCE], ids=["window", "dtw"])
 @pytest.mark.parametrize("spec", ["salad.xcook", "apple_juice.xcook"])
 def test_identifies_true_goal_before_arrival(spec: str, params: Params) -> None:
     """A simulated human walking a Boltzmann-noisy path to one station, never changing its goal:
@@ -86,7 +87,7 @@ def test_identifies_true_goal_before_arrival(spec: str, params: Params) -> None:
     assert float(np.median(latencies)) <= 0.85, latencies  # before arrival, typically
 
 
-@pytest.mark.parametrize(("params", "within"), [(Params(), 15), (DTW_ONCE, 20)], ids=["window", "dtw"])
+@pytest.mark.parametrize(("params", "within"), [(WINDOW, 15), (DTW_ONCE, 20)], ids=["window", "dtw"])
 def test_posterior_follows_a_change_of_mind(params: Params, within: int) -> None:
     """The human heads for the plate rack, then turns to the basket: within 15 ticks (1.5 s) of
     the turn, the basket has the most posterior mass (the switching probability allows it); with
@@ -109,13 +110,14 @@ def test_posterior_follows_a_change_of_mind(params: Params, within: int) -> None
 
 
 def test_without_switching_the_posterior_is_slower_to_follow() -> None:
-    """The switching probability is what lets the posterior follow a change of mind."""
+    """The switching probability is what lets the posterior follow a change of mind (with the
+    window update, which accumulates the trajectory evidence in the belief)."""
 
     def turn_latency(switch: float) -> int:
         world = World(aog_of("salad.xcook"))
         start = world.kitchen.cell_of(world.bodies["human"].pos)
         cands = station_candidates(world, start)
-        params = Params(switch_probability=switch)
+        params = WINDOW.model_copy(update={"switch_probability": switch})
         inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), params, speed=1.0, tick=0.1)
         first = world.kitchen.shortest_path(start, "plate-rack")
         assert first is not None

@@ -13,7 +13,7 @@ from xcook.diagnostics import XcookError
 from xcook.render.diff import fluent_change_dot, parse_graph_diff_dot
 from xcook.runtime.explain import content, diagnose, human_parse_graph, subtask_phrase
 from xcook.runtime.humans import sample_population
-from xcook.runtime.params import load_params
+from xcook.runtime.params import Params, load_params
 from xcook.runtime.world import World
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
@@ -154,9 +154,9 @@ def test_parse_graph_diff_highlights_the_disparity() -> None:
 
 def test_params_file_and_population(tmp_path: Path) -> None:
     good = tmp_path / "p.json"
-    good.write_text('{"tau": 0.5, "window": 2.0}')
+    good.write_text('{"tau": 0.5, "window": 3.0}')
     p = load_params(good)
-    assert p.tau == 0.5 and p.window == 2.0 and p.temperature == 0.3
+    assert p.tau == 0.5 and p.window == 3.0 and p.temperature == Params().temperature  # the rest: defaults
     bad = tmp_path / "bad.json"
     bad.write_text("[1, 2]")
     with pytest.raises(XcookError):

@@ -323,7 +323,7 @@ def _replay_terminals(aog: ir.AoG, log: Log, player: str, params: Params, engine
         obs = observe_agent(world, player, interacted=interacted(world, player, last),
                             messages=explained.get(world.step_index, ()))
         post = engine.update(obs, candidates(world, player, idle=params.idle_candidate,
-                                             other=params.other_candidate))
+                                             other=params.other_candidate, unready=params.unready_weight))
         replan = tk.extra.get("replan")
         if mind is not None and (isinstance(replan, dict) or "replan_failed" in tk.extra):
             if isinstance(replan, dict) and isinstance(replan.get("plan"), dict):

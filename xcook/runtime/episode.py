@@ -180,7 +180,8 @@ class Episode:
         last, w.events = w.events, []  # the caller read the last tick's events (tick_record)
         for h, inf in self.inference.items():
             t0 = time.perf_counter()
-            cands = candidates(w, h, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate)
+            cands = candidates(w, h, idle=cfg.params.idle_candidate, other=cfg.params.other_candidate,
+                               unready=cfg.params.unready_weight)
             self.posteriors[h] = inf.update(observe_agent(w, h, interacted=interacted(w, h, last)), cands)
             self.update_seconds.append(time.perf_counter() - t0)
         self.history.append(dict(self.posteriors))

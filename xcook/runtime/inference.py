@@ -130,9 +130,12 @@ def or_prior(world: World, choices: Iterable[tuple[str, str]]) -> float:
     return p
 
 
-def candidates(world: World, agent: str, *, idle: bool = True, other: bool = True) -> list[Candidate]:
+def candidates(world: World, agent: str, *, idle: bool = True, other: bool = True,
+               unready: float = 0.0) -> list[Candidate]:
     """The sub-tasks the agent could be pursuing: available now (including its current one), with
-    the AoG's Or probabilities as prior weights; ``idle`` and ``other`` get the mean weight.
+    the AoG's Or probabilities as prior weights; ``idle`` and ``other`` get the mean weight. With
+    ``unready`` > 0, the agent's sub-tasks that must wait for others (not ready yet: a person may
+    walk to one too early) are candidates too, their weight times ``unready``; none can start.
 
     While the agent is in the middle of a sub-task (it has done some of its actions) that one is
     the only sub-task candidate: the simulated and the paper's agents do not interleave sub-tasks.
@@ -156,6 +159,13 @@ def candidates(world: World, agent: str, *, idle: bool = True, other: bool = Tru
         out.append(Candidate(sid, st.label, station, frozenset(st.terminals), startable,
                              or_prior(world, st.choices), st.choices))
     mean = sum(c.prior for c in out) / len(out) if out else 1.0
+    if unready > 0 and not current:
+        for sid, st in tasks.subtasks.items():
+            if (agent in st.agents and sid not in taken and not tasks.ready(sid, world.done)
+                    and not tasks.finished(sid, world.done) and not tasks.dead(sid, world.begun)):
+                station = tasks.terminal(st.terminals[0]).station if st.terminals else None
+                out.append(Candidate(sid, st.label, station, frozenset(st.terminals), False,
+                                     unready * or_prior(world, st.choices), st.choices))
     if idle:
         out.append(Candidate(IDLE, IDLE, None, prior=mean))
     if other:

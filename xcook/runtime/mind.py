@@ -265,6 +265,8 @@ class RobotMind:
         best = post.best()
         if best in (IDLE, OTHER) or best in self.expected(human) or post.probs[best] < self.params.replan_confidence:
             return None
+        if not w.tasks.ready(best, w.done):
+            return None  # a sub-task that must wait cannot be committed to: it is explained, not planned around
         return best
 
     def replan(self, reason: str, inferred: dict[str, str]) -> bool:

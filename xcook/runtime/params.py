@@ -17,7 +17,7 @@ class Params(BaseModel):
 
     # -- human mind inference (Sec. IV-B) --
     temperature: float = Field(
-        default=0.3, gt=0, le=100,
+        default=0.2, gt=0, le=100,
         description="T: DTW distance (cells, averaged over the window) is the energy of exp(-diff / T)",
     )
     idle_temperature: float = Field(
@@ -37,7 +37,7 @@ class Params(BaseModel):
         description="switching probability on a tick when new candidates became available",
     )
     window: float = Field(
-        default=1.5, gt=0, le=60,
+        default=2.0, gt=0, le=60,
         description="seconds of observed trajectory compared by DTW (since the last action, at most this long)",
     )
     samples: int = Field(
@@ -56,15 +56,15 @@ class Params(BaseModel):
         "action could start (a person pursuing it would act)",
     )
     evidence: Literal["dtw", "progress", "window"] = Field(
-        default="window",
+        default="dtw",
         description="trajectory evidence (each observation counted once unless 'window'): 'dtw' = the "
         "paper's DTW of the recent window against sampled trajectories, applied to the current "
-        "prediction only; 'progress' = the log-likelihood of the newest step, -progress_beta (d(now) - "
-        "d(previous)) with d the shortest-path distance to the candidate's target, fed back (summed over "
-        "a segment it is the Masters & Sardina cost difference); 'window' = the paper's update as "
-        "written, the window's DTW likelihood multiplied into the belief every tick (overlapping "
-        "windows: each step counted about window/tick times), the default until the explanation policy "
-        "is retuned for the counted-once evidence (params/dtw.json: evidence dtw, window 2, T 0.2)",
+        "prediction only (the default, with window 2 s and T 0.2); 'progress' = the log-likelihood of the "
+        "newest step, -progress_beta (d(now) - d(previous)) with d the shortest-path distance to the "
+        "candidate's target, fed back (summed over a segment it is the Masters & Sardina cost "
+        "difference); 'window' = the paper's update as written, the window's DTW likelihood multiplied "
+        "into the belief every tick (overlapping windows: each step counted about window/tick times), "
+        "kept for comparison (params/window.json)",
     )
     progress_beta: float = Field(
         default=1.0, ge=0, le=100, description="evidence 'progress': rationality of each step toward the target",
@@ -95,6 +95,12 @@ class Params(BaseModel):
         default=0.8, gt=0, le=1000, description="'other': the DTW energy (cells) its likelihood corresponds to",
     )
     idle_candidate: bool = Field(default=True, description="include 'idle' (no sub-task) as a candidate")
+    unready_weight: float = Field(
+        default=0.3, ge=0, le=1,
+        description="the runtime's candidates: a sub-task of the agent that must wait for others (not "
+        "ready yet) stays a candidate, its prior weight times this (people walk to it too early; 0 = "
+        "not a candidate; 0.3 is the replay's unfitted blocked factor)",
+    )
     sampler: Literal["grid", "rrtstar"] = Field(
         default="grid", description="trajectory sampler: noisy shortest paths on the grid, or RRT* (OMPL)"
     )
