@@ -6,9 +6,12 @@ and the runtime's engine, :class:`~xcook.runtime.inference.Inference`, folds in 
 :class:`~xcook.runtime.inference.Observation` of what was recorded (position, facing, held object,
 running action, interactions, the explanations the log's messages gave). Two sources of candidates:
 
-* **terminal events** (logs written by ``xcook run``): events that name AoG terminals are applied to
-  a :class:`~xcook.runtime.world.World` (``force``), and the candidates are the sub-tasks available
-  in that world (:func:`~xcook.runtime.inference.candidates`);
+* **terminal events** (logs written by ``xcook run``): the run's :class:`~xcook.runtime.world.World`
+  is rebuilt from the recorded action starts and ends and positions, and each record is replayed on
+  the state the run inferred on, with what the run fed its engine, its robot mind (over the logged
+  plans) and its timing policy: :func:`~xcook.runtime.inference.observe_agent`,
+  :func:`~xcook.runtime.inference.candidates`, the header's parameters, seed and condition. So the
+  replay's explanation decisions are the run's;
 * **held objects and station kinds** (imported logs, e.g. Overcooked, whose events name stations, not
   terminals): each AoG sub-task is read as a *template*, the sequence of stations its actions
   happen at and what the agent holds before each; a template is a candidate when what the player
