@@ -414,3 +414,27 @@ def test_replay_reads_the_plans_in_the_log_for_its_explanations(tmp_path: Path) 
     first = result.decisions[0]
     assert first.text.startswith("My current goal is preparing the lettuce.")
     assert first.expected == plate
+
+
+def test_a_pursued_sub_task_that_must_wait_is_explained_not_planned_around() -> None:
+    """The mind replans when a human persists in another sub-task after the explanation, but not
+    when that sub-task must wait for others: committing the human to it would not help."""
+    from xcook.runtime.inference import Posterior
+    from xcook.runtime.mind import Disparity, RobotMind
+    from xcook.runtime.world import World
+
+    aog = aog_of(SALAD)
+    serve = sub(aog, "serve-plate plate1")
+
+    def replans_after_persisting(pursued: str) -> int:
+        world = World(aog)
+        mind = RobotMind(world, default_planner(), Params(), robots=["robot"], humans=["human"])
+        assert pursued not in mind.expected("human")
+        mind.disparities["human"] = Disparity(since=-10.0, explained=-10.0)  # explained long ago
+        mind.step({"human": Posterior(0.0, {pursued: 0.95, "idle": 0.05}, {})})
+        return len(mind.replans)
+
+    assert not World(aog).tasks.ready(serve, set())
+    assert replans_after_persisting(serve) == 0
+    robot_plate = sub(aog, "robot-fetches-plate plate1")  # ready, not what the plan expects of the human
+    assert replans_after_persisting(robot_plate) == 1

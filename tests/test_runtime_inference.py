@@ -272,3 +272,24 @@ def test_the_aogs_or_probabilities_are_the_prior_and_the_posterior_has_or_choice
     assert post.probs[human_branch.id] > 0.6
     # only candidates below an Or node speak about it: here the human's branch is the only one
     assert post.or_choices() == {fetch.id: {human_branch.choices[0][1]: pytest.approx(1.0)}}
+
+
+def test_a_sub_task_that_must_wait_is_a_down_weighted_candidate() -> None:
+    """A person may walk to a sub-task before its predecessors are done (the precondition error):
+    with ``unready`` it stays a candidate, weighted down and never startable; standing at its
+    station then moves the posterior to it, not to the ready ones."""
+    world = World(aog_of("salad.xcook"))
+    serve = next(s for s, st in world.tasks.subtasks.items() if st.label.startswith("serve-plate"))
+    assert not world.tasks.ready(serve, world.done)
+    assert serve not in {c.id for c in candidates(world, "human")}
+    cands = candidates(world, "human", unready=0.3)
+    by_id = {c.id: c for c in cands}
+    lettuce = next(c for c in cands if c.label.startswith("prepare-lettuce"))
+    assert by_id[serve].prior == pytest.approx(0.3 * lettuce.prior) and not by_id[serve].startable
+    ready = [c.prior for c in candidates(world, "human") if c.id not in (IDLE, "other")]
+    assert by_id[IDLE].prior == pytest.approx(np.mean(ready))  # idle and other: the ready ones' mean
+    path = world.kitchen.shortest_path(world.cell("human"), "serve")
+    assert path is not None
+    inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
+    post = walk(world, inf, cands, path)[-1]
+    assert max(post, key=lambda k: post[k]) == serve
