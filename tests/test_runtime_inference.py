@@ -44,10 +44,11 @@ def walk(world: World, inf: Inference, cands: list[Candidate], path: list[tuple[
     return out
 
 
-DTW_ONCE = Params(evidence="dtw", window=2.0, temperature=0.2)  # params/dtw.json
+DTW_ONCE = Params(evidence="dtw", window=2.0, temperature=0.2)  # the defaults (params/dtw.json)
+WINDOW = Params(evidence="window", window=1.5, temperature=0.3)  # the paper's update (params/window.json)
 
 
-@pytest.mark.parametrize("params", [Params(), DTW_ONCE], ids=["window", "dtw"])
+@pytest.mark.parametrize("params", [WINDOW, DTW_ONCE], ids=["window", "dtw"])
 @pytest.mark.parametrize("spec", ["salad.xcook", "apple_juice.xcook"])
 def test_identifies_true_goal_before_arrival(spec: str, params: Params) -> None:
     """A simulated human walking a Boltzmann-noisy path to one station, never changing its goal:
@@ -86,7 +87,7 @@ def test_identifies_true_goal_before_arrival(spec: str, params: Params) -> None:
     assert float(np.median(latencies)) <= 0.85, latencies  # before arrival, typically
 
 
-@pytest.mark.parametrize(("params", "within"), [(Params(), 15), (DTW_ONCE, 20)], ids=["window", "dtw"])
+@pytest.mark.parametrize(("params", "within"), [(WINDOW, 15), (DTW_ONCE, 20)], ids=["window", "dtw"])
 def test_posterior_follows_a_change_of_mind(params: Params, within: int) -> None:
     """The human heads for the plate rack, then turns to the basket: within 15 ticks (1.5 s) of
     the turn, the basket has the most posterior mass (the switching probability allows it); with
@@ -109,14 +110,14 @@ def test_posterior_follows_a_change_of_mind(params: Params, within: int) -> None
 
 
 def test_without_switching_the_posterior_is_slower_to_follow() -> None:
-    """In the paper's accumulating update, the switching probability is what lets the posterior follow
-    a change of mind."""
+    """The switching probability is what lets the posterior follow a change of mind (with the
+    window update, which accumulates the trajectory evidence in the belief)."""
 
     def turn_latency(switch: float) -> int:
         world = World(aog_of("salad.xcook"))
         start = world.kitchen.cell_of(world.bodies["human"].pos)
         cands = station_candidates(world, start)
-        params = Params(switch_probability=switch, evidence="window", window=1.5, temperature=0.3)
+        params = WINDOW.model_copy(update={"switch_probability": switch})
         inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), params, speed=1.0, tick=0.1)
         first = world.kitchen.shortest_path(start, "plate-rack")
         assert first is not None
@@ -271,3 +272,24 @@ def test_the_aogs_or_probabilities_are_the_prior_and_the_posterior_has_or_choice
     assert post.probs[human_branch.id] > 0.6
     # only candidates below an Or node speak about it: here the human's branch is the only one
     assert post.or_choices() == {fetch.id: {human_branch.choices[0][1]: pytest.approx(1.0)}}
+
+
+def test_a_sub_task_that_must_wait_is_a_down_weighted_candidate() -> None:
+    """A person may walk to a sub-task before its predecessors are done (the precondition error):
+    with ``unready`` it stays a candidate, weighted down and never startable; standing at its
+    station then moves the posterior to it, not to the ready ones."""
+    world = World(aog_of("salad.xcook"))
+    serve = next(s for s, st in world.tasks.subtasks.items() if st.label.startswith("serve-plate"))
+    assert not world.tasks.ready(serve, world.done)
+    assert serve not in {c.id for c in candidates(world, "human")}
+    cands = candidates(world, "human", unready=0.3)
+    by_id = {c.id: c for c in cands}
+    lettuce = next(c for c in cands if c.label.startswith("prepare-lettuce"))
+    assert by_id[serve].prior == pytest.approx(0.3 * lettuce.prior) and not by_id[serve].startable
+    ready = [c.prior for c in candidates(world, "human") if c.id not in (IDLE, "other")]
+    assert by_id[IDLE].prior == pytest.approx(np.mean(ready))  # idle and other: the ready ones' mean
+    path = world.kitchen.shortest_path(world.cell("human"), "serve")
+    assert path is not None
+    inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
+    post = walk(world, inf, cands, path)[-1]
+    assert max(post, key=lambda k: post[k]) == serve

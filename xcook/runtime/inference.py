@@ -43,7 +43,7 @@ import numpy as np
 from xcook.runtime.dtw import dtw_energy
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import Sampler, timed
-from xcook.runtime.world import Kitchen, World
+from xcook.runtime.world import Event, Kitchen, World
 
 IDLE = "idle"
 OTHER = "other"  # pursuing something that is none of the candidates
@@ -69,6 +69,13 @@ def observe_agent(world: World, agent: str, *, interacted: bool = False,
     body = world.bodies[agent]
     return Observation(world.t, (float(body.pos[0]), float(body.pos[1])), world.held(agent),
                        action=world.running_action(agent), interacted=interacted, messages=tuple(messages))
+
+
+def interacted(world: World, agent: str, events: Sequence[Event]) -> bool:
+    """Whether ``agent`` finished an interaction (an action it performs itself, not a process) among
+    the events of the last tick."""
+    return any(e.kind == "finish" and e.agent == agent and not world.tasks.terminal(e.terminal).passive
+               for e in events)
 
 
 @dataclass(frozen=True)
@@ -123,9 +130,12 @@ def or_prior(world: World, choices: Iterable[tuple[str, str]]) -> float:
     return p
 
 
-def candidates(world: World, agent: str, *, idle: bool = True, other: bool = True) -> list[Candidate]:
+def candidates(world: World, agent: str, *, idle: bool = True, other: bool = True,
+               unready: float = 0.0) -> list[Candidate]:
     """The sub-tasks the agent could be pursuing: available now (including its current one), with
-    the AoG's Or probabilities as prior weights; ``idle`` and ``other`` get the mean weight.
+    the AoG's Or probabilities as prior weights; ``idle`` and ``other`` get the mean weight. With
+    ``unready`` > 0, the agent's sub-tasks that must wait for others (not ready yet: a person may
+    walk to one too early) are candidates too, their weight times ``unready``; none can start.
 
     While the agent is in the middle of a sub-task (it has done some of its actions) that one is
     the only sub-task candidate: the simulated and the paper's agents do not interleave sub-tasks.
@@ -149,6 +159,13 @@ def candidates(world: World, agent: str, *, idle: bool = True, other: bool = Tru
         out.append(Candidate(sid, st.label, station, frozenset(st.terminals), startable,
                              or_prior(world, st.choices), st.choices))
     mean = sum(c.prior for c in out) / len(out) if out else 1.0
+    if unready > 0 and not current:
+        for sid, st in tasks.subtasks.items():
+            if (agent in st.agents and sid not in taken and not tasks.ready(sid, world.done)
+                    and not tasks.finished(sid, world.done) and not tasks.dead(sid, world.begun)):
+                station = tasks.terminal(st.terminals[0]).station if st.terminals else None
+                out.append(Candidate(sid, st.label, station, frozenset(st.terminals), False,
+                                     unready * or_prior(world, st.choices), st.choices))
     if idle:
         out.append(Candidate(IDLE, IDLE, None, prior=mean))
     if other:
