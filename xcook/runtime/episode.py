@@ -32,6 +32,7 @@ from xcook.runtime.humans import Heard, HumanTraits, SimulatedHuman, make_belief
 from xcook.runtime.inference import Inference, Posterior, candidates, observe_agent
 from xcook.runtime.mind import Planner, RobotMind, default_planner
 from xcook.runtime.params import DEFAULT, Params
+from xcook.runtime.player import Player
 from xcook.runtime.sampling import make_sampler
 from xcook.runtime.world import World
 
@@ -44,8 +45,9 @@ class ExplanationRecord(BaseModel):
     text: str
     trigger: str
     receiver: str
-    retained: bool
-    human_erring: bool = Field(description="the simulated human's belief was misleading it at that moment")
+    retained: bool | None = Field(description="the simulated human took it in (None: a person, not known)")
+    human_erring: bool | None = Field(description="the simulated human's belief was misleading it at that moment "
+                                      "(None: a person, not known)")
     human_error: str = Field(description="the simulated human's belief error (ground truth, not seen by the robot)")
     p_match: float
     data: dict[str, object] = {}
@@ -109,6 +111,7 @@ class EpisodeConfig:
     traits: HumanTraits = field(default_factory=HumanTraits)  # every simulated human's
     choices: dict[str, str] = field(default_factory=dict)  # Or choices the first plan must use
     tick: float = 0.1
+    players: tuple[str, ...] = ()  # humans played by people (Player: commands, not a model)
 
 
 def roles(aog: ir.AoG, spec: str = "") -> tuple[list[str], list[str]]:
@@ -134,7 +137,7 @@ class Episode:
     spec: str = ""
     world: World = field(init=False)
     mind: RobotMind = field(init=False)
-    humans: dict[str, SimulatedHuman] = field(init=False)
+    humans: dict[str, SimulatedHuman | Player] = field(init=False)
     inference: dict[str, Inference] = field(init=False)
     posteriors: dict[str, Posterior | None] = field(init=False)
     explanations: list[ExplanationRecord] = field(default_factory=list)
@@ -156,13 +159,18 @@ class Episode:
         self.mind = RobotMind(self.world, self.planner, p, robots=self.robots, humans=human_names,
                               choices=cfg.choices)
         rng = np.random.default_rng(cfg.seed)
+        unknown = [n for n in cfg.players if n not in human_names]
+        if unknown:
+            raise XcookError(f"{self.spec or self.aog.name}: players must be human agents of the spec "
+                             f"({', '.join(human_names) or 'none'}), not {', '.join(unknown)}", Kind.UNKNOWN_AGENT)
         self.humans, self.inference, self.policies = {}, {}, {}
         for h in human_names:
             own = [s.subtask for s in self.mind.schedule.agents.get(h, [])]
             others = [s.subtask for a, slots in self.mind.schedule.agents.items() if a != h for s in slots]
             belief = make_belief(self.world, own, others, cfg.traits, rng, agent=h)
             truth = make_belief(self.world, own, others, HumanTraits(), rng, agent=h)
-            self.humans[h] = SimulatedHuman(self.world, cfg.traits, belief, rng, name=h, truth=truth)
+            self.humans[h] = (Player(self.world, h) if h in cfg.players else
+                              SimulatedHuman(self.world, cfg.traits, belief, rng, name=h, truth=truth))
             sampler = make_sampler(p.sampler, self.world.kitchen, p.samples, cfg.seed, beta=p.sample_noise,
                                    iterations=p.rrt_iterations, max_range=p.rrt_range)
             # the robot assumes the spec's speed for the human (it does not know the participant's)
@@ -205,6 +213,8 @@ class Episode:
         pg^r now expects of it (the simulated humans themselves learn it only from explanations)."""
         agents = self.mind.schedule.agents
         for h, human in self.humans.items():
+            if human.truth is None:  # a person
+                continue
             human.truth.queue = [s.subtask for s in agents.get(h, [])]
             human.truth.robot = {s.subtask for a, slots in agents.items() if a != h for s in slots}
 
