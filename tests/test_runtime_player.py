@@ -88,3 +88,10 @@ def test_space_where_nothing_can_start_does_nothing_and_explanations_leave_reten
 def test_players_must_be_human_agents() -> None:
     with pytest.raises(XcookError, match="players must be human agents"):
         _episode(players=("robot",))
+
+
+def test_solo_keeps_the_robots_still() -> None:
+    ep = _episode(solo=True)
+    robot_start = tuple(ep.world.bodies["robot"].pos)
+    _run(ep, 50)
+    assert tuple(ep.world.bodies["robot"].pos) == robot_start and not ep.world.done

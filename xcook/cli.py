@@ -36,6 +36,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("evaluate", "score next-interaction predictions on human logs beside baselines"),
     "fit": ("fit", "fit inference parameters (T, switching, window) to logs by maximum likelihood"),
     "run": ("run", "run one simulated episode: robot mind, human mind inference, explanations"),
+    "serve": ("serve", "the online user study: the cooking game in the browser, with a study database"),
+    "export": ("export", "a study database as xcook logs (one per session) and survey CSV"),
     "study": ("study", "between-subject studies: simulated participants or recorded logs, ANOVA and Tukey HSD"),
 }
 

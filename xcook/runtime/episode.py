@@ -112,6 +112,7 @@ class EpisodeConfig:
     choices: dict[str, str] = field(default_factory=dict)  # Or choices the first plan must use
     tick: float = 0.1
     players: tuple[str, ...] = ()  # humans played by people (Player: commands, not a model)
+    solo: bool = False  # the robots stand still (a participant's single-agent training)
 
 
 def roles(aog: ir.AoG, spec: str = "") -> tuple[list[str], list[str]]:
@@ -193,7 +194,8 @@ class Episode:
             self.update_seconds.append(time.perf_counter() - t0)
         self.history.append(dict(self.posteriors))
         replans = len(self.mind.replans)
-        self.mind.step(self.posteriors)
+        if not cfg.solo:
+            self.mind.step(self.posteriors)
         if any(r.ok for r in self.mind.replans[replans:]):
             self._new_plan()
         messages = [m for h in self.humans for m in self._explain(h)]

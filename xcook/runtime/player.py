@@ -6,7 +6,8 @@ The browser game (``xcook serve``) pushes one :class:`Command` per input; on eac
 - a move (``up``/``down``/``left``/``right``) walks one cell that way when the agent is free (not
   walking, not in an action); a move that arrives while it walks is kept and applied on arrival
   (the last one wins), so holding an arrow walks on and a tap is never lost;
-- ``interact`` (space) starts an action the agent can start where it stands: one at the station it
+- ``interact`` (space), after the move of the same tick (so a turn towards a station and space
+  work together), starts an action the agent can start where it stands: one at the station it
   faces (its last move's direction) first, else at any station it is at; nothing when none can start.
 
 It has the interface the episode uses of a :class:`~xcook.runtime.humans.SimulatedHuman`, with what
@@ -59,12 +60,6 @@ class Player:
 
     def act(self) -> None:
         w, body = self.world, self.world.bodies[self.name]
-        if self._interact:
-            self._interact = False
-            tid = self.startable()
-            if tid is not None:
-                w.start(self.name, tid)
-                self.current = w.tasks.subtask_of.get(tid, self.current)
         if self._move is not None and not body.busy and not body.moving:
             step = STEPS[self._move]
             self._move = None
@@ -73,6 +68,12 @@ class Player:
             target = (r + step[0], c + step[1])
             if w.kitchen.is_floor(target):
                 w.command_path(self.name, [target])
+        if self._interact:
+            self._interact = False
+            tid = self.startable()
+            if tid is not None:
+                w.start(self.name, tid)
+                self.current = w.tasks.subtask_of.get(tid, self.current)
 
     def startable(self) -> str | None:
         """The action space would start now: at the faced station first, then any (AoG order)."""

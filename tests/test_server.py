@@ -1,0 +1,229 @@
+"""The online study server (``xcook serve``): HTTP and websocket through FastAPI's test client, the
+database (nothing acknowledged is lost), isolation of sessions, admin endpoints, bad messages, and
+the export read back by ``xcook replay`` and ``xcook study analyze``."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+from starlette.testclient import WebSocketTestSession
+
+from tests.server_bot import Bot
+from xcook.cli import main
+from xcook.compiler.pipeline import compile_file
+from xcook.logs.schema import read_log
+from xcook.runtime.params import DEFAULT
+from xcook.server.app import Study, create_app
+from xcook.server.db import Store
+from xcook.server.export import export
+
+SALAD = str(Path(__file__).resolve().parent.parent / "specs" / "salad.xcook")
+ADMIN = "admin-secret"
+SURVEY = {"helpful": 6, "efficient": 5, "understood": 4, "trust": 5, "age": 30, "games": "sometimes"}
+
+
+def _study(db: Path, **kw: Any) -> Study:
+    params = DEFAULT.model_copy(update={"max_time": 15.0})
+    defaults: dict[str, Any] = {"params": params, "speed": 40.0, "training_time": 30.0}
+    return Study(compile_file(SALAD).aog, SALAD, Store(db), ADMIN, **{**defaults, **kw})
+
+
+@pytest.fixture
+def study(tmp_path: Path) -> Study:
+    return _study(tmp_path / "study.sqlite")
+
+
+def _auth(token: str) -> dict[str, str]:
+    return {"Authorization": f"Bearer {token}"}
+
+
+def _join(client: TestClient) -> str:
+    r = client.post("/api/consent", json={"consent": True})
+    assert r.status_code == 200, r.text
+    return str(r.json()["token"])
+
+
+def _play(ws: WebSocketTestSession, plan: list[str], *, limit: int = 100_000) -> dict[str, Any]:
+    """Play the game with a scripted participant to its end; the end message, with the states seen."""
+    start = ws.receive_json()
+    assert start["type"] == "start"
+    bot, states, shown = Bot(start, plan), [], []
+    for _ in range(limit):
+        msg = ws.receive_json()
+        if msg["type"] == "end":
+            return {**msg, "states": states, "explanations": shown}
+        if msg["type"] == "explanation":
+            shown.append(msg)
+        if msg["type"] == "state":
+            states.append(msg)
+            step = bot.decide(msg)
+            if step is not None:
+                ws.send_json(step)
+    raise AssertionError("the game did not end")
+
+
+def test_a_participant_goes_through_training_main_task_and_survey(study: Study, tmp_path: Path) -> None:
+    client = TestClient(create_app(study))
+    token = _join(client)
+    assert client.get("/api/me", headers=_auth(token)).json()["phase"] == "instructions"
+    assert client.post("/api/game", json={"kind": "main"}, headers=_auth(token)).status_code == 409  # train first
+    assert client.post("/api/game", json={"kind": "training"}, headers=_auth(token)).status_code == 200
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        end = _play(ws, ["plate-rack", "serve"])  # fetch the plate alone: a sub-task
+    assert end["success"] and end["phase"] == "main"
+    me = client.get("/api/me", headers=_auth(token)).json()
+    assert me["training_passed"] and me["tries_left"] == 2
+    assert client.post("/api/game", json={"kind": "main"}, headers=_auth(token)).status_code == 200
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        end = _play(ws, ["basket", "board"])
+    states = end["states"]
+    assert [s["tick"] for s in states] == list(range(1, len(states) + 1))  # every tick, in order
+    assert states[-1]["t"] == pytest.approx(15.0)  # the time limit
+    robot = [s["agents"]["robot"]["pos"] for s in states]
+    assert robot[0] != robot[-1]  # the robot mind works alongside
+    assert end["phase"] == "survey" and states[-1]["ack"] >= 1
+    assert client.post("/api/survey", json={**SURVEY, "helpful": 9}, headers=_auth(token)).status_code == 422
+    assert client.post("/api/survey", json=SURVEY, headers=_auth(token)).status_code == 200
+    assert client.get("/api/me", headers=_auth(token)).json()["phase"] == "done"
+
+    out = tmp_path / "export"
+    assert main(["export", "--db", str(study.store.path), "--out", str(out)]) == 0
+    logs = sorted((out / "logs").glob("*.jsonl"))
+    assert len(logs) == 1
+    log = read_log(logs[0], strict=True)
+    assert log.header.condition in ("control", "heuristic", "mind") and log.header.source.kind == "study"
+    assert len(log.ticks) == len(states) and log.outcome is not None
+    assert [tk.agents["robot"].pos for tk in log.ticks][-1] == tuple(robot[-1])
+    applied = [i for tk in log.ticks for i in tk.extra.get("input", [])]  # type: ignore[union-attr]
+    assert applied and all(i["seq"] >= 1 for i in applied)  # type: ignore[index]
+    survey = list(csv.DictReader((out / "surveys.csv").open()))
+    assert survey[0]["helpful"] == "6" and survey[0]["condition"] == log.header.condition
+    training = list(csv.DictReader((out / "training.csv").open()))
+    assert [t["passed"] for t in training] == ["True"]
+    assert main(["replay", SALAD, str(logs[0])]) == 0
+    assert main(["study", "analyze", "--logs", str(out / "logs"), "--out", str(tmp_path / "analysis")]) == 0
+
+
+def test_failed_training_three_times_excludes_the_participant(tmp_path: Path) -> None:
+    study = _study(tmp_path / "s.sqlite", training_time=2.0)
+    client = TestClient(create_app(study))
+    token = _join(client)
+    for i in range(3):
+        assert client.post("/api/game", json={"kind": "training"}, headers=_auth(token)).status_code == 200
+        with client.websocket_connect(f"/api/ws?token={token}") as ws:
+            end = _play(ws, [])
+        assert not end["success"] and end["phase"] == ("excluded" if i == 2 else "training")
+    r = client.post("/api/game", json={"kind": "training"}, headers=_auth(token))
+    assert r.status_code == 409
+    assert client.post("/api/game", json={"kind": "main"}, headers=_auth(token)).status_code == 409
+
+
+def test_conditions_are_assigned_balanced(study: Study) -> None:
+    client = TestClient(create_app(study))
+    for _ in range(9):
+        _join(client)
+    assert study.store.condition_counts(study.conditions) == {"control": 3, "heuristic": 3, "mind": 3}
+    assert client.post("/api/consent", json={"consent": False}).status_code == 400
+
+
+def test_tokens_isolate_sessions_and_admin_endpoints_need_the_admin_token(study: Study) -> None:
+    client = TestClient(create_app(study))
+    a, b = _join(client), _join(client)
+    assert a != b and len(a) >= 40
+    assert client.post("/api/game", json={"kind": "training"}, headers=_auth(a)).status_code == 200
+    with client.websocket_connect(f"/api/ws?token={b}") as ws:  # b has no game; a's is not reachable
+        assert "no game" in ws.receive_json()["reason"]
+    with client.websocket_connect("/api/ws?token=guess") as ws:
+        assert ws.receive_json()["reason"] == "unknown session token"
+    assert client.get("/api/me", headers=_auth("guess")).status_code == 403
+    assert client.get("/api/me").status_code == 401
+    me_b = client.get("/api/me", headers=_auth(b)).json()
+    assert me_b["playing"] is False and me_b["phase"] == "instructions"
+    for path in ("/api/admin/progress", "/api/admin/export"):
+        assert client.get(path).status_code == 401
+        assert client.get(path, headers=_auth(a)).status_code == 403
+        assert client.get(path, headers=_auth(ADMIN + "x")).status_code == 403
+    progress = client.get("/api/admin/progress", headers=_auth(ADMIN)).json()
+    assert progress["participants"] == 2 and progress["open_games"] == 1
+    z = zipfile.ZipFile(io.BytesIO(client.get("/api/admin/export", headers=_auth(ADMIN)).content))
+    assert {"surveys.csv", "training.csv"} <= set(z.namelist())
+
+
+def test_bad_messages_are_rejected_with_a_reason_and_the_game_goes_on(study: Study) -> None:
+    client = TestClient(create_app(study))
+    token = _join(client)
+    client.post("/api/game", json={"kind": "training"}, headers=_auth(token))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        assert ws.receive_json()["type"] == "start"
+        bad = ["not json", json.dumps({"type": "teleport"}), json.dumps({"type": "input", "seq": 1, "move": "up",
+                                                                          "cheat": True}),
+               json.dumps({"type": "input", "seq": -1}), json.dumps({"type": "input", "seq": 1, "move": "north"}),
+               json.dumps({"type": "input", "seq": 1, "x": "a" * 5000})]
+        for text in bad:
+            ws.send_text(text)
+        ws.send_json({"type": "input", "seq": 5, "move": "up"})
+        ws.send_json({"type": "input", "seq": 3, "move": "up"})  # not above the last
+        errors: list[str] = []
+        last: dict[str, Any] = {}
+        while len(errors) < len(bad) + 1 or last.get("ack", -1) < 5:
+            msg = ws.receive_json()
+            if msg["type"] == "error":
+                errors.append(msg["reason"])
+            elif msg["type"] == "state":
+                last = msg
+        assert any("too large" in e for e in errors) and any("seq 3" in e for e in errors)
+        assert any("move" in e for e in errors) and any("type" in e or "discriminator" in e for e in errors)
+        assert last["ack"] == 5  # the good input was applied and acknowledged
+
+
+def test_a_disconnect_pauses_and_a_reconnect_resumes(study: Study) -> None:
+    client = TestClient(create_app(study))
+    token = _join(client)
+    client.post("/api/game", json={"kind": "training"}, headers=_auth(token))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        ws.receive_json()
+        ticks = [ws.receive_json()["tick"] for _ in range(5)]
+    sid = study.store.sessions("training")[0].id
+    import time
+
+    time.sleep(0.3)
+    paused = study.store.tick_count(sid)
+    time.sleep(0.3)
+    assert study.store.tick_count(sid) == paused >= ticks[-1]  # nothing ticks while nobody is connected
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        start = ws.receive_json()
+        assert start["resumed_at"] == pytest.approx(paused * 0.1)
+        assert ws.receive_json()["tick"] == paused + 1
+
+
+def test_reopening_the_database_loses_no_acknowledged_tick(tmp_path: Path) -> None:
+    db = tmp_path / "study.sqlite"
+    study = _study(db)
+    client = TestClient(create_app(study))
+    token = _join(client)
+    client.post("/api/game", json={"kind": "training"}, headers=_auth(token))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        ws.receive_json()
+        seen = [ws.receive_json() for _ in range(40)]
+    acked = max(m["tick"] for m in seen if m["type"] == "state")
+    study.store.close()  # the server goes away mid-session
+    store = Store(db)
+    out = export(store, tmp_path / "out")
+    assert out.logs == [] and store.tick_count(store.sessions()[0].id) >= acked
+    assert [t for t, _ in store.ticks(store.sessions()[0].id)][:acked] == list(range(1, acked + 1))
+
+
+def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.sqlite"
+    bad.write_text("not a database at all, not at all" * 10)
+    assert main(["export", "--db", str(bad), "--out", str(tmp_path / "o")]) == 1
+    assert "not a study database" in capsys.readouterr().err
+    assert main(["export", "--db", str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "o")]) == 1
+    assert "no such database" in capsys.readouterr().err

@@ -1,0 +1,1 @@
+"""The online user-study system: ``xcook serve`` (the game in the browser) and ``xcook export``."""

@@ -1,0 +1,330 @@
+"""The study server: a FastAPI app over one spec and one study database.
+
+HTTP (JSON; a participant sends ``Authorization: Bearer TOKEN``, the admin ``Bearer ADMIN_TOKEN``):
+
+- ``GET /`` the page; ``GET /api/kitchen`` the spec's map (for the instructions);
+- ``POST /api/consent {"consent": true}`` -> a new participant: ``{"token", "phase"}``; the
+  condition is drawn at random among those with the fewest participants so far (balanced);
+- ``GET /api/me`` the participant's phase (instructions, training, main, survey, done, excluded),
+  training tries left; ``GET /api/example`` an example explanation (from a simulated run of the spec);
+- ``POST /api/game {"kind": "training"|"main"}`` starts a game (training: at most ``tries`` tries;
+  main: after a passed training, once); ``POST /api/survey {...}`` the post-survey;
+- ``GET /api/admin/progress``, ``GET /api/admin/export`` (a zip of what ``xcook export`` writes).
+
+Websocket ``/api/ws?token=TOKEN``: plays the participant's current game (see
+:mod:`xcook.server.protocol`). The server ticks the game at the spec's tick rate while the
+participant is connected; a disconnect pauses the game, a reconnect with the token resumes it.
+Each tick is committed to the database before its ``state`` message (which acknowledges the inputs
+applied) is sent.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import io
+import secrets
+import tempfile
+import time
+import zipfile
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from fastapi import FastAPI, Header, HTTPException, WebSocket, WebSocketDisconnect
+from fastapi.responses import HTMLResponse, Response
+
+from xcook.compiler import ir
+from xcook.logs.schema import Message, dumps
+from xcook.runtime.explain import CONDITIONS
+from xcook.runtime.params import DEFAULT, Params
+from xcook.server.db import ParticipantRow, Store
+from xcook.server.export import export
+from xcook.server.game import Game
+from xcook.server.protocol import MAX_RATE, Consent, Input, NewGame, Survey, parse_client
+
+
+@dataclass
+class Stats:
+    """The tick loop's timing, over every game: seconds from a tick's deadline to its ``state`` sent."""
+
+    ticks: int = 0
+    late: int = 0  # ticks sent more than one tick period after their deadline (missed)
+    latency: list[float] = field(default_factory=list)
+
+    def add(self, seconds: float, period: float) -> None:
+        self.ticks += 1
+        self.late += seconds > period
+        self.latency.append(seconds)
+        if len(self.latency) > 200_000:
+            del self.latency[:100_000]
+
+    def summary(self) -> dict[str, float]:
+        lat = np.array(self.latency or [0.0]) * 1e3
+        return {"ticks": self.ticks, "missed": self.late,
+                "latency_ms_p50": round(float(np.percentile(lat, 50)), 3),
+                "latency_ms_p95": round(float(np.percentile(lat, 95)), 3),
+                "latency_ms_p99": round(float(np.percentile(lat, 99)), 3)}
+
+
+@dataclass
+class Study:
+    """Everything the app serves: the spec, the database, the running games."""
+
+    aog: ir.AoG
+    spec: str
+    store: Store
+    admin_token: str
+    params: Params = DEFAULT
+    conditions: tuple[str, ...] = CONDITIONS
+    tries: int = 3
+    training_time: float = 60.0
+    speed: float = 1.0  # game seconds per wall second (tests run faster than real time)
+    games: dict[str, tuple[int, Game]] = field(default_factory=dict)  # participant -> (session, game)
+    connected: set[str] = field(default_factory=set)
+    stats: Stats = field(default_factory=Stats)
+    rng: secrets.SystemRandom = field(default_factory=secrets.SystemRandom)
+    _example: dict[str, object] | None = None
+
+    def assign(self) -> str:
+        counts = self.store.condition_counts(self.conditions)
+        low = min(counts.values())
+        return self.rng.choice([c for c in self.conditions if counts[c] == low])
+
+    def example(self) -> dict[str, object]:
+        """The first explanation of a simulated run of the spec under the heuristic policy."""
+        if self._example is None:
+            from xcook.runtime.episode import Episode, EpisodeConfig
+            from xcook.runtime.mind import default_planner
+
+            ep = Episode(self.aog, EpisodeConfig(condition="heuristic", params=self.params),
+                         default_planner(seed=0), spec=self.spec)
+            found: dict[str, object] = {"text": "", "data": {}}
+            while not ep.done():
+                msgs = ep.tick()
+                if msgs:
+                    found = {"text": msgs[0].text, "data": msgs[0].data, "t": msgs[0].t}
+                    break
+            self._example = found
+        return self._example
+
+
+def _bearer(authorization: str | None) -> str:
+    if not authorization or not authorization.startswith("Bearer "):
+        raise HTTPException(401, "missing 'Authorization: Bearer TOKEN'")
+    return authorization[len("Bearer "):].strip()
+
+
+def create_app(study: Study) -> FastAPI:
+    app = FastAPI(title="xcook study", docs_url=None, redoc_url=None)
+    page = resources.files("xcook.server").joinpath("static")
+
+    def me(authorization: str | None) -> ParticipantRow:
+        row = study.store.participant_by_token(_bearer(authorization))
+        if row is None:
+            raise HTTPException(403, "unknown session token")
+        return row
+
+    def admin(authorization: str | None) -> None:
+        if not secrets.compare_digest(_bearer(authorization), study.admin_token):
+            raise HTTPException(403, "not the admin token")
+
+    @app.get("/", response_class=HTMLResponse)
+    def index() -> str:
+        return page.joinpath("index.html").read_text(encoding="utf-8")
+
+    @app.get("/static/{name}")
+    def static(name: str) -> Response:
+        kinds = {".js": "text/javascript", ".css": "text/css"}
+        suffix = Path(name).suffix
+        f = page.joinpath(name)
+        if suffix not in kinds or "/" in name or not f.is_file():
+            raise HTTPException(404, "no such file")
+        return Response(f.read_text(encoding="utf-8"), media_type=kinds[suffix])
+
+    @app.get("/api/kitchen")
+    def kitchen() -> dict[str, object]:
+        return Game(study.aog, study.spec, "training", study.conditions[0], 0, study.params, "-").kitchen()
+
+    @app.post("/api/consent")
+    def consent(body: Consent) -> dict[str, object]:
+        if not body.consent:
+            raise HTTPException(400, "the study needs your consent; thank you for your time")
+        token, pid = secrets.token_urlsafe(32), secrets.token_hex(6)
+        study.store.add_participant(pid, token, study.assign())
+        return {"token": token, "participant": pid, "phase": "instructions"}
+
+    @app.get("/api/me")
+    def whoami(authorization: str | None = Header(default=None)) -> dict[str, object]:
+        p = me(authorization)
+        return {"participant": p.id, "phase": p.phase, "tries_left": study.tries - p.training_tries,
+                "training_passed": p.training_passed, "playing": p.id in study.games}
+
+    @app.get("/api/example")
+    def example() -> dict[str, object]:
+        return study.example()
+
+    @app.post("/api/game")
+    def new_game(body: NewGame, authorization: str | None = Header(default=None)) -> dict[str, object]:
+        p = me(authorization)
+        if p.id in study.games:
+            raise HTTPException(409, "a game is already running: connect to the websocket to play it")
+        if body.kind == "training":
+            if p.phase not in ("instructions", "training") or p.training_passed:
+                raise HTTPException(409, f"training is over (phase {p.phase})")
+            if p.training_tries >= study.tries:
+                raise HTTPException(409, "no training tries left")
+            study.store.set_phase(p.id, "training", tries=p.training_tries + 1)
+        elif p.phase != "main":
+            raise HTTPException(409, f"the main task is not open (phase {p.phase})")
+        seed = study.rng.randrange(2**31)
+        game = Game(study.aog, study.spec, body.kind, p.condition, seed, study.params, p.id,
+                    training_time=study.training_time)
+        sid = study.store.add_session(p.id, body.kind, p.condition, seed, dumps(game.header()))
+        study.games[p.id] = (sid, game)
+        return {"session": sid, "kind": body.kind, "time_limit": game.kitchen()["time_limit"]}
+
+    @app.post("/api/survey")
+    def survey(body: Survey, authorization: str | None = Header(default=None)) -> dict[str, object]:
+        p = me(authorization)
+        if p.phase != "survey":
+            raise HTTPException(409, f"the survey is not open (phase {p.phase})")
+        study.store.add_survey(p.id, body.model_dump())
+        return {"phase": "done"}
+
+    @app.get("/api/admin/progress")
+    def progress(authorization: str | None = Header(default=None)) -> dict[str, object]:
+        admin(authorization)
+        commits = np.array(study.store.commit_seconds or [0.0]) * 1e3
+        return {**study.store.progress(), "playing": len(study.connected), "open_games": len(study.games),
+                "loop": study.stats.summary(),
+                "commit_ms_p50": round(float(np.percentile(commits, 50)), 3),
+                "commit_ms_p99": round(float(np.percentile(commits, 99)), 3)}
+
+    @app.get("/api/admin/export")
+    def export_zip(authorization: str | None = Header(default=None)) -> Response:
+        admin(authorization)
+        buf = io.BytesIO()
+        with tempfile.TemporaryDirectory() as tmp:
+            export(study.store, tmp)
+            with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+                for f in sorted(Path(tmp).rglob("*")):
+                    if f.is_file():
+                        z.write(f, f.relative_to(tmp).as_posix())
+        return Response(buf.getvalue(), media_type="application/zip",
+                        headers={"Content-Disposition": "attachment; filename=study-export.zip"})
+
+    @app.websocket("/api/ws")
+    async def play(ws: WebSocket, token: str = "") -> None:
+        await ws.accept()
+        p = study.store.participant_by_token(token) if token else None
+        if p is None:
+            await ws.send_json({"type": "error", "reason": "unknown session token"})
+            await ws.close(code=4403)
+            return
+        if p.id not in study.games:
+            await ws.send_json({"type": "error", "reason": "no game is running: start one first"})
+            await ws.close(code=4404)
+            return
+        if p.id in study.connected:
+            await ws.send_json({"type": "error", "reason": "this session is already open in another window"})
+            await ws.close(code=4409)
+            return
+        study.connected.add(p.id)
+        try:
+            await _play(study, ws, p.id)
+        finally:
+            study.connected.discard(p.id)
+
+    return app
+
+
+async def _play(study: Study, ws: WebSocket, pid: str) -> None:
+    sid, game = study.games[pid]
+    await ws.send_json({"type": "start", "session": sid, **game.kitchen(),
+                        "resumed_at": game.episode.world.t})
+    reader = asyncio.create_task(_read(ws, game, study.speed))
+    ticker = asyncio.create_task(_tick(study, ws, pid, sid, game))
+    done, pending = await asyncio.wait({reader, ticker}, return_when=asyncio.FIRST_COMPLETED)
+    for t in pending:
+        t.cancel()
+        with contextlib.suppress(asyncio.CancelledError, WebSocketDisconnect, RuntimeError):
+            await t
+    for t in done:
+        err = t.exception()
+        if err is not None and not isinstance(err, WebSocketDisconnect | RuntimeError):
+            raise err
+    if ticker in done and ticker.exception() is None:
+        with contextlib.suppress(WebSocketDisconnect, RuntimeError):
+            await ws.close()
+
+
+async def _read(ws: WebSocket, game: Game, speed: float) -> None:
+    """Validate every message; inputs wait for the next tick. Bad ones get an ``error`` reply.
+    The rate limit is per second of game time (``speed`` game seconds pass per wall second)."""
+    window: list[float] = []
+    while True:
+        text = await ws.receive_text()
+        now = time.monotonic()
+        window = [t for t in window if (now - t) * speed < 1.0]
+        window.append(now)
+        if len(window) > MAX_RATE:
+            await ws.send_json({"type": "error", "reason": f"too many messages (at most {MAX_RATE} per second)"})
+            continue
+        msg = parse_client(text)
+        if isinstance(msg, str):
+            await ws.send_json({"type": "error", "reason": msg})
+        elif isinstance(msg, Input):
+            if msg.seq <= max([game.ack, *(i.seq for i in game.inputs)]):
+                await ws.send_json({"type": "error", "reason": f"input seq {msg.seq} is not above the last"})
+                continue
+            game.inputs.append(msg)
+        else:
+            await ws.send_json({"type": "pong"})
+
+
+async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> None:
+    loop = asyncio.get_running_loop()
+    period = game.episode.world.tick / study.speed
+    deadline = loop.time()
+    while not game.done():
+        deadline += period
+        delay = deadline - loop.time()
+        if delay > 0:
+            await asyncio.sleep(delay)
+        elif delay < -5 * period:  # far behind (the machine stalled): start afresh, count the gap
+            study.stats.late += int(-delay / period)
+            deadline = loop.time()
+        record, messages, applied, top = game.step()
+        study.store.tick(sid, record.tick, dumps(record), applied, [dumps(m) for m in messages])
+        game.ack = top
+        await ws.send_json(game.state(record))
+        for m in messages:
+            await ws.send_json(_explanation(game, m))
+        study.stats.add(loop.time() - deadline, period)
+    outcome = game.outcome()
+    study.store.end_session(sid, dumps(outcome))
+    del study.games[pid]
+    p = study.store.participant(pid)
+    if game.kind == "training":
+        if outcome.success:
+            study.store.set_phase(pid, "main", passed=True)
+        elif p.training_tries >= study.tries:
+            study.store.set_phase(pid, "excluded")
+    else:
+        study.store.set_phase(pid, "survey")
+    phase = study.store.participant(pid).phase
+    await ws.send_json({"type": "end", "kind": game.kind, "success": outcome.success, "reason": outcome.reason,
+                        "order_times": outcome.order_times, "phase": phase})
+
+
+def _explanation(game: Game, m: Message) -> dict[str, object]:
+    """The explanation panel's content: both agents' expected sub-tasks and actions, the fluents
+    before and after the expected action."""
+    d = m.data
+    return {"type": "explanation", "t": m.t, "text": m.text, "level": m.level, "from": m.sender,
+            "robot_goal": d.get("robot_goal"), "human_goal": d.get("human_goal"),
+            "robot_action": d.get("robot_action"), "human_action": d.get("human_action"),
+            "before": d.get("before"), "after_add": d.get("after_add"), "after_delete": d.get("after_delete"),
+            "levels": d.get("levels")}

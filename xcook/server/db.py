@@ -1,0 +1,210 @@
+"""The study database: SQLite in WAL mode (stdlib ``sqlite3``), one file.
+
+Tables: ``participants`` (an id, the sha256 of its session token - never the token -, the assigned
+condition, the protocol's progress), ``sessions`` (one per game played: a training try or the main
+task; its log header and outcome), ``ticks`` (every tick's state as an xcook-log tick record and the
+participant's inputs applied on it), ``explanations`` (every explanation shown, as an xcook-log
+message record) and ``surveys``. Every write is its own transaction with ``synchronous=FULL``:
+when :meth:`Store.tick` returns, the tick is on disk, and only then does the server acknowledge it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from xcook.diagnostics import Kind, XcookError
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS participants (
+  id TEXT PRIMARY KEY, token_hash TEXT UNIQUE NOT NULL, condition TEXT NOT NULL, created REAL NOT NULL,
+  phase TEXT NOT NULL, training_tries INTEGER NOT NULL DEFAULT 0, training_passed INTEGER NOT NULL DEFAULT 0);
+CREATE TABLE IF NOT EXISTS sessions (
+  id INTEGER PRIMARY KEY AUTOINCREMENT, participant TEXT NOT NULL REFERENCES participants(id),
+  kind TEXT NOT NULL, condition TEXT NOT NULL, seed INTEGER NOT NULL, header TEXT NOT NULL,
+  started REAL NOT NULL, ended REAL, outcome TEXT);
+CREATE TABLE IF NOT EXISTS ticks (
+  session INTEGER NOT NULL REFERENCES sessions(id), tick INTEGER NOT NULL, record TEXT NOT NULL,
+  inputs TEXT NOT NULL, wall REAL NOT NULL, PRIMARY KEY (session, tick));
+CREATE TABLE IF NOT EXISTS explanations (
+  session INTEGER NOT NULL REFERENCES sessions(id), tick INTEGER NOT NULL, record TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS surveys (
+  participant TEXT PRIMARY KEY REFERENCES participants(id), answers TEXT NOT NULL, created REAL NOT NULL);
+"""
+
+
+def token_hash(token: str) -> str:
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class ParticipantRow:
+    id: str
+    condition: str
+    phase: str
+    training_tries: int
+    training_passed: bool
+
+
+@dataclass(frozen=True)
+class SessionRow:
+    id: int
+    participant: str
+    kind: str
+    condition: str
+    seed: int
+    header: str
+    outcome: str | None
+
+
+class Store:
+    """One connection shared by the server's event loop (and a lock for the test client's threads)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if self.path.is_dir():
+            raise XcookError(f"{path}: is a directory, not a database file", Kind.IO)
+        try:
+            self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=FULL")
+            self._db.execute("PRAGMA foreign_keys=ON")
+            self._db.executescript(SCHEMA)
+        except sqlite3.DatabaseError as err:
+            raise XcookError(f"{path}: not a study database: {err}", Kind.IO) from None
+        self._lock = threading.Lock()
+        self.commit_seconds: list[float] = []
+
+    def close(self) -> None:
+        self._db.close()
+
+    @contextmanager
+    def _tx(self) -> Iterator[sqlite3.Connection]:
+        with self._lock:
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                yield self._db
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+
+    def _one(self, sql: str, args: Sequence[object] = ()) -> tuple[object, ...] | None:
+        with self._lock:
+            row: tuple[object, ...] | None = self._db.execute(sql, args).fetchone()
+            return row
+
+    def _all(self, sql: str, args: Sequence[object] = ()) -> list[tuple[object, ...]]:
+        with self._lock:
+            return list(self._db.execute(sql, args).fetchall())
+
+    # -- participants -------------------------------------------------------------------------
+
+    def add_participant(self, pid: str, token: str, condition: str) -> None:
+        with self._tx() as db:
+            db.execute("INSERT INTO participants (id, token_hash, condition, created, phase) VALUES (?,?,?,?,?)",
+                       (pid, token_hash(token), condition, time.time(), "instructions"))
+
+    def participant_by_token(self, token: str) -> ParticipantRow | None:
+        return self._participant("token_hash", token_hash(token))
+
+    def participant(self, pid: str) -> ParticipantRow:
+        row = self._participant("id", pid)
+        assert row is not None, pid
+        return row
+
+    def _participant(self, column: str, value: str) -> ParticipantRow | None:
+        row = self._one("SELECT id, condition, phase, training_tries, training_passed FROM participants "
+                        f"WHERE {column} = ?", (value,))
+        return None if row is None else ParticipantRow(str(row[0]), str(row[1]), str(row[2]), int(row[3]),  # type: ignore[call-overload]
+                                                       bool(row[4]))
+
+    def condition_counts(self, conditions: Sequence[str]) -> dict[str, int]:
+        counts = dict.fromkeys(conditions, 0)
+        for cond, n in self._all("SELECT condition, COUNT(*) FROM participants GROUP BY condition"):
+            if cond in counts:
+                counts[str(cond)] = int(n)  # type: ignore[call-overload]
+        return counts
+
+    def set_phase(self, pid: str, phase: str, *, tries: int | None = None, passed: bool | None = None) -> None:
+        with self._tx() as db:
+            db.execute("UPDATE participants SET phase = ? WHERE id = ?", (phase, pid))
+            if tries is not None:
+                db.execute("UPDATE participants SET training_tries = ? WHERE id = ?", (tries, pid))
+            if passed is not None:
+                db.execute("UPDATE participants SET training_passed = ? WHERE id = ?", (int(passed), pid))
+
+    # -- sessions -----------------------------------------------------------------------------
+
+    def add_session(self, pid: str, kind: str, condition: str, seed: int, header: str) -> int:
+        with self._tx() as db:
+            cur = db.execute("INSERT INTO sessions (participant, kind, condition, seed, header, started) "
+                             "VALUES (?,?,?,?,?,?)", (pid, kind, condition, seed, header, time.time()))
+            assert cur.lastrowid is not None
+            return int(cur.lastrowid)
+
+    def tick(self, session: int, tick: int, record: str, inputs: list[dict[str, object]],
+             explanations: Sequence[str] = ()) -> None:
+        """One tick and the explanations shown on it, committed (on disk) when this returns."""
+        t0 = time.perf_counter()
+        with self._tx() as db:
+            db.execute("INSERT INTO ticks (session, tick, record, inputs, wall) VALUES (?,?,?,?,?)",
+                       (session, tick, record, json.dumps(inputs), time.time()))
+            db.executemany("INSERT INTO explanations (session, tick, record) VALUES (?,?,?)",
+                           [(session, tick, e) for e in explanations])
+        self.commit_seconds.append(time.perf_counter() - t0)
+        if len(self.commit_seconds) > 100_000:
+            del self.commit_seconds[:50_000]
+
+    def end_session(self, session: int, outcome: str) -> None:
+        with self._tx() as db:
+            db.execute("UPDATE sessions SET ended = ?, outcome = ? WHERE id = ?", (time.time(), outcome, session))
+
+    def sessions(self, kind: str | None = None) -> list[SessionRow]:
+        sql = "SELECT id, participant, kind, condition, seed, header, outcome FROM sessions"
+        rows = self._all(sql + (" WHERE kind = ?" if kind else "") + " ORDER BY id", (kind,) if kind else ())
+        return [SessionRow(int(r[0]), str(r[1]), str(r[2]), str(r[3]), int(r[4]), str(r[5]),  # type: ignore[call-overload]
+                           None if r[6] is None else str(r[6])) for r in rows]
+
+    def ticks(self, session: int) -> list[tuple[int, str]]:
+        return [(int(r[0]), str(r[1])) for r in  # type: ignore[call-overload]
+                self._all("SELECT tick, record FROM ticks WHERE session = ? ORDER BY tick", (session,))]
+
+    def tick_count(self, session: int) -> int:
+        row = self._one("SELECT COUNT(*) FROM ticks WHERE session = ?", (session,))
+        return int(row[0]) if row else 0  # type: ignore[call-overload]
+
+    def explanations(self, session: int) -> list[tuple[int, str]]:
+        return [(int(r[0]), str(r[1])) for r in  # type: ignore[call-overload]
+                self._all("SELECT tick, record FROM explanations WHERE session = ? ORDER BY rowid", (session,))]
+
+    # -- surveys ------------------------------------------------------------------------------
+
+    def add_survey(self, pid: str, answers: dict[str, object]) -> None:
+        with self._tx() as db:
+            db.execute("INSERT OR REPLACE INTO surveys (participant, answers, created) VALUES (?,?,?)",
+                       (pid, json.dumps(answers), time.time()))
+            db.execute("UPDATE participants SET phase = 'done' WHERE id = ?", (pid,))
+
+    def surveys(self) -> list[tuple[str, str, dict[str, object]]]:
+        """(participant, condition, answers) for every survey."""
+        rows = self._all("SELECT s.participant, p.condition, s.answers FROM surveys s "
+                         "JOIN participants p ON p.id = s.participant ORDER BY s.created")
+        return [(str(r[0]), str(r[1]), json.loads(str(r[2]))) for r in rows]
+
+    def progress(self) -> dict[str, object]:
+        phases = {str(p): int(n) for p, n in  # type: ignore[call-overload]
+                  self._all("SELECT phase, COUNT(*) FROM participants GROUP BY phase")}
+        conds = {str(c): int(n) for c, n in  # type: ignore[call-overload]
+                 self._all("SELECT condition, COUNT(*) FROM participants GROUP BY condition")}
+        row = self._one("SELECT COUNT(*) FROM ticks")
+        done = self._one("SELECT COUNT(*) FROM sessions WHERE kind = 'main' AND ended IS NOT NULL")
+        return {"participants": sum(phases.values()), "phases": phases, "conditions": conds,
+                "ticks": int(row[0]) if row else 0, "main_sessions_finished": int(done[0]) if done else 0}  # type: ignore[call-overload]

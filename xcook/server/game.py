@@ -1,0 +1,120 @@
+"""One game a participant plays: the runtime's :class:`~xcook.runtime.episode.Episode` with the
+spec's (first) human played from the keyboard (:class:`~xcook.runtime.player.Player`).
+
+``main``: the orders with the robot under the participant's condition, until the episode ends (goal
+reached, ``params.max_time``, stuck). ``training``: alone (the robots stand still, no explanations)
+for ``training_time`` seconds; passed when the participant finished a sub-task of the spec.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from xcook.compiler import ir
+from xcook.logs import schema as logs
+from xcook.runtime.episode import Episode, EpisodeConfig, roles
+from xcook.runtime.mind import default_planner
+from xcook.runtime.params import Params
+from xcook.runtime.player import Command, Player
+from xcook.server.protocol import Input
+
+
+@dataclass
+class Game:
+    aog: ir.AoG
+    spec: str
+    kind: str  # "training" | "main"
+    condition: str
+    seed: int
+    params: Params
+    participant: str
+    training_time: float = 60.0
+    episode: Episode = field(init=False)
+    human: str = field(init=False)
+    inputs: list[Input] = field(default_factory=list)  # arrived since the last tick
+    ack: int = 0  # the highest input seq applied on a committed tick (seqs start at 1)
+
+    def __post_init__(self) -> None:
+        humans, _ = roles(self.aog, self.spec)
+        self.human = humans[0]
+        params = self.params
+        if self.kind == "training":
+            params = params.model_copy(update={"max_time": self.training_time})
+        cfg = EpisodeConfig(condition="control" if self.kind == "training" else self.condition, seed=self.seed,
+                            params=params, players=(self.human,), solo=self.kind == "training")
+        self.episode = Episode(self.aog, cfg, default_planner(seed=self.seed), spec=self.spec)
+
+    @property
+    def player(self) -> Player:
+        p = self.episode.humans[self.human]
+        assert isinstance(p, Player)
+        return p
+
+    def header(self) -> logs.Header:
+        h = self.episode.header()
+        source = logs.Source(kind="study", tool="xcook serve",
+                             details={"participant": self.participant, "session": self.kind})
+        condition = "training" if self.kind == "training" else self.condition
+        return h.model_copy(update={"source": source, "condition": condition})
+
+    def step(self) -> tuple[logs.Tick, list[logs.Message], list[dict[str, object]], int]:
+        """Apply the inputs that arrived, advance one tick: its record, its explanations, the inputs
+        applied and the highest seq among them."""
+        ep = self.episode
+        applied = [i.model_dump(exclude={"type"}) for i in self.inputs]
+        top = max((i.seq for i in self.inputs), default=self.ack)
+        for i in self.inputs:
+            self.player.push(Command(move=i.move, interact=i.interact))
+        self.inputs = []
+        before, replans = set(ep.world.fluents), len(ep.mind.replans)
+        messages = ep.tick()
+        record = ep.tick_record(before, list(ep.world.events), replans)
+        if applied:
+            record = record.model_copy(update={"extra": {**record.extra, "input": applied}})
+        return record, messages, applied, top
+
+    def done(self) -> bool:
+        if self.kind == "training":
+            return self.passed() or self.episode.world.t >= self.training_time - 1e-9
+        return self.episode.done()
+
+    def passed(self) -> bool:
+        w = self.episode.world
+        return any(w.tasks.finished(s, w.done) and w.subtask_owner(s) == self.human for s in w.tasks.subtasks)
+
+    def outcome(self) -> logs.Outcome:
+        ep = self.episode
+        w = ep.world
+        if self.kind == "training":
+            ok = self.passed()
+            return logs.Outcome(tick=w.step_index, t=w.t, success=ok, order_times=[],
+                                reason="finished a sub-task" if ok else f"no sub-task in {self.training_time:g} s",
+                                data={"outcome": "passed" if ok else "failed"})
+        s = ep.summary()
+        return logs.Outcome(tick=w.step_index, t=w.t, success=s.success, order_times=s.order_times,
+                            reason=s.reason, data={"outcome": s.outcome, "replans": s.replans,
+                                                   "idle_time": s.idle_time})
+
+    def kitchen(self) -> dict[str, object]:
+        """What the page draws that does not change: the layout, stations, agents, orders."""
+        aog, w = self.aog, self.episode.world
+        return {
+            "rows": list(aog.layout.rows),
+            "stations": [{"name": s.name, "symbol": s.symbol, "cells": [list(c) for c in s.cells],
+                          "access": [list(c) for c in s.access]}
+                         for s in aog.layout.stations],
+            "agents": [{"name": a.name, "kind": a.kind} for a in aog.agents],
+            "you": self.human, "tick": w.tick, "kind": self.kind,
+            "time_limit": self.training_time if self.kind == "training" else self.episode.config.params.max_time,
+            "orders": [w.tasks.subtasks[o].label if o in w.tasks.subtasks else aog.node(o).label
+                       for o in w.tasks.order_roots()],
+        }
+
+    def state(self, record: logs.Tick) -> dict[str, object]:
+        """The ``state`` message of a committed tick."""
+        w = self.episode.world
+        return {"type": "state", "tick": record.tick, "t": record.t, "ack": self.ack,
+                "agents": {n: {"pos": list(s.pos), "held": s.held, "action": s.action}
+                           for n, s in record.agents.items()},
+                "fluents": sorted(w.fluents),
+                "orders_done": [o for o in w.tasks.order_roots() if o in self.episode.order_times]}
