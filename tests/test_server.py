@@ -227,3 +227,30 @@ def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: 
     assert "not a study database" in capsys.readouterr().err
     assert main(["export", "--db", str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "o")]) == 1
     assert "no such database" in capsys.readouterr().err
+
+
+def test_the_page_is_served_and_the_robot_explains_during_the_main_task(tmp_path: Path) -> None:
+    study = _study(tmp_path / "s.sqlite", conditions=("heuristic",))
+    client = TestClient(create_app(study))
+    page = client.get("/")
+    assert page.status_code == 200 and '<canvas id="kitchen"' in page.text and "explanation" in page.text
+    assert "function panel" in client.get("/static/app.js").text
+    assert client.get("/static/style.css").headers["content-type"].startswith("text/css")
+    assert client.get("/static/db.py").status_code == 404
+    example = client.get("/api/example").json()
+    assert example["text"] and example["human_goal"] and example["before"]
+    token = _join(client)
+    client.post("/api/game", json={"kind": "training"}, headers=_auth(token))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        assert _play(ws, ["plate-rack", "serve"])["success"]
+    client.post("/api/game", json={"kind": "main"}, headers=_auth(token))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        end = _play(ws, [])  # the participant stands idle: the heuristic explains after 9.3 s
+    shown = end["explanations"]
+    assert shown and shown[0]["t"] == pytest.approx(9.3, abs=0.2)
+    first = shown[0]
+    assert first["text"] and first["human_goal"] and first["human_action"] and not first["human_action"].startswith("n")
+    assert isinstance(first["before"], list) and isinstance(first["after_add"], list)
+    log = read_log(export(study.store, tmp_path / "out").logs[0])
+    assert [m.t for m in log.messages] == [m["t"] for m in shown]
+    assert all(m.data["retained"] is None for m in log.messages)  # a person: not known

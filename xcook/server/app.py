@@ -93,20 +93,22 @@ class Study:
         return self.rng.choice([c for c in self.conditions if counts[c] == low])
 
     def example(self) -> dict[str, object]:
-        """The first explanation of a simulated run of the spec under the heuristic policy."""
+        """The first explanation of a simulated run of the spec (a simulated human with each belief
+        error in turn, under the mind then the heuristic policy, until one explains)."""
         if self._example is None:
             from xcook.runtime.episode import Episode, EpisodeConfig
+            from xcook.runtime.humans import ERRORS, HumanTraits
             from xcook.runtime.mind import default_planner
 
-            ep = Episode(self.aog, EpisodeConfig(condition="heuristic", params=self.params),
-                         default_planner(seed=0), spec=self.spec)
-            found: dict[str, object] = {"text": "", "data": {}}
-            while not ep.done():
-                msgs = ep.tick()
-                if msgs:
-                    found = {"text": msgs[0].text, "data": msgs[0].data, "t": msgs[0].t}
-                    break
-            self._example = found
+            self._example = {"text": "", "data": {}}
+            for error, condition in ((e, c) for e in ERRORS for c in ("mind", "heuristic")):
+                cfg = EpisodeConfig(condition=condition, params=self.params, traits=HumanTraits(error=error))
+                ep = Episode(self.aog, cfg, default_planner(seed=0), spec=self.spec)
+                while not ep.done():
+                    msgs = ep.tick()
+                    if msgs:
+                        self._example = _explanation(msgs[0], self.aog)
+                        return self._example
         return self._example
 
 
@@ -301,7 +303,7 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
         game.ack = top
         await ws.send_json(game.state(record))
         for m in messages:
-            await ws.send_json(_explanation(game, m))
+            await ws.send_json(_explanation(m, game.aog))
         study.stats.add(loop.time() - deadline, period)
     outcome = game.outcome()
     study.store.end_session(sid, dumps(outcome))
@@ -319,12 +321,17 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
                         "order_times": outcome.order_times, "phase": phase})
 
 
-def _explanation(game: Game, m: Message) -> dict[str, object]:
+def _explanation(m: Message, aog: ir.AoG) -> dict[str, object]:
     """The explanation panel's content: both agents' expected sub-tasks and actions, the fluents
     before and after the expected action."""
     d = m.data
+
+    def label(node: object) -> str | None:
+        return aog.node(node).label if isinstance(node, str) and node in ids else None
+
+    ids = {n.id for n in aog.nodes}
     return {"type": "explanation", "t": m.t, "text": m.text, "level": m.level, "from": m.sender,
             "robot_goal": d.get("robot_goal"), "human_goal": d.get("human_goal"),
-            "robot_action": d.get("robot_action"), "human_action": d.get("human_action"),
+            "robot_action": label(d.get("robot_action")), "human_action": label(d.get("human_action")),
             "before": d.get("before"), "after_add": d.get("after_add"), "after_delete": d.get("after_delete"),
             "levels": d.get("levels")}

@@ -106,8 +106,7 @@ class Game:
             "agents": [{"name": a.name, "kind": a.kind} for a in aog.agents],
             "you": self.human, "tick": w.tick, "kind": self.kind,
             "time_limit": self.training_time if self.kind == "training" else self.episode.config.params.max_time,
-            "orders": [w.tasks.subtasks[o].label if o in w.tasks.subtasks else aog.node(o).label
-                       for o in w.tasks.order_roots()],
+            "orders": [{"id": o, "label": aog.node(o).label} for o in w.tasks.order_roots()],
         }
 
     def state(self, record: logs.Tick) -> dict[str, object]:
