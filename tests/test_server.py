@@ -31,7 +31,7 @@ SURVEY = {"helpful": 6, "efficient": 5, "understood": 4, "trust": 5, "age": 30, 
 
 def _study(db: Path, **kw: Any) -> Study:
     params = DEFAULT.model_copy(update={"max_time": 15.0})
-    defaults: dict[str, Any] = {"params": params, "speed": 40.0, "training_time": 30.0}
+    defaults: dict[str, Any] = {"params": params, "speed": 10.0, "training_time": 60.0}
     return Study(compile_file(SALAD).aog, SALAD, Store(db), ADMIN, **{**defaults, **kw})
 
 
@@ -211,13 +211,24 @@ def test_reopening_the_database_loses_no_acknowledged_tick(tmp_path: Path) -> No
     client.post("/api/game", json={"kind": "training"}, headers=_auth(token))
     with client.websocket_connect(f"/api/ws?token={token}") as ws:
         ws.receive_json()
-        seen = [ws.receive_json() for _ in range(40)]
+        seen = []
+        for i in range(40):
+            seen.append(ws.receive_json())
+            if i % 4 == 0:
+                ws.send_json({"type": "input", "seq": i + 1, "move": "right" if i < 20 else "up"})
     acked = max(m["tick"] for m in seen if m["type"] == "state")
     study.store.close()  # the server goes away mid-session
     store = Store(db)
     out = export(store, tmp_path / "out")
     assert out.logs == [] and store.tick_count(store.sessions()[0].id) >= acked
     assert [t for t, _ in store.ticks(store.sessions()[0].id)][:acked] == list(range(1, acked + 1))
+    # a new server on the database rebuilds the game from its inputs: the participant goes on
+    again = Study(study.aog, SALAD, store, ADMIN, params=study.params, speed=study.speed,
+                  training_time=study.training_time)
+    notes = again.recover()
+    assert len(notes) == 1 and "resumed" in notes[0]
+    sid, game = again.games[next(iter(again.games))]
+    assert game.episode.world.step_index == store.tick_count(sid)
 
 
 def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

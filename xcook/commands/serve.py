@@ -25,7 +25,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
     p.add_argument("--conditions", default=",".join(CONDITIONS),
                    help=f"conditions to assign, comma-separated (default {','.join(CONDITIONS)})")
-    p.add_argument("--tries", type=A.integer(1, 100), default=3, help="training tries (default 3)")
+    p.add_argument("--tries", type=A.integer(0, 100), default=3,
+                   help="training tries (default 3; 0: no training, the main task follows the instructions)")
     p.add_argument("--training-time", type=A.seconds, default=60.0, help="seconds per training try (default 60)")
 
 
@@ -55,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
     store = Store(args.db)
     study = Study(compiled.aog, args.spec[0], store, token, params=params, conditions=conditions,
                   tries=args.tries, training_time=args.training_time)
+    for note in study.recover():
+        print(note, file=sys.stderr)
     print(f"serving {args.spec[0]} on http://{args.host}:{args.port}/ (database {args.db})", file=sys.stderr)
     try:
         uvicorn.run(create_app(study), host=args.host, port=args.port, log_level="warning", ws_max_size=4096)

@@ -36,7 +36,7 @@ from fastapi import FastAPI, Header, HTTPException, WebSocket, WebSocketDisconne
 from fastapi.responses import HTMLResponse, Response
 
 from xcook.compiler import ir
-from xcook.logs.schema import Message, dumps
+from xcook.logs.schema import Message, Outcome, dumps
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.params import DEFAULT, Params
 from xcook.server.db import ParticipantRow, Store
@@ -78,7 +78,7 @@ class Study:
     admin_token: str
     params: Params = DEFAULT
     conditions: tuple[str, ...] = CONDITIONS
-    tries: int = 3
+    tries: int = 3  # training tries; 0: no training
     training_time: float = 60.0
     speed: float = 1.0  # game seconds per wall second (tests run faster than real time)
     games: dict[str, tuple[int, Game]] = field(default_factory=dict)  # participant -> (session, game)
@@ -91,6 +91,36 @@ class Study:
         counts = self.store.condition_counts(self.conditions)
         low = min(counts.values())
         return self.rng.choice([c for c in self.conditions if counts[c] == low])
+
+    def recover(self) -> list[str]:
+        """After a restart: rebuild every unfinished game by replaying its recorded inputs (the
+        episode is deterministic given its seed), so its participant can reconnect and go on. A
+        game whose replay differs from its record is closed as interrupted. Returns what was done."""
+        notes = []
+        for s in self.store.sessions():
+            if s.outcome is not None:
+                continue
+            game = Game(self.aog, self.spec, s.kind, s.condition, s.seed, self.params, s.participant,
+                        training_time=self.training_time)
+            recorded = dict(self.store.ticks(s.id))
+            same = True
+            for tick, inputs in self.store.inputs(s.id):
+                game.inputs = [Input(type="input", **i) for i in inputs]  # type: ignore[arg-type]
+                record, _, _, top = game.step()
+                game.ack = top
+                if dumps(record) != recorded[tick]:
+                    same = False
+                    break
+            if same:
+                self.games[s.participant] = (s.id, game)
+                notes.append(f"session {s.id} ({s.participant}, {s.kind}): resumed at t = {game.episode.world.t:g} s")
+            else:
+                last = max(recorded, default=0)
+                outcome = Outcome(tick=last, t=round(last * game.episode.world.tick, 9), success=False,
+                                  reason="interrupted: the server stopped", data={"outcome": "interrupted"})
+                self.store.end_session(s.id, dumps(outcome))
+                notes.append(f"session {s.id} ({s.participant}, {s.kind}): closed as interrupted (its replay differs)")
+        return notes
 
     def example(self) -> dict[str, object]:
         """The first explanation of a simulated run of the spec (a simulated human with each belief
@@ -154,8 +184,9 @@ def create_app(study: Study) -> FastAPI:
         if not body.consent:
             raise HTTPException(400, "the study needs your consent; thank you for your time")
         token, pid = secrets.token_urlsafe(32), secrets.token_hex(6)
-        study.store.add_participant(pid, token, study.assign())
-        return {"token": token, "participant": pid, "phase": "instructions"}
+        phase = "instructions" if study.tries else "main"  # no training: the main task opens at once
+        study.store.add_participant(pid, token, study.assign(), phase)
+        return {"token": token, "participant": pid, "phase": phase}
 
     @app.get("/api/me")
     def whoami(authorization: str | None = Header(default=None)) -> dict[str, object]:

@@ -107,10 +107,10 @@ class Store:
 
     # -- participants -------------------------------------------------------------------------
 
-    def add_participant(self, pid: str, token: str, condition: str) -> None:
+    def add_participant(self, pid: str, token: str, condition: str, phase: str = "instructions") -> None:
         with self._tx() as db:
             db.execute("INSERT INTO participants (id, token_hash, condition, created, phase) VALUES (?,?,?,?,?)",
-                       (pid, token_hash(token), condition, time.time(), "instructions"))
+                       (pid, token_hash(token), condition, time.time(), phase))
 
     def participant_by_token(self, token: str) -> ParticipantRow | None:
         return self._participant("token_hash", token_hash(token))
@@ -176,6 +176,10 @@ class Store:
     def ticks(self, session: int) -> list[tuple[int, str]]:
         return [(int(r[0]), str(r[1])) for r in  # type: ignore[call-overload]
                 self._all("SELECT tick, record FROM ticks WHERE session = ? ORDER BY tick", (session,))]
+
+    def inputs(self, session: int) -> list[tuple[int, list[dict[str, object]]]]:
+        return [(int(r[0]), json.loads(str(r[1]))) for r in  # type: ignore[call-overload]
+                self._all("SELECT tick, inputs FROM ticks WHERE session = ? ORDER BY tick", (session,))]
 
     def tick_count(self, session: int) -> int:
         row = self._one("SELECT COUNT(*) FROM ticks WHERE session = ?", (session,))

@@ -1,0 +1,89 @@
+"""``xcook serve`` as a real process: a websocket client plays, the server is killed with SIGKILL
+mid-session, and the export still has every tick the server had acknowledged."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+from websockets.sync.client import connect
+
+from xcook.cli import main
+from xcook.logs.schema import read_log
+
+SALAD = str(Path(__file__).resolve().parent.parent / "specs" / "salad.xcook")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _serve(db: Path, port: int) -> subprocess.Popen[bytes]:
+    proc = subprocess.Popen([sys.executable, "-m", "xcook", "serve", SALAD, "--port", str(port), "--db", str(db),
+                             "--admin-token", "T", "--tries", "0"], stderr=subprocess.DEVNULL)
+    for _ in range(200):
+        try:
+            httpx.get(f"http://127.0.0.1:{port}/api/kitchen", timeout=1.0)
+            return proc
+        except httpx.TransportError:
+            time.sleep(0.05)
+    proc.kill()
+    raise AssertionError("the server did not start")
+
+
+def test_sigkill_mid_session_loses_no_acknowledged_tick(tmp_path: Path) -> None:
+    db, port = tmp_path / "study.sqlite", _free_port()
+    proc = _serve(db, port)
+    try:
+        base = f"http://127.0.0.1:{port}"
+        token = httpx.post(f"{base}/api/consent", json={"consent": True}).json()["token"]
+        auth = {"Authorization": f"Bearer {token}"}
+        assert httpx.post(f"{base}/api/game", json={"kind": "main"}, headers=auth).status_code == 200
+        acked_tick, acked_seq, seq = 0, 0, 0
+        with connect(f"ws://127.0.0.1:{port}/api/ws?token={token}") as ws:
+            assert json.loads(ws.recv())["type"] == "start"
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 2.0:
+                msg = json.loads(ws.recv())
+                if msg["type"] == "state":
+                    acked_tick, acked_seq = msg["tick"], msg["ack"]
+                    if msg["tick"] % 5 == 0:
+                        seq += 1
+                        ws.send(json.dumps({"type": "input", "seq": seq, "move": "up" if seq % 2 else "down"}))
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(5)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+    assert acked_tick >= 10 and acked_seq >= 1
+    out = tmp_path / "out"
+    assert main(["export", "--db", str(db), "--out", str(out)]) == 0
+    (path,) = (out / "logs").glob("*.jsonl")
+    log = read_log(path, strict=True)
+    assert [tk.tick for tk in log.ticks][:acked_tick] == list(range(1, acked_tick + 1))
+    seqs = [i["seq"] for tk in log.ticks for i in tk.extra.get("input", [])]  # type: ignore[union-attr, index]
+    assert acked_seq in seqs and log.outcome is None  # unfinished: the server died
+    # the server restarts on the same database: the game is rebuilt from its inputs and goes on
+    stored = len(log.ticks)
+    proc = _serve(db, port)
+    try:
+        r = httpx.get(f"http://127.0.0.1:{port}/api/admin/progress", headers={"Authorization": "Bearer T"})
+        assert r.json()["participants"] == 1 and r.json()["open_games"] == 1
+        with connect(f"ws://127.0.0.1:{port}/api/ws?token={token}") as ws:
+            start = json.loads(ws.recv())
+            assert abs(start["resumed_at"] - stored * 0.1) < 1e-6
+            nxt = json.loads(ws.recv())
+            assert nxt["tick"] == stored + 1 and nxt["ack"] == seqs[-1]
+    finally:
+        proc.terminate()
+        proc.wait(10)
