@@ -105,7 +105,7 @@ class Study:
             recorded = dict(self.store.ticks(s.id))
             same = True
             for tick, inputs in self.store.inputs(s.id):
-                game.inputs = [Input(type="input", **i) for i in inputs]  # type: ignore[arg-type]
+                game.inputs = [Input(type="input", **i) for i in inputs]
                 record, _, _, top = game.step()
                 game.ack = top
                 if dumps(record) != recorded[tick]:
