@@ -39,7 +39,7 @@ from xcook.compiler import ir
 from xcook.logs.schema import Message, Outcome, dumps
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.params import DEFAULT, Params
-from xcook.server.db import ParticipantRow, Store
+from xcook.server.db import Committer, ParticipantRow, Store, TickRow
 from xcook.server.export import export
 from xcook.server.game import Game
 from xcook.server.protocol import MAX_RATE, Consent, Input, NewGame, Survey, parse_client
@@ -85,7 +85,11 @@ class Study:
     connected: set[str] = field(default_factory=set)
     stats: Stats = field(default_factory=Stats)
     rng: secrets.SystemRandom = field(default_factory=secrets.SystemRandom)
+    committer: Committer = field(init=False)
     _example: dict[str, object] | None = None
+
+    def __post_init__(self) -> None:
+        self.committer = Committer(self.store)
 
     def assign(self) -> str:
         counts = self.store.condition_counts(self.conditions)
@@ -233,7 +237,8 @@ def create_app(study: Study) -> FastAPI:
         return {**study.store.progress(), "playing": len(study.connected), "open_games": len(study.games),
                 "loop": study.stats.summary(),
                 "commit_ms_p50": round(float(np.percentile(commits, 50)), 3),
-                "commit_ms_p99": round(float(np.percentile(commits, 99)), 3)}
+                "commit_ms_p99": round(float(np.percentile(commits, 99)), 3),
+                "ticks_per_commit": round(float(np.mean(study.committer.batches or [0])), 2)}
 
     @app.get("/api/admin/export")
     def export_zip(authorization: str | None = Header(default=None)) -> Response:
@@ -330,7 +335,8 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
             study.stats.late += int(-delay / period)
             deadline = loop.time()
         record, messages, applied, top = game.step()
-        study.store.tick(sid, record.tick, dumps(record), applied, [dumps(m) for m in messages])
+        row = TickRow(sid, record.tick, dumps(record), applied, tuple(dumps(m) for m in messages))
+        await study.committer.commit(row)  # on disk before the state acknowledges the inputs
         game.ack = top
         await ws.send_json(game.state(record))
         for m in messages:

@@ -10,6 +10,7 @@ when :meth:`Store.tick` returns, the tick is on disk, and only then does the ser
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import json
 import sqlite3
@@ -45,6 +46,15 @@ def token_hash(token: str) -> str:
 
 
 @dataclass(frozen=True)
+class TickRow:
+    session: int
+    tick: int
+    record: str  # the xcook-log tick record
+    inputs: list[dict[str, object]]
+    explanations: tuple[str, ...] = ()  # xcook-log message records
+
+
+@dataclass(frozen=True)
 class ParticipantRow:
     id: str
     condition: str
@@ -62,6 +72,56 @@ class SessionRow:
     seed: int
     header: str
     outcome: str | None
+
+
+class Committer:
+    """Group commit for the game loops: :meth:`commit` hands a tick to a writer thread and returns
+    when the transaction holding it is on disk. Ticks that arrive while a commit runs go into the
+    next one, so the event loop never waits on the disk and fsyncs do not grow with the players."""
+
+    def __init__(self, store: Store) -> None:
+        self.store = store
+        self._cond = threading.Condition()
+        self._queue: list[tuple[TickRow, asyncio.AbstractEventLoop, asyncio.Future[None]]] = []
+        self._thread: threading.Thread | None = None
+        self.batches: list[int] = []
+
+    async def commit(self, row: TickRow) -> None:
+        loop = asyncio.get_running_loop()
+        fut: asyncio.Future[None] = loop.create_future()
+        with self._cond:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name="xcook-db-writer", daemon=True)
+                self._thread.start()
+            self._queue.append((row, loop, fut))
+            self._cond.notify()
+        await fut
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while not self._queue:
+                    self._cond.wait()
+                batch, self._queue = self._queue, []
+            error: BaseException | None = None
+            try:
+                self.store.ticks_many([row for row, _, _ in batch])
+            except BaseException as err:  # handed to every waiting game loop
+                error = err
+            self.batches.append(len(batch))
+            if len(self.batches) > 100_000:
+                del self.batches[:50_000]
+            for _, loop, fut in batch:
+                loop.call_soon_threadsafe(_settle, fut, error)
+
+
+def _settle(fut: asyncio.Future[None], error: BaseException | None) -> None:
+    if fut.done():
+        return
+    if error is None:
+        fut.set_result(None)
+    else:
+        fut.set_exception(error)
 
 
 class Store:
@@ -153,12 +213,17 @@ class Store:
     def tick(self, session: int, tick: int, record: str, inputs: list[dict[str, object]],
              explanations: Sequence[str] = ()) -> None:
         """One tick and the explanations shown on it, committed (on disk) when this returns."""
+        self.ticks_many([TickRow(session, tick, record, inputs, tuple(explanations))])
+
+    def ticks_many(self, rows: Sequence[TickRow]) -> None:
+        """Several ticks (of any sessions) in one transaction: one fsync for all (group commit)."""
         t0 = time.perf_counter()
+        now = time.time()
         with self._tx() as db:
-            db.execute("INSERT INTO ticks (session, tick, record, inputs, wall) VALUES (?,?,?,?,?)",
-                       (session, tick, record, json.dumps(inputs), time.time()))
+            db.executemany("INSERT INTO ticks (session, tick, record, inputs, wall) VALUES (?,?,?,?,?)",
+                           [(r.session, r.tick, r.record, json.dumps(r.inputs), now) for r in rows])
             db.executemany("INSERT INTO explanations (session, tick, record) VALUES (?,?,?)",
-                           [(session, tick, e) for e in explanations])
+                           [(r.session, r.tick, e) for r in rows for e in r.explanations])
         self.commit_seconds.append(time.perf_counter() - t0)
         if len(self.commit_seconds) > 100_000:
             del self.commit_seconds[:50_000]
