@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test setup dot lint clean bench
+.PHONY: demo test setup dot browser lint clean bench
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -31,7 +31,17 @@ lint: $(STAMP)
 	$(BIN)/ruff check xcook tests benchmarks
 	$(BIN)/mypy xcook
 
-test: setup lint
+# Debian's Chromium for the browser test of the study page (tests/test_server_browser.py)
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing chromium with apt-get (the browser test)"; \
+	    (apt-get install -y -q chromium >/dev/null 2>&1 || (apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null)); \
+	  else \
+	    echo "note: Chromium is missing ('sudo apt-get install chromium'): the browser test will say so"; \
+	  fi; }
+
+test: setup browser lint
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)

@@ -28,6 +28,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tries", type=A.integer(0, 100), default=3,
                    help="training tries (default 3; 0: no training, the main task follows the instructions)")
     p.add_argument("--training-time", type=A.seconds, default=60.0, help="seconds per training try (default 60)")
+    p.add_argument("--speed", type=float, default=1.0, metavar="X",
+                   help="game seconds per wall second (default 1: real time; faster for tests and demos)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,12 +52,14 @@ def run(args: argparse.Namespace) -> int:
     if bad or not conditions:
         raise XcookError(f"--conditions: unknown condition(s) {', '.join(bad) or '(none given)'}; "
                          f"known: {', '.join(CONDITIONS)}", Kind.BAD_VALUE)
+    if not 0.1 <= args.speed <= 100:
+        raise XcookError(f"--speed: {args.speed:g} is outside 0.1-100", Kind.BAD_VALUE)
     token = args.admin_token or secrets.token_urlsafe(24)
     if not args.admin_token:
         print(f"admin token: {token}", file=sys.stderr)
     store = Store(args.db)
     study = Study(compiled.aog, args.spec[0], store, token, params=params, conditions=conditions,
-                  tries=args.tries, training_time=args.training_time)
+                  tries=args.tries, training_time=args.training_time, speed=args.speed)
     for note in study.recover():
         print(note, file=sys.stderr)
     print(f"serving {args.spec[0]} on http://{args.host}:{args.port}/ (database {args.db})", file=sys.stderr)
