@@ -265,3 +265,35 @@ def test_the_page_is_served_and_the_robot_explains_during_the_main_task(tmp_path
     log = read_log(export(study.store, tmp_path / "out").logs[0])
     assert [m.t for m in log.messages] == [m["t"] for m in shown]
     assert all(m.data["retained"] is None for m in log.messages)  # a person: not known
+
+
+SPECS = sorted(p for p in (Path(SALAD).parent).iterdir() if p.suffix in (".xcook", ".yaml"))
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda p: p.name)
+def test_every_shipped_spec_can_be_served(spec: Path, tmp_path: Path) -> None:
+    study = Study(compile_file(str(spec)).aog, str(spec), Store(tmp_path / "s.sqlite"), ADMIN, speed=10.0)
+    client = TestClient(create_app(study))
+    kitchen = client.get("/api/kitchen").json()
+    assert kitchen["you"] in {a["name"] for a in kitchen["agents"] if a["kind"] == "human"}
+    token = _join(client)
+    assert client.post("/api/game", json={"kind": "training"}, headers=_auth(token)).status_code == 200
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        start = ws.receive_json()
+        assert start["rows"] == list(study.aog.layout.rows)
+        ws.send_json({"type": "input", "seq": 1, "move": "down"})
+        states = [m for m in (ws.receive_json() for _ in range(30)) if m["type"] == "state"]
+    assert states[-1]["ack"] == 1 and set(states[-1]["agents"]) == {a.name for a in study.aog.agents}
+
+
+def test_serve_refuses_bad_options_before_touching_the_database(tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    db = tmp_path / "s.sqlite"
+    assert main(["serve", SALAD, "--db", str(db), "--conditions", "mind,telepathy"]) == 1
+    assert "unknown condition(s) telepathy" in capsys.readouterr().err
+    assert main(["serve", SALAD, "--db", str(db), "--speed", "0"]) == 1
+    assert "--speed" in capsys.readouterr().err
+    assert not db.exists()
+    with pytest.raises(SystemExit) as exit_info:
+        main(["serve", SALAD])  # --db is required
+    assert exit_info.value.code == 2
