@@ -168,11 +168,12 @@ def test_bad_messages_are_rejected_with_a_reason_and_the_game_goes_on(study: Stu
                json.dumps({"type": "input", "seq": 1, "x": "a" * 5000})]
         for text in bad:
             ws.send_text(text)
+        ws.send_bytes(b"\x00\xff binary")
         ws.send_json({"type": "input", "seq": 5, "move": "up"})
         ws.send_json({"type": "input", "seq": 3, "move": "up"})  # not above the last
         errors: list[str] = []
         last: dict[str, Any] = {}
-        while len(errors) < len(bad) + 1 or last.get("ack", -1) < 5:
+        while len(errors) < len(bad) + 2 or last.get("ack", -1) < 5:
             msg = ws.receive_json()
             if msg["type"] == "error":
                 errors.append(msg["reason"])

@@ -110,8 +110,8 @@ class Study:
             same = True
             for tick, inputs in self.store.inputs(s.id):
                 game.inputs = [Input(type="input", **i) for i in inputs]
-                record, _, _, top = game.step()
-                game.ack = top
+                record, _, _ = game.step()
+                game.ack = game.received = game.applied
                 if dumps(record) != recorded[tick]:
                     same = False
                     break
@@ -303,7 +303,10 @@ async def _read(ws: WebSocket, game: Game, speed: float) -> None:
     The rate limit is per second of game time (``speed`` game seconds pass per wall second)."""
     window: list[float] = []
     while True:
-        text = await ws.receive_text()
+        frame = await ws.receive()
+        if frame["type"] == "websocket.disconnect":
+            raise WebSocketDisconnect(frame.get("code", 1000))
+        text: str | bytes = frame.get("text") or frame.get("bytes") or b""
         now = time.monotonic()
         window = [t for t in window if (now - t) * speed < 1.0]
         window.append(now)
@@ -314,9 +317,11 @@ async def _read(ws: WebSocket, game: Game, speed: float) -> None:
         if isinstance(msg, str):
             await ws.send_json({"type": "error", "reason": msg})
         elif isinstance(msg, Input):
-            if msg.seq <= max([game.ack, *(i.seq for i in game.inputs)]):
-                await ws.send_json({"type": "error", "reason": f"input seq {msg.seq} is not above the last"})
+            if msg.seq <= game.received:
+                await ws.send_json({"type": "error", "reason": f"input seq {msg.seq} is not above the last "
+                                    f"({game.received})"})
                 continue
+            game.received = msg.seq
             game.inputs.append(msg)
         else:
             await ws.send_json({"type": "pong"})
@@ -334,10 +339,10 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
         elif delay < -5 * period:  # far behind (the machine stalled): start afresh, count the gap
             study.stats.late += int(-delay / period)
             deadline = loop.time()
-        record, messages, applied, top = game.step()
+        record, messages, applied = game.step()
         row = TickRow(sid, record.tick, dumps(record), applied, tuple(dumps(m) for m in messages))
         await study.committer.commit(row)  # on disk before the state acknowledges the inputs
-        game.ack = top
+        game.ack = game.applied
         await ws.send_json(game.state(record))
         for m in messages:
             await ws.send_json(_explanation(m, game.aog))

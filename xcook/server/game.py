@@ -32,7 +32,9 @@ class Game:
     episode: Episode = field(init=False)
     human: str = field(init=False)
     inputs: list[Input] = field(default_factory=list)  # arrived since the last tick
-    ack: int = 0  # the highest input seq applied on a committed tick (seqs start at 1)
+    received: int = 0  # the highest input seq accepted (seqs start at 1 and increase)
+    applied: int = 0  # the highest seq applied to the world
+    ack: int = 0  # the highest seq applied on a committed tick
 
     def __post_init__(self) -> None:
         humans, _ = roles(self.aog, self.spec)
@@ -57,12 +59,12 @@ class Game:
         condition = "training" if self.kind == "training" else self.condition
         return h.model_copy(update={"source": source, "condition": condition})
 
-    def step(self) -> tuple[logs.Tick, list[logs.Message], list[dict[str, object]], int]:
+    def step(self) -> tuple[logs.Tick, list[logs.Message], list[dict[str, object]]]:
         """Apply the inputs that arrived, advance one tick: its record, its explanations, the inputs
-        applied and the highest seq among them."""
+        applied (``applied`` becomes the highest seq among them)."""
         ep = self.episode
         applied = [i.model_dump(exclude={"type"}) for i in self.inputs]
-        top = max((i.seq for i in self.inputs), default=self.ack)
+        self.applied = max((i.seq for i in self.inputs), default=self.applied)
         for i in self.inputs:
             self.player.push(Command(move=i.move, interact=i.interact))
         self.inputs = []
@@ -71,7 +73,7 @@ class Game:
         record = ep.tick_record(before, list(ep.world.events), replans)
         if applied:
             record = record.model_copy(update={"extra": {**record.extra, "input": applied}})
-        return record, messages, applied, top
+        return record, messages, applied
 
     def done(self) -> bool:
         if self.kind == "training":
