@@ -298,3 +298,34 @@ def test_serve_refuses_bad_options_before_touching_the_database(tmp_path: Path,
     with pytest.raises(SystemExit) as exit_info:
         main(["serve", SALAD])  # --db is required
     assert exit_info.value.code == 2
+
+
+def test_a_studys_export_is_scored_and_refitted(tmp_path: Path) -> None:
+    study = _study(tmp_path / "s.sqlite", tries=0)  # no training: the main task at once
+    client = TestClient(create_app(study))
+    for plan in (["basket", "board"], ["plate-rack", "serve"]):
+        token = _join(client)
+        assert client.get("/api/me", headers=_auth(token)).json()["phase"] == "main"
+        assert client.post("/api/game", json={"kind": "main"}, headers=_auth(token)).status_code == 200
+        with client.websocket_connect(f"/api/ws?token={token}") as ws:
+            _play(ws, plan)
+    out, specs = tmp_path / "out", tmp_path / "specs"
+    assert len(export(study.store, out).logs) == 2
+    specs.mkdir()
+    (specs / "salad.xcook").write_text(Path(SALAD).read_text())
+    logs = str(out / "logs")
+    assert main(["evaluate", "--specs", str(specs), "--logs", logs, "--in-sample"]) == 0
+    model = tmp_path / "model.json"
+    assert main(["fit", "--specs", str(specs), "--logs", logs, "-o", str(model), "--no-search", "--folds", "2"]) == 0
+    fitted = json.loads(model.read_text())
+    assert fitted["format"] == "xcook-model" and len(fitted["training"]) == 2
+    from xcook.evaluation.model import load_model
+
+    params = load_model(model).params.for_layout(study.aog.name)  # what serve --model uses
+    params = params.model_copy(update={"max_time": 15.0})
+    refitted = _study(tmp_path / "s2.sqlite", params=params, tries=0)
+    client = TestClient(create_app(refitted))
+    token = _join(client)
+    client.post("/api/game", json={"kind": "main"}, headers=_auth(token))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        assert _play(ws, [])["states"][-1]["t"] == pytest.approx(params.max_time)
