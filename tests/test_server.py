@@ -329,3 +329,30 @@ def test_a_studys_export_is_scored_and_refitted(tmp_path: Path) -> None:
     client.post("/api/game", json={"kind": "main"}, headers=_auth(token))
     with client.websocket_connect(f"/api/ws?token={token}") as ws:
         assert _play(ws, [])["states"][-1]["t"] == pytest.approx(params.max_time)
+
+
+def test_group_commit_writes_every_tick_and_reports_a_failed_commit(tmp_path: Path) -> None:
+    import asyncio
+    import sqlite3
+
+    from xcook.server.db import Committer, TickRow
+
+    store = Store(tmp_path / "s.sqlite")
+    store.add_participant("p", "tok", "mind")
+    sessions = [store.add_session("p", "main", "mind", 0, "{}") for _ in range(5)]
+    committer = Committer(store)
+
+    async def game(sid: int) -> None:
+        for tick in range(1, 41):
+            await committer.commit(TickRow(sid, tick, f"record {tick}", [{"seq": tick}]))
+
+    async def everything() -> None:
+        await asyncio.gather(*(game(s) for s in sessions))
+
+    asyncio.run(everything())
+    assert all(store.tick_count(s) == 40 for s in sessions)
+    assert sum(committer.batches) == 200 and max(committer.batches) > 1  # ticks shared transactions
+    assert store.inputs(sessions[0])[4] == (5, [{"seq": 5}])
+    with pytest.raises(sqlite3.IntegrityError):  # the same tick twice: the waiting game loop hears of it
+        asyncio.run(committer.commit(TickRow(sessions[0], 1, "again", [])))
+    assert store.tick_count(sessions[0]) == 40

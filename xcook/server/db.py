@@ -5,7 +5,8 @@ condition, the protocol's progress), ``sessions`` (one per game played: a traini
 task; its log header and outcome), ``ticks`` (every tick's state as an xcook-log tick record and the
 participant's inputs applied on it), ``explanations`` (every explanation shown, as an xcook-log
 message record) and ``surveys``. Every write is its own transaction with ``synchronous=FULL``:
-when :meth:`Store.tick` returns, the tick is on disk, and only then does the server acknowledge it.
+when :meth:`Store.ticks_many` returns (or :meth:`Committer.commit`, which groups the game loops'
+ticks into one transaction), the ticks are on disk, and only then does the server acknowledge them.
 """
 
 from __future__ import annotations
@@ -209,11 +210,6 @@ class Store:
                              "VALUES (?,?,?,?,?,?)", (pid, kind, condition, seed, header, time.time()))
             assert cur.lastrowid is not None
             return int(cur.lastrowid)
-
-    def tick(self, session: int, tick: int, record: str, inputs: list[dict[str, object]],
-             explanations: Sequence[str] = ()) -> None:
-        """One tick and the explanations shown on it, committed (on disk) when this returns."""
-        self.ticks_many([TickRow(session, tick, record, inputs, tuple(explanations))])
 
     def ticks_many(self, rows: Sequence[TickRow]) -> None:
         """Several ticks (of any sessions) in one transaction: one fsync for all (group commit)."""
