@@ -356,3 +356,20 @@ def test_group_commit_writes_every_tick_and_reports_a_failed_commit(tmp_path: Pa
     with pytest.raises(sqlite3.IntegrityError):  # the same tick twice: the waiting game loop hears of it
         asyncio.run(committer.commit(TickRow(sessions[0], 1, "again", [])))
     assert store.tick_count(sessions[0]) == 40
+
+
+def test_agents_of_any_name_are_served_and_a_spec_without_a_human_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.test_runtime_episode import _renamed_salad
+
+    spec = _renamed_salad(tmp_path, "(:agents (chef :start h :speed 1.0 :kind human)\n"
+                                    "           (bot :start r :speed 0.8 :kind robot))", human="chef", robot="bot")
+    study = Study(compile_file(str(spec)).aog, str(spec), Store(tmp_path / "s.sqlite"), ADMIN, speed=10.0)
+    client = TestClient(create_app(study))
+    assert client.get("/api/kitchen").json()["you"] == "chef"
+    robots = _renamed_salad(tmp_path, "(:agents (chef :start h :speed 1.0 :kind robot)\n"
+                                      "           (bot :start r :speed 0.8 :kind robot))", human="chef", robot="bot")
+    db = tmp_path / "r.sqlite"
+    assert main(["serve", str(robots), "--db", str(db)]) == 1
+    err = capsys.readouterr().err
+    assert "no human agent" in err and "Traceback" not in err and not db.exists()

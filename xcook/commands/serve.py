@@ -37,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
     from xcook.server.app import Study, create_app
     from xcook.server.db import Store
+    from xcook.server.game import Game
 
     compiled = compile_paths(args.spec)
     for w in compiled.warnings:
@@ -54,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
                          f"known: {', '.join(CONDITIONS)}", Kind.BAD_VALUE)
     if not 0.1 <= args.speed <= 100:
         raise XcookError(f"--speed: {args.speed:g} is outside 0.1-100", Kind.BAD_VALUE)
+    Game(compiled.aog, args.spec[0], "main", conditions[0], 0, params, "-")  # the spec can be played
     token = args.admin_token or secrets.token_urlsafe(24)
     if not args.admin_token:
         print(f"admin token: {token}", file=sys.stderr)

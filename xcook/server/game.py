@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from xcook.compiler import ir
+from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
 from xcook.runtime.episode import Episode, EpisodeConfig, roles
 from xcook.runtime.mind import default_planner
@@ -38,6 +39,9 @@ class Game:
 
     def __post_init__(self) -> None:
         humans, _ = roles(self.aog, self.spec)
+        if not humans:
+            raise XcookError(f"{self.spec or self.aog.name}: no human agent for the participant to play "
+                             f"(give one ':kind human' in (:agents ...))", Kind.UNKNOWN_AGENT)
         self.human = humans[0]
         params = self.params
         if self.kind == "training":
