@@ -9,6 +9,8 @@ advances one tick. The episode ends when the goal holds ("goal reached"), at ``p
 ("time limit"), when nothing has happened for ``params.stuck_time`` seconds ("stuck": no agent
 moved or acted), or when nothing is left to do and the goal does not hold ("goal not reached").
 The result is a :class:`Summary`; ``log`` streams an xcook-log file.
+A human named in ``EpisodeConfig.players`` is played by a person (:class:`~xcook.runtime.player.Player`:
+its actions come from commands pushed to it, as in ``xcook serve``) instead of a simulated human.
 """
 
 from __future__ import annotations
