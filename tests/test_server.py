@@ -239,6 +239,9 @@ def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: 
     assert "not a study database" in capsys.readouterr().err
     assert main(["export", "--db", str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "o")]) == 1
     assert "no such database" in capsys.readouterr().err
+    Store(tmp_path / "good.sqlite").close()
+    assert main(["export", "--db", str(tmp_path / "good.sqlite"), "--out", str(bad)]) == 1
+    assert "is not a folder" in capsys.readouterr().err
 
 
 def test_the_page_is_served_and_the_robot_explains_during_the_main_task(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ import io
 from dataclasses import dataclass
 from pathlib import Path
 
+from xcook.diagnostics import Kind, XcookError
 from xcook.fileio import write_atomic
 from xcook.logs.schema import parse_log
 from xcook.server.db import Store
@@ -49,8 +50,12 @@ def _csv(header: list[str], rows: list[list[object]]) -> str:
 
 def export(store: Store, out: str | Path) -> Exported:
     root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
-    (root / "logs").mkdir(exist_ok=True)
+    if root.exists() and not root.is_dir():
+        raise XcookError(f"{out}: exists and is not a folder", Kind.IO)
+    try:
+        (root / "logs").mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise XcookError(f"{out}: cannot create the folder: {err.strerror}", Kind.IO) from None
     paths, ticks, unfinished = [], 0, 0
     for s in store.sessions("main"):
         lines = session_lines(store, s.id, s.header, s.outcome)
