@@ -94,7 +94,7 @@ def test_model_files_are_validated_strictly(tmp_path: Path) -> None:
             load_model(bad)
         assert "bad.json:" in str(err.value)
     (tmp_path / "broken.json").write_text("{")
-    with pytest.raises(XcookError, match="not valid JSON"):
+    with pytest.raises(XcookError, match="not JSON"):
         load_model(tmp_path / "broken.json")
     broken = str(tmp_path / "broken.json")
     assert main(["evaluate", "--specs", str(tmp_path), "--logs", str(tmp_path), "--model", broken]) == 1

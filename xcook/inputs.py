@@ -25,6 +25,7 @@ LIMITS: dict[str, int] = {
     "plan": 32 * MiB,
     "schedule": 16 * MiB,
     "params": 1 * MiB,
+    "model": 64 * MiB,  # a fitted model's tables
 }
 ENV_LIMIT = "XCOOK_MAX_INPUT_MB"
 _override_mb: float | None = None  # set by ``xcook --max-input-mb``

@@ -12,7 +12,6 @@ unknown keys, wrong types and other versions are errors with the JSON position.
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 from typing import Literal
 
@@ -20,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.fileio import write_atomic
+from xcook.inputs import load_json, locate_key, read_input
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params
 
@@ -126,23 +126,16 @@ def save_model(model: Model, path: str | Path) -> None:
 def load_model(path: str | Path) -> Model:
     """Read and validate a model file; every problem is reported with its position."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not valid JSON: {err.msg}",
-                                    Span(name, err.lineno, err.colno))) from None
+    text = read_input(path, "model")
+    data = load_json(text, name)
     if not isinstance(data, dict):
         raise XcookError(Diagnostic(Kind.BAD_VALUE, "a model must be a JSON object", Span(name, 1, 1)))
     if data.get("format") != FORMAT:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not an {FORMAT} file (format {data.get('format')!r})",
-                                    Span(name, *_locate(text, "format"))))
+                                    Span(name, *locate_key(text, "format"))))
     if data.get("version") != VERSION:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{FORMAT} version {data.get('version')!r} is not supported "
-                                    f"(this xcook reads version {VERSION})", Span(name, *_locate(text, "version"))))
+                                    f"(this xcook reads version {VERSION})", Span(name, *locate_key(text, "version"))))
     try:
         return Model.model_validate(data)
     except ValidationError as err:
@@ -150,14 +143,6 @@ def load_model(path: str | Path) -> Model:
         for e in err.errors():
             key = ".".join(str(x) for x in e["loc"])
             last = next((str(x) for x in reversed(e["loc"]) if isinstance(x, str)), "")
-            diags.append(Diagnostic(Kind.BAD_VALUE, f"{key}: {e['msg']}", Span(name, *_locate(text, last))))
+            diags.append(Diagnostic(Kind.BAD_VALUE, f"{key}: {e['msg']}", Span(name, *locate_key(text, last))))
         raise XcookError(diags) from None
 
-
-def _locate(text: str, key: str) -> tuple[int, int]:
-    needle = f'"{key}"'
-    for no, line in enumerate(text.splitlines(), start=1):
-        col = line.find(needle)
-        if col >= 0:
-            return no, col + 1
-    return 1, 1

@@ -28,13 +28,13 @@ usually over by the second order), forgetting, fatigue, and a participant asking
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.inputs import load_json, locate_key, read_input
 from xcook.runtime.humans import ERRORS, HumanTraits
 
 
@@ -89,21 +89,15 @@ DEFAULT_POPULATION = Population()
 def load_population(path: str | Path) -> Population:
     """A population from a JSON object of :class:`Population` fields (unknown keys are errors)."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise XcookError(f"{path}: cannot read: {err}", Kind.IO) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        span = Span(name, err.lineno, err.colno)
-        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not valid JSON: {err.msg}", span)) from None
+    text = read_input(path, "params")
+    data = load_json(text, name)
     if not isinstance(data, dict):
         raise XcookError(Diagnostic(Kind.BAD_VALUE, "a population must be a JSON object", Span(name, 1, 1)))
     try:
         return Population.model_validate(data)
     except ValidationError as err:
-        raise XcookError([Diagnostic(Kind.BAD_VALUE, _message(e), Span(name, *_locate(text, e["loc"])))
+        raise XcookError([Diagnostic(Kind.BAD_VALUE, _message(e),
+                                     Span(name, *locate_key(text, str(e["loc"][0]) if e["loc"] else "")))
                           for e in err.errors()]) from None
 
 
@@ -113,11 +107,3 @@ def _message(e: object) -> str:
     msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
     return f"{key}: {msg}" if key else msg
 
-
-def _locate(text: str, loc: tuple[object, ...]) -> tuple[int, int]:
-    needle = f'"{loc[0]}"' if loc else None
-    for no, line in enumerate(text.splitlines(), start=1):
-        col = line.find(needle) if needle else -1
-        if col >= 0:
-            return no, col + 1
-    return 1, 1
