@@ -20,7 +20,7 @@ Each tick the human pursues its current sub-task: it walks a Boltzmann-noisy pat
 action's station (``rationality`` is the inverse temperature over the distance field) and starts the
 action when it can. Its next sub-task is the first one of its queue it believes possible and not
 done; when its queue holds nothing more while work is available (or holds only sub-tasks that wait
-for others while no other agent moves or acts) it is *confused*, and leaves that state on its own
+for others while no other agent moves or acts and no process runs) it is *confused*, and leaves that state on its own
 with a hazard of ``1 / patience`` per second (it then takes the nearest available
 sub-task). Standing at a station it sees the fluents about that station and the objects there, and
 corrects what it believed about them.
@@ -258,10 +258,12 @@ class SimulatedHuman:
             self.current = self._choose(self.belief)
             if self.current is None:
                 work = bool(w.tasks.available(self.name, w.done, None, w.begun))
-                # waiting for its later sub-tasks is not confusion while someone else works towards them;
-                # when nobody else moves or acts either, it is: the sub-task it waits for is nobody's
-                others_idle = not any(b.busy or b.moving for n, b in w.bodies.items() if n != self.name)
-                self.confused = work and (not self._pending(self.belief) or others_idle)
+                # waiting for its later sub-tasks is not confusion while someone else (or a process, such
+                # as a grill) works towards them; when nothing else moves, acts or runs, it is: the
+                # sub-task it waits for is nobody's
+                stalled = not w.processes and not any(b.busy or b.moving for n, b in w.bodies.items()
+                                                      if n != self.name)
+                self.confused = work and (not self._pending(self.belief) or stalled)
                 if self.confused and self.rng.random() < w.tick / self.traits.patience:
                     self.current = self._nearest_available()  # works it out alone
                     if self.current is not None:
