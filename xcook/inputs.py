@@ -103,6 +103,17 @@ def load_json(text: str, path: str, kind: Kind = Kind.BAD_VALUE) -> Any:
         raise XcookError(Diagnostic(kind, "not valid JSON: nested too deeply", Span(path, 1, 1))) from None
 
 
+def read_json_object(path: str | Path, kind: str, what: str) -> tuple[str, dict[str, Any]]:
+    """The text of ``path`` (within ``kind``'s size limit) and the JSON object it holds; anything else
+    is a located error naming ``what`` ("parameters", "a model", ...)."""
+    name = str(path)
+    text = read_input(path, kind)
+    data = load_json(text, name)
+    if not isinstance(data, dict):
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{what} must be a JSON object", Span(name, 1, 1)))
+    return text, data
+
+
 def check_number(value: object, what: str, *, low: float, high: float, integer: bool = False,
                  low_open: bool = False) -> str | None:
     """None when ``value`` is a number in [low, high] (``(low, high]`` with ``low_open``), else why not."""

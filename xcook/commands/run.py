@@ -13,7 +13,6 @@ from xcook.compiler.pipeline import compile_paths
 from xcook.diagnostics import Kind, XcookError, located_at
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.humans import ERRORS, HumanTraits, sample_population
-from xcook.runtime.params import DEFAULT, load_params
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -41,12 +40,9 @@ def run(args: argparse.Namespace) -> int:
     compiled = compile_paths(args.spec)
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
-    if args.model:
-        from xcook.evaluation.model import load_model
+    from xcook.evaluation.model import runtime_params
 
-        params = load_model(args.model).params.for_layout(compiled.aog.name)
-    else:
-        params = load_params(args.params) if args.params else DEFAULT
+    params = runtime_params(args.model, args.params, compiled.aog.name)
     if args.level is not None:
         params = params.model_copy(update={"level": args.level})
     if args.belief == "sampled":

@@ -11,7 +11,6 @@ from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
 from xcook.diagnostics import Kind, XcookError
 from xcook.runtime.explain import CONDITIONS
-from xcook.runtime.params import DEFAULT, load_params
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -42,12 +41,9 @@ def run(args: argparse.Namespace) -> int:
     compiled = compile_paths(args.spec)
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
-    if args.model:
-        from xcook.evaluation.model import load_model
+    from xcook.evaluation.model import runtime_params
 
-        params = load_model(args.model).params.for_layout(compiled.aog.name)
-    else:
-        params = load_params(args.params) if args.params else DEFAULT
+    params = runtime_params(args.model, args.params, compiled.aog.name)
     conditions = tuple(c.strip() for c in args.conditions.split(",") if c.strip())
     bad = [c for c in conditions if c not in CONDITIONS]
     if bad or not conditions:

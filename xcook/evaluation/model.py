@@ -19,9 +19,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.fileio import write_atomic
-from xcook.inputs import load_json, locate_key, read_input
+from xcook.inputs import locate_key, read_json_object
 from xcook.logs.schema import Log
-from xcook.runtime.params import Params
+from xcook.runtime.params import DEFAULT, Params, load_params
 
 FORMAT = "xcook-model"
 VERSION = 1
@@ -118,6 +118,14 @@ def sha256_of(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def runtime_params(model_path: str | None, params_path: str | None, layout: str) -> Params:
+    """The parameters a live run uses: a model's (with its ``layout`` overrides), else a parameter
+    file's, else the defaults (``run`` and ``serve``)."""
+    if model_path:
+        return load_model(model_path).params.for_layout(layout)
+    return load_params(params_path) if params_path else DEFAULT
+
+
 def save_model(model: Model, path: str | Path) -> None:
     """Write the model atomically (the old file stays whole until the new one is complete)."""
     write_atomic(path, model.model_dump_json(indent=1, exclude_none=True) + "\n")
@@ -126,10 +134,7 @@ def save_model(model: Model, path: str | Path) -> None:
 def load_model(path: str | Path) -> Model:
     """Read and validate a model file; every problem is reported with its position."""
     name = str(path)
-    text = read_input(path, "model")
-    data = load_json(text, name)
-    if not isinstance(data, dict):
-        raise XcookError(Diagnostic(Kind.BAD_VALUE, "a model must be a JSON object", Span(name, 1, 1)))
+    text, data = read_json_object(path, "model", "a model")
     if data.get("format") != FORMAT:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not an {FORMAT} file (format {data.get('format')!r})",
                                     Span(name, *locate_key(text, "format"))))

@@ -9,7 +9,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.inputs import load_json, locate_key, read_input
+from xcook.inputs import locate_key, read_json_object
 
 
 class Params(BaseModel):
@@ -168,10 +168,7 @@ DEFAULT = Params()
 def load_params(path: str | Path) -> Params:
     """Read parameters from a JSON object; unknown keys and bad values are errors with positions."""
     name = str(path)
-    text = read_input(path, "params")
-    data = load_json(text, name)
-    if not isinstance(data, dict):
-        raise XcookError(Diagnostic(Kind.BAD_VALUE, "parameters must be a JSON object", Span(name, 1, 1)))
+    text, data = read_json_object(path, "params", "parameters")
     try:
         return Params.model_validate(data)
     except ValidationError as err:

@@ -34,7 +34,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.inputs import load_json, locate_key, read_input
+from xcook.inputs import locate_key, read_json_object
 from xcook.runtime.humans import ERRORS, HumanTraits
 
 
@@ -89,10 +89,7 @@ DEFAULT_POPULATION = Population()
 def load_population(path: str | Path) -> Population:
     """A population from a JSON object of :class:`Population` fields (unknown keys are errors)."""
     name = str(path)
-    text = read_input(path, "params")
-    data = load_json(text, name)
-    if not isinstance(data, dict):
-        raise XcookError(Diagnostic(Kind.BAD_VALUE, "a population must be a JSON object", Span(name, 1, 1)))
+    text, data = read_json_object(path, "params", "a population")
     try:
         return Population.model_validate(data)
     except ValidationError as err:
