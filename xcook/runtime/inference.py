@@ -96,6 +96,7 @@ class Posterior:
     stations: dict[str, float]  # target station (or "idle") -> probability
     labels: dict[str, str] = field(default_factory=dict)
     choices: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # candidate -> Or choices
+    prior: dict[str, float] = field(default_factory=dict)  # candidate -> normalised prior weight w(c)
 
     def best(self) -> str:
         return max(self.probs, key=lambda c: (self.probs[c], c))
@@ -211,6 +212,7 @@ class Inference:
         self._set: list[Candidate] | None = None  # the candidate list last prepared
         self._ids: list[str] = []
         self._w: list[float] = []
+        self._prior: dict[str, float] = {}
         self._dists: list[dict[Cell, int] | None] = []
         self._labels: dict[str, str] = {}
         self._choices: dict[str, tuple[tuple[str, str], ...]] = {}
@@ -261,6 +263,8 @@ class Inference:
                 for c in cands:
                     if c.startable:
                         logp[c.id] += log_dwell
+            if p.evidence == "dtw" and p.stand_likelihood < 1.0 and _standing(obs, prev):
+                self._stand_evidence(logp, obs)
         if self._pending or obs.messages:
             log_lambda = math.log(p.explanation_weight)
             for cid in [*self._pending, *obs.messages]:
@@ -283,6 +287,7 @@ class Inference:
         self._ids = [c.id for c in cands]
         total = sum(max(c.prior, 0.0) for c in cands)
         self._w = [max(c.prior, 0.0) / total if total > 0 else 1.0 / len(cands) for c in cands]
+        self._prior = dict(zip(self._ids, self._w, strict=True))
         self._dists = [None if c.id == IDLE else self._distances(c) for c in cands]
         self._labels = {c.id: c.label for c in cands}
         self._choices = {c.id: c.choices for c in cands if c.choices}
@@ -315,6 +320,16 @@ class Inference:
                 logp[cid] -= beta
             elif d is not None and cell in d and before in d:
                 logp[cid] -= beta * (d[cell] - d[before])
+
+    def _stand_evidence(self, logp: dict[str, float], obs: Observation) -> None:
+        """Standing still, not acting, away from a candidate's station: a person pursuing it would
+        walk on (``stand_likelihood`` per tick). ``idle``, ``other`` and the candidates whose station
+        it stands at (it may wait there) are unaffected."""
+        log_stand = math.log(self.params.stand_likelihood)
+        cell = _cell(obs.pos)
+        for cid, d in zip(self._ids, self._dists, strict=True):
+            if d is not None and d.get(cell, 1) > 0:
+                logp[cid] += log_stand
 
     def _window_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation) -> None:
         """The paper's update: the DTW likelihood of the whole window, every tick (re-counted)."""
@@ -408,11 +423,17 @@ class Inference:
         stations: dict[str, float] = {}
         for key, pr in zip(self._station_of, probs.values(), strict=True):
             stations[key] = stations.get(key, 0.0) + pr
-        return Posterior(self.t, probs, stations, self._labels, self._choices)
+        return Posterior(self.t, probs, stations, self._labels, self._choices, self._prior)
 
 
 def _cell(pos: tuple[float, float] | np.ndarray) -> Cell:
     return (int(round(float(pos[0]))), int(round(float(pos[1]))))
+
+
+def _standing(obs: Observation, prev: Observation | None) -> bool:
+    """The agent stood still since the last tick, neither acting nor just done with an action."""
+    return (prev is not None and obs.action is None and not obs.interacted
+            and math.hypot(obs.pos[0] - prev.pos[0], obs.pos[1] - prev.pos[1]) < 1e-6)
 
 
 def _since_moving(window: np.ndarray) -> np.ndarray:

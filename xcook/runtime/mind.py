@@ -4,9 +4,11 @@ The robots share one joint plan pg^r (every robot runs this mind on the same pla
 together, each acts on its own row). Every tick, per human, the caller gives the posterior of the
 human's sub-task (:mod:`xcook.runtime.inference`); the mind then
 
-1. tracks the *disparity* of each human: ``P(pg^h = pg^r) < tau`` and below the share the
-   uninformed prior gives the plan's expectation (so a uniform prior over many candidates is not
-   a disparity before any evidence);
+1. tracks the *disparity* of each human: ``P(pg^h = pg^r) < tau`` and the evidence against the
+   plan's expectation is at least the Bayes factor ``disparity_factor`` (the prior odds the
+   uninformed prior gives the expectation over its posterior odds: so a uniform prior over many
+   candidates is not a disparity before any evidence, nor is a walk that cannot tell the
+   expectation from the other sub-tasks at its station);
 2. replans when needed: at once when the plan became impossible (a robot's next sub-task was
    taken by someone else); on a disparity only when the human *persists after the explanation*:
    the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
@@ -144,8 +146,12 @@ class RobotMind:
         return post.prob(self.expected(human))
 
     def prior_match(self, human: str, post: Posterior) -> float:
-        """The plan's expectation's share of the candidates: what an uninformed prior gives it."""
-        return len(self.expected(human) & set(post.probs)) / max(1, len(post.probs))
+        """What the uninformed prior gives the plan's expectation: its candidates' share of the prior
+        weights (of the candidates, when the posterior carries no prior)."""
+        expected = self.expected(human)
+        if post.prior:
+            return float(sum(w for c, w in post.prior.items() if c in expected))
+        return len(expected & set(post.probs)) / max(1, len(post.probs))
 
     def goal(self, agent: str) -> tuple[str | None, str | None]:
         """The agent's current sub-task in pg^r (its running one first) and its next action."""
@@ -176,7 +182,10 @@ class RobotMind:
             return False
         p = self.p_match(human, post)
         share = self.prior_match(human, post)  # 0: what the plan expects is not even possible now
-        now = p < self.params.tau and (p < share or share == 0)
+        # a disparity begins when the evidence is against the expectation by the Bayes factor
+        # odds(share) / odds(p) and lasts while P(match) stays below tau
+        against = share * (1 - p) >= self.params.disparity_factor * p * (1 - share)
+        now = p < self.params.tau and (share == 0 or against or self.disparities[human] is not None)
         if not now:
             self.disparities[human] = None
         elif self.disparities[human] is None:

@@ -55,6 +55,12 @@ class Params(BaseModel):
         description="per-tick likelihood of standing idle at a candidate's station although its next "
         "action could start (a person pursuing it would act)",
     )
+    stand_likelihood: float = Field(
+        default=0.7, gt=0, le=1,
+        description="evidence 'dtw': per tick, standing still (not acting) away from a candidate's station "
+        "(a person pursuing it walks on; the DTW window, time-warped and as long as the sampled walk, "
+        "hardly sees a stop); 1 = no evidence (as 'progress', where a stop is no step)",
+    )
     evidence: Literal["dtw", "progress", "window"] = Field(
         default="dtw",
         description="trajectory evidence (each observation counted once unless 'window'): 'dtw' = the "
@@ -113,6 +119,12 @@ class Params(BaseModel):
 
     # -- explanations (Sec. V) --
     tau: float = Field(default=0.35, ge=0, le=1, description="mind: explain when P(pg^h = pg^r) < tau")
+    disparity_factor: float = Field(
+        default=3.0, ge=1, le=1000,
+        description="mind: a disparity also needs the evidence against the plan's expectation to be at least "
+        "this Bayes factor (prior odds of the expectation / posterior odds; 3 = Jeffreys' 'substantial'): "
+        "a prior below tau, or evidence that cannot tell the expectation from its neighbours, is none",
+    )
     heuristic_idle: float = Field(default=9.3, gt=0, le=3600, description="heuristic: seconds without a human action")
     cooldown: float = Field(default=8.0, ge=0, le=3600, description="seconds between two explanations")
     mind_patience: float = Field(
