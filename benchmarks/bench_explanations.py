@@ -8,7 +8,10 @@ the error replaced by the one measured) and run with the ``mind`` condition, see
 
 * precision: explanations given while the human's belief misled it / explanations given;
 * recall: misled episodes (the belief misled the human for at least ``--misled`` seconds) with an
-  explanation while it did / misled episodes;
+  explanation while it did / misled episodes; beside it the same for the episodes misled at least
+  ``--misled-long`` seconds (2 s: the robot explains only after a disparity of ``mind_patience`` = 1 s,
+  and the evidence needs a few ticks before that - a human who works its mistake out within about
+  a second cannot be explained to, see docs/runtime.md);
 * cause right: explanations given while misled whose diagnosed cause is the error's (order for
   ``order`` and ``precondition``, assignment, fluent);
 * false alarms: explanations to right-belief humans, over ``--right`` episodes.
@@ -42,6 +45,8 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10, help="participants per belief error (default 10)")
     ap.add_argument("--right", type=int, default=20, help="right-belief episodes per spec (default 20)")
     ap.add_argument("--misled", type=float, default=1.0, help="seconds misled for an episode to count")
+    ap.add_argument("--misled-long", type=float, default=2.0,
+                    help="seconds misled for the second recall column (default 2)")
     ap.add_argument("--specs", nargs="*",
                     default=["salad.xcook", "salad_plated.xcook", "apple_juice.xcook", "burger.xcook"])
     ap.add_argument("--population", type=int, default=100,
@@ -50,8 +55,9 @@ def main() -> None:
     ap.add_argument("--params", default=None, metavar="JSON", help="runtime parameters (default: the defaults)")
     args = ap.parse_args()
     args.runtime = load_params(args.params) if args.params else DEFAULT
-    print("| spec | belief (cause) | episodes misled | explanations | precision | recall | cause right |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"| spec | belief (cause) | episodes misled | explanations | precision | recall "
+          f"| recall, misled >= {args.misled_long:g} s | cause right |")
+    print("|---|---|---|---|---|---|---|---|")
     for spec in args.specs:
         aog = compile_file(SPECS / spec).aog
         first = {n.id: n.children[0] for n in aog.nodes if isinstance(n, ir.OrNode)}
@@ -66,7 +72,7 @@ def main() -> None:
 def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Namespace) -> None:
     """One table block: every belief error on ``aog`` with these Or choices forced, then right beliefs."""
     for error in ("order", "precondition", "assignment", "fluent"):
-        given = warranted = misled = caught = right_cause = 0
+        given = warranted = misled = caught = right_cause = long = caught_long = 0
         for i, traits in enumerate(sample_population(args.n, seed=args.population)):
             s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error),
                                                choices=choices, params=args.runtime))
@@ -78,16 +84,23 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
             if s.erring_time >= args.misled:
                 misled += 1
                 caught += bool(good)
+            if s.erring_time >= args.misled_long:
+                long += 1
+                caught_long += bool(good)
         prec = f"{warranted / given:.2f}" if given else "-"
-        rec = f"{caught / misled:.2f} ({caught}/{misled})" if misled else "-"
         cause = f"{right_cause / warranted:.2f}" if warranted else "-"
-        print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | {rec} | {cause} |")
+        print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | "
+              f"{_ratio(caught, misled)} | {_ratio(caught_long, long)} | {cause} |")
     alarms = 0
     for i, traits in enumerate(sample_population(args.right, seed=args.population + 100)):
         s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none"),
                                            choices=choices, params=args.runtime))
         alarms += len(s.explanations)
-    print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | |")
+    print(f"| {name} | none | - | {alarms} false alarm(s) in {args.right} episodes | | | | |")
+
+
+def _ratio(k: int, n: int) -> str:
+    return f"{k / n:.2f} ({k}/{n})" if n else "-"
 
 
 if __name__ == "__main__":

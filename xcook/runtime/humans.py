@@ -206,8 +206,11 @@ class SimulatedHuman:
 
     @property
     def erring(self) -> bool:
-        """Its belief misleads it now: what it pursues is not what it would pursue without the error."""
-        return not self._alike(self.intention(), self._choose(self.truth)) or self.confused
+        """Its belief misleads it now: what it pursues is not what it would pursue without the error,
+        or it stands confused where it would have something to do without the error (confused and
+        waiting alike - nothing to do either way - it acts as it would without the error)."""
+        truth = self._choose(self.truth)
+        return not self._alike(self.intention(), truth) or (self.confused and truth is not None)
 
     def _alike(self, a: str | None, b: str | None) -> bool:
         """The same sub-task, or one of the same method starting at the same station (another lettuce)."""

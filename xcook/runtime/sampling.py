@@ -86,8 +86,8 @@ def noisy_path(
     while dist[path[-1]] > 0 and len(path) < limit:
         cur = path[-1]
         options = [n for n in kitchen.neighbours(cur) if n in dist]
-        if len(path) > 1:  # no immediate U-turns
-            options = [n for n in options if n != path[-2]] or options
+        if len(path) > 1 and dist[path[-2]] >= dist[cur]:  # no immediate U-turns, except back
+            options = [n for n in options if n != path[-2]] or options  # toward the goal after a wrong step
         energy = np.array([dist[n] for n in options], dtype=float)
         w = np.exp(-beta * (energy - energy.min()))
         path.append(options[int(rng.choice(len(options), p=w / w.sum()))])
