@@ -438,3 +438,32 @@ def test_a_pursued_sub_task_that_must_wait_is_explained_not_planned_around() -> 
     assert replans_after_persisting(serve) == 0
     robot_plate = sub(aog, "robot-fetches-plate plate1")  # ready, not what the plan expects of the human
     assert replans_after_persisting(robot_plate) == 1
+
+
+def test_a_disparity_begins_on_evidence_against_the_plan_and_lasts_while_p_match_is_below_tau() -> None:
+    """Below tau is not enough: the evidence must be against the plan's expectation by the Bayes
+    factor ``disparity_factor`` (prior odds / posterior odds) to begin a disparity; once begun, it
+    lasts while P(match) < tau, and ends above it."""
+    from xcook.runtime.inference import Posterior
+    from xcook.runtime.mind import RobotMind
+    from xcook.runtime.world import World
+
+    world = World(aog_of(SALAD))
+    mind = RobotMind(world, default_planner(), Params(), robots=["robot"], humans=["human"])
+    expected = mind.expected("human")
+    others = [f"c{i}" for i in range(7)]  # candidates the plan does not expect, uniform prior
+
+    def post(p: float) -> Posterior:
+        cands = [*sorted(expected), *others]
+        probs = {c: p / len(expected) if c in expected else (1 - p) / len(others) for c in cands}
+        return Posterior(0.0, probs, {}, prior=dict.fromkeys(cands, 1 / len(cands)))
+
+    tau, share = mind.params.tau, len(expected) / (len(expected) + len(others))
+    slight, strong = 0.9 * share, share / 5  # Bayes factors about 1.1 and 6
+    assert slight < tau and mind.params.disparity_factor == 3.0
+    assert not mind.disparity("human", post(slight))  # below tau and below the share: no evidence to speak of
+    assert mind.disparity("human", post(strong))  # begins
+    assert mind.disparity("human", post(slight))  # lasts while below tau
+    assert mind.disparity("human", post(tau - 0.01))
+    assert not mind.disparity("human", post(tau + 0.01))  # ends
+    assert not mind.disparity("human", post(slight))  # and must begin again on evidence

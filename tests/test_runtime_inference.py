@@ -293,3 +293,32 @@ def test_a_sub_task_that_must_wait_is_a_down_weighted_candidate() -> None:
     inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
     post = walk(world, inf, cands, path)[-1]
     assert max(post, key=lambda k: post[k]) == serve
+
+
+def test_standing_still_away_from_a_station_is_evidence_against_it() -> None:
+    """A human who walked to the serving counter and stands there (confused: serving must wait)
+    makes the plate rack, whose station is elsewhere, less likely with every tick it stands: with the
+    stand term (the default) far more than with the DTW window alone, and the standing human's own
+    station's candidate gains."""
+    def stand_at_serve(stand: float) -> tuple[dict[str, float], dict[str, float]]:
+        world = World(aog_of("salad.xcook"))
+        cands = candidates(world, "human", unready=0.3)
+        inf = Inference(world.kitchen, GridSampler(world.kitchen, 16, 2.0, 0), Params(stand_likelihood=stand),
+                        speed=1.0, tick=0.1)
+        path = world.kitchen.shortest_path(world.cell("human"), "serve")
+        assert path is not None
+        arrived = walk(world, inf, cands, path)[-1]
+        stood = arrived
+        for _ in range(10):  # one second standing at the counter
+            world.step()
+            stood = inf.observe(world.t, tuple(world.bodies["human"].pos), cands).probs
+        return arrived, stood
+
+    world = World(aog_of("salad.xcook"))
+    serve = next(s for s, st in world.tasks.subtasks.items() if st.label.startswith("serve-plate"))
+    plate = next(s for s, st in world.tasks.subtasks.items() if st.label.startswith("human-fetches-plate"))
+    arrived, stood = stand_at_serve(Params().stand_likelihood)
+    _, window_only = stand_at_serve(1.0)
+    assert Params().stand_likelihood < 1.0
+    assert stood[plate] < 0.2 * window_only[plate]
+    assert stood[serve] > arrived[serve] and stood[serve] > window_only[serve]
