@@ -14,7 +14,8 @@ Per tick, in log space (``b`` is the filtered belief, fed back):
 
     b_t(c)  ∝ [(1 - eps) (b_{t-1}(c) + lost w(c)) + eps w(c)]       transition (``lost``: mass of
                                                                    candidates that disappeared)
-              * exp(-beta (d_c(x_t) - d_c(x_{t-1})))               newest step only (evidence progress)
+              * exp(-beta (d_c(x_t) - d_c(x_{t-1})))               progress: the newest step; dtw: the
+                                                                   steps leaving the DTW window
               * p(action | c)  on the tick an action starts         1 if c contains it, else action_likelihood
               * p(dwell | c)   per tick idle while c could start   dwell_likelihood
               * lambda^n       on the tick n explanations about c are given
@@ -33,6 +34,7 @@ station, timed at the estimated speed (identical samples merged, with their freq
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from collections.abc import Iterable, Sequence
@@ -237,10 +239,14 @@ class Inference:
         prev = self._prev
         self.t = obs.t
         new_action = obs.action is not None and (prev is None or prev.action != obs.action)
+        retired: list[np.ndarray] = []  # dtw: the positions whose steps leave the window, in order
         if p.evidence != "progress":  # the trajectory is compared by DTW
             self._estimate_speed(obs, prev)
             if obs.action is not None and (new_action or p.evidence == "window") or obs.interacted:
+                retired = list(self.history)
                 self.history.clear()  # compare only the movement since the last action
+            elif len(self.history) == self.history.maxlen:
+                retired = [self.history[0], self.history[1]]
             self.history.append(np.asarray(obs.pos, dtype=float))
         new_options = False
         if cands is not self._set:
@@ -252,7 +258,10 @@ class Inference:
             self._window_evidence(logp, cands, obs)
         else:
             if p.evidence == "progress" and prev is not None:
-                self._step_evidence(logp, cands, obs, prev)
+                self._step_evidence(logp, obs.pos, prev.pos)
+            elif p.evidence == "dtw":  # each step once: in the DTW term while in the window, then here
+                for a, b in itertools.pairwise(retired):
+                    self._step_evidence(logp, b, a)
             if new_action:
                 log_miss = math.log(p.action_likelihood)
                 for c in cands:
@@ -307,12 +316,12 @@ class Inference:
             d = self.kitchen.station_distances(c.station)
         return d
 
-    def _step_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation,
-                       prev: Observation) -> None:
-        """-beta (d(now) - d(previous)): the newest step's cost difference toward each target;
-        standing still is no evidence, a step is evidence against ``idle``."""
+    def _step_evidence(self, logp: dict[str, float], pos: tuple[float, float] | np.ndarray,
+                       prev: tuple[float, float] | np.ndarray) -> None:
+        """-beta (d(pos) - d(prev)): a step's cost difference toward each target; standing still is
+        no evidence, a step is evidence against ``idle``."""
         beta = self.params.progress_beta
-        cell, before = _cell(obs.pos), _cell(prev.pos)
+        cell, before = _cell(pos), _cell(prev)
         if cell == before or beta <= 0:
             return
         for cid, d in zip(self._ids, self._dists, strict=True):

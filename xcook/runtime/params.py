@@ -73,7 +73,10 @@ class Params(BaseModel):
         "kept for comparison (params/window.json)",
     )
     progress_beta: float = Field(
-        default=1.0, ge=0, le=100, description="evidence 'progress': rationality of each step toward the target",
+        default=1.0, ge=0, le=100,
+        description="rationality of each step toward the target, its cost difference fed back: with "
+        "'progress' the newest step, with 'dtw' the steps leaving the DTW window (each step counted once: "
+        "in the DTW term while in the window, then in the belief)",
     )
     facing_likelihood: float = Field(
         default=4.0, ge=1.0, le=1000,
