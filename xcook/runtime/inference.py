@@ -18,6 +18,8 @@ Per tick, in log space (``b`` is the filtered belief, fed back):
                                                                    steps leaving the DTW window
               * p(action | c)  on the tick an action starts         1 if c contains it, else action_likelihood
               * p(dwell | c)   per tick idle while c could start   dwell_likelihood
+              * p(stand | c)   dtw: per tick standing still, not    stand_likelihood
+                               acting, away from c's station
               * lambda^n       on the tick n explanations about c are given
     P_t(c)  ∝ b_t(c) * L_t(c)                                      the prediction (not fed back)
     L_t(c)  = facing_likelihood^[c's station is the one faced]

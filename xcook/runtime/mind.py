@@ -111,17 +111,18 @@ class RobotMind:
         return None if found is None else found[0]
 
     def expected(self, human: str) -> set[str]:
-        """pg^r's sub-task for the human now, with its equivalents (same method and target);
-        ``idle`` when the plan has nothing for the human yet."""
+        """pg^r's sub-task for the human now, with its equivalents (same method and target) when it
+        is ready, ``idle`` when it must wait; ``idle`` when the plan has nothing for the human."""
         w = self.world
         slots = self.remaining(human)
         if not slots:
             return {IDLE}
         sid = slots[0].subtask
-        out = {sid, *self.equivalents(sid, human)}
         if not w.tasks.ready(sid, w.done):
-            out.add(IDLE)
-        return out
+            # its sub-task must wait: it is expected to wait, not to do a ready one of the same
+            # method now (that one is someone else's, or later: not the human's work now)
+            return {sid, IDLE}
+        return {sid, *self.equivalents(sid, human)}
 
     def equivalents(self, sid: str, human: str) -> set[str]:
         """Sub-tasks the human may do instead of ``sid`` without a disparity: of the same method,
