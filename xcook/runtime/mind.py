@@ -8,7 +8,8 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
    plan's expectation is at least the Bayes factor ``disparity_factor`` (the prior odds the
    uninformed prior gives the expectation over its posterior odds: so a uniform prior over many
    candidates is not a disparity before any evidence, nor is a walk that cannot tell the
-   expectation from the other sub-tasks at its station);
+   expectation from the other sub-tasks at its station); once begun it lasts while
+   ``P(pg^h = pg^r) < tau``;
 2. replans when needed: at once when the plan became impossible (a robot's next sub-task was
    taken by someone else); on a disparity only when the human *persists after the explanation*:
    the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
