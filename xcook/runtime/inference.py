@@ -14,9 +14,12 @@ Per tick, in log space (``b`` is the filtered belief, fed back):
 
     b_t(c)  ∝ [(1 - eps) (b_{t-1}(c) + lost w(c)) + eps w(c)]       transition (``lost``: mass of
                                                                    candidates that disappeared)
-              * exp(-beta (d_c(x_t) - d_c(x_{t-1})))               newest step only (evidence progress)
+              * exp(-beta (d_c(x_t) - d_c(x_{t-1})))               progress: the newest step; dtw: the
+                                                                   steps leaving the DTW window
               * p(action | c)  on the tick an action starts         1 if c contains it, else action_likelihood
               * p(dwell | c)   per tick idle while c could start   dwell_likelihood
+              * p(stand | c)   dtw: per tick standing still, not    stand_likelihood
+                               acting, away from c's station
               * lambda^n       on the tick n explanations about c are given
     P_t(c)  ∝ b_t(c) * L_t(c)                                      the prediction (not fed back)
     L_t(c)  = facing_likelihood^[c's station is the one faced]
@@ -33,6 +36,7 @@ station, timed at the estimated speed (identical samples merged, with their freq
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from collections.abc import Iterable, Sequence
@@ -96,6 +100,7 @@ class Posterior:
     stations: dict[str, float]  # target station (or "idle") -> probability
     labels: dict[str, str] = field(default_factory=dict)
     choices: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # candidate -> Or choices
+    prior: dict[str, float] = field(default_factory=dict)  # candidate -> normalised prior weight w(c)
 
     def best(self) -> str:
         return max(self.probs, key=lambda c: (self.probs[c], c))
@@ -211,6 +216,7 @@ class Inference:
         self._set: list[Candidate] | None = None  # the candidate list last prepared
         self._ids: list[str] = []
         self._w: list[float] = []
+        self._prior: dict[str, float] = {}
         self._dists: list[dict[Cell, int] | None] = []
         self._labels: dict[str, str] = {}
         self._choices: dict[str, tuple[tuple[str, str], ...]] = {}
@@ -235,10 +241,14 @@ class Inference:
         prev = self._prev
         self.t = obs.t
         new_action = obs.action is not None and (prev is None or prev.action != obs.action)
+        retired: list[np.ndarray] = []  # dtw: the positions whose steps leave the window, in order
         if p.evidence != "progress":  # the trajectory is compared by DTW
             self._estimate_speed(obs, prev)
             if obs.action is not None and (new_action or p.evidence == "window") or obs.interacted:
+                retired = list(self.history)
                 self.history.clear()  # compare only the movement since the last action
+            elif len(self.history) == self.history.maxlen:
+                retired = [self.history[0], self.history[1]]
             self.history.append(np.asarray(obs.pos, dtype=float))
         new_options = False
         if cands is not self._set:
@@ -250,7 +260,10 @@ class Inference:
             self._window_evidence(logp, cands, obs)
         else:
             if p.evidence == "progress" and prev is not None:
-                self._step_evidence(logp, cands, obs, prev)
+                self._step_evidence(logp, obs.pos, prev.pos)
+            elif p.evidence == "dtw":  # each step once: in the DTW term while in the window, then here
+                for a, b in itertools.pairwise(retired):
+                    self._step_evidence(logp, b, a)
             if new_action:
                 log_miss = math.log(p.action_likelihood)
                 for c in cands:
@@ -261,6 +274,8 @@ class Inference:
                 for c in cands:
                     if c.startable:
                         logp[c.id] += log_dwell
+            if p.evidence == "dtw" and p.stand_likelihood < 1.0 and _standing(obs, prev):
+                self._stand_evidence(logp, obs)
         if self._pending or obs.messages:
             log_lambda = math.log(p.explanation_weight)
             for cid in [*self._pending, *obs.messages]:
@@ -283,6 +298,7 @@ class Inference:
         self._ids = [c.id for c in cands]
         total = sum(max(c.prior, 0.0) for c in cands)
         self._w = [max(c.prior, 0.0) / total if total > 0 else 1.0 / len(cands) for c in cands]
+        self._prior = dict(zip(self._ids, self._w, strict=True))
         self._dists = [None if c.id == IDLE else self._distances(c) for c in cands]
         self._labels = {c.id: c.label for c in cands}
         self._choices = {c.id: c.choices for c in cands if c.choices}
@@ -302,12 +318,12 @@ class Inference:
             d = self.kitchen.station_distances(c.station)
         return d
 
-    def _step_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation,
-                       prev: Observation) -> None:
-        """-beta (d(now) - d(previous)): the newest step's cost difference toward each target;
-        standing still is no evidence, a step is evidence against ``idle``."""
+    def _step_evidence(self, logp: dict[str, float], pos: tuple[float, float] | np.ndarray,
+                       prev: tuple[float, float] | np.ndarray) -> None:
+        """-beta (d(pos) - d(prev)): a step's cost difference toward each target; standing still is
+        no evidence, a step is evidence against ``idle``."""
         beta = self.params.progress_beta
-        cell, before = _cell(obs.pos), _cell(prev.pos)
+        cell, before = _cell(pos), _cell(prev)
         if cell == before or beta <= 0:
             return
         for cid, d in zip(self._ids, self._dists, strict=True):
@@ -315,6 +331,16 @@ class Inference:
                 logp[cid] -= beta
             elif d is not None and cell in d and before in d:
                 logp[cid] -= beta * (d[cell] - d[before])
+
+    def _stand_evidence(self, logp: dict[str, float], obs: Observation) -> None:
+        """Standing still, not acting, away from a candidate's station: a person pursuing it would
+        walk on (``stand_likelihood`` per tick). ``idle``, ``other`` and the candidates whose station
+        it stands at (it may wait there) are unaffected."""
+        log_stand = math.log(self.params.stand_likelihood)
+        cell = _cell(obs.pos)
+        for cid, d in zip(self._ids, self._dists, strict=True):
+            if d is not None and d.get(cell, 1) > 0:
+                logp[cid] += log_stand
 
     def _window_evidence(self, logp: dict[str, float], cands: list[Candidate], obs: Observation) -> None:
         """The paper's update: the DTW likelihood of the whole window, every tick (re-counted)."""
@@ -408,11 +434,17 @@ class Inference:
         stations: dict[str, float] = {}
         for key, pr in zip(self._station_of, probs.values(), strict=True):
             stations[key] = stations.get(key, 0.0) + pr
-        return Posterior(self.t, probs, stations, self._labels, self._choices)
+        return Posterior(self.t, probs, stations, self._labels, self._choices, self._prior)
 
 
 def _cell(pos: tuple[float, float] | np.ndarray) -> Cell:
     return (int(round(float(pos[0]))), int(round(float(pos[1]))))
+
+
+def _standing(obs: Observation, prev: Observation | None) -> bool:
+    """The agent stood still since the last tick, neither acting nor just done with an action."""
+    return (prev is not None and obs.action is None and not obs.interacted
+            and math.hypot(obs.pos[0] - prev.pos[0], obs.pos[1] - prev.pos[1]) < 1e-6)
 
 
 def _since_moving(window: np.ndarray) -> np.ndarray:

@@ -4,9 +4,12 @@ The robots share one joint plan pg^r (every robot runs this mind on the same pla
 together, each acts on its own row). Every tick, per human, the caller gives the posterior of the
 human's sub-task (:mod:`xcook.runtime.inference`); the mind then
 
-1. tracks the *disparity* of each human: ``P(pg^h = pg^r) < tau`` and below the share the
-   uninformed prior gives the plan's expectation (so a uniform prior over many candidates is not
-   a disparity before any evidence);
+1. tracks the *disparity* of each human: ``P(pg^h = pg^r) < tau`` and the evidence against the
+   plan's expectation is at least the Bayes factor ``disparity_factor`` (the prior odds the
+   uninformed prior gives the expectation over its posterior odds: so a uniform prior over many
+   candidates is not a disparity before any evidence, nor is a walk that cannot tell the
+   expectation from the other sub-tasks at its station); once begun it lasts while
+   ``P(pg^h = pg^r) < tau``;
 2. replans when needed: at once when the plan became impossible (a robot's next sub-task was
    taken by someone else); on a disparity only when the human *persists after the explanation*:
    the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
@@ -109,17 +112,18 @@ class RobotMind:
         return None if found is None else found[0]
 
     def expected(self, human: str) -> set[str]:
-        """pg^r's sub-task for the human now, with its equivalents (same method and target);
-        ``idle`` when the plan has nothing for the human yet."""
+        """pg^r's sub-task for the human now, with its equivalents (same method and target) when it
+        is ready, ``idle`` when it must wait; ``idle`` when the plan has nothing for the human."""
         w = self.world
         slots = self.remaining(human)
         if not slots:
             return {IDLE}
         sid = slots[0].subtask
-        out = {sid, *self.equivalents(sid, human)}
         if not w.tasks.ready(sid, w.done):
-            out.add(IDLE)
-        return out
+            # its sub-task must wait: it is expected to wait, not to do a ready one of the same
+            # method now (that one is someone else's, or later: not the human's work now)
+            return {sid, IDLE}
+        return {sid, *self.equivalents(sid, human)}
 
     def equivalents(self, sid: str, human: str) -> set[str]:
         """Sub-tasks the human may do instead of ``sid`` without a disparity: of the same method,
@@ -144,8 +148,12 @@ class RobotMind:
         return post.prob(self.expected(human))
 
     def prior_match(self, human: str, post: Posterior) -> float:
-        """The plan's expectation's share of the candidates: what an uninformed prior gives it."""
-        return len(self.expected(human) & set(post.probs)) / max(1, len(post.probs))
+        """What the uninformed prior gives the plan's expectation: its candidates' share of the prior
+        weights (of the candidates, when the posterior carries no prior)."""
+        expected = self.expected(human)
+        if post.prior:
+            return float(sum(w for c, w in post.prior.items() if c in expected))
+        return len(expected & set(post.probs)) / max(1, len(post.probs))
 
     def goal(self, agent: str) -> tuple[str | None, str | None]:
         """The agent's current sub-task in pg^r (its running one first) and its next action."""
@@ -176,7 +184,10 @@ class RobotMind:
             return False
         p = self.p_match(human, post)
         share = self.prior_match(human, post)  # 0: what the plan expects is not even possible now
-        now = p < self.params.tau and (p < share or share == 0)
+        # a disparity begins when the evidence is against the expectation by the Bayes factor
+        # odds(share) / odds(p) and lasts while P(match) stays below tau
+        against = share * (1 - p) >= self.params.disparity_factor * p * (1 - share)
+        now = p < self.params.tau and (share == 0 or against or self.disparities[human] is not None)
         if not now:
             self.disparities[human] = None
         elif self.disparities[human] is None:
