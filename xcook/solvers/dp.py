@@ -85,6 +85,7 @@ class _Model:
     pending: int  # bitmask: committed tasks that wait for a producer (appended when their producers are)
     fixed_at: list[int]  # pending task -> its committed start (else -1)
     agent_block: list[int]  # agent -> bitmask of its pending committed task (it is busy until that ends)
+    ratio_order: list[int]  # the tasks both of two agents may do, by cost ratio (agent 0 / agent 1)
     init: _Node = field(init=False)
 
     @property
@@ -217,7 +218,9 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
                    only=[row[0] if len(row) == 1 else -1
                          for row in ([i for i, d in enumerate(r) if d < BIG] for r in dur)],
                    res_users=res_users, cap_users=cap_users, t0=problem.t0, full=(1 << m) - 1, lag=lag,
-                   pending=pending, fixed_at=fixed_at, agent_block=agent_block)
+                   pending=pending, fixed_at=fixed_at, agent_block=agent_block,
+                   ratio_order=sorted((j for j in range(m) if len(agents) == 2 and max(cost[j]) < BIG),
+                                      key=lambda j: cost[j][0] / max(1, cost[j][0] + cost[j][1])))
     # the initial state: commitments already appended
     avail = [problem.agent_release(a) for a in agents]
     pos = [l_idx[problem.origin[a]] for a in agents]
@@ -326,15 +329,21 @@ def _normalise(model: _Model, done: int, span: int, avail: list[int], rfree: lis
 
 
 def _lower_bound(model: _Model, node: _Node) -> int:
-    a_n = model.n_agents
+    """A lower bound on the makespan of every completion of ``node``: the latest end so far, the
+    critical path from each open task's earliest start, and the agents' loads (see :func:`_load_bound`),
+    each exclusive resource's load."""
     span, avail, rfree, _, ready, _ = model.split(node.vec)
     lb = max(span, *avail)
     rest = model.full & ~node.done
     if not rest:
         return lb
-    load = list(avail)
-    total = sum(avail)
+    a_n = model.n_agents
     earliest_agent = min(avail)
+    # the earliest an agent can start anything: its open step, else the first task it may take
+    first = [BIG] * a_n
+    for v in range(a_n):
+        if node.open[v] >= 0:
+            first[v] = max(model.t0, ready[node.open[v]])
     for j in range(len(model.ids)):
         if not rest >> j & 1:
             continue
@@ -345,16 +354,45 @@ def _lower_bound(model: _Model, node: _Node) -> int:
         est = max(model.t0, ready[j], earliest_agent if only < 0 else avail[only])
         if est + model.tail[j] > lb:
             lb = est + model.tail[j]
-        total += model.min_cost[j]
-        if only >= 0:
-            load[only] += model.cost[j][only]
-    lb = max(lb, max(load), -(-total // a_n))
+        if model.head[j]:
+            r = max(model.t0, ready[j])
+            for v in model.capable[j]:
+                if node.open[v] < 0 and r < first[v]:
+                    first[v] = r
+    free = [max(a, f) if f < BIG else a for a, f in zip(avail, first, strict=True)]
+    lb = max(lb, _load_bound(model, rest, free))
     for r, users in enumerate(model.res_users):
         todo = users & rest
         if todo:
             lb = max(lb, rfree[r] + sum(model.min_dur[j] + model.proc[j]
                                         for j in range(len(model.ids)) if (todo >> j) & 1))
     return lb
+
+
+def _load_bound(model: _Model, rest: int, free: list[int]) -> int:
+    """The agents' work: every agent is busy from ``free`` with the remaining tasks it alone may do, and
+    the others are shared. With two agents the bound is the fractional assignment's (tasks split
+    between the agents in the order of their duration ratio, the exact LP optimum of unrelated
+    machines); otherwise the average load."""
+    load = list(free)
+    total = sum(free)
+    todo = rest & ~model.pending
+    for j in range(len(model.ids)):
+        if todo >> j & 1:
+            total += model.min_cost[j]
+            if model.only[j] >= 0:
+                load[model.only[j]] += model.cost[j][model.only[j]]
+    lb = max(max(load), -(-total // model.n_agents))
+    if model.n_agents != 2:
+        return lb
+    flex = [j for j in model.ratio_order if todo >> j & 1]
+    l0, l1 = load[0], load[1] + sum(model.cost[j][1] for j in flex)
+    for j in flex:  # move tasks to agent 0, the most efficient there first, until the loads cross
+        c0, c1 = model.cost[j]
+        if l0 + c0 >= l1 - c1 and c0 + c1 > 0:  # the crossing: a fraction x of j on agent 0, l0 + x c0 = l1 - (x c1)
+            return max(lb, -(-(l0 * (c0 + c1) + (l1 - l0) * c0) // (c0 + c1)))
+        l0, l1 = l0 + c0, l1 - c1
+    return max(lb, l0, l1)
 
 
 def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) -> list[_Node]:
