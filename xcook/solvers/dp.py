@@ -86,6 +86,11 @@ class _Model:
     fixed_at: list[int]  # pending task -> its committed start (else -1)
     agent_block: list[int]  # agent -> bitmask of its pending committed task (it is busy until that ends)
     ratio_order: list[int]  # the tasks both of two agents may do, by cost ratio (agent 0 / agent 1)
+    order: list[int]  # the tasks in a topological order
+    agent_sets: list[list[int]]  # the distinct sets of capable agents
+    agent_set: list[int]  # task -> its set of capable agents (an index in agent_sets)
+    after: list[int]  # task -> the least time from its start to its end (0 for a waiting committed task)
+    ready_at: int  # the offset of the task ready times in a time vector
     init: _Node = field(init=False)
 
     @property
@@ -206,8 +211,10 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
                 walk = min(0 if x < 0 else travel[v][x][starts[j]] for x in froms)
             row.append(dur[j][v] + min(walk, BIG))
         cost.append(row)
+    capable = [[i for i, d in enumerate(row) if d < BIG] for row in dur]
+    agent_sets = [list(c) for c in sorted({tuple(c) for c in capable})]
     model = _Model(ids=ids, n_agents=len(agents), dur=dur, proc=proc, cost=cost, min_cost=[min(r) for r in cost],
-                   capable=[[i for i, d in enumerate(row) if d < BIG] for row in dur],
+                   capable=capable,
                    start_loc=[l_idx[t.start_station] if t.start_station is not None else -1 for t in tasks],
                    end_loc=[l_idx[t.end_station] if t.end_station is not None else -1 for t in tasks],
                    res=[[r_idx[r] for r in t.resources] for t in tasks],
@@ -220,7 +227,10 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
                    res_users=res_users, cap_users=cap_users, t0=problem.t0, full=(1 << m) - 1, lag=lag,
                    pending=pending, fixed_at=fixed_at, agent_block=agent_block,
                    ratio_order=sorted((j for j in range(m) if len(agents) == 2 and max(cost[j]) < BIG),
-                                      key=lambda j: cost[j][0] / max(1, cost[j][0] + cost[j][1])))
+                                      key=lambda j: cost[j][0] / max(1, cost[j][0] + cost[j][1])),
+                   order=order, agent_sets=agent_sets, agent_set=[agent_sets.index(c) for c in capable],
+                   ready_at=1 + len(agents) + len(res_names) + off,
+                   after=[0 if pending >> j & 1 else min_dur[j] + proc[j] for j in range(m)])
     # the initial state: commitments already appended
     avail = [problem.agent_release(a) for a in agents]
     pos = [l_idx[problem.origin[a]] for a in agents]
@@ -291,38 +301,37 @@ def _normalise(model: _Model, done: int, span: int, avail: list[int], rfree: lis
 
     A component is raised to the least value every future transition would anyway impose (an open
     task cannot start before one of its capable agents is free, nor before the latest start so far,
-    nor before its unassigned predecessors can end), which leaves the future unchanged and lets
-    more states coincide or dominate each other.
+    nor before its unassigned predecessors can end, transitively), which leaves the future unchanged
+    and lets more states coincide or dominate each other.
     """
     rest = model.full & ~done
-    last = max(last, min(avail))
-    floor = [0] * len(ready)
-    for j in range(len(ready)):
-        if rest >> j & 1:
-            floor[j] = max(last, model.t0, min(avail[v] for v in model.capable[j]))
+    last = max(last, min(avail), model.t0)
+    free = [max(last, min(avail[v] for v in vs)) for vs in model.agent_sets]
     rd = [0] * len(ready)
-    for j in range(len(ready)):
-        if rest >> j & 1:
-            if model.pending >> j & 1:  # a waiting committed task: ready is its end so far
-                rd[j] = ready[j]
-                continue
-            r = max(ready[j], floor[j])
-            for p in model.pred_list[j]:
-                if rest >> p & 1:
-                    least = ready[p] if model.pending >> p & 1 else floor[p] + model.min_dur[p] + model.proc[p]
-                    if least > r:
-                        r = least
-            rd[j] = r
+    pending = model.pending
+    for j in model.order:
+        if not rest >> j & 1:
+            continue
+        if pending >> j & 1:  # a waiting committed task: ready is its end so far
+            rd[j] = ready[j]
+            continue
+        r = free[model.agent_set[j]]
+        if ready[j] > r:
+            r = ready[j]
+        for p in model.pred_list[j]:
+            if rest >> p & 1 and rd[p] + model.after[p] > r:
+                r = rd[p] + model.after[p]
+        rd[j] = r
     rf = [0] * len(rfree)
     for r, users in enumerate(model.res_users):
         todo = users & rest
         if todo:
-            rf[r] = max(rfree[r], min(floor[j] for j in range(len(ready)) if (todo >> j) & 1))
+            rf[r] = max(rfree[r], min(rd[j] for j in model.order if todo >> j & 1))
     cf = [0] * len(cfree)
     for c, users in enumerate(model.cap_users):
         todo = users & rest
         if todo:
-            least = min(floor[j] for j in range(len(ready)) if (todo >> j) & 1)
+            least = min(rd[j] for j in model.order if todo >> j & 1)
             off, size = model.cap_slots[c]
             cf[off:off + size] = [max(x, least) for x in cfree[off:off + size]]
     return (span, *avail, *rf, *cf, *rd, last)
@@ -330,69 +339,62 @@ def _normalise(model: _Model, done: int, span: int, avail: list[int], rfree: lis
 
 def _lower_bound(model: _Model, node: _Node) -> int:
     """A lower bound on the makespan of every completion of ``node``: the latest end so far, the
-    critical path from each open task's earliest start, and the agents' loads (see :func:`_load_bound`),
-    each exclusive resource's load."""
-    span, avail, rfree, _, ready, _ = model.split(node.vec)
-    lb = max(span, *avail)
+    critical path from each open task's earliest start (its normalised ready time), each exclusive
+    resource's load and the agents' loads: every agent is busy from the earliest it can start
+    anything with the remaining tasks it alone may do, and the others are shared - with two agents
+    as in the fractional assignment (tasks split between the agents in the order of their cost
+    ratio: the LP optimum of unrelated machines), otherwise on average."""
+    vec = node.vec
+    a_n = model.n_agents
+    avail = vec[1:1 + a_n]
+    lb = max(vec[0], *avail)
     rest = model.full & ~node.done
     if not rest:
         return lb
-    a_n = model.n_agents
-    earliest_agent = min(avail)
-    # the earliest an agent can start anything: its open step, else the first task it may take
-    first = [BIG] * a_n
-    for v in range(a_n):
-        if node.open[v] >= 0:
-            first[v] = max(model.t0, ready[node.open[v]])
-    for j in range(len(model.ids)):
+    ready = vec[model.ready_at:-1]
+    first = [BIG] * len(model.agent_sets)  # the earliest ready time of a first step, per agent set
+    load = [0] * a_n
+    shared = 0  # the least cost of the tasks more than one agent may do
+    pending = model.pending
+    for j in model.order:
         if not rest >> j & 1:
             continue
-        if model.pending >> j & 1:  # its duration is already in its agent's free time
-            lb = max(lb, ready[j] + model.tail[j] - model.min_dur[j])
+        r = ready[j]
+        if pending >> j & 1:  # its duration is already in its agent's free time
+            lb = max(lb, r + model.tail[j] - model.min_dur[j])
             continue
-        only = model.only[j]
-        est = max(model.t0, ready[j], earliest_agent if only < 0 else avail[only])
-        if est + model.tail[j] > lb:
-            lb = est + model.tail[j]
-        if model.head[j]:
-            r = max(model.t0, ready[j])
-            for v in model.capable[j]:
-                if node.open[v] < 0 and r < first[v]:
-                    first[v] = r
-    free = [max(a, f) if f < BIG else a for a, f in zip(avail, first, strict=True)]
-    lb = max(lb, _load_bound(model, rest, free))
+        if r + model.tail[j] > lb:
+            lb = r + model.tail[j]
+        if model.head[j] and r < first[model.agent_set[j]]:
+            first[model.agent_set[j]] = r
+        if model.only[j] >= 0:
+            load[model.only[j]] += model.cost[j][model.only[j]]
+        else:
+            shared += model.min_cost[j]
+    for v in range(a_n):  # the earliest agent v can start anything: its open step, or a first step
+        step = node.open[v]
+        start = ready[step] if step >= 0 else min(
+            (f for f, vs in zip(first, model.agent_sets, strict=True) if v in vs), default=BIG)
+        load[v] += max(avail[v], start) if start < BIG else avail[v]
+    lb = max(lb, *load, -(-(sum(load) + shared) // a_n))
     for r, users in enumerate(model.res_users):
         todo = users & rest
         if todo:
-            lb = max(lb, rfree[r] + sum(model.min_dur[j] + model.proc[j]
-                                        for j in range(len(model.ids)) if (todo >> j) & 1))
-    return lb
+            lb = max(lb, vec[1 + a_n + r] + sum(model.after[j] for j in model.order if todo >> j & 1))
+    return lb if a_n != 2 else max(lb, _lp_bound(model, rest, load))
 
 
-def _load_bound(model: _Model, rest: int, free: list[int]) -> int:
-    """The agents' work: every agent is busy from ``free`` with the remaining tasks it alone may do, and
-    the others are shared. With two agents the bound is the fractional assignment's (tasks split
-    between the agents in the order of their duration ratio, the exact LP optimum of unrelated
-    machines); otherwise the average load."""
-    load = list(free)
-    total = sum(free)
-    todo = rest & ~model.pending
-    for j in range(len(model.ids)):
-        if todo >> j & 1:
-            total += model.min_cost[j]
-            if model.only[j] >= 0:
-                load[model.only[j]] += model.cost[j][model.only[j]]
-    lb = max(max(load), -(-total // model.n_agents))
-    if model.n_agents != 2:
-        return lb
-    flex = [j for j in model.ratio_order if todo >> j & 1]
+def _lp_bound(model: _Model, rest: int, load: list[int]) -> int:
+    """Two agents' loads in the fractional assignment of the shared tasks, given ``load`` (each
+    agent's start plus its own tasks)."""
+    flex = [j for j in model.ratio_order if rest >> j & 1 and not model.pending >> j & 1]
     l0, l1 = load[0], load[1] + sum(model.cost[j][1] for j in flex)
     for j in flex:  # move tasks to agent 0, the most efficient there first, until the loads cross
         c0, c1 = model.cost[j]
-        if l0 + c0 >= l1 - c1 and c0 + c1 > 0:  # the crossing: a fraction x of j on agent 0, l0 + x c0 = l1 - (x c1)
-            return max(lb, -(-(l0 * (c0 + c1) + (l1 - l0) * c0) // (c0 + c1)))
+        if l0 + c0 >= l1 - c1 and c0 + c1 > 0:  # the crossing: a fraction x of j on agent 0, l0 + x c0 = l1 - x c1
+            return -(-(l0 * (c0 + c1) + (l1 - l0) * c0) // (c0 + c1))
         l0, l1 = l0 + c0, l1 - c1
-    return max(lb, l0, l1)
+    return max(l0, l1)
 
 
 def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) -> list[_Node]:
@@ -502,7 +504,36 @@ def _greedy(model: _Model) -> _Node | None:
         return node
 
     found = [g for g in (run("bound"), run("start")) if g is not None]
-    return min(found, key=lambda g: g.vec[0]) if found else None
+    best = min(found, key=lambda g: g.vec[0]) if found else None
+    return _dive(model, best, 10 * len(model.ids) + 50)
+
+
+def _dive(model: _Model, best: _Node | None, budget: int) -> _Node | None:
+    """A depth-first search for a better incumbent than ``best``, the children with the least bound
+    (then the least agent time used) first, within ``budget`` expansions."""
+    a_n = model.n_agents
+    ub = best.vec[0] if best is not None else BIG
+    seen: set[tuple[int, tuple[int, ...], tuple[int, ...], tuple[int, ...]]] = set()
+    stack = [[model.init]]
+    while stack and budget > 0:
+        kids = stack[-1]
+        if not kids:
+            stack.pop()
+            continue
+        node = kids.pop()
+        if node.lb >= ub:
+            continue
+        if node.done == model.full:
+            best, ub = node, node.vec[0]
+            continue
+        key = (node.done, node.pos, node.open, node.vec)
+        if key in seen:
+            continue
+        seen.add(key)
+        budget -= 1
+        stack.append(sorted((c for c in _children(model, node, True) if c.lb < ub),
+                            key=lambda c: (c.lb, sum(c.vec[1:1 + a_n])), reverse=True))
+    return best
 
 
 def _moves(node: _Node) -> list[tuple[int, int, int]]:
@@ -523,9 +554,9 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
     """Best-first search; returns (the best complete node if better than ub, the proven bound)."""
     fronts: dict[tuple[int, tuple[int, ...], tuple[int, ...]], list[_Node]] = {}
     counter = itertools.count()
-    heap: list[tuple[int, int, int, _Node]] = [(model.init.lb, 0, next(counter), model.init)]
+    heap: list[tuple[int, int, int, int, _Node]] = [(model.init.lb, 0, 0, next(counter), model.init)]
     while heap:
-        lb, _, _, node = heapq.heappop(heap)
+        lb, _, _, _, node = heapq.heappop(heap)
         if not node.alive:
             continue
         if lb >= ub:
@@ -557,7 +588,9 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
                     continue
                 front.append(child)
             stats["states"] += 1
-            heapq.heappush(heap, (child.lb, -bin(child.done).count("1"), next(counter), child))
+            # among equal bounds: deeper first, then the least agent time used (the least idle)
+            heapq.heappush(heap, (child.lb, -bin(child.done).count("1"), sum(child.vec[1:1 + model.n_agents]),
+                                  next(counter), child))
     return None, ub
 
 
