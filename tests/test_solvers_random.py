@@ -46,6 +46,22 @@ def test_dp_pruning_keeps_the_optimum(problem: Problem) -> None:
     assert solve_dp(problem, OPTS).makespan == solve_dp(problem, OPTS, prune=False).makespan
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_dp_chooses_the_best_parse_graph_inside_one_search(seed: int) -> None:
+    """With the Or nodes decided inside the search, the optimum is the best over the parse graphs, each
+    searched alone (its options forced)."""
+    from dataclasses import replace
+
+    p = random_problem(12, seed, or_nodes=4, stations=2, resources=1)
+    choices = p.choice_sets()
+    assert len(choices) == 16
+    best = min(solve_dp(replace(p, forced=c), OPTS).makespan for c in choices)
+    s = solve_dp(p, OPTS)
+    assert s.optimal and s.makespan == best
+    assert validate_schedule(p, s) is None
+    assert len(s.choices) == 4
+
+
 def test_twins_are_detected() -> None:
     p = random_problem(8, 3, twins=2, edge_p=0.2)
     chains = symmetry_chains(p)

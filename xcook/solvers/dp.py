@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass, field
 
 from xcook.solvers.options import SolveOptions
-from xcook.solvers.problem import Problem
+from xcook.solvers.problem import Problem, Task
 from xcook.solvers.schedule import Schedule, build_schedule
 from xcook.solvers.symmetry import symmetry_chains
 
@@ -45,6 +45,62 @@ class _Node:
     move: tuple[int, int, int] | None = None  # (task, agent, start)
     alive: bool = True
     open: tuple[int, ...] = ()  # per agent: the next step of the sub-task it is inside (-1: none)
+    dec: int = 0  # bitmask of the options chosen so far (see _Choices)
+
+
+@dataclass
+class _Choices:
+    """The Or options of a model: choosing inside the search.
+
+    The first moves of the search choose an option at each Or node in turn (``or_opts``, an Or node
+    after the one its parent option belongs to), skipping the Or nodes under an option not chosen;
+    choosing an option removes the tasks of its siblings (``opt_kill``). The decided options always
+    extend to a feasible choice of options (``feasible``: requires, goals, commitments). The bounds
+    of a partly decided state count the tasks every completion does plus, for each undecided Or
+    node, the least work of its options, so that whole subtrees of choices are cut at once.
+    """
+
+    ids: list[str]  # option ids, in bit order
+    feasible: list[int]  # the feasible full choices, as option bitmasks
+    path: list[int]  # task -> its option and the options above it (0: none)
+    opt_kill: list[int]  # option -> the tasks choosing it removes (those below its siblings)
+    or_opts: list[tuple[int, int]]  # Or node -> (its parent option's bit mask (0: none), its options' mask)
+    inner: list[int]  # task -> its innermost option (-1: none)
+    width: int  # 1 + the number of agents
+    work: list[list[int]]  # option -> least (shared cost, agent 0's own cost, ...) of the tasks below it
+    cache: dict[int, tuple[int, int, list[int], int]] = field(default_factory=dict)  # dec -> info(dec)
+    ok: dict[int, bool] = field(default_factory=dict)  # dec -> consistent
+
+    def consistent(self, dec: int) -> bool:
+        """Whether some feasible choice has the options ``dec``."""
+        known = self.ok.get(dec)
+        if known is None:
+            known = self.ok[dec] = any(dec & ~f == 0 for f in self.feasible)
+        return known
+
+    def choice(self, dec: int) -> frozenset[str]:
+        """The options of a complete state's decisions."""
+        return frozenset(o for k, o in enumerate(self.ids) if dec >> k & 1)
+
+    def info(self, dec: int) -> tuple[int, int, list[int], int]:
+        """(the tasks present in every completion, the least shared and per-agent own cost of the
+        undecided Or nodes' options, the next Or node to decide or -1)."""
+        got = self.cache.get(dec)
+        if got is None:
+            sure = 0
+            for j, path in enumerate(self.path):
+                if path & ~dec == 0:
+                    sure |= 1 << j
+            extra = [0] * self.width
+            undecided = -1
+            for node, (parent, opts) in enumerate(self.or_opts):
+                if (parent == 0 or parent & dec) and not opts & dec:
+                    undecided = node if undecided < 0 else undecided
+                    least = [min(self.work[o][k] for o in range(len(self.ids)) if opts >> o & 1)
+                             for k in range(len(extra))]
+                    extra = [x + y for x, y in zip(extra, least, strict=True)]
+            got = self.cache[dec] = (sure, extra[0], extra[1:], undecided)
+        return got
 
 
 @dataclass
@@ -91,6 +147,7 @@ class _Model:
     agent_set: list[int]  # task -> its set of capable agents (an index in agent_sets)
     after: list[int]  # task -> the least time from its start to its end (0 for a waiting committed task)
     ready_at: int  # the offset of the task ready times in a time vector
+    choices: _Choices
     init: _Node = field(init=False)
 
     @property
@@ -108,8 +165,10 @@ class _Model:
                 list(vec[1 + a + r + c:-1]), vec[-1])
 
 
-def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], prune: bool) -> _Model | None:
-    tasks = problem.present(chosen)
+def _build(problem: Problem, choices: list[frozenset[str]], chains: list[list[str]], prune: bool) -> _Model | None:
+    """The model of the tasks of the feasible ``choices`` of options (None: their order is cyclic)."""
+    used = sorted(set().union(*choices))
+    tasks = [t for t in problem.tasks if t.option is None or t.option in used]
     ids = [t.id for t in tasks]
     pos_of = {tid: i for i, tid in enumerate(ids)}
     agents = list(problem.agents)
@@ -179,9 +238,12 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
     order = _topo(preds, m)
     if order is None:
         return None
-    for j in reversed(order):
+    choice = _choices(problem, choices, used, tasks, agents)
+    for j in reversed(order):  # through the successors present whenever j is
         tail[j] = min_dur[j] + proc[j] + max((tail[s] if s not in lag[j] else lag[j][s] + tail[s] - min_dur[s]
-                                              for s in range(m) if succs[j] >> s & 1), default=0)
+                                              for s in range(m)
+                                              if succs[j] >> s & 1 and choice.path[s] & ~choice.path[j] == 0),
+                                             default=0)
     res_users = [0] * len(res_names)
     cap_users = [0] * len(cap_names)
     for j, t in enumerate(tasks):
@@ -230,7 +292,8 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
                                       key=lambda j: cost[j][0] / max(1, cost[j][0] + cost[j][1])),
                    order=order, agent_sets=agent_sets, agent_set=[agent_sets.index(c) for c in capable],
                    ready_at=1 + len(agents) + len(res_names) + off,
-                   after=[0 if pending >> j & 1 else min_dur[j] + proc[j] for j in range(m)])
+                   after=[0 if pending >> j & 1 else min_dur[j] + proc[j] for j in range(m)], choices=choice)
+    _option_work(model)
     # the initial state: commitments already appended
     avail = [problem.agent_release(a) for a in agents]
     pos = [l_idx[problem.origin[a]] for a in agents]
@@ -264,13 +327,78 @@ def _build(problem: Problem, chosen: frozenset[str], chains: list[list[str]], pr
             for k in range(m):
                 if succs[j] >> k & 1:
                     ready[k] = max(ready[k], end + lag[j].get(k, 0))
-    vec = _normalise(model, done, span, avail, rfree, cfree, ready, 0)
+    dec = choice.feasible[0]
+    for f in choice.feasible:  # the options every feasible choice has are decided from the start
+        dec &= f
+    for k in range(len(choice.ids)):
+        if dec >> k & 1:
+            done |= choice.opt_kill[k]
+    vec = _normalise(model, done, dec, span, avail, rfree, cfree, ready, 0)
     node: _Node | None = None
     for mv in moves:
         node = _Node(done=0, pos=(), vec=(), lb=0, parent=node, move=mv)
-    model.init = _Node(done=done, pos=tuple(pos), vec=vec, lb=0, parent=node, open=tuple(opened))
+    model.init = _Node(done=done, pos=tuple(pos), vec=vec, lb=0, parent=node, open=tuple(opened), dec=dec)
     model.init.lb = _lower_bound(model, model.init) if prune else max(span, *avail)
     return model
+
+
+def _choices(problem: Problem, choices: list[frozenset[str]], used: list[str], tasks: list[Task],
+             agents: list[str]) -> _Choices:
+    bit = {o: k for k, o in enumerate(used)}
+    option = {o.id: o for o in problem.options}
+
+    def path_of(opt: str | None) -> int:
+        mask = 0
+        while opt is not None:
+            mask |= 1 << bit[opt]
+            opt = option[opt].parent
+        return mask
+
+    path = [path_of(t.option) for t in tasks]
+    siblings = [sum(1 << bit[x] for x in used if x != o and option[x].or_node == option[o].or_node) for o in used]
+
+    def parent_bit(opt: str | None) -> int:
+        return 1 << bit[opt] if opt is not None else 0
+
+    or_opts: dict[str, list[int]] = {}
+    for o in used:
+        or_opts.setdefault(option[o].or_node, []).append(bit[o])
+    return _Choices(ids=used, feasible=[sum(1 << bit[o] for o in c) for c in choices], path=path,
+                    opt_kill=[sum(1 << j for j, p in enumerate(path) if p & siblings[k]) for k in range(len(used))],
+                    or_opts=[(parent_bit(option[used[os[0]]].parent), sum(1 << k for k in os))
+                             for os in or_opts.values()],
+                    inner=[bit[t.option] if t.option is not None else -1 for t in tasks], width=1 + len(agents),
+                    work=[])
+
+
+def _option_work(model: _Model) -> None:
+    """Each option's least work below it: its own tasks' costs plus, for each Or node directly below
+    it, the least over that node's options (componentwise: shared cost, each agent's own cost)."""
+    ch = model.choices
+    n = len(ch.ids)
+    width = ch.width
+    own = [[0] * width for _ in range(n)]
+    for j, k in enumerate(ch.inner):
+        if k < 0 or model.pending >> j & 1:
+            continue
+        if model.only[j] >= 0:
+            own[k][1 + model.only[j]] += model.cost[j][model.only[j]]
+        else:
+            own[k][0] += model.min_cost[j]
+    work: list[list[int] | None] = [None] * n
+
+    def of(k: int) -> list[int]:
+        got = work[k]
+        if got is None:
+            got = list(own[k])
+            for parent, opts in ch.or_opts:
+                if parent == 1 << k:
+                    least = [min(of(o)[i] for o in range(n) if opts >> o & 1) for i in range(width)]
+                    got = [x + y for x, y in zip(got, least, strict=True)]
+            work[k] = got
+        return got
+
+    ch.work = [of(k) for k in range(n)]
 
 
 def _take_slot(model: _Model, cfree: list[int], c: int, until: int) -> None:
@@ -295,16 +423,17 @@ def _topo(preds: list[int], m: int) -> list[int] | None:
     return order
 
 
-def _normalise(model: _Model, done: int, span: int, avail: list[int], rfree: list[int], cfree: list[int],
-               ready: list[int], last: int) -> tuple[int, ...]:
+def _normalise(model: _Model, done: int, dec: int, span: int, avail: list[int], rfree: list[int],
+               cfree: list[int], ready: list[int], last: int) -> tuple[int, ...]:
     """The canonical time vector of a state.
 
     A component is raised to the least value every future transition would anyway impose (an open
     task cannot start before one of its capable agents is free, nor before the latest start so far,
-    nor before its unassigned predecessors can end, transitively), which leaves the future unchanged
-    and lets more states coincide or dominate each other.
+    nor before its unassigned predecessors present in every completion can end, transitively), which
+    leaves the future unchanged and lets more states coincide or dominate each other.
     """
     rest = model.full & ~done
+    sure = rest & model.choices.info(dec)[0]
     last = max(last, min(avail), model.t0)
     free = [max(last, min(avail[v] for v in vs)) for vs in model.agent_sets]
     rd = [0] * len(ready)
@@ -319,7 +448,7 @@ def _normalise(model: _Model, done: int, span: int, avail: list[int], rfree: lis
         if ready[j] > r:
             r = ready[j]
         for p in model.pred_list[j]:
-            if rest >> p & 1 and rd[p] + model.after[p] > r:
+            if sure >> p & 1 and rd[p] + model.after[p] > r:
                 r = rd[p] + model.after[p]
         rd[j] = r
     rf = [0] * len(rfree)
@@ -343,7 +472,8 @@ def _lower_bound(model: _Model, node: _Node) -> int:
     resource's load and the agents' loads: every agent is busy from the earliest it can start
     anything with the remaining tasks it alone may do, and the others are shared - with two agents
     as in the fractional assignment (tasks split between the agents in the order of their cost
-    ratio: the LP optimum of unrelated machines), otherwise on average."""
+    ratio: the LP optimum of unrelated machines), otherwise on average. Only the tasks every
+    completion does count, plus the least work of each undecided Or node."""
     vec = node.vec
     a_n = model.n_agents
     avail = vec[1:1 + a_n]
@@ -351,22 +481,28 @@ def _lower_bound(model: _Model, node: _Node) -> int:
     rest = model.full & ~node.done
     if not rest:
         return lb
+    sure_all, shared, own, _ = model.choices.info(node.dec)
+    sure = rest & sure_all
     ready = vec[model.ready_at:-1]
     first = [BIG] * len(model.agent_sets)  # the earliest ready time of a first step, per agent set
-    load = [0] * a_n
-    shared = 0  # the least cost of the tasks more than one agent may do
+    load = list(own)
+    latest = -1  # the latest ready time of a task every completion does
     pending = model.pending
     for j in model.order:
         if not rest >> j & 1:
             continue
         r = ready[j]
+        if model.head[j] and r < first[model.agent_set[j]]:
+            first[model.agent_set[j]] = r
+        if not sure >> j & 1:
+            continue
         if pending >> j & 1:  # its duration is already in its agent's free time
             lb = max(lb, r + model.tail[j] - model.min_dur[j])
             continue
+        if r > latest:
+            latest = r
         if r + model.tail[j] > lb:
             lb = r + model.tail[j]
-        if model.head[j] and r < first[model.agent_set[j]]:
-            first[model.agent_set[j]] = r
         if model.only[j] >= 0:
             load[model.only[j]] += model.cost[j][model.only[j]]
         else:
@@ -375,13 +511,13 @@ def _lower_bound(model: _Model, node: _Node) -> int:
         step = node.open[v]
         start = ready[step] if step >= 0 else min(
             (f for f, vs in zip(first, model.agent_sets, strict=True) if v in vs), default=BIG)
-        load[v] += max(avail[v], start) if start < BIG else avail[v]
+        load[v] += max(avail[v], min(start, latest))  # (if it does nothing more, a sure task ends later)
     lb = max(lb, *load, -(-(sum(load) + shared) // a_n))
     for r, users in enumerate(model.res_users):
-        todo = users & rest
+        todo = users & sure
         if todo:
             lb = max(lb, vec[1 + a_n + r] + sum(model.after[j] for j in model.order if todo >> j & 1))
-    return lb if a_n != 2 else max(lb, _lp_bound(model, rest, load))
+    return lb if a_n != 2 else max(lb, _lp_bound(model, sure, load))
 
 
 def _lp_bound(model: _Model, rest: int, load: list[int]) -> int:
@@ -400,7 +536,20 @@ def _lp_bound(model: _Model, rest: int, load: list[int]) -> int:
 def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) -> list[_Node]:
     out: list[_Node] = []
     span, avail, rfree, cfree, ready_vec, last = model.split(node.vec)
-    done = node.done
+    done, choices = node.done, model.choices
+    undecided = choices.info(node.dec)[3]
+    if undecided >= 0:  # choose an option of the next Or node first
+        opts = choices.or_opts[undecided][1]
+        for k in range(len(choices.ids)):
+            dec = node.dec | 1 << k
+            if opts >> k & 1 and choices.consistent(dec):
+                gone = done | choices.opt_kill[k]
+                child = _Node(done=gone, pos=node.pos, vec=_normalise(model, gone, dec, span, avail, rfree, cfree,
+                                                                       ready_vec, last),
+                              lb=0, parent=node, open=node.open, dec=dec)
+                child.lb = _lower_bound(model, child) if prune else node.lb
+                out.append(child)
+        return out
     for j in range(len(model.ids)):
         if done >> j & 1 or model.preds[j] & ~done:
             continue
@@ -456,16 +605,17 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
             opened = node.open if node.open[v] == model.nxt[j] else (
                 *node.open[:v], model.nxt[j], *node.open[v + 1:])
             child = _Node(done=new_done, pos=pos,
-                          vec=_normalise(model, new_done, max(span, finish), new_avail, new_rfree, new_cfree,
+                          vec=_normalise(model, new_done, node.dec, max(span, finish), new_avail, new_rfree, new_cfree,
                                          new_ready, start if prune else 0),
-                          lb=0, parent=node, move=(j, v, start), open=opened)
+                          lb=0, parent=node, move=(j, v, start), open=opened, dec=node.dec)
             child.lb = _lower_bound(model, child) if prune else max(span, finish, *new_avail)
             out.append(child)
     return out
 
 
 def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
-    """Append the waiting committed task j (all its producers assigned): it ends at its ready time."""
+    """Append the waiting committed task j (all its present producers assigned): it ends at its ready
+    time."""
     span, avail, rfree, cfree, ready, last = model.split(node.vec)
     v = model.capable[j][0]
     end = ready[j]
@@ -481,8 +631,9 @@ def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
         pos = (*pos[:v], model.end_loc[j], *pos[v + 1:])
     done = node.done | 1 << j
     opened = (*node.open[:v], model.nxt[j], *node.open[v + 1:])
-    child = _Node(done=done, pos=pos, vec=_normalise(model, done, max(span, finish), avail, rfree, cfree, ready, last),
-                  lb=0, parent=node, move=(j, v, model.fixed_at[j]), open=opened)
+    child = _Node(done=done, pos=pos,
+                  vec=_normalise(model, done, node.dec, max(span, finish), avail, rfree, cfree, ready, last),
+                  lb=0, parent=node, move=(j, v, model.fixed_at[j]), open=opened, dec=node.dec)
     child.lb = _lower_bound(model, child)
     return child
 
@@ -513,7 +664,7 @@ def _dive(model: _Model, best: _Node | None, budget: int) -> _Node | None:
     (then the least agent time used) first, within ``budget`` expansions."""
     a_n = model.n_agents
     ub = best.vec[0] if best is not None else BIG
-    seen: set[tuple[int, tuple[int, ...], tuple[int, ...], tuple[int, ...]]] = set()
+    seen: set[tuple[int, int, tuple[int, ...], tuple[int, ...], tuple[int, ...]]] = set()
     stack = [[model.init]]
     while stack and budget > 0:
         kids = stack[-1]
@@ -526,7 +677,7 @@ def _dive(model: _Model, best: _Node | None, budget: int) -> _Node | None:
         if node.done == model.full:
             best, ub = node, node.vec[0]
             continue
-        key = (node.done, node.pos, node.open, node.vec)
+        key = (node.done, node.dec, node.pos, node.open, node.vec)
         if key in seen:
             continue
         seen.add(key)
@@ -552,7 +703,7 @@ class _Timeout(Exception):
 
 def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[str, int]) -> tuple[_Node | None, int]:
     """Best-first search; returns (the best complete node if better than ub, the proven bound)."""
-    fronts: dict[tuple[int, tuple[int, ...], tuple[int, ...]], list[_Node]] = {}
+    fronts: dict[tuple[int, int, tuple[int, ...], tuple[int, ...]], list[_Node]] = {}
     counter = itertools.count()
     heap: list[tuple[int, int, int, int, _Node]] = [(model.init.lb, 0, 0, next(counter), model.init)]
     while heap:
@@ -570,7 +721,7 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
         for child in _children(model, node, prune):
             if child.lb >= ub:
                 continue
-            key = (child.done, child.pos, child.open)
+            key = (child.done, child.dec, child.pos, child.open)
             front = fronts.setdefault(key, [])
             if prune:
                 if any(all(x <= y for x, y in zip(o.vec, child.vec, strict=True)) for o in front):
@@ -594,27 +745,34 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
     return None, ub
 
 
+def _models(problem: Problem, chains: list[list[str]], prune: bool) -> list[_Model]:
+    """One model over every feasible choice of options (the choice is made inside the search); when
+    the tasks of all choices together have a cyclic order, one model per choice."""
+    feasible = [c for c in problem.choice_sets() if problem.feasible_choice(c)]
+    if not feasible:
+        return []
+    model = _build(problem, feasible, chains, prune)
+    if model is not None:
+        return [model]
+    models = [_build(problem, [c], chains, prune) for c in feasible]
+    return sorted((m for m in models if m is not None), key=lambda m: m.init.lb)
+
+
 def greedy_schedule(problem: Problem,
                     max_choices: int = 64) -> tuple[frozenset[str], dict[str, tuple[str, int]]] | None:
-    """A quick feasible schedule (the DP's greedy incumbent over up to ``max_choices`` parse graphs, the
-    most promising first): (chosen options, task -> (agent, start)), or None. CP-SAT's hint."""
-    chains = symmetry_chains(problem)
-    models = []
-    for chosen in problem.choice_sets():
-        if problem.feasible_choice(chosen):
-            model = _build(problem, chosen, chains, True)
-            if model is not None:
-                models.append((chosen, model))
-    models.sort(key=lambda cm: cm[1].init.lb)
-    best: tuple[int, frozenset[str], _Model, _Node] | None = None
-    for chosen, model in models[:max_choices]:
+    """A quick feasible schedule (the DP's incumbent; over up to ``max_choices`` models, the most
+    promising first, when the choices need separate models): (chosen options, task -> (agent,
+    start)), or None. CP-SAT's hint."""
+    best: tuple[int, _Model, _Node] | None = None
+    for model in _models(problem, symmetry_chains(problem), True)[:max_choices]:
         g = _greedy(model)
         if g is not None and (best is None or g.vec[0] < best[0]):
-            best = (g.vec[0], chosen, model, g)
+            best = (g.vec[0], model, g)
     if best is None:
         return None
-    _, chosen, model, node = best
-    return chosen, {model.ids[j]: (problem.agents[v], start) for j, v, start in _moves(node)}
+    _, model, node = best
+    assignment = {model.ids[j]: (problem.agents[v], start) for j, v, start in _moves(node)}
+    return model.choices.choice(node.dec), assignment
 
 
 def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bool = True) -> Schedule:
@@ -622,36 +780,29 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
     options = options or SolveOptions()
     t_start = time.monotonic()
     deadline = t_start + options.time_limit
-    chains = symmetry_chains(problem) if prune else []
-    models: list[tuple[frozenset[str], _Model]] = []
-    for chosen in problem.choice_sets():
-        if problem.feasible_choice(chosen):
-            model = _build(problem, chosen, chains, prune)
-            if model is not None:
-                models.append((chosen, model))
-    models.sort(key=lambda cm: cm[1].init.lb)
-    best: tuple[frozenset[str], _Model, _Node] | None = None
+    models = _models(problem, symmetry_chains(problem) if prune else [], prune)
+    best: tuple[_Model, _Node] | None = None
     ub = BIG
-    if prune:  # incumbents from the most promising parse graphs (all of them until one is found)
-        for k, (chosen, model) in enumerate(models):
+    if prune:  # incumbents from the most promising models (all of them until one is found)
+        for k, model in enumerate(models):
             if k >= 8 and best is not None:
                 break
             g = _greedy(model)
             if g is not None and g.vec[0] < ub:
-                ub, best = g.vec[0], (chosen, model, g)
+                ub, best = g.vec[0], (model, g)
     stats = self_stats = {"expanded": 0, "states": 0}
     bounds: list[int] = []
     timed_out = False
-    for i, (chosen, model) in enumerate(models):
+    for i, model in enumerate(models):
         try:
             found, bound = _search(model, ub, prune, deadline, stats)
         except _Timeout:
             timed_out = True
             bounds.append(stats["bound"])
-            bounds += [m.init.lb for _, m in models[i + 1:]]
+            bounds += [m.init.lb for m in models[i + 1:]]
             break
         if found is not None:
-            ub, best = found.vec[0], (chosen, model, found)
+            ub, best = found.vec[0], (model, found)
         bounds.append(min(bound, ub))
     if best is None:
         from xcook.diagnostics import Kind, XcookError
@@ -660,10 +811,10 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
             raise XcookError(f"{problem.name}: the DP found no schedule within {options.time_limit:g} s", Kind.PLAN)
         why = problem.infeasible_reason() or "cyclic order, or a need nothing produces"
         raise XcookError(f"{problem.name}: no feasible schedule ({why})", Kind.PLAN)
-    chosen, model, node = best
+    model, node = best
     LAST_STATS.clear()
     LAST_STATS.update(self_stats)
     assignment = {model.ids[j]: (problem.agents[v], start) for j, v, start in _moves(node)}
     bound = min([ub, *bounds]) if timed_out else ub
-    return build_schedule(problem, "dp", assignment, chosen, optimal=not timed_out, bound=bound,
-                          seconds=time.monotonic() - t_start)
+    return build_schedule(problem, "dp", assignment, model.choices.choice(node.dec),
+                          optimal=not timed_out, bound=bound, seconds=time.monotonic() - t_start)
