@@ -9,7 +9,8 @@ issue's reference figures). Columns:
   (done set, agents' running tasks), time-driven, without pruning (the baseline);
 - "3 agents": the same family with three agents; "2 res.": two exclusive resources (each sub-task
   uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel);
-- "10 Or": 26 sub-tasks, ten Or nodes over two groups of 1-2 sub-tasks each (1024 parse graphs);
+- "10 Or": 26 sub-tasks, ten Or nodes over two groups of 1-2 sub-tasks each (1024 parse graphs); the DP
+  chooses the options inside one search; "per graph": the DP run on each parse graph alone (the baseline);
 - recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers; the
   shipped two-order juice task with and without the DP's pruning.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
@@ -26,6 +27,7 @@ import re
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from xcook.compiler.parse import parse_spec
@@ -84,6 +86,28 @@ def dijkstra(problem: Problem, time_limit: float) -> tuple[int | None, bool]:
                     run[k] = (-1, 0)
             heapq.heappush(heap, (nxt, d, st, tuple(run)))
     return None, True
+
+
+def per_parse_graph(problem: Problem, time_limit: float) -> tuple[float | None, bool]:
+    """The DP run on each parse graph alone (its options forced), the best kept: the baseline of
+    choosing inside the search. (best makespan, whether every parse graph was solved in time)."""
+    deadline = time.monotonic() + time_limit
+    best = None
+    for chosen in problem.choice_sets():
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return best, False
+        one = replace(problem, forced=chosen)
+        if not one.feasible_choice(chosen):
+            continue
+        try:
+            s = solve_dp(one, SolveOptions(time_limit=left, seed=0, workers=1))
+        except XcookError:  # no schedule within the time left
+            return best, False
+        if not s.optimal:
+            return best, False
+        best = s.makespan if best is None else min(best, s.makespan)
+    return best, True
 
 
 def juice_orders(k: int) -> str:
@@ -169,10 +193,30 @@ def main(argv: list[str] | None = None) -> int:
                         bsecs.append(s.seconds)
             row(n, label, ok, secs, "cpsat-plain", bok, bsecs)
 
+    def dp_or_rows(n: int) -> None:
+        ok = bok = 0
+        secs, bsecs = [], []
+        for seed in range(args.seeds):
+            p = random_problem(n, seed, stations=0, resources=0, or_nodes=10)
+            print(f"  dp 10 Or n={n} seed={seed} ...", file=sys.stderr)
+            s = solve_dp(p, opts)
+            assert validate_schedule(p, s) is None
+            ok += s.optimal
+            secs.append(s.seconds)
+            t = time.monotonic()
+            value, proved = per_parse_graph(p, args.time_limit)
+            bsecs.append(time.monotonic() - t)
+            bok += proved
+            if proved and s.optimal:
+                assert value == s.makespan, (n, seed, value, s.makespan)
+        row(n, "dp 10 Or", ok, secs, "per graph", bok, bsecs)
+
     part = args.only
     if part in (None, "dp"):
         dp_rows("dp", dp_sizes)
         dp_rows("dp 3 agents", [10] if args.quick else [10, 14], agents=3)
+        if not args.quick:
+            dp_or_rows(26)
     if part in (None, "cpsat"):
         cp_rows("cpsat", cp_sizes)
         cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
@@ -185,15 +229,6 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.quick:
         cp_rows("cpsat 10 Or", [26], or_nodes=10)
-        for n in (26,):
-            ok, secs = 0, []
-            for seed in range(args.seeds):
-                p = random_problem(n, seed, stations=0, resources=0, or_nodes=10)
-                s = solve_dp(p, opts)
-                ok += s.optimal
-                secs.append(s.seconds)
-            print(f"{n:>4} {'dp 10 Or':<12} {ok:>4}/{len(secs):<3} {_median(secs):>9.3f} (1024 parse graphs)",
-                  flush=True)
     recipes = [(f"apple juice, {k} unordered orders", juice_orders(k)) for k in (2, 3, 4)]
     recipes.append(("two burgers in parallel (specs/burger.xcook)", (ROOT / "specs" / "burger.xcook").read_text()))
     for label, text in recipes:
