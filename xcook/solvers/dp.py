@@ -29,6 +29,7 @@ import heapq
 import itertools
 import time
 from dataclasses import dataclass, field
+from operator import le
 
 from xcook.solvers.options import SolveOptions
 from xcook.solvers.problem import Problem, Task
@@ -149,6 +150,7 @@ class _Model:
     order: list[int]  # the tasks in a topological order
     agent_sets: list[list[int]]  # the distinct sets of capable agents
     agent_set: list[int]  # task -> its set of capable agents (an index in agent_sets)
+    sets_of: list[list[int]]  # agent -> the agent sets it is in
     after: list[int]  # task -> the least time from its start to its end (0 for a waiting committed task)
     ready_at: int  # the offset of the task ready times in a time vector
     choices: _Choices
@@ -295,6 +297,7 @@ def _build(problem: Problem, choices: list[frozenset[str]], chains: list[list[st
                    ratio_order=sorted((j for j in range(m) if len(agents) == 2 and max(cost[j]) < BIG),
                                       key=lambda j: cost[j][0] / max(1, cost[j][0] + cost[j][1])),
                    order=order, agent_sets=agent_sets, agent_set=[agent_sets.index(c) for c in capable],
+                   sets_of=[[i for i, vs in enumerate(agent_sets) if v in vs] for v in range(len(agents))],
                    ready_at=1 + len(agents) + len(res_names) + off,
                    after=[0 if pending >> j & 1 else min_dur[j] + proc[j] for j in range(m)], choices=choice)
     _option_work(model)
@@ -439,7 +442,7 @@ def _normalise(model: _Model, done: int, dec: int, span: int, avail: list[int], 
     rest = model.full & ~done
     sure = rest & model.choices.info(dec)[0]
     last = max(last, min(avail), model.t0)
-    free = [max(last, min(avail[v] for v in vs)) for vs in model.agent_sets]
+    free = [max(last, avail[vs[0]] if len(vs) == 1 else min([avail[v] for v in vs])) for vs in model.agent_sets]
     rd = [0] * len(ready)
     pending = model.pending
     for j in model.order:
@@ -451,9 +454,10 @@ def _normalise(model: _Model, done: int, dec: int, span: int, avail: list[int], 
         r = free[model.agent_set[j]]
         if ready[j] > r:
             r = ready[j]
-        for p in model.pred_list[j]:
-            if sure >> p & 1 and rd[p] + model.after[p] > r:
-                r = rd[p] + model.after[p]
+        if model.preds[j] & sure:
+            for p in model.pred_list[j]:
+                if sure >> p & 1 and rd[p] + model.after[p] > r:
+                    r = rd[p] + model.after[p]
         rd[j] = r
     rf = [0] * len(rfree)
     for r, users in enumerate(model.res_users):
@@ -513,8 +517,7 @@ def _lower_bound(model: _Model, node: _Node) -> int:
             shared += model.min_cost[j]
     for v in range(a_n):  # the earliest agent v can start anything: its open step, or a first step
         step = node.open[v]
-        start = ready[step] if step >= 0 else min(
-            (f for f, vs in zip(first, model.agent_sets, strict=True) if v in vs), default=BIG)
+        start = ready[step] if step >= 0 else min([first[i] for i in model.sets_of[v]], default=BIG)
         load[v] += max(avail[v], min(start, latest))  # (if it does nothing more, a sure task ends later)
     lb = max(lb, *load, -(-(sum(load) + shared) // a_n))
     for r, users in enumerate(model.res_users):
@@ -537,7 +540,9 @@ def _lp_bound(model: _Model, rest: int, load: list[int]) -> int:
     return max(l0, l1)
 
 
-def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) -> list[_Node]:
+def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True, bound: bool = True) -> list[_Node]:
+    """The states one move after ``node``; with ``bound=False`` the pruned search's lower bounds are
+    left to the caller (:func:`_lower_bound`, once a child survives dominance)."""
     out: list[_Node] = []
     span, avail, rfree, cfree, ready_vec, last = model.split(node.vec)
     done, choices = node.done, model.choices
@@ -551,7 +556,7 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
                 child = _Node(done=gone, pos=node.pos, vec=_normalise(model, gone, dec, span, avail, rfree, cfree,
                                                                        ready_vec, last),
                               lb=0, parent=node, open=node.open, dec=dec)
-                child.lb = _lower_bound(model, child) if prune else node.lb
+                child.lb = (_lower_bound(model, child) if bound else -1) if prune else node.lb
                 out.append(child)
         return out
     for j in range(len(model.ids)):
@@ -560,7 +565,7 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
         if model.chain_prev[j] >= 0 and not done >> model.chain_prev[j] & 1:
             continue
         if model.pending >> j & 1:
-            out.append(_append_committed(model, node, j))
+            out.append(_append_committed(model, node, j, bound))
             continue
         ready = max(model.t0, ready_vec[j])
         for r in model.res[j]:
@@ -612,12 +617,12 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True) ->
                           vec=_normalise(model, new_done, node.dec, max(span, finish), new_avail, new_rfree, new_cfree,
                                          new_ready, start if prune else 0),
                           lb=0, parent=node, move=(j, v, start), open=opened, dec=node.dec)
-            child.lb = _lower_bound(model, child) if prune else max(span, finish, *new_avail)
+            child.lb = (_lower_bound(model, child) if bound else -1) if prune else max(span, finish, *new_avail)
             out.append(child)
     return out
 
 
-def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
+def _append_committed(model: _Model, node: _Node, j: int, bound: bool) -> _Node:
     """Append the waiting committed task j (all its present producers assigned): it ends at its ready
     time."""
     span, avail, rfree, cfree, ready, last = model.split(node.vec)
@@ -638,7 +643,7 @@ def _append_committed(model: _Model, node: _Node, j: int) -> _Node:
     child = _Node(done=done, pos=pos,
                   vec=_normalise(model, done, node.dec, max(span, finish), avail, rfree, cfree, ready, last),
                   lb=0, parent=node, move=(j, v, model.fixed_at[j]), open=opened, dec=node.dec)
-    child.lb = _lower_bound(model, child)
+    child.lb = _lower_bound(model, child) if bound else -1
     return child
 
 
@@ -670,7 +675,7 @@ def _dive(model: _Model, best: _Node | None, budget: int) -> _Node | None:
     ub = best.vec[0] if best is not None else BIG
     seen: set[tuple[int, int, tuple[int, ...], tuple[int, ...], tuple[int, ...]]] = set()
     stack = [[model.init]]
-    while stack and budget > 0:
+    while stack and budget > 0 and ub > model.init.lb:
         kids = stack[-1]
         if not kids:
             stack.pop()
@@ -722,23 +727,27 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
         if stats["expanded"] % 512 == 0 and time.monotonic() > deadline:
             stats["bound"] = lb
             raise _Timeout
-        for child in _children(model, node, prune):
-            if child.lb >= ub:
-                continue
+        for child in _children(model, node, prune, bound=False):
             key = (child.done, child.dec, child.pos, child.open)
             front = fronts.setdefault(key, [])
+            vec = child.vec
             if prune:
-                if any(all(x <= y for x, y in zip(o.vec, child.vec, strict=True)) for o in front):
+                if any(all(map(le, o.vec, vec)) for o in front):
+                    continue
+                child.lb = _lower_bound(model, child)
+                if child.lb >= ub:
                     continue
                 keep = []
                 for o in front:
-                    if all(x <= y for x, y in zip(child.vec, o.vec, strict=True)):
+                    if all(map(le, vec, o.vec)):
                         o.alive = False
                     else:
                         keep.append(o)
                 keep.append(child)
                 fronts[key] = keep
             else:
+                if child.lb >= ub:
+                    continue
                 if any(o.vec == child.vec for o in front):
                     continue
                 front.append(child)
