@@ -47,6 +47,9 @@ def main() -> None:
     ap.add_argument("--population", type=int, default=100,
                     help="seed of the sampled participants (default 100; right-belief ones: this + 100); "
                     "report another one as held out when the runtime was changed after looking at these")
+    ap.add_argument("--errors", nargs="*", default=["order", "precondition", "assignment", "fluent"],
+                    help="belief errors to measure (default all four)")
+    ap.add_argument("--no-right", action="store_true", help="skip the right-belief (false alarm) episodes")
     ap.add_argument("--params", default=None, metavar="JSON", help="runtime parameters (default: the defaults)")
     args = ap.parse_args()
     args.runtime = load_params(args.params) if args.params else DEFAULT
@@ -65,7 +68,7 @@ def main() -> None:
 
 def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Namespace) -> None:
     """One table block: every belief error on ``aog`` with these Or choices forced, then right beliefs."""
-    for error in ("order", "precondition", "assignment", "fluent"):
+    for error in args.errors:
         given = warranted = misled = caught = right_cause = 0
         for i, traits in enumerate(sample_population(args.n, seed=args.population)):
             s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error=error),
@@ -82,6 +85,8 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
         rec = f"{caught / misled:.2f} ({caught}/{misled})" if misled else "-"
         cause = f"{right_cause / warranted:.2f}" if warranted else "-"
         print(f"| {name} | {error} ({CAUSE[error]}) | {misled}/{args.n} | {given} | {prec} | {rec} | {cause} |")
+    if args.no_right:
+        return
     alarms = 0
     for i, traits in enumerate(sample_population(args.right, seed=args.population + 100)):
         s = run_episode(aog, EpisodeConfig(condition="mind", seed=i, traits=replace(traits, error="none"),

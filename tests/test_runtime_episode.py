@@ -15,7 +15,7 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.logs.schema import read_log
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
-from xcook.runtime.explain import Heuristic, Mind, Signals
+from xcook.runtime.explain import Heuristic, Mind, Signals, fluent_phrase
 from xcook.runtime.humans import Heard, HumanTraits, sample_population
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
@@ -317,30 +317,68 @@ def test_agent_kinds_in_both_front_ends(tmp_path: Path, capsys: pytest.CaptureFi
 # -- believed fluents and what the human takes in -------------------------------------------------
 
 
-def test_a_fluent_belief_skips_the_sub_task_and_looking_corrects_it() -> None:
-    """The ``fluent`` participant believes an effect of its first sub-task already holds (on the
-    plated salad: the plate is already at the serving counter), so it skips fetching the plate; its
-    f^h differs from the world's fluents in that one atom; standing at the plate rack corrects it."""
-    aog = aog_of(PLATED)
+def test_a_fluent_belief_sends_the_human_where_it_believes_and_looking_corrects_it() -> None:
+    """On apple juice the ``fluent`` participant believes its first apple already on the board (an
+    atom of the spec that the next action of its sub-task needs): f^h differs from the world in that
+    one atom, so it goes straight to the board to slice - not to the box, where the same human
+    without the error goes - and, at the board, sees that the apple is not there and goes for it."""
+    aog = aog_of(JUICE)
     ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent")),
                  default_planner())
-    human = ep.humans["human"]
-    plate = sub(aog, "human-fetches-plate plate1")
-    assert ep.mind.schedule.agents["human"][0].subtask == plate
-    assert human.belief.fluents == {"(at plate1 serve)": True}
-    assert human.belief.believed(ep.world.fluents) - ep.world.fluents == {"(at plate1 serve)"}
+    human, w = ep.humans["human"], ep.world
+    apple = sub(aog, "slice-and-pass apple1")
+    assert ep.mind.schedule.agents["human"][0].subtask == apple
+    assert human.belief.fluents == {"(at apple1 board)": True}
+    assert human.belief.believed(w.fluents) - w.fluents == {"(at apple1 board)"}
     ep.tick()
-    assert human.current != plate and aog.node(human.current).label.startswith("prepare-lettuce")
-    assert human.erring  # without the error it would fetch the plate
-    rack = aog.node(aog.node(plate).children[0]).station
-    ep.world.place_agent("human", tuple(float(x) for x in ep.world.kitchen.access(rack)[0]))
-    human.act()
-    assert human.belief.fluents == {}
+    label = w.tasks.terminal
+    assert human.intention() == apple and label(human.next_action(apple, human.belief) or "").label == "slice apple1"
+    assert label(human.next_action(apple, human.truth) or "").label == "pick apple1 box"
+    assert human.erring  # the same sub-task, another action: what the error makes it do
+    board = w.kitchen.station_distances("board")
+    box = w.kitchen.station_distances("box")
+    while w.t < 5 and human.belief.fluents:
+        ep.tick()
+    here = w.cell("human")
+    assert board[here] == 0 and box[here] > 0  # it walked to the board, where it saw the truth
+    assert human.belief.fluents == {} and not human.erring
+    for _ in range(30):
+        ep.tick()
+    assert "(holding human apple1)" in w.fluents  # then it fetched the apple from the box
+
+
+def test_the_robot_tells_a_fluent_error_from_an_order_error() -> None:
+    """The robot reads the cause from where the human goes: on the salad (the robot fetches the
+    plate) a fluent-error human walks to the board to cut a lettuce it believes there - the robot
+    explains "fluent", naming that atom, and level 3 shows it, after which the human knows; on the
+    paper's setting (the human fetches the plate) an order-error human who takes a lettuce first is
+    explained "order"."""
+    aog = aog_of(SALAD)
+    config = EpisodeConfig(condition="mind", seed=2, params=Params(level=3),
+                           traits=HumanTraits(error="fluent", retention=1.0))
+    ep = Episode(aog, config, default_planner())
+    human = ep.humans["human"]
+    (atom,) = human.belief.fluents
+    lettuce = next(s for s in human.belief.queue if atom.split()[1] in aog.node(s).label.split())
+    while not ep.explanations and ep.world.t < 20:
+        ep.tick()
+    e = ep.explanations[0]
+    assert e.human_erring and e.data["cause"] == {"kind": "fluent", "inferred": lettuce, "fluent": atom,
+                                                  "truth": False, "waits_for": None}
+    assert f"You seem to believe {fluent_phrase(atom)}, but it does not hold." in e.text
+    assert e.retained and human.belief.fluents == {}  # it took in the fluent it was shown
+    plate = sub(aog, "human-fetches-plate plate1")
+    fetch = next(n.id for n in aog.nodes if plate in getattr(n, "children", []))
+    order = Episode(aog, replace(config, traits=HumanTraits(error="order"), choices={fetch: plate}),
+                    default_planner())
+    while not order.explanations and order.world.t < 20:
+        order.tick()
+    o = order.explanations[0]
+    assert o.human_erring and isinstance(o.data["cause"], dict) and o.data["cause"]["kind"] == "order"
 
 
 def test_the_human_takes_in_what_was_said_not_what_the_plan_expects() -> None:
-    aog = aog_of(PLATED)
-    plate = sub(aog, "human-fetches-plate plate1")
+    aog = aog_of(JUICE)
     ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent", retention=1.0)),
                  default_planner())
     human = ep.humans["human"]
@@ -348,13 +386,18 @@ def test_the_human_takes_in_what_was_said_not_what_the_plan_expects() -> None:
     before = list(human.belief.queue)
     assert human.receive(Heard())  # "you are expected to wait": nothing named, nothing changes
     assert human.belief.queue == before and human.belief.fluents
-    assert human.receive(Heard(fluents={"(at plate1 serve)": False}))  # level 3 showed the fluent
-    assert human.belief.fluents == {}
-    ep2 = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent", retention=1.0)),
+    assert human.receive(Heard(fluents={"(at apple1 board)": True}))  # shown what it believes: no change
+    assert human.belief.fluents
+    assert human.receive(Heard(fluents={"(at apple1 board)": False}))  # level 3 showed the fluent as it is
+    assert human.belief.fluents == {} and not human.erring
+    plated = aog_of(PLATED)
+    plate = sub(plated, "human-fetches-plate plate1")
+    ep2 = Episode(plated, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="order", retention=1.0)),
                   default_planner())
     h2 = ep2.humans["human"]
     ep2.tick()
-    h2.receive(Heard(goal=plate))  # told its goal: it goes to do it although it believed it done
+    assert h2.intention() != plate and h2.erring
+    h2.receive(Heard(goal=plate))  # told its goal: it goes to do it
     assert h2.belief.queue[0] == plate and h2.intention() == plate and not h2.erring
 
 

@@ -11,8 +11,9 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
 from xcook.render.diff import fluent_change_dot, parse_graph_diff_dot
-from xcook.runtime.explain import content, diagnose, human_parse_graph, subtask_phrase
+from xcook.runtime.explain import Cause, content, diagnose, human_parse_graph, subtask_phrase
 from xcook.runtime.humans import sample_population
+from xcook.runtime.inference import Posterior
 from xcook.runtime.params import Params, load_params
 from xcook.runtime.world import World
 
@@ -108,30 +109,67 @@ def test_explanation_content_levels() -> None:
                              "Meanwhile, your expected goal is preparing the lettuce (lettuce2).")
 
 
-def test_the_robot_diagnoses_the_cause_and_level_3_shows_the_wrong_fluent() -> None:
+def _seen(path: list[tuple[int, int]], still: float = 0.0) -> Posterior:
+    """What the inference passes on of a walk: its cells since the last action, and time standing."""
+    return Posterior(0.0, {"idle": 1.0}, {"idle": 1.0}, path=tuple(path), still=still)
+
+
+def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
+    """The cause is the belief that makes the observed walk most likely: on the salad with the plate
+    the human's (pg^r), walking to the basket is another sub-task first (order), standing still is
+    believing the plate the robot's (assignment), walking to the board to cut a lettuce never put
+    there is a wrong fluent (when a lettuce is what pg^r expects), as is standing at the serving
+    counter with a cut lettuce where no plate is."""
     w = World(aog_of("salad.xcook"))
     lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
     robot_plate = sub(w, "robot-fetches-plate plate1")
     owners: dict[str, str | None] = {lettuce1: "human", plate: "human", robot_plate: None}
-    order = diagnose(w, {plate}, lettuce1, "human", owners)
-    assert order.kind == "order" and order.inferred == lettuce1
+    start = w.cell("human")
+    to_basket = [start, (start[0], start[1] + 1), (start[0] - 1, start[1] + 1)]
+    order = diagnose(w, "human", _seen(to_basket), {plate}, plate, owners)
+    assert order.kind == "order" and w.tasks.subtasks[order.inferred or ""].label.startswith("prepare-lettuce")
     said = content(w, "robot", None, None, "human", plate, w.tasks.subtasks[plate].terminals[0], order)
     # level 3 of a skipped sub-task: it is not done (a human who believes the plate is there learns it)
     assert "Fetching the plate is still to be done: plate1 at serve does not hold yet." in said.text(3)
     assert said.shown_fluents(3)["(at plate1 serve)"] is False
-    assert diagnose(w, {plate}, "idle", "human", owners).kind == "assignment"
-    owners[lettuce1] = "robot"
-    assert diagnose(w, {plate}, lettuce1, "human", owners).kind == "assignment"  # the robot's, it thinks its own
-    # the human has cut lettuce1 and holds it: putting it on the plate needs the plate at the serving counter
+    idle = diagnose(w, "human", _seen([start], still=3.0), {plate}, plate, owners)
+    assert idle.kind == "assignment" and idle.inferred is None
+    # lettuce1 first on the board: the human believes it there (the robot fetches the plate)
+    owners = {lettuce1: "human", plate: None, robot_plate: "robot"}
+    to_board = [start, (2, 3), (2, 4), (1, 4), (1, 5), (1, 6)]
+    assert w.kitchen.station_distances("board")[to_board[-1]] < w.kitchen.station_distances("board")[start]
+    cause = diagnose(w, "human", _seen(to_board), {lettuce1}, lettuce1, owners)
+    assert (cause.kind, cause.inferred, cause.fluent, cause.truth) == ("fluent", lettuce1, "(at lettuce1 board)", False)
+    said = content(w, "robot", None, None, "human", lettuce1, w.tasks.subtasks[lettuce1].terminals[0], cause)
+    assert "You seem to believe lettuce1 at board, but it does not hold." in said.text(3)
+    assert "believe" not in said.text(2)
+    assert said.shown_fluents(3)["(at lettuce1 board)"] is False and said.shown_fluents(1) == {}
+    # the human has cut lettuce1 and stands with it at the serving counter, where the plate is not
+    owners = {lettuce1: "human", plate: "human", robot_plate: None}
     for tid in w.tasks.subtasks[lettuce1].terminals[:4]:
         w.force("human", tid)
-    cause = diagnose(w, {plate}, lettuce1, "human", owners)
-    assert cause.kind == "fluent" and cause.fluent == "(at plate1 serve)" and cause.truth is False
-    last = w.tasks.subtasks[lettuce1].terminals[4]
-    c = content(w, "robot", None, None, "human", lettuce1, last, cause)
-    assert "You seem to believe plate1 at serve, but it does not hold." in c.text(3)
-    assert "believe" not in c.text(2)
-    assert c.shown_fluents(3)["(at plate1 serve)"] is False and c.shown_fluents(1) == {}
+    serve = w.kitchen.access("serve")[0]
+    w.place_agent("human", (float(serve[0]), float(serve[1])))
+    cause = diagnose(w, "human", _seen([serve], still=1.5), {plate}, plate, owners)
+    assert (cause.kind, cause.inferred, cause.fluent, cause.truth) == ("fluent", lettuce1, "(at plate1 serve)", False)
+    # the robot's lettuce, started by the human: it believes the robot's sub-task its own
+    w2 = World(aog_of("salad.xcook"))
+    basket = w2.kitchen.access("basket")[0]
+    w2.place_agent("human", (float(basket[0]), float(basket[1])))
+    w2.start("human", w2.tasks.subtasks[lettuce1].terminals[0])
+    owners = {lettuce1: "robot", plate: "human", robot_plate: None}
+    taken = diagnose(w2, "human", _seen([basket]), {plate}, plate, owners)
+    assert (taken.kind, taken.inferred) == ("assignment", lettuce1)
+
+
+def test_the_cause_is_inferred_from_observations_only() -> None:
+    """diagnose sees the world as the robot knows it, the plan and what the inference passed on of
+    the human (a Posterior from Observations): nothing of a simulated participant's mind."""
+    import typing
+
+    hints = typing.get_type_hints(diagnose)
+    assert hints == {"world": World, "human": str, "post": Posterior, "expected": set[str],
+                     "planned": str | None, "owner": dict[str, str | None], "return": Cause}
 
 
 def test_parse_graph_diff_highlights_the_disparity() -> None:

@@ -31,10 +31,12 @@ that fluent true).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
 from xcook.compiler import ir
+from xcook.runtime.inference import Posterior
 from xcook.runtime.params import Params
 from xcook.runtime.tasks import TaskModel
 from xcook.runtime.world import World
@@ -333,42 +335,147 @@ def missing_fluents(world: World, tid: str, agent: str) -> list[tuple[str, bool]
     return missing + [(a, False) for a in sorted(bd.pre_not & world.fluents)]
 
 
-def diagnose(world: World, mind_expected: set[str], inferred: str, human: str,
+# the robot's model of how a belief moves a person (for the cause of a disparity)
+STEP_BETA = 1.5  # Boltzmann inverse temperature over the next cell's distance to where it goes
+IDLE_STEP = 0.05  # probability of a step for a person who believes it has nothing to do
+STILL_RATE = 2.0  # nats per second of standing still where it would walk on or act
+LOOK = 1.0  # seconds a person stands at an action it believed possible before it sees that it is not
+CAUSE_PRIOR: dict[str, float] = {"order": 1 / 3, "assignment": 1 / 3, "fluent": 1 / 3}
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """One belief that would explain a disparity: its cause, where it sends the human (None: it
+    stays where it is), and how long, arrived there, the human stands: ``0`` (it acts), ``LOOK``
+    (it came for an action a wrong fluent made it believe possible, and sees the truth there), or
+    for ever (unaware that the action must wait, it cannot tell why it cannot start)."""
+
+    cause: Cause
+    station: str | None
+    stands: float = 0.0
+
+
+def hypotheses(world: World, human: str, expected: set[str], planned: str | None,
+               owner: dict[str, str | None]) -> list[Hypothesis]:
+    """Every belief, with one error, that could make the human act against pg^r now (from the
+    world as the robot knows it and the plan; ``planned``: pg^r's sub-task for the human):
+
+    * ``order`` - it pursues another sub-task of its own (or nobody's) that is ready, or one of its
+      own that must wait for another (it walks there and stands, unable to start);
+    * ``assignment`` - it pursues a sub-task pg^r gives another agent, or stays where it is (it
+      believes its own sub-task someone else's);
+    * ``fluent`` - it believes an atom true (or false) that is not: pursuing its expected sub-task,
+      an action of it whose one missing pre-condition (about the world, not its own hands) the
+      previous step would make true (so it believes the steps before done and goes to that action),
+      or its next action with a pre-condition that does not hold; or pursuing another sub-task,
+      whose next action needs an effect of its expected one that does not hold yet (it believes
+      that one done).
+    A human in the middle of a sub-task pursues that one."""
+    tasks, done = world.tasks, world.done
+    others = {a for a in world.bodies if a != human}
+    taken = {tasks.subtask_of[t] for t, who in world.performer.items() if who in others and t in tasks.subtask_of}
+    available = tasks.available(human, done, taken, world.begun)
+    current = [s for s in available if world.subtask_owner(s) == human]
+    pool = sorted(current or available, key=lambda s: (s != planned, s not in expected, s))
+    skipped = world.pending_effects(planned, human) if planned in tasks.subtasks else set()
+    out: list[Hypothesis] = []
+    for sid in pool:
+        pending = [t for t in tasks.subtasks[sid].terminals if t not in done]
+        if not pending:
+            continue
+        if sid in expected:
+            for i, tid in enumerate(pending):
+                if tid in world.begun:
+                    continue
+                miss = _world_missing(world, tid, human)
+                if len(miss) == 1 and (i == 0 or miss[0][0] in world.bound(pending[i - 1], human).add):
+                    atom, needed = miss[0]
+                    out.append(Hypothesis(Cause("fluent", sid, fluent=atom, truth=not needed),
+                                          tasks.terminal(tid).station, stands=LOOK))
+            continue
+        # another agent's in pg^r, with no sub-task alike (another lettuce) the human's or nobody's
+        alike = [o for o in pool if o == sid or _alike(world, o, sid)]
+        kind: CauseKind = "assignment" if all(owner.get(o) not in (None, human) for o in alike) else "order"
+        out.append(Hypothesis(Cause(kind, sid), tasks.terminal(pending[0]).station))
+        miss = _world_missing(world, pending[0], human) if pending[0] not in world.begun else []
+        if len(miss) == 1 and miss[0][0] in skipped:
+            atom, needed = miss[0]
+            out.append(Hypothesis(Cause("fluent", sid, fluent=atom, truth=not needed),
+                                  tasks.terminal(pending[0]).station, stands=LOOK))
+    if current:
+        return out
+    for sid, st in tasks.subtasks.items():
+        if (human in st.agents and sid not in taken and st.terminals and not tasks.ready(sid, done)
+                and not tasks.finished(sid, done) and not tasks.dead(sid, world.begun)):
+            first = blocking_subtask(world, sid)
+            out.append(Hypothesis(Cause("order", sid, waits_for=first), tasks.terminal(st.terminals[0]).station,
+                                  stands=math.inf))
+    out.append(Hypothesis(Cause("assignment", None), None))
+    return out
+
+
+def _alike(world: World, a: str, b: str) -> bool:
+    """Two sub-tasks of one method that start at the same station (two lettuces)."""
+    na, nb = world.aog.node(a), world.aog.node(b)
+    first = world.tasks.subtasks
+    return (isinstance(na, ir.AndNode) and isinstance(nb, ir.AndNode) and na.method is not None
+            and na.method == nb.method and bool(first[a].terminals) and bool(first[b].terminals)
+            and world.tasks.terminal(first[a].terminals[0]).station
+            == world.tasks.terminal(first[b].terminals[0]).station)
+
+
+def _world_missing(world: World, tid: str, human: str) -> list[tuple[str, bool]]:
+    """The action's pre-conditions that do not hold, about the world (not the human's own hands)."""
+    return [(a, v) for a, v in missing_fluents(world, tid, human) if human not in ir.atom_parts(a)[1:]]
+
+
+def likelihood(world: World, h: Hypothesis, path: tuple[tuple[int, int], ...], still: float) -> float:
+    """log p(the walk since the last action, the time standing still since | the hypothesis): each
+    step a Boltzmann choice among the cell's neighbours by their distance to ``h.station``; standing
+    still costs ``STILL_RATE`` per second, except where the hypothesis has it stand (idle anywhere;
+    arrived, for ``h.stands`` seconds)."""
+    kitchen = world.kitchen
+    dist = kitchen.station_distances(h.station) if h.station is not None else None
+    logp = 0.0
+    for a, b in zip(path, path[1:], strict=False):
+        if dist is None:
+            logp += math.log(IDLE_STEP)
+        elif a in dist and b in dist:
+            options = {n for n in kitchen.neighbours(a) if n in dist} | {b}
+            m = min(dist[n] for n in options)
+            z = sum(math.exp(-STEP_BETA * (dist[n] - m)) for n in options)
+            logp += -STEP_BETA * (dist[b] - m) - math.log(z)
+    if dist is not None and still > 0 and path:
+        allowed = h.stands if dist.get(path[-1]) == 0 else 0.0
+        logp -= STILL_RATE * max(0.0, still - allowed)
+    return logp
+
+
+def diagnose(world: World, human: str, post: Posterior, expected: set[str], planned: str | None,
              owner: dict[str, str | None]) -> Cause:
-    """Which cause explains the human pursuing ``inferred`` (a candidate id) instead of the plan's
-    ``mind_expected``; ``owner``: sub-task -> the agent pg^r gives it."""
-    tasks = world.tasks
-    if inferred not in tasks.subtasks:
-        # none of the possible sub-tasks: standing at the station of one that must wait (it ignores
-        # the order), or of one whose action it cannot do (a fluent), else idle (not its job, it thinks)
-        body = world.bodies[human]
-        cell = world.cell(human)
-        if not body.moving:
-            for sid in tasks.subtasks:
-                if (human not in tasks.subtasks[sid].agents or tasks.finished(sid, world.done)
-                        or tasks.dead(sid, world.begun) or world.subtask_owner(sid) not in (None, human)):
-                    continue
-                tid = tasks.next_terminal(sid, world.done)
-                station = tasks.target_station(sid, world.done)
-                if tid is None or station is None or cell not in world.kitchen.access(station):
-                    continue
-                first = blocking_subtask(world, sid)
-                if first is not None:
-                    return Cause("order", sid, waits_for=first)
-        elif inferred == "other":
-            return Cause("order", None)  # on its way to something that is not possible yet
-        return Cause("assignment", None)
-    first = blocking_subtask(world, inferred)
-    if first is not None:
-        return Cause("order", inferred, waits_for=first)
-    tid = tasks.next_terminal(inferred, world.done)
-    missing = missing_fluents(world, tid, human) if tid is not None else []
-    if missing:
-        atom, needed = missing[0]
-        return Cause("fluent", inferred, fluent=atom, truth=not needed)
-    if owner.get(inferred) not in (None, human):
-        return Cause("assignment", inferred)
-    return Cause("order", inferred)
+    """Which cause explains the disparity: inference over :func:`hypotheses` - each weighted by
+    its cause's ``CAUSE_PRIOR`` (shared by the hypotheses of a cause that predict the same
+    behaviour: two lettuces at one basket are one way to err) and the likelihood of what the robot
+    observed since the human's last action (``post.path``, ``post.still``); the cause whose
+    hypotheses carry the most posterior mass, with its most likely hypothesis. ``owner``: sub-task
+    -> the agent pg^r gives it."""
+    hyps = hypotheses(world, human, expected, planned, owner)
+    if not hyps:
+        inferred = post.best()
+        return Cause("order", inferred if inferred in world.tasks.subtasks else None)
+    same: dict[tuple[str, str | None, float], int] = {}
+    for h in hyps:
+        key = (h.cause.kind, h.station, h.stands)
+        same[key] = same.get(key, 0) + 1
+    scores = [math.log(CAUSE_PRIOR[h.cause.kind] / same[(h.cause.kind, h.station, h.stands)])
+              + likelihood(world, h, post.path, post.still) for h in hyps]
+    top = max(scores)
+    mass = {k: 0.0 for k in CAUSE_PRIOR}
+    for h, sc in zip(hyps, scores, strict=True):
+        mass[h.cause.kind] += math.exp(sc - top)
+    kind = max(CAUSE_PRIOR, key=lambda k: mass[k])
+    return max((sc, -i, h) for i, (h, sc) in enumerate(zip(hyps, scores, strict=True))
+               if h.cause.kind == kind)[2].cause
 
 
 def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | None, human: str,

@@ -12,18 +12,25 @@ believed truth). It is built from the robot's first plan and may be wrong in one
   up idle while the robot waits for it;
 * ``precondition`` - one of its sub-tasks with predecessors believed possible at once: it walks
   there first and stands, confused, because the action cannot start;
-* ``fluent`` - a false fluent: it believes an effect of its first sub-task already holds (the plate
-  is already at the serving counter, the knife is already at the board), so it believes that
-  sub-task done and skips it.
+* ``fluent`` - a false fluent: it believes true an atom about the world that one of its actions
+  needs and an earlier action of the same sub-task would make true (the lettuce is already on the
+  board), in its first sub-task that has one whose action is at another station than the
+  sub-task's first; so it believes the steps up to that earlier action done and goes straight to
+  the action that needs the atom (to the board, to cut). Without such an atom: an effect of its
+  first sub-task that another sub-task needs (the plate is already at the serving counter), so it
+  believes that sub-task done, skips it, and later goes to the action that needs the atom.
 
-Each tick the human pursues its current sub-task: it walks a Boltzmann-noisy path to the next
-action's station (``rationality`` is the inverse temperature over the distance field) and starts the
+Each tick the human pursues its current sub-task: it walks a Boltzmann-noisy path to the station
+of the next action *it believes* it must do (the first not done, after the last one whose effects
+it wrongly believes hold already; a sub-task all of whose steps it believes done is
+done for it; ``rationality`` is the inverse temperature over the distance field) and starts the
 action when it can. Its next sub-task is the first one of its queue it believes possible and not
 done; when its queue holds nothing more while work is available (or holds only sub-tasks that wait
 for others while no other agent moves or acts and no process runs) it is *confused*, and leaves that state on its own
 with a hazard of ``1 / patience`` per second (it then takes the nearest available
 sub-task). Standing at a station it sees the fluents about that station and the objects there, and
-corrects what it believed about them.
+corrects what it believed about them; an action it came to do that cannot start shows it the
+action's pre-conditions (it corrects what it believed about those too).
 
 An explanation is retained with probability ``retention``; the human then takes in what it
 actually said: the sub-task named as its expected goal goes first in its queue (and it switches
@@ -33,7 +40,8 @@ replace its belief of them, and a sub-task it was told must wait is no longer be
 A retained explanation that names no goal for it changes nothing in its queue.
 
 ``erring`` is the ground truth the measurements use: the human's intention now (its current
-sub-task, or the one it would choose; none = idle) differs from what the same human would do with
+sub-task, or the one it would choose, and the action it would do next in it; none = idle)
+differs from what the same human would do with
 the error removed (a copy of its belief without the error, kept in step with what it is told;
 the episode gives that copy the robot's new plan on every replan).
 """
@@ -124,14 +132,32 @@ def make_belief(world: World, own: list[str], robot_own: list[str], traits: Huma
             belief.queue.insert(0, victim)
             belief.unaware.add(victim)
     elif traits.error == "fluent" and belief.queue:
-        # an effect of one of its sub-tasks that an action outside it needs (its first such one),
-        # about the world, not about the human's own hands
-        for sid in belief.queue:
-            options = sorted(a for a in world.pending_effects(sid, agent) if agent not in ir.atom_parts(a)[1:])
-            if options:
-                belief.fluents[options[int(rng.integers(len(options)))]] = True
-                break
+        options = next((o for o in (skip_atoms(world, sid, agent) for sid in belief.queue) if o), [])
+        if not options:  # an effect of a sub-task that an action outside it needs (its first such one)
+            options = next((o for o in (sorted(a for a in world.pending_effects(sid, agent)
+                                               if agent not in ir.atom_parts(a)[1:]) for sid in belief.queue)
+                            if o), [])
+        if options:
+            belief.fluents[options[int(rng.integers(len(options)))]] = True
     return belief
+
+
+def skip_atoms(world: World, sid: str, agent: str) -> list[str]:
+    """Atoms a person may wrongly believe true that send it past the first steps of ``sid``: false
+    now, about the world (not the agent's own hands), made true by one of its actions and needed by
+    the next, which is at another station than the sub-task's first action."""
+    terms = world.tasks.subtasks[sid].terminals
+    if not terms:
+        return []
+    first = world.tasks.terminal(terms[0]).station
+    out: set[str] = set()
+    for tid, nxt in zip(terms, terms[1:], strict=False):
+        if world.tasks.terminal(nxt).station in (None, first):
+            continue
+        for atom in world.bound(tid, agent).add & world.bound(nxt, agent).pre:
+            if atom not in world.fluents and agent not in ir.atom_parts(atom)[1:]:
+                out.add(atom)
+    return sorted(out)
 
 
 class SimulatedHuman:
@@ -161,11 +187,25 @@ class SimulatedHuman:
             return False
         if any(w.performer.get(t, self.name) != self.name for t in tasks.subtasks[sid].terminals):
             return False  # someone else took it
-        if sid not in b.told and not tasks.started(sid, w.begun) and b.fluents:
-            effects = w.net_effects(sid, self.name)
-            if effects and effects <= b.believed(w.fluents):
-                return False  # it believes the sub-task's effects already hold: nothing to do
+        if sid not in b.told and self.next_action(sid, b) is None:
+            return False  # it believes every step of it done: nothing to do
         return sid in b.unaware or tasks.ready(sid, w.done)
+
+    def next_action(self, sid: str, b: Belief) -> str | None:
+        """The action of ``sid`` it believes it must do next: the first not done, or the one after
+        the last not begun whose effects include an atom it wrongly believes true (None: it believes
+        the sub-task done; a sub-task it was told to do goes on from the first not done)."""
+        w = self.world
+        pending = [t for t in w.tasks.subtasks[sid].terminals if t not in w.done]
+        wrong = {a for a, v in b.fluents.items() if v}
+        if not pending or not wrong or pending[0] in w.begun:
+            return pending[0] if pending else None
+        for i in range(len(pending) - 1, -1, -1):
+            if w.bound(pending[i], self.name).add & wrong:
+                if i + 1 < len(pending):
+                    return pending[i + 1]
+                return pending[0] if sid in b.told else None
+        return pending[0]
 
     def _choose(self, b: Belief) -> str | None:
         """The first sub-task of the queue it believes possible (pure: ``act`` prunes the queue)."""
@@ -200,14 +240,20 @@ class SimulatedHuman:
 
     def intention(self) -> str | None:
         """The sub-task it pursues now, or the one it would take up (None: idle)."""
-        if self.current is not None and (self._committed() or self._possible(self.current, self.belief)):
+        w = self.world
+        if (self.current is not None and not w.tasks.finished(self.current, w.done)
+                and (self._committed() or self._possible(self.current, self.belief))):
             return self.current
         return self._choose(self.belief)
 
     @property
     def erring(self) -> bool:
         """Its belief misleads it now: what it pursues is not what it would pursue without the error."""
-        return not self._alike(self.intention(), self._choose(self.truth)) or self.confused
+        mine, right = self.intention(), self._choose(self.truth)
+        if self.confused or not self._alike(mine, right):
+            return True
+        return mine == right and mine is not None and self.next_action(mine, self.belief) != self.next_action(
+            mine, self.truth)
 
     def _alike(self, a: str | None, b: str | None) -> bool:
         """The same sub-task, or one of the same method starting at the same station (another lettuce)."""
@@ -272,7 +318,7 @@ class SimulatedHuman:
                 if self.current is None:
                     return
         self.confused = False
-        tid = w.tasks.next_terminal(self.current, w.done)
+        tid = self.next_action(self.current, self.belief)
         if tid is None or tid in w.running:
             return
         station = w.tasks.terminal(tid).station
@@ -283,11 +329,22 @@ class SimulatedHuman:
         self._target = None
         if w.can_start(self.name, tid):
             w.start(self.name, tid)
+        elif self._look(tid):
+            return  # it came to do an action that cannot start and sees why: next tick it knows better
         elif self.current in self.belief.unaware or not w.tasks.ready(self.current, w.done):
             self.confused = True  # stands at the station and cannot do it
             if self.rng.random() < w.tick / self.traits.patience:  # works out why, alone
                 self.belief.unaware.discard(self.current)
                 self.current = None
+
+    def _look(self, tid: str) -> bool:
+        """Standing at the action it came to do, it sees whether its pre-conditions hold: it corrects
+        what it wrongly believed about them. Returns whether it corrected anything."""
+        bd = self.world.bound(tid, self.name)
+        wrong = [a for a in self.belief.fluents if a in bd.pre or a in bd.pre_not]
+        for atom in wrong:
+            del self.belief.fluents[atom]
+        return bool(wrong)
 
     def _walk(self, station: str) -> None:
         w = self.world

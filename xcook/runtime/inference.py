@@ -48,6 +48,7 @@ from xcook.runtime.world import Event, Kitchen, World
 IDLE = "idle"
 OTHER = "other"  # pursuing something that is none of the candidates
 Cell = tuple[int, int]
+PATH_CELLS = 60  # at most this many cells of the walk since the last action are kept
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,6 +97,8 @@ class Posterior:
     stations: dict[str, float]  # target station (or "idle") -> probability
     labels: dict[str, str] = field(default_factory=dict)
     choices: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # candidate -> Or choices
+    path: tuple[Cell, ...] = ()  # the cells it walked through since its last action (the cause's evidence)
+    still: float = 0.0  # seconds it has not moved (and not acted) at the end of ``path``
 
     def best(self) -> str:
         return max(self.probs, key=lambda c: (self.probs[c], c))
@@ -216,6 +219,8 @@ class Inference:
         self._choices: dict[str, tuple[tuple[str, str], ...]] = {}
         self._station_of: list[str] = []
         self._startable = False
+        self._path: tuple[Cell, ...] = ()
+        self._moved = 0.0  # when it last moved or acted
         self.t = 0.0
 
     # -- inputs -------------------------------------------------------------------------------
@@ -270,6 +275,7 @@ class Inference:
         z = _lse(logp.values())
         self.logp = {c: v - z for c, v in logp.items()}
         self._evidence = self._prediction_terms(cands, obs) if (obs.facing is not None or p.evidence == "dtw") else {}
+        self._track(obs, prev, new_action)
         self._prev = obs
         return self.posterior()
 
@@ -387,6 +393,16 @@ class Inference:
                                    for c in st.cells}
         return self._station_cells.get(cell)
 
+    def _track(self, obs: Observation, prev: Observation | None, new_action: bool) -> None:
+        """The walk since the last action (its cells in order) and since when it stands still."""
+        cell = _cell(obs.pos)
+        if new_action or obs.interacted or obs.action is not None or not self._path:
+            self._path, self._moved = (cell,), obs.t
+        elif cell != self._path[-1]:
+            self._path = self._path[-PATH_CELLS:] + (cell,)
+        if prev is None or prev.pos != obs.pos or obs.action is not None:
+            self._moved = obs.t
+
     def _estimate_speed(self, obs: Observation, prev: Observation | None) -> None:
         """Cells per second while moving, a running average (the spec's speed to start with)."""
         if prev is None or obs.t <= prev.t or obs.interacted:
@@ -408,7 +424,8 @@ class Inference:
         stations: dict[str, float] = {}
         for key, pr in zip(self._station_of, probs.values(), strict=True):
             stations[key] = stations.get(key, 0.0) + pr
-        return Posterior(self.t, probs, stations, self._labels, self._choices)
+        return Posterior(self.t, probs, stations, self._labels, self._choices, self._path,
+                         round(self.t - self._moved, 9))
 
 
 def _cell(pos: tuple[float, float] | np.ndarray) -> Cell:

@@ -196,10 +196,9 @@ class RobotMind:
         speaker = self.robots[0]
         rsub, rtid = self.goal(speaker)
         hsub, htid = self.planned(human)
-        inferred = post.best()
         cause = None
-        if disparity and inferred not in self.expected(human):
-            cause = diagnose(w, self.expected(human), inferred, human,
+        if disparity:
+            cause = diagnose(w, human, post, self.expected(human), hsub,
                              {sid: self.owner(sid) for sid in w.tasks.subtasks})
         return content(w, speaker, rsub, rtid, human, hsub, htid, cause)
 
