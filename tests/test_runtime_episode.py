@@ -365,7 +365,8 @@ def test_the_robot_tells_a_fluent_error_from_an_order_error() -> None:
     e = ep.explanations[0]
     assert e.human_erring and e.data["cause"] == {"kind": "fluent", "inferred": lettuce, "fluent": atom,
                                                   "truth": False, "waits_for": None}
-    assert f"You seem to believe {fluent_phrase(atom)}, but it does not hold." in e.text
+    where = fluent_phrase(atom.replace(" board)", " basket)"))
+    assert f"You seem to believe {fluent_phrase(atom)}, but it does not hold ({where})." in e.text
     assert e.retained and human.belief.fluents == {}  # it took in the fluent it was shown
     plate = sub(aog, "human-fetches-plate plate1")
     fetch = next(n.id for n in aog.nodes if plate in getattr(n, "children", []))
@@ -428,7 +429,7 @@ def test_level_3_shows_the_wrong_fluent_and_the_report_draws_it(tmp_path: Path) 
     one = e.text.split(" Meanwhile, ")[0]
     assert one.startswith(("My current goal is", "I am waiting"))  # level 1 first, then 2, then 3
     assert "Next, you are expected to" in e.text
-    assert "You seem to believe plate1 at serve, but it does not hold." in e.text
+    assert "You seem to believe plate1 at serve, but it does not hold (plate1 at plate-rack)." in e.text
     from xcook.render.diff import write_report
 
     write_report(aog, ep.pictures(), tmp_path / "r")

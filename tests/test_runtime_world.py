@@ -119,7 +119,8 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
     the human's (pg^r), walking to the basket is another sub-task first (order), standing still is
     believing the plate the robot's (assignment), walking to the board to cut a lettuce never put
     there is a wrong fluent (when a lettuce is what pg^r expects), as is standing at the serving
-    counter with a cut lettuce where no plate is."""
+    counter with a cut lettuce where no plate is. Standing still with another sub-task of its own
+    to do is not believing the expected one another's (it would do that one)."""
     w = World(aog_of("salad.xcook"))
     lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
     robot_plate = sub(w, "robot-fetches-plate plate1")
@@ -132,8 +133,10 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
     # level 3 of a skipped sub-task: it is not done (a human who believes the plate is there learns it)
     assert "Fetching the plate is still to be done: plate1 at serve does not hold yet." in said.text(3)
     assert said.shown_fluents(3)["(at plate1 serve)"] is False
-    idle = diagnose(w, "human", _seen([start], still=3.0), {plate}, plate, owners)
+    # standing still with nothing else of its own to do (the lettuces are the robot's in pg^r)
+    idle = diagnose(w, "human", _seen([start], still=3.0), {plate}, plate, {**owners, lettuce1: "robot"})
     assert idle.kind == "assignment" and idle.inferred is None
+    assert diagnose(w, "human", _seen([start], still=3.0), {plate}, plate, owners).kind == "order"
     # lettuce1 first on the board: the human believes it there (the robot fetches the plate)
     owners = {lettuce1: "human", plate: None, robot_plate: "robot"}
     to_board = [start, (2, 3), (2, 4), (1, 4), (1, 5), (1, 6)]
@@ -141,9 +144,10 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
     cause = diagnose(w, "human", _seen(to_board), {lettuce1}, lettuce1, owners)
     assert (cause.kind, cause.inferred, cause.fluent, cause.truth) == ("fluent", lettuce1, "(at lettuce1 board)", False)
     said = content(w, "robot", None, None, "human", lettuce1, w.tasks.subtasks[lettuce1].terminals[0], cause)
-    assert "You seem to believe lettuce1 at board, but it does not hold." in said.text(3)
+    assert "You seem to believe lettuce1 at board, but it does not hold (lettuce1 at basket)." in said.text(3)
     assert "believe" not in said.text(2)
     assert said.shown_fluents(3)["(at lettuce1 board)"] is False and said.shown_fluents(1) == {}
+    assert said.shown_fluents(3)["(at lettuce1 basket)"] is True  # and where it is instead
     # the human has cut lettuce1 and stands with it at the serving counter, where the plate is not
     owners = {lettuce1: "human", plate: "human", robot_plate: None}
     for tid in w.tasks.subtasks[lettuce1].terminals[:4]:

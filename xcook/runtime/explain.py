@@ -168,6 +168,7 @@ class Content:
     inferred_goal: str = ""  # phrase of the cause's inferred sub-task
     waits_for_goal: str = ""
     pending: list[str] = field(default_factory=list)  # the expected sub-task's effects others need, not yet true
+    instead: list[str] = field(default_factory=list)  # what holds of the wrong fluent's object instead
 
     def text(self, level: int) -> str:
         mine = (f"My current goal is {self.robot_goal}." if self.robot_subtask
@@ -189,8 +190,9 @@ class Content:
         parts = [two]
         c = self.cause
         if c is not None and c.kind == "fluent" and c.fluent is not None:
+            where = f" ({', '.join(fluent_phrase(a) for a in self.instead)})" if self.instead else ""
             parts.append(f"You seem to believe {'not ' if c.truth else ''}{fluent_phrase(c.fluent)}, "
-                         f"but {'it holds' if c.truth else 'it does not hold'}.")
+                         f"but {'it holds' if c.truth else 'it does not hold'}{where}.")
         if c is not None and c.kind == "order" and c.waits_for is not None and self.inferred_goal:
             parts.append(f"{self.inferred_goal.capitalize()} must wait for {self.waits_for_goal}.")
         if c is not None and c.kind == "order" and c.inferred is not None and self.human_subtask and self.pending:
@@ -214,6 +216,7 @@ class Content:
             out.update(dict.fromkeys(self.pending, False))
         if self.cause is not None and self.cause.fluent is not None and self.cause.truth is not None:
             out[self.cause.fluent] = self.cause.truth
+            out.update(dict.fromkeys(self.instead, True))
         return out
 
     def data(self) -> dict[str, object]:
@@ -224,7 +227,7 @@ class Content:
             "robot_action": self.robot_action, "human_action": self.human_action,
             "robot_waiting": self.robot_waiting, "human_waiting": self.human_waiting,
             "before": self.before, "after_add": self.after_add, "after_delete": self.after_delete,
-            "pending": self.pending,
+            "pending": self.pending, "instead": self.instead,
             "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
                                              "truth": c.truth, "waits_for": c.waits_for},
         }
@@ -362,8 +365,8 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
 
     * ``order`` - it pursues another sub-task of its own (or nobody's) that is ready, or one of its
       own that must wait for another (it walks there and stands, unable to start);
-    * ``assignment`` - it pursues a sub-task pg^r gives another agent, or stays where it is (it
-      believes its own sub-task someone else's);
+    * ``assignment`` - it pursues a sub-task pg^r gives another agent, or, with nothing else of its
+      own to do, stays where it is (it believes its own sub-task someone else's);
     * ``fluent`` - it believes an atom true (or false) that is not: pursuing its expected sub-task,
       an action of it whose one missing pre-condition (about the world, not its own hands) the
       previous step would make true (so it believes the steps before done and goes to that action),
@@ -410,7 +413,10 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
             first = blocking_subtask(world, sid)
             out.append(Hypothesis(Cause("order", sid, waits_for=first), tasks.terminal(st.terminals[0]).station,
                                   stands=math.inf))
-    out.append(Hypothesis(Cause("assignment", None), None))
+    # idle: its sub-task believed another's, and nothing else of its own to do (else it would do that)
+    own = [sid for sid in available if owner.get(sid) == human and tasks.ready(sid, done) and sid != planned]
+    if not own:
+        out.append(Hypothesis(Cause("assignment", None), None))
     return out
 
 
@@ -454,8 +460,7 @@ def likelihood(world: World, h: Hypothesis, path: tuple[tuple[int, int], ...], s
 def diagnose(world: World, human: str, post: Posterior, expected: set[str], planned: str | None,
              owner: dict[str, str | None]) -> Cause:
     """Which cause explains the disparity: inference over :func:`hypotheses` - each weighted by
-    its cause's ``CAUSE_PRIOR`` (shared by the hypotheses of a cause that predict the same
-    behaviour: two lettuces at one basket are one way to err) and the likelihood of what the robot
+    its cause's ``CAUSE_PRIOR`` (shared evenly by the cause's hypotheses) and the likelihood of what the robot
     observed since the human's last action (``post.path``, ``post.still``); the cause whose
     hypotheses carry the most posterior mass, with its most likely hypothesis. ``owner``: sub-task
     -> the agent pg^r gives it."""
@@ -463,12 +468,9 @@ def diagnose(world: World, human: str, post: Posterior, expected: set[str], plan
     if not hyps:
         inferred = post.best()
         return Cause("order", inferred if inferred in world.tasks.subtasks else None)
-    same: dict[tuple[str, str | None, float], int] = {}
-    for h in hyps:
-        key = (h.cause.kind, h.station, h.stands)
-        same[key] = same.get(key, 0) + 1
-    scores = [math.log(CAUSE_PRIOR[h.cause.kind] / same[(h.cause.kind, h.station, h.stands)])
-              + likelihood(world, h, post.path, post.still) for h in hyps]
+    count = {k: sum(1 for h in hyps if h.cause.kind == k) for k in CAUSE_PRIOR}
+    scores = [math.log(CAUSE_PRIOR[h.cause.kind] / count[h.cause.kind]) + likelihood(world, h, post.path, post.still)
+              for h in hyps]
     top = max(scores)
     mass = {k: 0.0 for k in CAUSE_PRIOR}
     for h, sc in zip(hyps, scores, strict=True):
@@ -511,6 +513,7 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
         if cause is not None and cause.inferred is not None else ""
     waits_goal = subtask_phrase(tasks, cause.waits_for) if cause is not None and cause.waits_for else ""
     pending = sorted(world.pending_effects(human_sub, human)) if human_sub is not None else []
+    instead = _instead(world, cause.fluent) if cause is not None and cause.fluent and not cause.truth else []
     return Content(
         robot_subtask=robot_sub, human_subtask=human_sub,
         robot_goal=robot_goal, human_goal=human_goal,
@@ -518,8 +521,17 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
         robot_action_text=action_phrase(tasks, robot_act), human_action_text=action_phrase(tasks, human_tid),
         robot_waiting="" if robot_act else robot_wait, human_waiting=human_wait,
         before=before, after_add=add, after_delete=delete, cause=cause,
-        inferred_goal=inferred_goal, waits_for_goal=waits_goal, pending=pending,
+        inferred_goal=inferred_goal, waits_for_goal=waits_goal, pending=pending, instead=instead,
     )
+
+
+def _instead(world: World, atom: str) -> list[str]:
+    """The fluents that hold of the same predicate and object as a false atom: where the lettuce
+    is, when the human believes it at the board (none for an object nobody has placed yet)."""
+    pred, *args = ir.atom_parts(atom)
+    if not args:
+        return []
+    return sorted(f for f in world.fluents if f != atom and ir.atom_parts(f)[:2] == [pred, args[0]])
 
 
 def _qualified(tasks: TaskModel, sid: str | None, phrase: str) -> str:
