@@ -347,6 +347,29 @@ def test_a_fluent_belief_sends_the_human_where_it_believes_and_looking_corrects_
     assert "(holding human apple1)" in w.fluents  # then it fetched the apple from the box
 
 
+@pytest.mark.parametrize("spec", ["salad.xcook", "salad_plated.xcook", "apple_juice.xcook", "burger.xcook"])
+def test_on_every_shipped_spec_a_fluent_error_sends_the_human_to_the_action_it_makes_possible(spec: str) -> None:
+    """The false atom comes from the spec: false now, needed by the action the human heads for,
+    made true by the step before it; the human is misled (the same human without the error would do
+    another action) until it stands there and sees the truth."""
+    aog = aog_of(str(SPECS / spec))
+    ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent")),
+                 default_planner())
+    human, w = ep.humans["human"], ep.world
+    (atom,) = human.belief.fluents
+    assert atom not in w.fluents and "human" not in atom.split()
+    misled = 0.0
+    while human.belief.fluents and w.t < 60:
+        ep.tick()
+        sid = human.intention()
+        tid = human.next_action(sid, human.belief) if sid is not None and human.belief.fluents else None
+        if tid is not None and atom in w.bound(tid, "human").pre:
+            steps = w.tasks.subtasks[sid].terminals
+            assert atom in w.bound(steps[steps.index(tid) - 1], "human").add  # the step it believes done
+            misled += w.tick * human.erring
+    assert not human.belief.fluents and misled >= 1.0 - 1e-6  # at least a second (one step on apple juice)
+
+
 def test_the_robot_tells_a_fluent_error_from_an_order_error() -> None:
     """The robot reads the cause from where the human goes: on the salad (the robot fetches the
     plate) a fluent-error human walks to the board to cut a lettuce it believes there - the robot

@@ -21,12 +21,12 @@ Content, as data (:class:`Content`) and text; each level includes the ones below
    after (its effects), and, when the robot infers that the human is wrong about a fluent, that
    fluent as it is; drawn as pictures by :mod:`xcook.render.diff`.
 
-The robot also infers the *cause* of the disparity (:func:`diagnose`, Sec. V's three causes):
-``order`` (the human pursues another sub-task of its own, or one that must wait: it stands at its
-station, or walks toward none of the possible ones), ``assignment`` (it pursues another agent's
-sub-task, or stays idle while its own is ready: it believes its sub-task is someone else's) or
-``fluent`` (the sub-task it pursues cannot go on because a pre-condition does not hold: it believes
-that fluent true).
+The robot also infers the *cause* of the disparity (:func:`diagnose`, Sec. V's three causes): of
+the beliefs with one error that could make the human act against the plan (:func:`hypotheses`:
+``order`` - another sub-task of its own first, or one that must wait; ``assignment`` - another
+agent's sub-task, or idle, believing its own someone else's; ``fluent`` - an atom about the world
+believed wrongly, which sends it to an action that cannot start), the one that makes the observed
+walk since the human's last action most likely (:func:`likelihood`), with a prior per cause.
 """
 
 from __future__ import annotations
@@ -423,11 +423,11 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
 def _alike(world: World, a: str, b: str) -> bool:
     """Two sub-tasks of one method that start at the same station (two lettuces)."""
     na, nb = world.aog.node(a), world.aog.node(b)
-    first = world.tasks.subtasks
+    subs = world.tasks.subtasks
     return (isinstance(na, ir.AndNode) and isinstance(nb, ir.AndNode) and na.method is not None
-            and na.method == nb.method and bool(first[a].terminals) and bool(first[b].terminals)
-            and world.tasks.terminal(first[a].terminals[0]).station
-            == world.tasks.terminal(first[b].terminals[0]).station)
+            and na.method == nb.method and bool(subs[a].terminals) and bool(subs[b].terminals)
+            and world.tasks.terminal(subs[a].terminals[0]).station
+            == world.tasks.terminal(subs[b].terminals[0]).station)
 
 
 def _world_missing(world: World, tid: str, human: str) -> list[tuple[str, bool]]:
@@ -460,8 +460,8 @@ def likelihood(world: World, h: Hypothesis, path: tuple[tuple[int, int], ...], s
 def diagnose(world: World, human: str, post: Posterior, expected: set[str], planned: str | None,
              owner: dict[str, str | None]) -> Cause:
     """Which cause explains the disparity: inference over :func:`hypotheses` - each weighted by
-    its cause's ``CAUSE_PRIOR`` (shared evenly by the cause's hypotheses) and the likelihood of what the robot
-    observed since the human's last action (``post.path``, ``post.still``); the cause whose
+    its cause's ``CAUSE_PRIOR`` (shared evenly by the cause's hypotheses) and the likelihood of
+    what the robot observed since the human's last action (``post.path``, ``post.still``); the cause whose
     hypotheses carry the most posterior mass, with its most likely hypothesis. ``owner``: sub-task
     -> the agent pg^r gives it."""
     hyps = hypotheses(world, human, expected, planned, owner)

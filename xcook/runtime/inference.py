@@ -23,6 +23,10 @@ Per tick, in log space (``b`` is the filtered belief, fed back):
               * sum_k w_k exp(-DTW(o_t, s_k(c)) / T)                (evidence dtw: the paper's term over
                                                                    the recent window, counted once)
 
+The posterior also carries the walk since the agent's last action (its cells, and how long it has
+stood still since): the evidence from which the robot infers the cause of a disparity
+(:func:`xcook.runtime.explain.diagnose`).
+
 ``eps`` is ``redecide_probability`` on the tick after an interaction (or when new candidates
 appear) and ``switch_probability`` otherwise. Every observation enters the belief once. The
 paper's original update, ``evidence = "window"``, multiplies the DTW likelihood of the whole
