@@ -252,13 +252,9 @@ class SimulatedHuman:
         mine, right = self.intention(), self._choose(self.truth)
         if self.confused or not self._alike(mine, right):
             return True
-        if mine is None or right is None:
-            return False
-        # the same sub-task (or another lettuce), and the action it believes next: the right one?
-        a, b = self.next_action(mine, self.belief), self.next_action(right, self.truth)
-        if mine == right or a is None or b is None:
-            return a != b
-        return self.world.tasks.terminal(a).station != self.world.tasks.terminal(b).station
+        # the same sub-task: is the action it believes next the right one?
+        return mine == right and mine is not None and self.next_action(mine, self.belief) != self.next_action(
+            mine, self.truth)
 
     def _alike(self, a: str | None, b: str | None) -> bool:
         """The same sub-task, or one of the same method starting at the same station (another lettuce)."""
