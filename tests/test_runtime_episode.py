@@ -391,6 +391,10 @@ def test_the_robot_tells_a_fluent_error_from_an_order_error() -> None:
     where = fluent_phrase(atom.replace(" board)", " basket)"))
     assert f"You seem to believe {fluent_phrase(atom)}, but it does not hold ({where})." in e.text
     assert e.retained and human.belief.fluents == {}  # it took in the fluent it was shown
+    ep.tick()
+    now = human.intention()
+    assert now is not None and not human.erring  # and acts on it: the first step of its sub-task (the basket)
+    assert human.next_action(now, human.belief) == ep.world.tasks.subtasks[now].terminals[0]
     plate = sub(aog, "human-fetches-plate plate1")
     fetch = next(n.id for n in aog.nodes if plate in getattr(n, "children", []))
     order = Episode(aog, replace(config, traits=HumanTraits(error="order"), choices={fetch: plate}),
