@@ -462,8 +462,9 @@ def diagnose(world: World, human: str, post: Posterior, expected: set[str], plan
     """Which cause explains the disparity: inference over :func:`hypotheses` - each weighted by
     its cause's ``CAUSE_PRIOR`` (shared evenly by the cause's hypotheses) and the likelihood of
     what the robot observed since the human's last action (``post.path``, ``post.still``); the cause whose
-    hypotheses carry the most posterior mass, with its most likely hypothesis. ``owner``: sub-task
-    -> the agent pg^r gives it."""
+    hypotheses carry the most posterior mass (an exact tie - a human standing where its last action
+    left it may be idle or unable to start - goes to the first of order, assignment, fluent), with
+    its most likely hypothesis. ``owner``: sub-task -> the agent pg^r gives it."""
     hyps = hypotheses(world, human, expected, planned, owner)
     if not hyps:
         inferred = post.best()
