@@ -15,7 +15,7 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.logs.schema import read_log
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
-from xcook.runtime.explain import Heuristic, Mind, Signals, fluent_phrase
+from xcook.runtime.explain import Heuristic, Mind, Signals, diagnose, fluent_phrase
 from xcook.runtime.humans import Heard, HumanTraits, sample_population
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
@@ -342,6 +342,12 @@ def test_a_fluent_belief_sends_the_human_where_it_believes_and_looking_corrects_
     here = w.cell("human")
     assert board[here] == 0 and box[here] > 0  # it walked to the board, where it saw the truth
     assert human.belief.fluents == {} and not human.erring
+    # what the robot saw (the walk to the board) is best explained by that wrong atom
+    post = ep.posteriors["human"]
+    assert post is not None and post.path[-1] == here and len(post.path) >= 2
+    cause = diagnose(w, "human", post, ep.mind.expected("human"), apple,
+                     {s: ep.mind.owner(s) for s in w.tasks.subtasks})
+    assert (cause.kind, cause.inferred, cause.fluent, cause.truth) == ("fluent", apple, "(at apple1 board)", False)
     for _ in range(30):
         ep.tick()
     assert "(holding human apple1)" in w.fluents  # then it fetched the apple from the box
