@@ -119,8 +119,9 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
     the human's (pg^r), walking to the basket is another sub-task first (order), standing still is
     believing the plate the robot's (assignment), walking to the board to cut a lettuce never put
     there is a wrong fluent (when a lettuce is what pg^r expects), as is standing at the serving
-    counter with a cut lettuce where no plate is. Standing still with another sub-task of its own
-    to do is not believing the expected one another's (it would do that one)."""
+    counter with a cut lettuce where no plate is; walking to the plate rack when pg^r has the robot
+    fetch the plate is taking the robot's part (assignment). Standing still with another sub-task
+    of its own to do is not believing the expected one another's (it would do that one)."""
     w = World(aog_of("salad.xcook"))
     lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
     robot_plate = sub(w, "robot-fetches-plate plate1")
@@ -148,6 +149,11 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
     assert "believe" not in said.text(2)
     assert said.shown_fluents(3)["(at lettuce1 board)"] is False and said.shown_fluents(1) == {}
     assert said.shown_fluents(3)["(at lettuce1 basket)"] is True  # and where it is instead
+    # the robot is to fetch the plate: the human walking to the plate rack believes that its job
+    rack = w.kitchen.access("plate-rack")[0]
+    to_rack = [(start[0], c) for c in range(start[1], rack[1])]
+    taken = diagnose(w, "human", _seen(to_rack), {lettuce1}, lettuce1, owners)
+    assert (taken.kind, taken.inferred) == ("assignment", plate)
     # the human has cut lettuce1 and stands with it at the serving counter, where the plate is not
     owners = {lettuce1: "human", plate: "human", robot_plate: None}
     for tid in w.tasks.subtasks[lettuce1].terminals[:4]:

@@ -365,8 +365,9 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
 
     * ``order`` - it pursues another sub-task of its own (or nobody's) that is ready, or one of its
       own that must wait for another (it walks there and stands, unable to start);
-    * ``assignment`` - it pursues a sub-task pg^r gives another agent, or, with nothing else of its
-      own to do, stays where it is (it believes its own sub-task someone else's);
+    * ``assignment`` - it pursues a sub-task pg^r gives another agent (or its own way of a choice
+      pg^r gives another agent: the plate the robot is to fetch), or, with nothing else of its own to
+      do, stays where it is (it believes its own sub-task someone else's);
     * ``fluent`` - it believes an atom true (or false) that is not: pursuing its expected sub-task,
       an action of it whose one missing pre-condition (about the world, not its own hands) the
       previous step would make true (so it believes the steps before done and goes to that action),
@@ -396,9 +397,12 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
                     out.append(Hypothesis(Cause("fluent", sid, fluent=atom, truth=not needed),
                                           tasks.terminal(tid).station, stands=LOOK))
             continue
-        # another agent's in pg^r, with no sub-task alike (another lettuce) the human's or nobody's
+        # another agent's in pg^r (with no sub-task alike - another lettuce - the human's or nobody's),
+        # or the human's way of a choice pg^r makes another agent's (it fetches the plate the robot would)
         alike = [o for o in pool if o == sid or _alike(world, o, sid)]
-        kind: CauseKind = "assignment" if all(owner.get(o) not in (None, human) for o in alike) else "order"
+        theirs = all(owner.get(o) not in (None, human) for o in alike) or (
+            owner.get(sid) is None and _others_branch(world, sid, human, owner))
+        kind: CauseKind = "assignment" if theirs else "order"
         out.append(Hypothesis(Cause(kind, sid), tasks.terminal(pending[0]).station))
         miss = _world_missing(world, pending[0], human) if pending[0] not in world.begun else []
         if len(miss) == 1 and miss[0][0] in skipped:
@@ -428,6 +432,17 @@ def _alike(world: World, a: str, b: str) -> bool:
             and na.method == nb.method and bool(subs[a].terminals) and bool(subs[b].terminals)
             and world.tasks.terminal(subs[a].terminals[0]).station
             == world.tasks.terminal(subs[b].terminals[0]).station)
+
+
+def _others_branch(world: World, sid: str, human: str, owner: dict[str, str | None]) -> bool:
+    """Another branch of an Or choice on ``sid``'s path holds a sub-task pg^r gives another agent."""
+    tasks = world.tasks
+    for or_id, child in tasks.subtasks[sid].choices:
+        node = world.aog.node(or_id)
+        for other in getattr(node, "children", []):
+            if other != child and any(owner.get(s) not in (None, human) for s in tasks.subtasks_under(other)):
+                return True
+    return False
 
 
 def _world_missing(world: World, tid: str, human: str) -> list[tuple[str, bool]]:
