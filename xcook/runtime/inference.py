@@ -26,6 +26,10 @@ Per tick, in log space (``b`` is the filtered belief, fed back):
               * sum_k w_k exp(-DTW(o_t, s_k(c)) / T)                (evidence dtw: the paper's term over
                                                                    the recent window, counted once)
 
+The posterior also carries the walk since the agent's last action (its cells, and how long it has
+stood still since): the evidence from which the robot infers the cause of a disparity
+(:func:`xcook.runtime.explain.diagnose`).
+
 ``eps`` is ``redecide_probability`` on the tick after an interaction (or when new candidates
 appear) and ``switch_probability`` otherwise. Every observation enters the belief once. The
 paper's original update, ``evidence = "window"``, multiplies the DTW likelihood of the whole
@@ -52,6 +56,7 @@ from xcook.runtime.world import Event, Kitchen, World
 IDLE = "idle"
 OTHER = "other"  # pursuing something that is none of the candidates
 Cell = tuple[int, int]
+PATH_CELLS = 60  # at most this many cells of the walk since the last action are kept
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,6 +106,8 @@ class Posterior:
     labels: dict[str, str] = field(default_factory=dict)
     choices: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # candidate -> Or choices
     prior: dict[str, float] = field(default_factory=dict)  # candidate -> normalised prior weight w(c)
+    path: tuple[Cell, ...] = ()  # the cells it walked through since its last action (the cause's evidence)
+    still: float = 0.0  # seconds it has not moved (and not acted) at the end of ``path``
 
     def best(self) -> str:
         return max(self.probs, key=lambda c: (self.probs[c], c))
@@ -222,6 +229,8 @@ class Inference:
         self._choices: dict[str, tuple[tuple[str, str], ...]] = {}
         self._station_of: list[str] = []
         self._startable = False
+        self._path: tuple[Cell, ...] = ()
+        self._moved = 0.0  # when it last moved or acted
         self.t = 0.0
 
     # -- inputs -------------------------------------------------------------------------------
@@ -285,6 +294,7 @@ class Inference:
         z = _lse(logp.values())
         self.logp = {c: v - z for c, v in logp.items()}
         self._evidence = self._prediction_terms(cands, obs) if (obs.facing is not None or p.evidence == "dtw") else {}
+        self._track(obs, prev, new_action)
         self._prev = obs
         return self.posterior()
 
@@ -413,6 +423,16 @@ class Inference:
                                    for c in st.cells}
         return self._station_cells.get(cell)
 
+    def _track(self, obs: Observation, prev: Observation | None, new_action: bool) -> None:
+        """The walk since the last action (its cells in order) and since when it stands still."""
+        cell = _cell(obs.pos)
+        if new_action or obs.interacted or obs.action is not None or not self._path:
+            self._path, self._moved = (cell,), obs.t
+        elif cell != self._path[-1]:
+            self._path = self._path[-PATH_CELLS:] + (cell,)
+        if prev is None or prev.pos != obs.pos or obs.action is not None:
+            self._moved = obs.t
+
     def _estimate_speed(self, obs: Observation, prev: Observation | None) -> None:
         """Cells per second while moving, a running average (the spec's speed to start with)."""
         if prev is None or obs.t <= prev.t or obs.interacted:
@@ -434,7 +454,8 @@ class Inference:
         stations: dict[str, float] = {}
         for key, pr in zip(self._station_of, probs.values(), strict=True):
             stations[key] = stations.get(key, 0.0) + pr
-        return Posterior(self.t, probs, stations, self._labels, self._choices, self._prior)
+        return Posterior(self.t, probs, stations, self._labels, self._choices, self._prior, path=self._path,
+                         still=round(self.t - self._moved, 9))
 
 
 def _cell(pos: tuple[float, float] | np.ndarray) -> Cell:
