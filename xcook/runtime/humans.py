@@ -25,8 +25,8 @@ of the next action *it believes* it must do (the first not done, after the last 
 it wrongly believes hold already; a sub-task all of whose steps it believes done is
 done for it; ``rationality`` is the inverse temperature over the distance field) and starts the
 action when it can. Its next sub-task is the first one of its queue it believes possible and not
-done; when its queue holds nothing more while work is available (or holds only sub-tasks that wait
-for others while no other agent moves or acts and no process runs) it is *confused*, and leaves that state on its own
+done; when its queue holds nothing more while work it does not believe another agent's is available
+(or it waits while no other agent moves or acts and no process runs) it is *confused*, and leaves that state on its own
 with a hazard of ``1 / patience`` per second (it then takes the nearest available
 sub-task). Standing at a station it sees the fluents about that station and the objects there, and
 corrects what it believed about them; an action it came to do that cannot start shows it the
@@ -307,13 +307,14 @@ class SimulatedHuman:
         if self.current is None:
             self.current = self._choose(self.belief)
             if self.current is None:
-                work = bool(w.tasks.available(self.name, w.done, None, w.begun))
-                # waiting for its later sub-tasks is not confusion while someone else (or a process, such
-                # as a grill) works towards them; when nothing else moves, acts or runs, it is: the
-                # sub-task it waits for is nobody's
+                work = w.tasks.available(self.name, w.done, None, w.begun)
+                # waiting is not confusion while someone else (or a process, such as a grill) works
+                # towards its later sub-tasks, nor when what is left it believes another agent's; when
+                # nothing else moves, acts or runs, it is: the sub-task it waits for is nobody's
                 stalled = not w.processes and not any(b.busy or b.moving for n, b in w.bodies.items()
                                                       if n != self.name)
-                self.confused = work and (not self._pending(self.belief) or stalled)
+                unclaimed = any(s not in self.belief.robot for s in work)
+                self.confused = bool(work) and ((unclaimed and not self._pending(self.belief)) or stalled)
                 if self.confused and self.rng.random() < w.tick / self.traits.patience:
                     self.current = self._nearest_available()  # works it out alone
                     if self.current is not None:
