@@ -16,15 +16,16 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from graphlib import CycleError, TopologicalSorter
 
 from ortools.sat.python import cp_model
 
 from xcook.diagnostics import Kind, XcookError
 from xcook.solvers.dp import greedy_schedule
 from xcook.solvers.options import SolveOptions
-from xcook.solvers.problem import Problem
+from xcook.solvers.problem import Problem, Task
 from xcook.solvers.schedule import Schedule, build_schedule
-from xcook.solvers.symmetry import symmetry_chains
+from xcook.solvers.symmetry import block_chains
 
 
 def _max_travel(problem: Problem, agent: str) -> int:
@@ -39,6 +40,78 @@ def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
         return any(problem.travel_time(agent, x, y) > 0 for x in ends for y in starts)
     except KeyError:
         return True
+
+
+def _metric_agents(problem: Problem) -> set[str]:
+    """Agents whose travel obeys the triangle inequality and all of whose tasks have stations: walking
+    from one task to another never gets shorter by doing something else in between."""
+    out = set()
+    for a in problem.agents:
+        mine = [t for t in problem.tasks if a in t.duration]
+        places = {x for t in mine for x in (t.start_station, t.end_station)}
+        if None in places:
+            continue
+        try:
+            if all(problem.travel_time(a, x, z) <= problem.travel_time(a, x, y) + problem.travel_time(a, y, z)
+                   for x in places for y in places for z in places):
+                out.add(a)
+        except KeyError:
+            continue
+    return out
+
+
+def _heads_tails(problem: Problem) -> tuple[dict[str, int], dict[str, int]]:
+    """Static bounds with least durations along precedences over tasks that are always present when the
+    task is (no Or option): the earliest start of each task, and the least time from the end of its
+    agent's part to the makespan (its process, then its longest chain of successors). Between two tasks
+    only one agent can do, that agent's travel counts too."""
+    least = {t.id: min(t.duration.values()) for t in problem.tasks}
+    succ: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
+    pred: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
+    for a, b in problem.precedences:
+        if a in succ and b in succ and a not in problem.fixed and b not in problem.fixed:
+            succ[a].append(b)
+            pred[b].append(a)
+    try:
+        order = list(TopologicalSorter(pred).static_order())
+    except CycleError:  # infeasible anyway: no bounds
+        return {t: problem.t0 for t in succ}, dict.fromkeys(succ, 0)
+    metric = _metric_agents(problem)
+
+    def gap(t: Task, u: Task) -> int:
+        if len(t.duration) == 1 and t.duration.keys() == u.duration.keys() and t.agents[0] in metric:
+            return problem.travel_time(t.agents[0], t.end_station, u.start_station)
+        return 0
+
+    heads: dict[str, int] = {}
+    for x in order:
+        t = problem.task(x)
+        heads[x] = max([problem.t0, *(heads[p] + least[p] + max(problem.task(p).process, gap(problem.task(p), t))
+                                      for p in pred[x] if problem.task(p).option is None)])
+    tails: dict[str, int] = {}
+    for x in reversed(order):
+        t = problem.task(x)
+        tails[x] = max([t.process, *(max(t.process, gap(t, problem.task(u))) + least[u] + tails[u]
+                                     for u in succ[x] if problem.task(u).option is None)])
+    return heads, tails
+
+
+def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
+    """The least travel into each of the agent's tasks from a task it can follow (a later step only
+    follows its previous step; a first step follows the last step of another sub-task); the travel from
+    the agent's origin is accounted for separately (only its first task has it)."""
+    prev = {then: t for t in mine if (then := problem.next_step(t.id)) is not None}
+    lasts = [t for t in mine if problem.next_step(t.id) is None]
+    out: dict[str, int] = {}
+    for t in mine:
+        if t.id in problem.fixed:
+            out[t.id] = 0
+        elif t.id in prev:
+            out[t.id] = problem.travel_time(agent, prev[t.id].end_station, t.start_station)
+        else:
+            out[t.id] = min((problem.travel_time(agent, u.end_station, t.start_station) for u in lasts
+                             if u.sub != t.sub), default=0)
+    return out
 
 
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
@@ -204,24 +277,38 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     for t in tasks:
         m.add(makespan >= end[t.id]).only_enforce_if(present[t.id])
     if redundant:
+        est, tails = _heads_tails(problem)
         for a in agents:
-            # load <= makespan, each sub-task counting its duration and the least travel into it
-            first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
+            # load <= makespan: the agent's sub-tasks and the least travel into each, from the earliest
+            # its first one can start, plus the least that must follow its last one
             mine = [t for t in tasks if a in t.duration]
-            walk_in = {t.id: 0 if t.id in problem.fixed else min(
-                [problem.travel_time(a, problem.origin[a], t.start_station)]
-                + [problem.travel_time(a, u.end_station, t.start_station) for u in mine if u.id != t.id])
-                for t in mine}
-            m.add(makespan >= first_at + sum((t.duration[a] + walk_in[t.id]) * choose[t.id, a] for t in mine))
+            if not mine:
+                continue
+            walk = _walk_in(problem, a, mine)
+            if a in fixed_on:
+                earliest = problem.fixed[fixed_on[a]][1]
+            else:
+                release = problem.agent_release(a)
+                earliest = min(max(release + problem.travel_time(a, problem.origin[a], t.start_station), est[t.id])
+                               - walk[t.id] for t in mine)
+            after = min(tails[t.id] for t in mine)
+            works = m.new_bool_var(f"works[{a}]")  # the bound holds once the agent does something
+            m.add_max_equality(works, [choose[t.id, a] for t in mine])
+            m.add(makespan >= earliest + after + sum((t.duration[a] + walk[t.id]) * choose[t.id, a] for t in mine)
+                  ).only_enforce_if(works)
         m.add_cumulative(busy_iv, [1] * len(busy_iv), len(agents))
         for r in resources:
             users = [t for t in tasks if r in t.resources]
             if not any(u.id in problem.fixed for u in users):
-                m.add(makespan >= problem.t0 + sum((d + u.process) * choose[u.id, a] for u in users
-                                                   for a, d in u.duration.items()))
+                earliest = min(est[u.id] for u in users)
+                after = min(tails[u.id] - u.process for u in users)
+                used = m.new_bool_var(f"used[{r}]")
+                m.add_max_equality(used, [present[u.id] for u in users])
+                m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
+                                                         for a, d in u.duration.items())).only_enforce_if(used)
     if redundant:
         # identical objects (the apples): their representative sub-tasks start in object order
-        for chain in symmetry_chains(problem):
+        for chain in block_chains(problem):
             for a, b in itertools.pairwise(chain):
                 if a in start and b in start:
                     m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
