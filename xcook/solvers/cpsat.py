@@ -115,7 +115,7 @@ def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
 
 
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
-                hint: bool = False) -> Schedule:
+                hint: bool | None = None) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
     constraints, no symmetry breaking). ``hint=True`` starts the search from the DP's greedy schedule
     (off by default: measured slower, see docs/planning.md)."""
@@ -138,7 +138,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     m.add(true == 1)
     present = {t.id: opt_lit[t.option] if t.option is not None else true for t in tasks}
 
-    start, end, busy_end, choose = {}, {}, {}, {}
+    start, end, busy_end, choose, sizes = {}, {}, {}, {}, {}
     agent_iv: dict[str, list[tuple[str, cp_model.IntervalVar]]] = {a: [] for a in agents}
     task_iv: dict[str, cp_model.IntervalVar] = {}
     busy_iv = []
@@ -148,7 +148,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         s = m.new_int_var(lo, horizon, f"s[{t.id}]")
         ae = m.new_int_var(lo, horizon, f"ae[{t.id}]")  # the agent's part ends
         size = m.new_int_var(0, horizon if t.id in waiting else max(t.duration.values()), f"d[{t.id}]")
-        start[t.id], busy_end[t.id] = s, ae
+        start[t.id], busy_end[t.id], sizes[t.id] = s, ae, size
         lits = []
         for a, d in t.duration.items():
             x = m.new_bool_var(f"x[{t.id},{a}]")
@@ -212,6 +212,9 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         if follow is not None:
             heads[follow] = heads[t.id]
     lasts = {heads[t.id]: t.id for t in sorted(tasks, key=lambda t: t.step)}
+    lengths: dict[tuple[str, str], cp_model.IntVar] = {}
+    arcs_of: dict[str, dict[tuple[str | None, str | None], cp_model.IntVar]] = {}  # None: the depot
+    walks: dict[str, list[tuple[int, cp_model.IntVar]]] = {}
     for a in agents:
         ivs = agent_iv[a]
         # one sub-task at a time: its steps' span (the agent may wait inside it) never overlaps another
@@ -223,7 +226,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             if final == tid:
                 blocks.append(iv)
             else:
-                length = m.new_int_var(0, horizon, f"len[{tid},{a}]")
+                length = lengths[tid, a] = m.new_int_var(0, horizon, f"len[{tid},{a}]")
                 blocks.append(m.new_optional_interval_var(start[tid], length, busy_end[final], choose[tid, a],
                                                           f"span[{tid},{a}]"))
         m.add_no_overlap(blocks)
@@ -243,27 +246,33 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         arcs: list[tuple[int, int, cp_model.LiteralT]] = []
         idle = m.new_bool_var(f"idle[{a}]")
         arcs.append((0, 0, idle))
+        named = arcs_of[a] = {(None, None): idle}
+        walking: list[tuple[int, cp_model.IntVar]] = []  # (travel, arc literal) over the agent's arcs
         for i, (ti, _) in enumerate(ivs, start=1):
             xi = choose[ti, a]
             arcs.append((i, i, ~xi))
-            first = m.new_bool_var(f"first[{a},{ti}]")
+            first = named[None, ti] = m.new_bool_var(f"first[{a},{ti}]")
             arcs.append((0, i, first))
-            arcs.append((i, 0, m.new_bool_var(f"last[{a},{ti}]")))
+            named[ti, None] = m.new_bool_var(f"last[{a},{ti}]")
+            arcs.append((i, 0, named[ti, None]))
             if a in fixed_on:
                 m.add(first == (1 if ti == fixed_on[a] else 0))
             else:
                 origin_travel = problem.travel_time(a, problem.origin[a], problem.task(ti).start_station)
                 m.add(start[ti] >= problem.agent_release(a) + origin_travel).only_enforce_if(first)
+                walking.append((origin_travel, first))
             for j, (tj, _) in enumerate(ivs, start=1):
                 if i == j or tj == fixed_on.get(a):
                     continue
-                lit = m.new_bool_var(f"next[{a},{ti},{tj}]")
+                lit = named[ti, tj] = m.new_bool_var(f"next[{a},{ti},{tj}]")
                 arcs.append((i, j, lit))
                 gap = problem.travel_time(a, problem.task(ti).end_station, problem.task(tj).start_station)
+                walking.append((gap, lit))
                 m.add(start[tj] >= busy_end[ti] + gap).only_enforce_if(lit)
                 if nxt[ti] == tj:  # the next step of its sub-task comes right after it
                     m.add(lit == xi)
         m.add_circuit(arcs)
+        walks[a] = walking
 
     resources = sorted({r for t in tasks for r in t.resources})
     for r in resources:  # a tool is held from the task's start to its end (its process included)
@@ -276,6 +285,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     makespan = m.new_int_var(base, horizon, "makespan")
     for t in tasks:
         m.add(makespan >= end[t.id]).only_enforce_if(present[t.id])
+    flags: dict[tuple[str, str], cp_model.IntVar] = {}  # per agent, per resource: is it used at all
     if redundant:
         est, tails = _heads_tails(problem)
         for a in agents:
@@ -292,17 +302,21 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 earliest = min(max(release + problem.travel_time(a, problem.origin[a], t.start_station), est[t.id])
                                - walk[t.id] for t in mine)
             after = min(tails[t.id] for t in mine)
-            works = m.new_bool_var(f"works[{a}]")  # the bound holds once the agent does something
+            works = flags["agent", a] = m.new_bool_var(f"works[{a}]")  # the bound holds once the agent does something
             m.add_max_equality(works, [choose[t.id, a] for t in mine])
             m.add(makespan >= earliest + after + sum((t.duration[a] + walk[t.id]) * choose[t.id, a] for t in mine)
                   ).only_enforce_if(works)
+            if walks.get(a):  # the same with the travel of the sequence itself (the circuit's arcs)
+                first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
+                m.add(makespan >= first_at + after + sum(t.duration[a] * choose[t.id, a] for t in mine)
+                      + sum(g * lit for g, lit in walks[a] if g)).only_enforce_if(works)
         m.add_cumulative(busy_iv, [1] * len(busy_iv), len(agents))
         for r in resources:
             users = [t for t in tasks if r in t.resources]
             if not any(u.id in problem.fixed for u in users):
                 earliest = min(est[u.id] for u in users)
                 after = min(tails[u.id] - u.process for u in users)
-                used = m.new_bool_var(f"used[{r}]")
+                used = flags["resource", r] = m.new_bool_var(f"used[{r}]")
                 m.add_max_equality(used, [present[u.id] for u in users])
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
@@ -312,18 +326,35 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             for a, b in itertools.pairwise(chain):
                 if a in start and b in start:
                     m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
-    if hint:  # the DP's greedy schedule as a solution hint
+    if hint is None:  # measured: a hint helps where the circuit makes first solutions hard, slows otherwise
+        hint = bool(arcs_of)
+    if hint:  # the DP's greedy schedule as a solution hint (every variable, unless a task waits)
         greedy = greedy_schedule(problem)
         if greedy is not None:
             chosen, placed = greedy
-            for o, lit in opt_lit.items():
-                m.add_hint(lit, o in chosen)
+            value: dict[cp_model.IntVar, int] = {lit: o in chosen for o, lit in opt_lit.items()}
             for t in tasks:
-                if t.id in placed:
-                    agent, at = placed[t.id]
-                    m.add_hint(start[t.id], at)
-                    for a in t.duration:
-                        m.add_hint(choose[t.id, a], a == agent)
+                agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
+                d = t.duration.get(agent, 0)
+                value[start[t.id]], value[sizes[t.id]], value[busy_end[t.id]] = at, d, at + d
+                value[end[t.id]] = at + d + t.process
+                value.update({choose[t.id, a]: a == agent for a in t.duration})
+            if not problem.waits:
+                for (tid, _), length in lengths.items():
+                    value[length] = max(0, value[busy_end[lasts[tid]]] - value[start[tid]])
+                for a, named in arcs_of.items():
+                    order = sorted((tid for tid, (who, _) in placed.items() if who == a), key=lambda tid: (
+                        value[start[tid]], value[busy_end[tid]], problem.task(tid).step))
+                    path = set(itertools.pairwise([None, *order, None])) if order else {(None, None)}
+                    value.update({lit: arc in path for arc, lit in named.items()})
+                for (kind, key), lit in flags.items():
+                    value[lit] = any(key in (t.resources if kind == "resource" else {placed[t.id][0]})
+                                     for t in tasks if t.id in placed)
+                value[makespan] = max([base, *(value[end[tid]] for tid in placed)])
+            else:
+                value = {var: v for var, v in value.items() if var.name.startswith(("opt", "s[", "x["))}
+            for var, v in value.items():
+                m.add_hint(var, int(v))
     m.minimize(makespan)
 
     solver = cp_model.CpSolver()
