@@ -3,15 +3,16 @@
 Instances: two agents, a random precedence DAG (edge probability 0.15), a quarter of the sub-tasks
 restricted to one agent, durations 1-20 ticks of 0.1 s, no travel, no resources (the family of the
 issue's reference figures). Columns:
-- cpsat: the CP-SAT model with its redundant constraints (per-agent load <= makespan, cumulative);
-  cpsat-plain: the same model without them (the baseline);
+- cpsat: the CP-SAT model with its redundant constraints (per-agent and per-tool load with static heads
+  and tails <= makespan, cumulative), symmetry breaking (identical objects and whole orders) and, where
+  agents travel, the greedy solution hint; cpsat-plain: the same model without them (the baseline);
 - dp: the exact DP with dominance, bounds and symmetry pruning; dijkstra: a plain Dijkstra over
   (done set, agents' running tasks), time-driven, without pruning (the baseline);
 - "3 agents": the same family with three agents; "2 res.": two exclusive resources (each sub-task
   uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel);
 - "10 Or": 26 sub-tasks, ten Or nodes over two groups of 1-2 sub-tasks each (1024 parse graphs);
-- recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers; the
-  shipped two-order juice task with and without the DP's pruning.
+- recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers and the
+  plain CP-SAT model; the shipped two-order juice task with and without the DP's pruning.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
     .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--only dp|cpsat|recipes]
@@ -31,7 +32,7 @@ from pathlib import Path
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_file, compile_spec
 from xcook.diagnostics import XcookError
-from xcook.solvers import Problem, SolveOptions, problem_from_aog, random_problem, validate_schedule
+from xcook.solvers import Problem, Schedule, SolveOptions, problem_from_aog, random_problem, validate_schedule
 from xcook.solvers.cpsat import solve_cpsat
 from xcook.solvers.dp import solve_dp
 
@@ -103,6 +104,10 @@ def juice_orders(k: int) -> str:
     prob = re.sub(r"\(:htn.*?\)\)\)\)\n", f"(:htn :subtasks (and {orders}))\n", prob, flags=re.S)
     prob = re.sub(r"\(:goal.*", f"(:goal (and {goal})))\n", prob, flags=re.S)
     return head + prob
+
+
+def _plain(problem: Problem, options: SolveOptions) -> Schedule:
+    return solve_cpsat(problem, options, redundant=False)
 
 
 def _median(xs: list[float]) -> float:
@@ -200,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         aog = compile_spec(parse_spec(text, "bench.xcook")).aog
         problem = problem_from_aog(aog)
         cells = []
-        for name, solver in (("dp", solve_dp), ("cpsat", solve_cpsat)):
+        for name, solver in (("dp", solve_dp), ("cpsat", solve_cpsat), ("cpsat-plain", _plain)):
             print(f"  {label}: {name} ...", file=sys.stderr)
             try:
                 s = solver(problem, opts)

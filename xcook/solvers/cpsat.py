@@ -5,10 +5,11 @@ interval per capable agent (exactly one present when the sub-task is); precedenc
 enforced on presence; per agent a circuit over its intervals carrying the sequence-dependent travel
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
-per-resource load constraints (load <= makespan) and a cumulative of capacity |agents| over all
-sub-tasks, and symmetry breaking between identical objects (their representative sub-tasks start in
-object order, as in the DP); ``hint=True`` adds the DP's greedy schedule as a solution hint. Integer
-ticks, a fixed seed and worker count.
+per-tool load constraints with static heads and tails (load <= makespan; with travel also over the
+circuit's arcs) and a cumulative of capacity |agents| over all sub-tasks, and symmetry is broken
+between identical objects and interchangeable blocks of objects (whole orders: their representative
+sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's
+greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
 """
 
 from __future__ import annotations
@@ -117,8 +118,9 @@ def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
                 hint: bool | None = None) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
-    constraints, no symmetry breaking). ``hint=True`` starts the search from the DP's greedy schedule
-    (off by default: measured slower, see docs/planning.md)."""
+    constraints, no symmetry breaking, no hint). ``hint`` starts the search from the DP's greedy
+    schedule; ``None`` (default): only where an agent travels (measured: faster there, slower elsewhere;
+    docs/planning.md)."""
     options = options or SolveOptions()
     t_start = time.monotonic()
     m = cp_model.CpModel()
@@ -326,8 +328,8 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             for a, b in itertools.pairwise(chain):
                 if a in start and b in start:
                     m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
-    if hint is None:  # measured: a hint helps where the circuit makes first solutions hard, slows otherwise
-        hint = bool(arcs_of)
+    if hint is None:  # measured: it helps where the circuits make first solutions hard, slows down elsewhere
+        hint = redundant and bool(arcs_of)
     if hint:  # the DP's greedy schedule as a solution hint (every variable, unless a task waits)
         greedy = greedy_schedule(problem)
         if greedy is not None:

@@ -1,0 +1,105 @@
+"""The CP-SAT model's speed-ups keep the optimum: block symmetry between whole orders, the solution hint,
+the static bounds; each is checked against the DP or the plain model."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from xcook.compiler.parse import parse_spec
+from xcook.compiler.pipeline import compile_spec
+from xcook.solvers import Problem, SolveOptions, Task, problem_from_aog, random_problem, validate_schedule
+from xcook.solvers.cpsat import solve_cpsat
+from xcook.solvers.dp import solve_dp
+from xcook.solvers.problem import Goal
+from xcook.solvers.symmetry import block_chains, swap_map, swaps_map, symmetry_chains
+
+ROOT = Path(__file__).parent.parent
+OPTS = SolveOptions(time_limit=30, seed=0, workers=2)
+
+
+def _bench() -> object:
+    spec = importlib.util.spec_from_file_location("bench_solvers", ROOT / "benchmarks" / "bench_solvers.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _compiled(text: str) -> tuple[object, Problem]:
+    aog = compile_spec(parse_spec(text, "orders.xcook")).aog
+    return aog, problem_from_aog(aog)
+
+
+@pytest.fixture(scope="module")
+def three_orders() -> tuple[object, Problem]:
+    return _compiled(_bench().juice_orders(3))  # type: ignore[attr-defined]
+
+
+def _labels(problem: Problem, chain: list[str]) -> list[str]:
+    return [problem.task(t).label for t in chain]
+
+
+def test_block_chains_order_whole_orders(three_orders: tuple[object, Problem]) -> None:
+    _, problem = three_orders
+    # single apples are interchangeable only inside their order: three chains of three apples
+    assert sorted(map(len, symmetry_chains(problem))) == [3, 3, 3]
+    chains = [_labels(problem, c) for c in block_chains(problem)]
+    # the orders as wholes (cup1 with apple1-3, cup2 with apple4-6, ...): their first apples start in order
+    assert ["slice-and-pass apple1", "slice-and-pass apple4", "slice-and-pass apple7"] in chains
+    # and inside each order its apples, with the same kind of task as the order chain (its images)
+    for k in (1, 4, 7):
+        assert [f"slice-and-pass apple{k + i}" for i in range(3)] in chains
+    assert len(chains) == 4
+    # swapping two whole orders is an automorphism; swapping one apple across orders is not
+    pairs = {"cup1": "cup2", "apple1": "apple4", "apple2": "apple5", "apple3": "apple6"}
+    assert swaps_map(problem, {**pairs, **{v: k for k, v in pairs.items()}}) is not None
+    assert swap_map(problem, "apple1", "apple4") is None
+
+
+def test_block_symmetry_keeps_the_optimum(three_orders: tuple[object, Problem]) -> None:
+    aog, problem = three_orders
+    dp = solve_dp(problem, OPTS)
+    cp = solve_cpsat(problem, OPTS)
+    assert dp.optimal and cp.optimal and dp.makespan == cp.makespan
+    assert validate_schedule(problem, cp, aog) is None
+
+
+def test_two_burgers_are_interchangeable_blocks() -> None:
+    aog, problem = _compiled((ROOT / "specs" / "burger.xcook").read_text())
+    chains = block_chains(problem)
+    assert len(chains) == 1 and len(chains[0]) == 2
+    first, second = (problem.task(t) for t in chains[0])
+    assert first.label.split()[0] == second.label.split()[0] and first.key != second.key
+    cp = solve_cpsat(problem, OPTS)
+    assert cp.optimal and cp.makespan == solve_dp(problem, OPTS).makespan
+    assert validate_schedule(problem, cp, aog) is None
+
+
+def _two_deliveries(goals: tuple[Goal, ...]) -> Problem:
+    tasks = tuple(Task(id=f"t{i}", label=f"deliver cup{i}", duration={"robot": 10}, key=("deliver", f"cup{i}"))
+                  for i in (1, 2))
+    return Problem(name="cups", agents=("robot",), tasks=tasks, travel={}, origin={"robot": "@start"},
+                   goals=goals, objects=frozenset({"cup1", "cup2"}))
+
+
+def test_a_goal_on_one_object_breaks_its_symmetry() -> None:
+    both = tuple(Goal(fluent=f"(delivered cup{i})", value=True, makers=(f"t{i}",), breakers=(), holds=False)
+                 for i in (1, 2))
+    assert swap_map(_two_deliveries(both), "cup1", "cup2") == {"t1": "t2", "t2": "t1"}
+    assert swap_map(_two_deliveries(both[:1]), "cup1", "cup2") is None
+    assert symmetry_chains(_two_deliveries(both[:1])) == []
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_hint_and_bounds_keep_the_optimum_with_travel(seed: int) -> None:
+    """The greedy hint (every variable, circuit arcs included) and the travel bounds on instances with
+    travel, sub-tasks of several steps and passive processes: same optimum as the plain model."""
+    p = random_problem(7, seed, stations=3, resources=1, steps=2, processes=1, or_nodes=1)
+    results = [solve_cpsat(p, OPTS, hint=True), solve_cpsat(p, OPTS, hint=False),
+               solve_cpsat(p, OPTS, redundant=False, hint=False)]
+    for s in results:
+        assert s.optimal and validate_schedule(p, s) is None
+    assert len({s.makespan for s in results}) == 1
