@@ -15,7 +15,8 @@ issue's reference figures). Columns:
   plain CP-SAT model; the shipped two-order juice task with and without the DP's pruning.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
-    .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--only dp|cpsat|recipes]
+    .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--sizes 50,100]
+        [--only dp|cpsat|travel|recipes]
 """
 
 from __future__ import annotations
@@ -119,11 +120,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--time-limit", type=float, default=20.0)
     ap.add_argument("--quick", action="store_true", help="small sizes only")
+    ap.add_argument("--sizes", type=lambda v: [int(x) for x in v.split(",")],
+                    help="sub-task counts of the plain dp and cpsat rows (comma-separated)")
     ap.add_argument("--only", choices=["dp", "cpsat", "travel", "recipes"], help="one part of the table")
     args = ap.parse_args(argv)
     opts = SolveOptions(time_limit=args.time_limit, seed=0, workers=2)
     cp_sizes = [5, 10, 20] if args.quick else [5, 10, 20, 30, 50, 100]
     dp_sizes = [5, 10, 14] if args.quick else [5, 10, 14, 18, 22]
+    if args.sizes:
+        cp_sizes = dp_sizes = args.sizes
     print(f"{'n':>4} {'solver':<12} {'optimal':>8} {'median s':>9} {'baseline':<12} {'optimal':>8} {'median s':>9}"
           f" {'ratio':>7}")
 

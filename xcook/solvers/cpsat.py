@@ -337,11 +337,13 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             value: dict[cp_model.IntVar, int] = {lit: o in chosen for o, lit in opt_lit.items()}
             for t in tasks:
                 agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
-                d = t.duration.get(agent, 0)
-                value[start[t.id]], value[sizes[t.id]], value[busy_end[t.id]] = at, d, at + d
-                value[end[t.id]] = at + d + t.process
+                value[start[t.id]] = at
                 value.update({choose[t.id, a]: a == agent for a in t.duration})
-            if not problem.waits:
+            if not problem.waits:  # (a waiting task's end depends on its producers: no more than that)
+                for t in tasks:
+                    agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
+                    d = t.duration.get(agent, 0)
+                    value[sizes[t.id]], value[busy_end[t.id]], value[end[t.id]] = d, at + d, at + d + t.process
                 for (tid, _), length in lengths.items():
                     value[length] = max(0, value[busy_end[lasts[tid]]] - value[start[tid]])
                 for a, named in arcs_of.items():
@@ -353,8 +355,6 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                     value[lit] = any(key in (t.resources if kind == "resource" else {placed[t.id][0]})
                                      for t in tasks if t.id in placed)
                 value[makespan] = max([base, *(value[end[tid]] for tid in placed)])
-            else:
-                value = {var: v for var, v in value.items() if var.name.startswith(("opt", "s[", "x["))}
             for var, v in value.items():
                 m.add_hint(var, int(v))
     m.minimize(makespan)
