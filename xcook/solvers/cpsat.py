@@ -5,10 +5,11 @@ interval per capable agent (exactly one present when the sub-task is); precedenc
 enforced on presence; per agent a circuit over its intervals carrying the sequence-dependent travel
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
-per-resource load constraints (load <= makespan) and a cumulative of capacity |agents| over all
-sub-tasks, and symmetry breaking between identical objects (their representative sub-tasks start in
-object order, as in the DP); ``hint=True`` adds the DP's greedy schedule as a solution hint. Integer
-ticks, a fixed seed and worker count.
+per-tool load constraints with static heads and tails (load <= makespan; with travel also over the
+circuit's arcs) and a cumulative of capacity |agents| over all sub-tasks, and symmetry is broken
+between identical objects and interchangeable blocks of objects (whole orders: their representative
+sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's
+greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
 """
 
 from __future__ import annotations
@@ -16,15 +17,16 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from graphlib import CycleError, TopologicalSorter
 
 from ortools.sat.python import cp_model
 
 from xcook.diagnostics import Kind, XcookError
 from xcook.solvers.dp import greedy_schedule
 from xcook.solvers.options import SolveOptions
-from xcook.solvers.problem import Problem
+from xcook.solvers.problem import Problem, Task
 from xcook.solvers.schedule import Schedule, build_schedule
-from xcook.solvers.symmetry import symmetry_chains
+from xcook.solvers.symmetry import block_chains
 
 
 def _max_travel(problem: Problem, agent: str) -> int:
@@ -41,11 +43,84 @@ def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
         return True
 
 
+def _metric_agents(problem: Problem) -> set[str]:
+    """Agents whose travel obeys the triangle inequality and all of whose tasks have stations: walking
+    from one task to another never gets shorter by doing something else in between."""
+    out = set()
+    for a in problem.agents:
+        mine = [t for t in problem.tasks if a in t.duration]
+        places = {x for t in mine for x in (t.start_station, t.end_station)}
+        if None in places:
+            continue
+        try:
+            if all(problem.travel_time(a, x, z) <= problem.travel_time(a, x, y) + problem.travel_time(a, y, z)
+                   for x in places for y in places for z in places):
+                out.add(a)
+        except KeyError:
+            continue
+    return out
+
+
+def _heads_tails(problem: Problem) -> tuple[dict[str, int], dict[str, int]]:
+    """Static bounds with least durations along precedences over tasks that are always present when the
+    task is (no Or option): the earliest start of each task, and the least time from the end of its
+    agent's part to the makespan (its process, then its longest chain of successors). Between two tasks
+    only one agent can do, that agent's travel counts too."""
+    least = {t.id: min(t.duration.values()) for t in problem.tasks}
+    succ: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
+    pred: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
+    for a, b in problem.precedences:
+        if a in succ and b in succ and a not in problem.fixed and b not in problem.fixed:
+            succ[a].append(b)
+            pred[b].append(a)
+    try:
+        order = list(TopologicalSorter(pred).static_order())
+    except CycleError:  # infeasible anyway: no bounds
+        return {t: problem.t0 for t in succ}, dict.fromkeys(succ, 0)
+    metric = _metric_agents(problem)
+
+    def gap(t: Task, u: Task) -> int:
+        if len(t.duration) == 1 and t.duration.keys() == u.duration.keys() and t.agents[0] in metric:
+            return problem.travel_time(t.agents[0], t.end_station, u.start_station)
+        return 0
+
+    heads: dict[str, int] = {}
+    for x in order:
+        t = problem.task(x)
+        heads[x] = max([problem.t0, *(heads[p] + least[p] + max(problem.task(p).process, gap(problem.task(p), t))
+                                      for p in pred[x] if problem.task(p).option is None)])
+    tails: dict[str, int] = {}
+    for x in reversed(order):
+        t = problem.task(x)
+        tails[x] = max([t.process, *(max(t.process, gap(t, problem.task(u))) + least[u] + tails[u]
+                                     for u in succ[x] if problem.task(u).option is None)])
+    return heads, tails
+
+
+def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
+    """The least travel into each of the agent's tasks from a task it can follow (a later step only
+    follows its previous step; a first step follows the last step of another sub-task); the travel from
+    the agent's origin is accounted for separately (only its first task has it)."""
+    prev = {then: t for t in mine if (then := problem.next_step(t.id)) is not None}
+    lasts = [t for t in mine if problem.next_step(t.id) is None]
+    out: dict[str, int] = {}
+    for t in mine:
+        if t.id in problem.fixed:
+            out[t.id] = 0
+        elif t.id in prev:
+            out[t.id] = problem.travel_time(agent, prev[t.id].end_station, t.start_station)
+        else:
+            out[t.id] = min((problem.travel_time(agent, u.end_station, t.start_station) for u in lasts
+                             if u.sub != t.sub), default=0)
+    return out
+
+
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
-                hint: bool = False) -> Schedule:
+                hint: bool | None = None) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
-    constraints, no symmetry breaking). ``hint=True`` starts the search from the DP's greedy schedule
-    (off by default: measured slower, see docs/planning.md)."""
+    constraints, no symmetry breaking, no hint). ``hint`` starts the search from the DP's greedy
+    schedule; ``None`` (default): only where an agent travels (measured: faster there, slower elsewhere;
+    docs/planning.md)."""
     options = options or SolveOptions()
     t_start = time.monotonic()
     m = cp_model.CpModel()
@@ -65,7 +140,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     m.add(true == 1)
     present = {t.id: opt_lit[t.option] if t.option is not None else true for t in tasks}
 
-    start, end, busy_end, choose = {}, {}, {}, {}
+    start, end, busy_end, choose, sizes = {}, {}, {}, {}, {}
     agent_iv: dict[str, list[tuple[str, cp_model.IntervalVar]]] = {a: [] for a in agents}
     task_iv: dict[str, cp_model.IntervalVar] = {}
     busy_iv = []
@@ -75,7 +150,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         s = m.new_int_var(lo, horizon, f"s[{t.id}]")
         ae = m.new_int_var(lo, horizon, f"ae[{t.id}]")  # the agent's part ends
         size = m.new_int_var(0, horizon if t.id in waiting else max(t.duration.values()), f"d[{t.id}]")
-        start[t.id], busy_end[t.id] = s, ae
+        start[t.id], busy_end[t.id], sizes[t.id] = s, ae, size
         lits = []
         for a, d in t.duration.items():
             x = m.new_bool_var(f"x[{t.id},{a}]")
@@ -139,6 +214,9 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         if follow is not None:
             heads[follow] = heads[t.id]
     lasts = {heads[t.id]: t.id for t in sorted(tasks, key=lambda t: t.step)}
+    lengths: dict[tuple[str, str], cp_model.IntVar] = {}
+    arcs_of: dict[str, dict[tuple[str | None, str | None], cp_model.IntVar]] = {}  # None: the depot
+    walks: dict[str, list[tuple[int, cp_model.IntVar]]] = {}
     for a in agents:
         ivs = agent_iv[a]
         # one sub-task at a time: its steps' span (the agent may wait inside it) never overlaps another
@@ -150,7 +228,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             if final == tid:
                 blocks.append(iv)
             else:
-                length = m.new_int_var(0, horizon, f"len[{tid},{a}]")
+                length = lengths[tid, a] = m.new_int_var(0, horizon, f"len[{tid},{a}]")
                 blocks.append(m.new_optional_interval_var(start[tid], length, busy_end[final], choose[tid, a],
                                                           f"span[{tid},{a}]"))
         m.add_no_overlap(blocks)
@@ -170,27 +248,33 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         arcs: list[tuple[int, int, cp_model.LiteralT]] = []
         idle = m.new_bool_var(f"idle[{a}]")
         arcs.append((0, 0, idle))
+        named = arcs_of[a] = {(None, None): idle}
+        walking: list[tuple[int, cp_model.IntVar]] = []  # (travel, arc literal) over the agent's arcs
         for i, (ti, _) in enumerate(ivs, start=1):
             xi = choose[ti, a]
             arcs.append((i, i, ~xi))
-            first = m.new_bool_var(f"first[{a},{ti}]")
+            first = named[None, ti] = m.new_bool_var(f"first[{a},{ti}]")
             arcs.append((0, i, first))
-            arcs.append((i, 0, m.new_bool_var(f"last[{a},{ti}]")))
+            named[ti, None] = m.new_bool_var(f"last[{a},{ti}]")
+            arcs.append((i, 0, named[ti, None]))
             if a in fixed_on:
                 m.add(first == (1 if ti == fixed_on[a] else 0))
             else:
                 origin_travel = problem.travel_time(a, problem.origin[a], problem.task(ti).start_station)
                 m.add(start[ti] >= problem.agent_release(a) + origin_travel).only_enforce_if(first)
+                walking.append((origin_travel, first))
             for j, (tj, _) in enumerate(ivs, start=1):
                 if i == j or tj == fixed_on.get(a):
                     continue
-                lit = m.new_bool_var(f"next[{a},{ti},{tj}]")
+                lit = named[ti, tj] = m.new_bool_var(f"next[{a},{ti},{tj}]")
                 arcs.append((i, j, lit))
                 gap = problem.travel_time(a, problem.task(ti).end_station, problem.task(tj).start_station)
+                walking.append((gap, lit))
                 m.add(start[tj] >= busy_end[ti] + gap).only_enforce_if(lit)
                 if nxt[ti] == tj:  # the next step of its sub-task comes right after it
                     m.add(lit == xi)
         m.add_circuit(arcs)
+        walks[a] = walking
 
     resources = sorted({r for t in tasks for r in t.resources})
     for r in resources:  # a tool is held from the task's start to its end (its process included)
@@ -203,40 +287,76 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     makespan = m.new_int_var(base, horizon, "makespan")
     for t in tasks:
         m.add(makespan >= end[t.id]).only_enforce_if(present[t.id])
+    flags: dict[tuple[str, str], cp_model.IntVar] = {}  # per agent, per resource: is it used at all
     if redundant:
+        est, tails = _heads_tails(problem)
         for a in agents:
-            # load <= makespan, each sub-task counting its duration and the least travel into it
-            first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
+            # load <= makespan: the agent's sub-tasks and the least travel into each, from the earliest
+            # its first one can start, plus the least that must follow its last one
             mine = [t for t in tasks if a in t.duration]
-            walk_in = {t.id: 0 if t.id in problem.fixed else min(
-                [problem.travel_time(a, problem.origin[a], t.start_station)]
-                + [problem.travel_time(a, u.end_station, t.start_station) for u in mine if u.id != t.id])
-                for t in mine}
-            m.add(makespan >= first_at + sum((t.duration[a] + walk_in[t.id]) * choose[t.id, a] for t in mine))
+            if not mine:
+                continue
+            walk = _walk_in(problem, a, mine)
+            if a in fixed_on:
+                earliest = problem.fixed[fixed_on[a]][1]
+            else:
+                release = problem.agent_release(a)
+                earliest = min(max(release + problem.travel_time(a, problem.origin[a], t.start_station), est[t.id])
+                               - walk[t.id] for t in mine)
+            after = min(tails[t.id] for t in mine)
+            works = flags["agent", a] = m.new_bool_var(f"works[{a}]")  # the bound holds once the agent does something
+            m.add_max_equality(works, [choose[t.id, a] for t in mine])
+            m.add(makespan >= earliest + after + sum((t.duration[a] + walk[t.id]) * choose[t.id, a] for t in mine)
+                  ).only_enforce_if(works)
+            if walks.get(a):  # the same with the travel of the sequence itself (the circuit's arcs)
+                first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
+                m.add(makespan >= first_at + after + sum(t.duration[a] * choose[t.id, a] for t in mine)
+                      + sum(g * lit for g, lit in walks[a] if g)).only_enforce_if(works)
         m.add_cumulative(busy_iv, [1] * len(busy_iv), len(agents))
         for r in resources:
             users = [t for t in tasks if r in t.resources]
             if not any(u.id in problem.fixed for u in users):
-                m.add(makespan >= problem.t0 + sum((d + u.process) * choose[u.id, a] for u in users
-                                                   for a, d in u.duration.items()))
+                earliest = min(est[u.id] for u in users)
+                after = min(tails[u.id] - u.process for u in users)
+                used = flags["resource", r] = m.new_bool_var(f"used[{r}]")
+                m.add_max_equality(used, [present[u.id] for u in users])
+                m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
+                                                         for a, d in u.duration.items())).only_enforce_if(used)
     if redundant:
         # identical objects (the apples): their representative sub-tasks start in object order
-        for chain in symmetry_chains(problem):
+        for chain in block_chains(problem):
             for a, b in itertools.pairwise(chain):
                 if a in start and b in start:
                     m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
-    if hint:  # the DP's greedy schedule as a solution hint
+    if hint is None:  # measured: it helps where the circuits make first solutions hard, slows down elsewhere
+        hint = redundant and bool(arcs_of)
+    if hint:  # the DP's greedy schedule as a solution hint (every variable, unless a task waits)
         greedy = greedy_schedule(problem)
         if greedy is not None:
             chosen, placed = greedy
-            for o, lit in opt_lit.items():
-                m.add_hint(lit, o in chosen)
+            value: dict[cp_model.IntVar, int] = {lit: o in chosen for o, lit in opt_lit.items()}
             for t in tasks:
-                if t.id in placed:
-                    agent, at = placed[t.id]
-                    m.add_hint(start[t.id], at)
-                    for a in t.duration:
-                        m.add_hint(choose[t.id, a], a == agent)
+                agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
+                value[start[t.id]] = at
+                value.update({choose[t.id, a]: a == agent for a in t.duration})
+            if not problem.waits:  # (a waiting task's end depends on its producers: no more than that)
+                for t in tasks:
+                    agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
+                    d = t.duration.get(agent, 0)
+                    value[sizes[t.id]], value[busy_end[t.id]], value[end[t.id]] = d, at + d, at + d + t.process
+                for (tid, _), length in lengths.items():
+                    value[length] = max(0, value[busy_end[lasts[tid]]] - value[start[tid]])
+                for a, named in arcs_of.items():
+                    order = sorted((tid for tid, (who, _) in placed.items() if who == a), key=lambda tid: (
+                        value[start[tid]], value[busy_end[tid]], problem.task(tid).step))
+                    path = set(itertools.pairwise([None, *order, None])) if order else {(None, None)}
+                    value.update({lit: arc in path for arc, lit in named.items()})
+                for (kind, key), lit in flags.items():
+                    value[lit] = any(key in (t.resources if kind == "resource" else {placed[t.id][0]})
+                                     for t in tasks if t.id in placed)
+                value[makespan] = max([base, *(value[end[tid]] for tid in placed)])
+            for var, v in value.items():
+                m.add_hint(var, int(v))
     m.minimize(makespan)
 
     solver = cp_model.CpSolver()
