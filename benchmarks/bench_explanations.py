@@ -6,12 +6,15 @@ For each spec and each belief error, ``--n`` participants are drawn from
 :func:`xcook.runtime.humans.sample_population` (their rationality, retention, patience and speed;
 the error replaced by the one measured) and run with the ``mind`` condition, seed = participant.
 
-* precision: explanations given while the human's belief misled it / explanations given;
-* recall: misled episodes (the belief misled the human for at least ``--misled`` seconds) with an
-  explanation while it did / misled episodes; beside it the same for the episodes misled at least
-  ``--misled-long`` seconds (2 s: the robot explains only after a disparity of ``mind_patience`` = 1 s,
-  and the evidence needs a few ticks before that - a human who works its mistake out within about
-  a second cannot be explained to, see docs/runtime.md);
+* precision: explanations given while the human's belief misled it (``erring``: what it pursues
+  is not what it would pursue without the error) / explanations given;
+* recall: misled episodes (the belief made the human act otherwise for at least ``--misled``
+  seconds: ``Summary.misled_time``, the erring ticks on which it was not walking closer to where it
+  would go without the error) with an explanation while it erred / misled episodes; beside it the
+  same for the episodes misled at least ``--misled-long`` seconds (2 s: the robot explains only
+  after a disparity of ``mind_patience`` = 1 s, and the evidence needs a few ticks before that - a
+  human who works its mistake out within about a second cannot be explained to, see
+  docs/runtime.md);
 * cause right: explanations given while misled whose diagnosed cause is the error's (order for
   ``order`` and ``precondition``, assignment, fluent);
 * false alarms: explanations to right-belief humans, over ``--right`` episodes.
@@ -84,10 +87,10 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
             warranted += len(good)
             right_cause += sum(1 for e in good if isinstance(e.data.get("cause"), dict)
                                and e.data["cause"].get("kind") == CAUSE[error])  # type: ignore[union-attr]
-            if s.erring_time >= args.misled:
+            if s.misled_time >= args.misled:
                 misled += 1
                 caught += bool(good)
-            if s.erring_time >= args.misled_long:
+            if s.misled_time >= args.misled_long:
                 long += 1
                 caught_long += bool(good)
         prec = f"{warranted / given:.2f}" if given else "-"

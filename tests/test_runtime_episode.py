@@ -544,3 +544,17 @@ def test_a_disparity_begins_on_evidence_against_the_plan_and_lasts_while_p_match
     assert mind.disparity("human", post(tau - 0.01))
     assert not mind.disparity("human", post(tau + 0.01))  # ends
     assert not mind.disparity("human", post(slight))  # and must begin again on evidence
+
+
+def test_misled_time_counts_only_what_the_belief_made_the_human_do_otherwise() -> None:
+    """On salad_plated the board is a cell past the basket: a human who wrongly believes the lettuce
+    already on the board walks the right way most of the time it errs, which is not misled time;
+    the other errors are never misled longer than they err."""
+    aog = compile_file(SPECS / "salad_plated.xcook").aog
+    fluent = run_episode(aog, EpisodeConfig(condition="mind", seed=1, traits=HumanTraits(error="fluent")))
+    assert 0 < fluent.misled_time < fluent.erring_time
+    right = run_episode(aog, EpisodeConfig(condition="mind", seed=1, traits=HumanTraits()))
+    assert right.erring_time == right.misled_time == 0
+    for error in ("order", "precondition", "assignment"):
+        s = run_episode(aog, EpisodeConfig(condition="mind", seed=2, traits=HumanTraits(error=error)))
+        assert s.misled_time <= s.erring_time

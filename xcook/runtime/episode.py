@@ -88,6 +88,8 @@ class Summary(BaseModel):
     idle_time: float = Field(description="seconds the humans neither moved nor acted (summed over humans)")
     robot_idle_time: float = Field(description="summed over robots")
     erring_time: float = Field(description="seconds a simulated human's belief misled it (summed over humans)")
+    misled_time: float = Field(default=0.0, description="of those, seconds it acted otherwise than it would have "
+                               "without the error (not walking closer to where that human would go)")
     planned_makespan: float
     human: dict[str, object]
     inference_ms: float = Field(description="median wall time of one inference update")
@@ -149,6 +151,7 @@ class Episode:
     idle: float = 0.0
     robot_idle: float = 0.0
     erring: float = 0.0
+    misled: float = 0.0
     update_seconds: list[float] = field(default_factory=list)
     history: list[dict[str, Posterior | None]] = field(default_factory=list)
     outcome: Outcome | None = None
@@ -231,6 +234,8 @@ class Episode:
                 self.idle += dt
             if human.erring:
                 self.erring += dt
+                if human.misled:
+                    self.misled += dt
         for r in self.robots:
             if not w.bodies[r].busy and not w.bodies[r].moving:
                 self.robot_idle += dt
@@ -387,7 +392,8 @@ class Episode:
             replan_events=[ReplanRecord(time=r.t, reason=r.reason, ok=r.ok, makespan=r.makespan,
                                         commitments=list(r.commitments)) for r in self.mind.replans],
             idle_time=round(self.idle, 3), robot_idle_time=round(self.robot_idle, 3),
-            erring_time=round(self.erring, 3), planned_makespan=self.mind.history[0].makespan,
+            erring_time=round(self.erring, 3), misled_time=round(self.misled, 3),
+            planned_makespan=self.mind.history[0].makespan,
             human={k: v for k, v in vars(cfg.traits).items()},
             inference_ms=round(float(np.median(self.update_seconds)) * 1e3, 3) if self.update_seconds else 0.0,
         )

@@ -259,6 +259,25 @@ class SimulatedHuman:
         return mine == right and mine is not None and self.next_action(mine, self.belief) != self.next_action(
             mine, self.truth)
 
+    @property
+    def misled(self) -> bool:
+        """Its belief makes it act otherwise now: ``erring``, and not walking a step that brings it
+        closer to where the same human without the error would go (a wrong belief that still sends
+        it the right way has cost nothing yet: the board one cell past the basket)."""
+        if not self.erring:
+            return False
+        right = self._choose(self.truth)
+        tid = self.next_action(right, self.truth) if right is not None else None
+        station = self.world.tasks.terminal(tid).station if tid is not None else None
+        w = self.world
+        body = w.bodies[self.name]
+        if station is None or body.busy or not body.moving:
+            return True
+        dist = w.kitchen.station_distances(station)
+        here = w.cell(self.name)
+        ahead = next((c for c in map(w.kitchen.cell_of, body.path) if c != here), here)
+        return ahead not in dist or here not in dist or dist[ahead] >= dist[here]
+
     def _alike(self, a: str | None, b: str | None) -> bool:
         """The same sub-task, or one of the same method starting at the same station (another lettuce)."""
         if a is None or b is None:

@@ -11,7 +11,7 @@ The browser game (``xcook serve``) pushes one :class:`Command` per input; on eac
   faces (its last move's direction) first, else at any station it is at; nothing when none can start.
 
 It has the interface the episode uses of a :class:`~xcook.runtime.humans.SimulatedHuman`, with what
-is unknown about a person left unknown: ``erring`` and ``receive`` (was an explanation taken in?)
+is unknown about a person left unknown: ``erring``, ``misled`` and ``receive`` (was an explanation taken in?)
 return None.
 """
 
@@ -52,6 +52,10 @@ class Player:
 
     @property
     def erring(self) -> bool | None:
+        return None
+
+    @property
+    def misled(self) -> bool | None:
         return None
 
     def receive(self, heard: Heard) -> bool | None:
