@@ -29,6 +29,7 @@ import re
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -161,7 +162,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{n:>4} {name:<12} {ok:>4}/{len(secs):<3} {m:>9.3f} {base:<12} {bok:>4}/{len(bsecs):<3} {bm:>9.3f}"
               f" {bm / m if m > 0 else float('inf'):>6.1f}x", flush=True)
 
-    def dp_rows(label: str, sizes: list[int], **family: int) -> None:
+    def dijkstra_makespan(p: Problem, limit: float) -> tuple[float | None, bool]:
+        value, proved = dijkstra(p, limit)
+        return (None if value is None else value / p.ticks_per_second), proved and value is not None
+
+    def dp_rows(label: str, sizes: list[int], base: str = "dijkstra",
+                baseline: Callable[[Problem, float], tuple[float | None, bool]] = dijkstra_makespan,
+                **family: int) -> None:
         for n in sizes:
             ok = bok = 0
             secs, bsecs = [], []
@@ -173,12 +180,12 @@ def main(argv: list[str] | None = None) -> int:
                 ok += s.optimal
                 secs.append(s.seconds)
                 t = time.monotonic()
-                value, proved = dijkstra(p, args.time_limit)
+                value, proved = baseline(p, args.time_limit)
                 bsecs.append(time.monotonic() - t)
-                bok += proved and value is not None
-                if value is not None and s.optimal:
-                    assert value == round(s.makespan * p.ticks_per_second), (n, seed, value, s.makespan)
-            row(n, label, ok, secs, "dijkstra", bok, bsecs)
+                bok += proved
+                if proved and value is not None and s.optimal:
+                    assert abs(value - s.makespan) < 1e-6, (n, seed, value, s.makespan)
+            row(n, label, ok, secs, base, bok, bsecs)
 
     def cp_rows(label: str, sizes: list[int], **family: int) -> None:
         for n in sizes:
@@ -203,30 +210,12 @@ def main(argv: list[str] | None = None) -> int:
                         bsecs.append(s.seconds)
             row(n, label, ok, secs, "cpsat-plain", bok, bsecs)
 
-    def dp_or_rows(n: int) -> None:
-        ok = bok = 0
-        secs, bsecs = [], []
-        for seed in range(args.seeds):
-            p = random_problem(n, seed, stations=0, resources=0, or_nodes=10)
-            print(f"  dp 10 Or n={n} seed={seed} ...", file=sys.stderr)
-            s = solve_dp(p, opts)
-            assert validate_schedule(p, s) is None
-            ok += s.optimal
-            secs.append(s.seconds)
-            t = time.monotonic()
-            value, proved = per_parse_graph(p, args.time_limit)
-            bsecs.append(time.monotonic() - t)
-            bok += proved
-            if proved and s.optimal:
-                assert value == s.makespan, (n, seed, value, s.makespan)
-        row(n, "dp 10 Or", ok, secs, "per graph", bok, bsecs)
-
     part = args.only
     if part in (None, "dp"):
         dp_rows("dp", dp_sizes)
         dp_rows("dp 3 agents", [10] if args.quick else [10, 14], agents=3)
         if not args.quick:
-            dp_or_rows(26)
+            dp_rows("dp 10 Or", [26], "per graph", per_parse_graph, or_nodes=10)
     if part in (None, "cpsat"):
         cp_rows("cpsat", cp_sizes)
         cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
