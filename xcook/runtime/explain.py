@@ -171,19 +171,17 @@ class Content:
     instead: list[str] = field(default_factory=list)  # what holds of the wrong fluent's object instead
 
     def text(self, level: int) -> str:
-        mine = (f"My current goal is {self.robot_goal}." if self.robot_subtask
-                else f"I am waiting for {self.robot_waiting}." if self.robot_waiting else "I am waiting.")
+        robot_waits = f"I am waiting for {self.robot_waiting}." if self.robot_waiting else "I am waiting."
+        human_waits = f"wait for {self.human_waiting}." if self.human_waiting else "wait."
+        mine = f"My current goal is {self.robot_goal}." if self.robot_subtask else robot_waits
         yours = (f"your expected goal is {self.human_goal}." if self.human_subtask
-                 else f"you are expected to wait for {self.human_waiting}." if self.human_waiting
-                 else "you are expected to wait.")
+                 else f"you are expected to {human_waits}")
         one = f"{mine} Meanwhile, {yours}"
         if level == 1:
             return one
-        my_act = (f"I am {self.robot_action_text}." if self.robot_action
-                  else f"I am waiting for {self.robot_waiting}." if self.robot_waiting else "I am waiting.")
+        my_act = f"I am {self.robot_action_text}." if self.robot_action else robot_waits
         your_act = (f"Next, you are expected to be {self.human_action_text}." if self.human_action
-                    else f"Next, you are expected to wait for {self.human_waiting}." if self.human_waiting
-                    else "Next, you are expected to wait.")
+                    else f"Next, you are expected to {human_waits}")
         two = f"{one} {my_act} {your_act}"
         if level == 2:
             return two

@@ -266,10 +266,10 @@ class SimulatedHuman:
         it the right way has cost nothing yet: the board one cell past the basket)."""
         if not self.erring:
             return False
+        w = self.world
         right = self._choose(self.truth)
         tid = self.next_action(right, self.truth) if right is not None else None
-        station = self.world.tasks.terminal(tid).station if tid is not None else None
-        w = self.world
+        station = w.tasks.terminal(tid).station if tid is not None else None
         body = w.bodies[self.name]
         if station is None or body.busy or not body.moving:
             return True
