@@ -24,6 +24,17 @@ def _colour(cond: str, i: int) -> str:
     return COLOURS.get(cond, EXTRA[i % len(EXTRA)])
 
 
+def _finish(plt: object, fig: object, ax: object) -> dict[str, bytes]:
+    """The figures' common ending: a legend (when something is labelled), no top/right spines, saved
+    as PNG and SVG, closed."""
+    if ax.get_legend_handles_labels()[0]:  # type: ignore[attr-defined]
+        ax.legend(fontsize=8, frameon=False)  # type: ignore[attr-defined]
+    ax.spines[["top", "right"]].set_visible(False)  # type: ignore[attr-defined]
+    out = _save(fig)
+    plt.close(fig)  # type: ignore[attr-defined]
+    return out
+
+
 def _save(fig: object) -> dict[str, bytes]:
     out = {}
     for fmt in ("png", "svg"):
@@ -64,11 +75,7 @@ def completion_times(participants: Sequence[Participant]) -> dict[str, bytes]:
     ax.set_xticks(range(orders), [f"order {k + 1}" for k in range(orders)])
     ax.set_ylabel("completion time (s)")
     ax.set_title("Time to complete each order (mean ± SE)", fontsize=10)
-    ax.legend(fontsize=8, frameon=False)
-    ax.spines[["top", "right"]].set_visible(False)
-    out = _save(fig)
-    plt.close(fig)
-    return out
+    return _finish(plt, fig, ax)
 
 
 def explanations_over_time(participants: Sequence[Participant]) -> dict[str, bytes]:
@@ -91,11 +98,7 @@ def explanations_over_time(participants: Sequence[Participant]) -> dict[str, byt
     ax.set_xlabel("time (s); dotted: mean delivery time of each order")
     ax.set_ylabel("explanations per participant")
     ax.set_title("Explanations over time (cumulative mean)", fontsize=10)
-    ax.legend(fontsize=8, frameon=False)
-    ax.spines[["top", "right"]].set_visible(False)
-    out = _save(fig)
-    plt.close(fig)
-    return out
+    return _finish(plt, fig, ax)
 
 
 FIGURES = {"completion-times": completion_times, "explanations-over-time": explanations_over_time}
