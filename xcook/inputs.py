@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -142,3 +143,11 @@ def locate_key(text: str, key: str) -> tuple[int, int]:
         return 1, 1
     line = text.count("\n", 0, at) + 1
     return line, at - (text.rfind("\n", 0, at) + 1) + 1
+
+
+def validation_error(errors: Iterable[Mapping[str, Any]], text: str, name: str,
+                     describe: Callable[[Mapping[str, Any]], tuple[str, str]]) -> XcookError:
+    """One bad-value diagnostic per validation error (pydantic's ``err.errors()``) of the JSON
+    ``text`` read from ``name``, placed at the key ``describe`` names: ``describe(e) -> (message, key)``."""
+    return XcookError([Diagnostic(Kind.BAD_VALUE, message, Span(name, *locate_key(text, key)))
+                       for message, key in map(describe, errors)])

@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.fileio import write_atomic
-from xcook.inputs import locate_key, read_json_object
+from xcook.inputs import locate_key, read_json_object, validation_error
 from xcook.logs.schema import Log
 from xcook.runtime.params import DEFAULT, Params, load_params
 
@@ -144,10 +144,7 @@ def load_model(path: str | Path) -> Model:
     try:
         return Model.model_validate(data)
     except ValidationError as err:
-        diags = []
-        for e in err.errors():
-            key = ".".join(str(x) for x in e["loc"])
-            last = next((str(x) for x in reversed(e["loc"]) if isinstance(x, str)), "")
-            diags.append(Diagnostic(Kind.BAD_VALUE, f"{key}: {e['msg']}", Span(name, *locate_key(text, last))))
-        raise XcookError(diags) from None
+        raise validation_error(err.errors(), text, name, lambda e: (
+            f"{'.'.join(str(x) for x in e['loc'])}: {e['msg']}",
+            next((str(x) for x in reversed(e["loc"]) if isinstance(x, str)), ""))) from None
 

@@ -3,13 +3,13 @@ loadable from a JSON file (``xcook fit`` writes one)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.inputs import locate_key, read_json_object
+from xcook.inputs import read_json_object, validation_error
 
 
 class Params(BaseModel):
@@ -187,15 +187,14 @@ def load_params(path: str | Path) -> Params:
     try:
         return Params.model_validate(data)
     except ValidationError as err:
-        diags = []
-        for e in err.errors():
-            key = ".".join(str(x) for x in e["loc"])
-            if e["type"] == "extra_forbidden":
-                message = f"unknown parameter '{key}'"
-            elif e["type"] == "value_error":  # by_layout, whose message names the field
-                key, message = "by_layout", str(e["msg"]).removeprefix("Value error, ")
-            else:
-                message = f"{key}: {e['msg']}"
-            line, col = locate_key(text, key.split(".")[0])
-            diags.append(Diagnostic(Kind.BAD_VALUE, message, Span(name, line, col)))
-        raise XcookError(diags) from None
+        raise validation_error(err.errors(), text, name, _describe) from None
+
+
+def _describe(e: Mapping[str, Any]) -> tuple[str, str]:
+    """A parameter error's message and the top-level key it is about."""
+    key = ".".join(str(x) for x in e["loc"])
+    if e["type"] == "extra_forbidden":
+        return f"unknown parameter '{key}'", key.split(".")[0]
+    if e["type"] == "value_error":  # by_layout, whose message names the field
+        return str(e["msg"]).removeprefix("Value error, "), "by_layout"
+    return f"{key}: {e['msg']}", key.split(".")[0]

@@ -33,8 +33,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.inputs import locate_key, read_json_object
+from xcook.inputs import read_json_object, validation_error
 from xcook.runtime.humans import ERRORS, HumanTraits
 
 
@@ -93,9 +92,8 @@ def load_population(path: str | Path) -> Population:
     try:
         return Population.model_validate(data)
     except ValidationError as err:
-        raise XcookError([Diagnostic(Kind.BAD_VALUE, _message(e),
-                                     Span(name, *locate_key(text, str(e["loc"][0]) if e["loc"] else "")))
-                          for e in err.errors()]) from None
+        raise validation_error(err.errors(), text, name,
+                               lambda e: (_message(e), str(e["loc"][0]) if e["loc"] else "")) from None
 
 
 def _message(e: object) -> str:
