@@ -353,6 +353,49 @@ def test_a_fluent_belief_sends_the_human_where_it_believes_and_looking_corrects_
     assert "(holding human apple1)" in w.fluents  # then it fetched the apple from the box
 
 
+def _arrive_at_the_board(search: float, retention: float = 0.0) -> tuple[Episode, float]:
+    """A ``fluent`` apple-juice participant (it believes apple1 on the board) run until it stands
+    at the board, where it sees that the apple is not there; returns the episode and that time."""
+    ep = Episode(aog_of(JUICE), EpisodeConfig(condition="control", seed=0, traits=HumanTraits(
+        error="fluent", search=search, retention=retention)), default_planner())
+    human, w = ep.humans["human"], ep.world
+    board = w.kitchen.station_distances("board")
+    while not (board[w.cell("human")] == 0 and not w.bodies["human"].moving) and w.t < 5:
+        ep.tick()
+    assert board[w.cell("human")] == 0 and human.belief.fluents
+    return ep, w.t
+
+
+def test_a_fluent_human_looks_for_what_it_believed_before_it_accepts_that_it_is_not_there() -> None:
+    """Arrived where it believed the apple, it stands looking for it ``search`` seconds - still
+    believing it, so still misled - and only then goes to the box; with ``search`` 0 it knows at once."""
+    ep, arrived = _arrive_at_the_board(search=2.0)
+    human, w = ep.humans["human"], ep.world
+    start = w.cell("human")
+    while human.belief.fluents and w.t < arrived + 5:
+        ep.tick()
+        if human.belief.fluents:
+            assert w.cell("human") == start and human.erring and human.misled
+    assert w.t == pytest.approx(arrived + 2.0, abs=0.25) and not human.erring
+    quick, arrived0 = _arrive_at_the_board(search=0.0)
+    quick.tick()
+    assert quick.humans["human"].belief.fluents == {} and quick.world.t <= arrived0 + 0.15
+
+
+def test_an_explanation_naming_its_goal_ends_the_search() -> None:
+    """Told its goal while it looks for the apple, it takes what it saw as so and goes on."""
+    ep, _ = _arrive_at_the_board(search=30.0, retention=1.0)
+    human = ep.humans["human"]
+    for _ in range(5):
+        ep.tick()
+    assert human.belief.fluents and human.erring  # still looking
+    apple = sub(ep.aog, "slice-and-pass apple1")
+    assert human.receive(Heard(goal=apple))
+    assert human.belief.fluents == {} and not human.erring
+    ep.tick()
+    assert ep.world.bodies["human"].moving  # off to the box
+
+
 @pytest.mark.parametrize("spec", ["salad.xcook", "salad_plated.xcook", "apple_juice.xcook", "burger.xcook"])
 def test_on_every_shipped_spec_a_fluent_error_sends_the_human_to_the_action_it_makes_possible(spec: str) -> None:
     """The false atom comes from the spec: false now, needed by the action the human heads for,

@@ -48,6 +48,7 @@ the episode gives that copy the robot's new plan on every replan).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -72,6 +73,7 @@ class HumanTraits:
     retention: float = 0.9  # probability an explanation is understood and kept
     patience: float = 20.0  # mean seconds idle before it works out what to do by itself
     speed: float = 1.0  # factor on the spec's speed
+    search: float = 3.0  # seconds it looks for what it believed at a station before it accepts it is not so
 
 
 def sample_population(n: int, seed: int, *, error_rates: dict[str, float] | None = None) -> list[HumanTraits]:
@@ -176,6 +178,8 @@ class SimulatedHuman:
         self.current: str | None = None
         self.confused = False
         self._target: str | None = None
+        self._seen: set[str] = set()  # believed atoms it saw do not hold, and looks for
+        self._looking = 0.0  # since when
         world.bodies[name].speed *= traits.speed
 
     # -- what it believes -------------------------------------------------------------------
@@ -292,12 +296,13 @@ class SimulatedHuman:
     # -- acting -------------------------------------------------------------------------------
 
     def _perceive(self) -> None:
-        """At a station it sees the fluents about the station and the objects there."""
+        """At a station it sees the fluents about the station and the objects there (``_notice``)."""
         w = self.world
         body = w.bodies[self.name]
         for atom, value in list(self.belief.fluents.items()):
             if value == (atom in w.fluents):
                 del self.belief.fluents[atom]  # the world came to agree with it
+                self._seen.discard(atom)
         if body.moving or not self.belief.fluents:
             return
         cell = w.cell(self.name)
@@ -307,16 +312,37 @@ class SimulatedHuman:
             parts = ir.atom_parts(f)
             if any(p in here for p in parts[1:]):
                 seen.update(parts[1:])
-        for atom in list(self.belief.fluents):
-            if any(p in seen for p in ir.atom_parts(atom)[1:]):
-                del self.belief.fluents[atom]
+        self._notice(a for a in self.belief.fluents if any(p in seen for p in ir.atom_parts(a)[1:]))
+
+    def _notice(self, atoms: Iterable[str]) -> None:
+        """It sees that these atoms it believed do not hold: it starts looking for what it expected."""
+        new = set(atoms) - self._seen
+        if new and not self._seen:
+            self._looking = self.world.t
+        self._seen |= new
+
+    def _searching(self) -> bool:
+        """It saw that something it believed does not hold (the apple it came to slice is not on the
+        board) and looks for it, standing, ``traits.search`` seconds before it accepts what it sees
+        (then its belief of those atoms is the world's)."""
+        if not self._seen:
+            return False
+        if self.world.t - self._looking < self.traits.search - 1e-9:
+            return True
+        self._accept()
+        return False
+
+    def _accept(self) -> None:
+        for atom in self._seen:
+            self.belief.fluents.pop(atom, None)
+        self._seen.clear()
 
     def act(self) -> None:
         """Decide this tick's command (call before ``World.step``)."""
         w = self.world
         body = w.bodies[self.name]
         self._perceive()
-        if body.busy:
+        if body.busy or self._searching():
             return
         for b in (self.belief, self.truth):
             b.queue = [s for s in b.queue if not w.tasks.finished(s, w.done) and not w.tasks.dead(s, w.begun)]
@@ -354,7 +380,7 @@ class SimulatedHuman:
         if w.can_start(self.name, tid):
             w.start(self.name, tid)
         elif self._look(tid):
-            return  # it came to do an action that cannot start and sees why: next tick it knows better
+            return  # it came to do an action that cannot start and sees why: it looks, then knows better
         elif self.current in self.belief.unaware or not w.tasks.ready(self.current, w.done):
             self.confused = True  # stands at the station and cannot do it
             if self.rng.random() < w.tick / self.traits.patience:  # works out why, alone
@@ -362,12 +388,11 @@ class SimulatedHuman:
                 self.current = None
 
     def _look(self, tid: str) -> bool:
-        """Standing at the action it came to do, it sees whether its pre-conditions hold: it corrects
-        what it wrongly believed about them. Returns whether it corrected anything."""
+        """Standing at the action it came to do, it sees whether its pre-conditions hold: it notices
+        what it wrongly believed about them. Returns whether it noticed anything."""
         bd = self.world.bound(tid, self.name)
         wrong = [a for a in self.belief.fluents if a in bd.pre or a in bd.pre_not]
-        for atom in wrong:
-            del self.belief.fluents[atom]
+        self._notice(wrong)
         return bool(wrong)
 
     def _walk(self, station: str) -> None:
@@ -398,6 +423,9 @@ class SimulatedHuman:
         for atom, value in heard.fluents.items():  # level 3: the world as shown
             if atom in self.belief.fluents and self.belief.fluents[atom] != value:
                 del self.belief.fluents[atom]
+                self._seen.discard(atom)
+        if heard.goal is not None:
+            self._accept()  # told what to do, it stops looking and takes what it saw as so
         if self.current in heard.must_wait and not self._committed():
             self._drop_current()
         if heard.goal is not None and self.current != heard.goal and not self._committed():
