@@ -396,6 +396,22 @@ def test_an_explanation_naming_its_goal_ends_the_search() -> None:
     assert ep.world.bodies["human"].moving  # off to the box
 
 
+def test_a_precondition_human_tries_and_looks_before_it_works_out_why_alone() -> None:
+    """Unaware that its sub-task must wait, it stands confused at its first action; however impatient
+    (a hazard of 1 per tick), it first tries and looks ``search`` seconds before it works out why."""
+    ep = Episode(aog_of(JUICE), EpisodeConfig(condition="control", seed=0, traits=HumanTraits(
+        error="precondition", patience=0.01, search=1.5)), default_planner())
+    human, w = ep.humans["human"], ep.world
+    (victim,) = human.belief.unaware
+    while not human.confused and w.t < 10:
+        ep.tick()
+    assert human.confused and human.current == victim
+    since = w.t
+    while human.current == victim and w.t < since + 5:
+        ep.tick()
+    assert w.t == pytest.approx(since + 1.5, abs=0.25) and victim not in human.belief.unaware
+
+
 @pytest.mark.parametrize("spec", ["salad.xcook", "salad_plated.xcook", "apple_juice.xcook", "burger.xcook"])
 def test_on_every_shipped_spec_a_fluent_error_sends_the_human_to_the_action_it_makes_possible(spec: str) -> None:
     """The false atom comes from the spec: false now, needed by the action the human heads for,

@@ -180,6 +180,7 @@ class SimulatedHuman:
         self._target: str | None = None
         self._seen: set[str] = set()  # believed atoms it saw do not hold, and looks for
         self._looking = 0.0  # since when
+        self._stuck: tuple[str, float] | None = None  # an action it stands at that cannot start, since when
         world.bodies[name].speed *= traits.speed
 
     # -- what it believes -------------------------------------------------------------------
@@ -373,6 +374,7 @@ class SimulatedHuman:
             return
         station = w.tasks.terminal(tid).station
         if station is not None and not w.at_station(self.name, station):
+            self._stuck = None
             if self._target != station or not body.moving:
                 self._walk(station)
             return
@@ -383,7 +385,10 @@ class SimulatedHuman:
             return  # it came to do an action that cannot start and sees why: it looks, then knows better
         elif self.current in self.belief.unaware or not w.tasks.ready(self.current, w.done):
             self.confused = True  # stands at the station and cannot do it
-            if self.rng.random() < w.tick / self.traits.patience:  # works out why, alone
+            if self._stuck is None or self._stuck[0] != tid:
+                self._stuck = (tid, w.t)
+            looked = w.t - self._stuck[1] >= self.traits.search - 1e-9  # it tries and looks first
+            if self.rng.random() < w.tick / self.traits.patience and looked:  # then works out why, alone
                 self.belief.unaware.discard(self.current)
                 self.current = None
 
