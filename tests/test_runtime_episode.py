@@ -396,6 +396,31 @@ def test_an_explanation_naming_its_goal_ends_the_search() -> None:
     assert ep.world.bodies["human"].moving  # off to the box
 
 
+def test_a_human_looking_at_the_board_for_what_it_believed_is_diagnosed_fluent() -> None:
+    """On ``salad_plated`` the board is one cell past the basket. A ``fluent`` human (it believes its
+    lettuce on the board) stands there looking for it; 2 s into its look the robot still reads
+    the wrong atom from the walk and the stand, not an ordering it ignores (the plating of a
+    lettuce, which also starts at the board, must wait)."""
+    aog = aog_of(PLATED)
+    ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent")),
+                 default_planner())
+    human, w = ep.humans["human"], ep.world
+    (atom,) = human.belief.fluents
+    board = w.kitchen.station_distances("board")
+    while not (board[w.cell("human")] == 0 and not w.bodies["human"].moving) and w.t < 30:
+        ep.tick()
+    since = w.t
+    while w.t < since + 2.0:
+        ep.tick()
+    assert human.belief.fluents and human.misled  # still looking
+    post = ep.posteriors["human"]
+    assert post is not None and post.still >= 1.5
+    lettuce = human.intention()
+    cause = diagnose(w, "human", post, ep.mind.expected("human"), ep.mind.planned("human")[0],
+                     {s: ep.mind.owner(s) for s in w.tasks.subtasks})
+    assert (cause.kind, cause.inferred, cause.fluent) == ("fluent", lettuce, atom)
+
+
 def test_a_precondition_human_tries_and_looks_before_it_works_out_why_alone() -> None:
     """Unaware that its sub-task must wait, it stands confused at its first action; however impatient
     (a hazard of 1 per tick), it first tries and looks ``search`` seconds before it works out why."""

@@ -340,7 +340,9 @@ def missing_fluents(world: World, tid: str, agent: str) -> list[tuple[str, bool]
 STEP_BETA = 1.5  # Boltzmann inverse temperature over the next cell's distance to where it goes
 IDLE_STEP = 0.05  # probability of a step for a person who believes it has nothing to do
 STILL_RATE = 2.0  # nats per second of standing still where it would walk on or act
-LOOK = 1.0  # seconds a person stands at an action it believed possible before it sees that it is not
+# seconds a person stands at an action it believed possible, looking, before it accepts that it is not
+# (the simulated participants' HumanTraits.search: one assumption about people on both sides)
+LOOK = 3.0
 CAUSE_PRIOR: dict[str, float] = {"order": 1 / 3, "assignment": 1 / 3, "fluent": 1 / 3}
 
 

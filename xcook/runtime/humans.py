@@ -28,9 +28,14 @@ action when it can. Its next sub-task is the first one of its queue it believes 
 done; when its queue holds nothing more while work it does not believe another agent's is available
 (or it waits while no other agent moves or acts and no process runs) it is *confused*, and leaves that state on its own
 with a hazard of ``1 / patience`` per second (it then takes the nearest available
-sub-task). Standing at a station it sees the fluents about that station and the objects there, and
-corrects what it believed about them; an action it came to do that cannot start shows it the
-action's pre-conditions (it corrects what it believed about those too).
+sub-task). Standing at a station it sees the fluents about that station and the objects there; an
+action it came to do that cannot start shows it the action's pre-conditions. What it sees that
+contradicts its belief (the apple it came to slice is not on the board) it does not take in at once:
+it stands looking for what it expected ``search`` seconds (3 s by default: a look around the
+station and the counters beside it, and the decision to go back; a modelling choice, not measured)
+and then corrects its belief; told its goal meanwhile, it stops looking. A human unaware that its
+action must wait likewise tries and looks ``search`` seconds before its confusion hazard may let it
+work out why alone.
 
 An explanation is retained with probability ``retention``; the human then takes in what it
 actually said: the sub-task named as its expected goal goes first in its queue (and it switches
