@@ -83,7 +83,8 @@ class HumanTraits:
 
 def sample_population(n: int, seed: int, *, error_rates: dict[str, float] | None = None) -> list[HumanTraits]:
     """``n`` participants: error kind by ``error_rates`` (default 40% none, 15% each of the others),
-    rationality log-normal around 3, retention Beta(8, 2), patience 10-30 s, speed N(1, 0.08)."""
+    rationality log-normal around 3, retention Beta(8, 2), patience 10-30 s, speed N(1, 0.08); the
+    look ``search`` is every participant's default (not drawn, so earlier populations stay the same)."""
     rates = error_rates or {"none": 0.4, "order": 0.15, "assignment": 0.15, "precondition": 0.15, "fluent": 0.15}
     kinds = list(rates)
     p = np.array([rates[k] for k in kinds], dtype=float)
