@@ -28,9 +28,14 @@ action when it can. Its next sub-task is the first one of its queue it believes 
 done; when its queue holds nothing more while work it does not believe another agent's is available
 (or it waits while no other agent moves or acts and no process runs) it is *confused*, and leaves that state on its own
 with a hazard of ``1 / patience`` per second (it then takes the nearest available
-sub-task). Standing at a station it sees the fluents about that station and the objects there, and
-corrects what it believed about them; an action it came to do that cannot start shows it the
-action's pre-conditions (it corrects what it believed about those too).
+sub-task). Standing at a station it sees the fluents about that station and the objects there; an
+action it came to do that cannot start shows it the action's pre-conditions. What it sees that
+contradicts its belief (the apple it came to slice is not on the board) it does not take in at once:
+it stands looking for what it expected ``search`` seconds (3 s by default: a look around the
+station and the counters beside it, and the decision to go back; a modelling choice, not measured)
+and then corrects its belief; told its goal meanwhile, it stops looking. A human unaware that its
+action must wait likewise tries and looks ``search`` seconds before its confusion hazard may let it
+work out why alone.
 
 An explanation is retained with probability ``retention``; the human then takes in what it
 actually said: the sub-task named as its expected goal goes first in its queue (and it switches
@@ -48,6 +53,7 @@ the episode gives that copy the robot's new plan on every replan).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -72,11 +78,13 @@ class HumanTraits:
     retention: float = 0.9  # probability an explanation is understood and kept
     patience: float = 20.0  # mean seconds idle before it works out what to do by itself
     speed: float = 1.0  # factor on the spec's speed
+    search: float = 3.0  # seconds it looks for what it believed at a station before it accepts it is not so
 
 
 def sample_population(n: int, seed: int, *, error_rates: dict[str, float] | None = None) -> list[HumanTraits]:
     """``n`` participants: error kind by ``error_rates`` (default 40% none, 15% each of the others),
-    rationality log-normal around 3, retention Beta(8, 2), patience 10-30 s, speed N(1, 0.08)."""
+    rationality log-normal around 3, retention Beta(8, 2), patience 10-30 s, speed N(1, 0.08); the
+    look ``search`` is every participant's default (not drawn, so earlier populations stay the same)."""
     rates = error_rates or {"none": 0.4, "order": 0.15, "assignment": 0.15, "precondition": 0.15, "fluent": 0.15}
     kinds = list(rates)
     p = np.array([rates[k] for k in kinds], dtype=float)
@@ -176,6 +184,9 @@ class SimulatedHuman:
         self.current: str | None = None
         self.confused = False
         self._target: str | None = None
+        self._seen: set[str] = set()  # believed atoms it saw do not hold, and looks for
+        self._looking = 0.0  # since when
+        self._stuck: tuple[str, float] | None = None  # an action it stands at that cannot start, since when
         world.bodies[name].speed *= traits.speed
 
     # -- what it believes -------------------------------------------------------------------
@@ -292,12 +303,13 @@ class SimulatedHuman:
     # -- acting -------------------------------------------------------------------------------
 
     def _perceive(self) -> None:
-        """At a station it sees the fluents about the station and the objects there."""
+        """At a station it sees the fluents about the station and the objects there (``_notice``)."""
         w = self.world
         body = w.bodies[self.name]
         for atom, value in list(self.belief.fluents.items()):
             if value == (atom in w.fluents):
                 del self.belief.fluents[atom]  # the world came to agree with it
+                self._seen.discard(atom)
         if body.moving or not self.belief.fluents:
             return
         cell = w.cell(self.name)
@@ -307,16 +319,37 @@ class SimulatedHuman:
             parts = ir.atom_parts(f)
             if any(p in here for p in parts[1:]):
                 seen.update(parts[1:])
-        for atom in list(self.belief.fluents):
-            if any(p in seen for p in ir.atom_parts(atom)[1:]):
-                del self.belief.fluents[atom]
+        self._notice(a for a in self.belief.fluents if any(p in seen for p in ir.atom_parts(a)[1:]))
+
+    def _notice(self, atoms: Iterable[str]) -> None:
+        """It sees that these atoms it believed do not hold: it starts looking for what it expected."""
+        new = set(atoms) - self._seen
+        if new and not self._seen:
+            self._looking = self.world.t
+        self._seen |= new
+
+    def _searching(self) -> bool:
+        """It saw that something it believed does not hold (the apple it came to slice is not on the
+        board) and looks for it, standing, ``traits.search`` seconds before it accepts what it sees
+        (then its belief of those atoms is the world's)."""
+        if not self._seen:
+            return False
+        if self.world.t - self._looking < self.traits.search - 1e-9:
+            return True
+        self._accept()
+        return False
+
+    def _accept(self) -> None:
+        for atom in self._seen:
+            self.belief.fluents.pop(atom, None)
+        self._seen.clear()
 
     def act(self) -> None:
         """Decide this tick's command (call before ``World.step``)."""
         w = self.world
         body = w.bodies[self.name]
         self._perceive()
-        if body.busy:
+        if body.busy or self._searching():
             return
         for b in (self.belief, self.truth):
             b.queue = [s for s in b.queue if not w.tasks.finished(s, w.done) and not w.tasks.dead(s, w.begun)]
@@ -347,6 +380,7 @@ class SimulatedHuman:
             return
         station = w.tasks.terminal(tid).station
         if station is not None and not w.at_station(self.name, station):
+            self._stuck = None
             if self._target != station or not body.moving:
                 self._walk(station)
             return
@@ -354,20 +388,22 @@ class SimulatedHuman:
         if w.can_start(self.name, tid):
             w.start(self.name, tid)
         elif self._look(tid):
-            return  # it came to do an action that cannot start and sees why: next tick it knows better
+            return  # it came to do an action that cannot start and sees why: it looks, then knows better
         elif self.current in self.belief.unaware or not w.tasks.ready(self.current, w.done):
             self.confused = True  # stands at the station and cannot do it
-            if self.rng.random() < w.tick / self.traits.patience:  # works out why, alone
+            if self._stuck is None or self._stuck[0] != tid:
+                self._stuck = (tid, w.t)
+            looked = w.t - self._stuck[1] >= self.traits.search - 1e-9  # it tries and looks first
+            if self.rng.random() < w.tick / self.traits.patience and looked:  # then works out why, alone
                 self.belief.unaware.discard(self.current)
                 self.current = None
 
     def _look(self, tid: str) -> bool:
-        """Standing at the action it came to do, it sees whether its pre-conditions hold: it corrects
-        what it wrongly believed about them. Returns whether it corrected anything."""
+        """Standing at the action it came to do, it sees whether its pre-conditions hold: it notices
+        what it wrongly believed about them. Returns whether it noticed anything."""
         bd = self.world.bound(tid, self.name)
         wrong = [a for a in self.belief.fluents if a in bd.pre or a in bd.pre_not]
-        for atom in wrong:
-            del self.belief.fluents[atom]
+        self._notice(wrong)
         return bool(wrong)
 
     def _walk(self, station: str) -> None:
@@ -398,6 +434,9 @@ class SimulatedHuman:
         for atom, value in heard.fluents.items():  # level 3: the world as shown
             if atom in self.belief.fluents and self.belief.fluents[atom] != value:
                 del self.belief.fluents[atom]
+                self._seen.discard(atom)
+        if heard.goal is not None:
+            self._accept()  # told what to do, it stops looking and takes what it saw as so
         if self.current in heard.must_wait and not self._committed():
             self._drop_current()
         if heard.goal is not None and self.current != heard.goal and not self._committed():
