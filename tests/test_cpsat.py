@@ -4,6 +4,7 @@ the static bounds; each is checked against the DP or the plain model."""
 from __future__ import annotations
 
 import importlib.util
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -103,3 +104,58 @@ def test_hint_and_bounds_keep_the_optimum_with_travel(seed: int) -> None:
     for s in results:
         assert s.optimal and validate_schedule(p, s) is None
     assert len({s.makespan for s in results}) == 1
+
+
+def _line_problem(tasks: tuple[Task, ...], precedences: tuple[tuple[str, str], ...], agents: tuple[str, ...] = ("a",)
+                  ) -> Problem:
+    """Stations s0 (at the agents' start) and s3, 24 ticks apart."""
+    at = {"@start": 0, "s0": 0, "s3": 24}
+    travel = {a: {x: {y: abs(px - py) for y, py in at.items()} for x, px in at.items()} for a in agents}
+    return Problem(name="line", agents=agents, tasks=tasks, travel=travel, origin=dict.fromkeys(agents, "@start"),
+                   precedences=precedences, ticks_per_second=10, objects=frozenset(t.id for t in tasks),
+                   tree={"root": tuple(t.id for t in tasks)}, root="root")
+
+
+def test_a_task_that_carries_its_agent_is_a_short_cut_the_bounds_allow() -> None:
+    """A task whose duration is shorter than the walk between its stations (random instances have such
+    tasks) carries its agent: t, then k (s0 -> s3 in 1 tick), then u takes 11 ticks although t ends at s0
+    and u starts 24 ticks away. The travel between two tasks only one agent does is then no bound on the
+    time between them (the tool's load bound used to claim 34 ticks)."""
+    from xcook.solvers.cpsat import _heads_tails, _metric_agents
+
+    p = _line_problem((Task("t", "t", {"a": 5}, "s0", "s0", resources=frozenset({"knife"})),
+                       Task("k", "k", {"a": 1}, "s0", "s3"), Task("u", "u", {"a": 5}, "s3", "s3")), (("t", "u"),))
+    assert _metric_agents(p) == set()
+    assert _heads_tails(p)[1]["t"] == 5  # u's duration: the least time from t's end to the makespan
+    cp, dp = solve_cpsat(p, OPTS), solve_dp(p, OPTS)
+    assert cp.optimal and dp.optimal and cp.makespan == dp.makespan == 1.1
+    walks = replace(p, tasks=(*p.tasks[:1], replace(p.tasks[1], duration={"a": 24}), p.tasks[2]))
+    assert _metric_agents(walks) == {"a"} and _heads_tails(walks)[1]["t"] == 24 + 5
+
+
+def test_arc_filter_rules_out_arcs_against_the_precedences() -> None:
+    """x < y < z: the agent's sequence never has z or y right before x, nor z right before y; x right before
+    z leaves y to another agent; a task of no duration (a process start) takes no part."""
+    from xcook.solvers.cpsat import _after, _arc_filter
+
+    both = {"a": 3, "b": 4}
+    tasks = (Task("x", "x", dict(both), "s0", "s3"), Task("y", "y", dict(both), "s3", "s0"),
+             Task("z", "z", dict(both), "s0", "s0"), Task("w", "w", dict(both), "s3", "s3"),
+             Task("p", "p", {"a": 0, "b": 0}, "s0", "s0", process=5))
+    p = _line_problem(tasks, (("x", "y"), ("y", "z"), ("x", "p"), ("p", "z")), agents=("a", "b"))
+    after = _after(p)
+    assert after["x"] == {"y", "z", "p"} and after["w"] == set()
+    impossible, between = _arc_filter(p, "a", [t.id for t in tasks], after)
+    assert impossible == {("y", "x"), ("z", "x"), ("z", "y")}
+    assert between == {("x", "z"): ["y"]}
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_arc_filter_keeps_the_optimum(seed: int) -> None:
+    """Dense precedences with travel, sub-tasks of two steps and a process: the full model (arc filter
+    included) has the plain model's and the DP's optimum."""
+    p = random_problem(8, seed, edge_p=0.35, stations=3, resources=1, steps=1, processes=1)
+    full, plain, dp = solve_cpsat(p, OPTS), solve_cpsat(p, OPTS, redundant=False), solve_dp(p, OPTS)
+    for s in (full, plain, dp):
+        assert s.optimal and validate_schedule(p, s) is None
+    assert full.makespan == plain.makespan == dp.makespan
