@@ -187,27 +187,35 @@ def main(argv: list[str] | None = None) -> int:
                     assert abs(value - s.makespan) < 1e-6, (n, seed, value, s.makespan)
             row(n, label, ok, secs, base, bok, bsecs)
 
-    def cp_rows(label: str, sizes: list[int], **family: int) -> None:
+    def cp_rows(label: str, sizes: list[int], gaps: bool = False, **family: int) -> None:
+        """``gaps``: a line per seed with both makespans and the bounds of the unproven ones."""
         for n in sizes:
             ok = bok = 0
-            secs, bsecs = [], []
+            secs: list[float] = []
+            bsecs: list[float] = []
             for seed in range(args.seeds):
                 p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
                 print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
+                found = []
                 for redundant in (True, False):
                     t = time.monotonic()
                     try:
                         s = solve_cpsat(p, opts, redundant=redundant)
                     except XcookError:  # no schedule at all within the limit
                         (secs if redundant else bsecs).append(time.monotonic() - t)
+                        found.append("no schedule")
                         continue
                     assert validate_schedule(p, s) is None
+                    found.append(f"{s.makespan:g}" + (" optimal" if s.optimal else
+                                                      f" bound {s.bound:g} (gap {s.makespan / s.bound - 1:.0%})"))
                     if redundant:
                         ok += s.optimal
                         secs.append(s.seconds)
                     else:
                         bok += s.optimal
                         bsecs.append(s.seconds)
+                if gaps:
+                    print(f"  seed {seed}: cpsat {found[0]}, cpsat-plain {found[1]}", flush=True)
             row(n, label, ok, secs, "cpsat-plain", bok, bsecs)
 
     part = args.only
@@ -221,9 +229,9 @@ def main(argv: list[str] | None = None) -> int:
         cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
         if not args.quick:
             cp_rows("cpsat 2 res.", [50], resources=2)
-            cp_rows("cpsat travel", [50], stations=4)
+            cp_rows("cpsat travel", [50], gaps=True, stations=4)
     if part == "travel":
-        cp_rows("cpsat travel", [50], stations=4)
+        cp_rows("cpsat travel", [50], gaps=True, stations=4)
     if part not in (None, "recipes"):
         return 0
     if not args.quick:

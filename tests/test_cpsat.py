@@ -131,31 +131,3 @@ def test_a_task_that_carries_its_agent_is_a_short_cut_the_bounds_allow() -> None
     assert cp.optimal and dp.optimal and cp.makespan == dp.makespan == 1.1
     walks = replace(p, tasks=(*p.tasks[:1], replace(p.tasks[1], duration={"a": 24}), p.tasks[2]))
     assert _metric_agents(walks) == {"a"} and _heads_tails(walks)[1]["t"] == 24 + 5
-
-
-def test_arc_filter_rules_out_arcs_against_the_precedences() -> None:
-    """x < y < z: the agent's sequence never has z or y right before x, nor z right before y; x right before
-    z leaves y to another agent; a task of no duration (a process start) takes no part."""
-    from xcook.solvers.cpsat import _after, _arc_filter
-
-    both = {"a": 3, "b": 4}
-    tasks = (Task("x", "x", dict(both), "s0", "s3"), Task("y", "y", dict(both), "s3", "s0"),
-             Task("z", "z", dict(both), "s0", "s0"), Task("w", "w", dict(both), "s3", "s3"),
-             Task("p", "p", {"a": 0, "b": 0}, "s0", "s0", process=5))
-    p = _line_problem(tasks, (("x", "y"), ("y", "z"), ("x", "p"), ("p", "z")), agents=("a", "b"))
-    after = _after(p)
-    assert after["x"] == {"y", "z", "p"} and after["w"] == set()
-    impossible, between = _arc_filter(p, "a", [t.id for t in tasks], after)
-    assert impossible == {("y", "x"), ("z", "x"), ("z", "y")}
-    assert between == {("x", "z"): ["y"]}
-
-
-@pytest.mark.parametrize("seed", range(8))
-def test_arc_filter_keeps_the_optimum(seed: int) -> None:
-    """Dense precedences with travel, sub-tasks of two steps and a process: the full model (arc filter
-    included) has the plain model's and the DP's optimum."""
-    p = random_problem(8, seed, edge_p=0.35, stations=3, resources=1, steps=1, processes=1)
-    full, plain, dp = solve_cpsat(p, OPTS), solve_cpsat(p, OPTS, redundant=False), solve_dp(p, OPTS)
-    for s in (full, plain, dp):
-        assert s.optimal and validate_schedule(p, s) is None
-    assert full.makespan == plain.makespan == dp.makespan

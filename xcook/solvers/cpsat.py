@@ -119,43 +119,6 @@ def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
     return out
 
 
-def _after(problem: Problem) -> dict[str, set[str]]:
-    """For each task, the tasks that must start after it ends whenever both are present: chains of
-    precedences whose inner tasks are always present (no Or option)."""
-    succ: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
-    for a, b in problem.precedences:
-        if a in succ and b in succ:
-            succ[a].append(b)
-    try:
-        order = list(TopologicalSorter(succ).static_order())  # successors first
-    except CycleError:  # infeasible anyway: no orders
-        return {t: set() for t in succ}
-    out: dict[str, set[str]] = {}
-    for x in order:
-        out[x] = set(succ[x])
-        for y in succ[x]:
-            if problem.task(y).option is None:
-                out[x] |= out[y]
-    return out
-
-
-def _arc_filter(problem: Problem, agent: str, task_ids: list[str], after: dict[str, set[str]]
-                ) -> tuple[set[tuple[str, str]], dict[tuple[str, str], list[str]]]:
-    """Which arcs ``i -> j`` (``j`` right after ``i`` in the agent's sequence) the precedences rule out,
-    and for the others the tasks ``k`` with ``i < k < j`` that the agent then cannot do (``k`` would have
-    to come between). Only tasks of positive duration for the agent take part: an instant task could sit
-    at the same tick as the precedence chain. ``after`` is :func:`_after`."""
-    timed = [t for t in task_ids if problem.task(t).duration[agent] > 0]
-    impossible = {(i, j) for i in timed for j in timed if i in after[j]}
-    between: dict[tuple[str, str], list[str]] = {}
-    for i in timed:
-        for j in after[i] & set(timed):
-            ks = [k for k in timed if k in after[i] and j in after[k]]
-            if ks:
-                between[i, j] = ks
-    return impossible, between
-
-
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
                 hint: bool | None = None) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
@@ -258,7 +221,6 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     lengths: dict[tuple[str, str], cp_model.IntVar] = {}
     arcs_of: dict[str, dict[tuple[str | None, str | None], cp_model.IntVar]] = {}  # None: the depot
     walks: dict[str, list[tuple[int, cp_model.IntVar]]] = {}
-    later = _after(problem) if redundant else {}
     for a in agents:
         ivs = agent_iv[a]
         # one sub-task at a time: its steps' span (the agent may wait inside it) never overlaps another
@@ -287,7 +249,6 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 else:
                     m.add(start[tid] >= problem.agent_release(a)).only_enforce_if(x)
             continue
-        ruled_out, skipped = _arc_filter(problem, a, [tid for tid, _ in ivs], later) if redundant else (set(), {})
         arcs: list[tuple[int, int, cp_model.LiteralT]] = []
         idle = m.new_bool_var(f"idle[{a}]")
         arcs.append((0, 0, idle))
@@ -307,11 +268,9 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add(start[ti] >= problem.agent_release(a) + origin_travel).only_enforce_if(first)
                 walking.append((origin_travel, first))
             for j, (tj, _) in enumerate(ivs, start=1):
-                if i == j or tj == fixed_on.get(a) or (ti, tj) in ruled_out:
+                if i == j or tj == fixed_on.get(a):
                     continue
                 lit = named[ti, tj] = m.new_bool_var(f"next[{a},{ti},{tj}]")
-                for k in skipped.get((ti, tj), ()):  # k must come between: another agent does it
-                    m.add(lit + choose[k, a] <= 1)
                 arcs.append((i, j, lit))
                 gap = problem.travel_time(a, problem.task(ti).end_station, problem.task(tj).start_station)
                 walking.append((gap, lit))
