@@ -106,12 +106,11 @@ def test_hint_and_bounds_keep_the_optimum_with_travel(seed: int) -> None:
     assert len({s.makespan for s in results}) == 1
 
 
-def _line_problem(tasks: tuple[Task, ...], precedences: tuple[tuple[str, str], ...], agents: tuple[str, ...] = ("a",)
-                  ) -> Problem:
-    """Stations s0 (at the agents' start) and s3, 24 ticks apart."""
+def _line_problem(tasks: tuple[Task, ...], precedences: tuple[tuple[str, str], ...]) -> Problem:
+    """One agent ``a``; stations s0 (where it starts) and s3, 24 ticks apart."""
     at = {"@start": 0, "s0": 0, "s3": 24}
-    travel = {a: {x: {y: abs(px - py) for y, py in at.items()} for x, px in at.items()} for a in agents}
-    return Problem(name="line", agents=agents, tasks=tasks, travel=travel, origin=dict.fromkeys(agents, "@start"),
+    travel = {"a": {x: {y: abs(px - py) for y, py in at.items()} for x, px in at.items()}}
+    return Problem(name="line", agents=("a",), tasks=tasks, travel=travel, origin={"a": "@start"},
                    precedences=precedences, ticks_per_second=10, objects=frozenset(t.id for t in tasks),
                    tree={"root": tuple(t.id for t in tasks)}, root="root")
 
