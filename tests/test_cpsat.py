@@ -4,6 +4,7 @@ the static bounds; each is checked against the DP or the plain model."""
 from __future__ import annotations
 
 import importlib.util
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -103,3 +104,29 @@ def test_hint_and_bounds_keep_the_optimum_with_travel(seed: int) -> None:
     for s in results:
         assert s.optimal and validate_schedule(p, s) is None
     assert len({s.makespan for s in results}) == 1
+
+
+def _line_problem(tasks: tuple[Task, ...], precedences: tuple[tuple[str, str], ...]) -> Problem:
+    """One agent ``a``; stations s0 (where it starts) and s3, 24 ticks apart."""
+    at = {"@start": 0, "s0": 0, "s3": 24}
+    travel = {"a": {x: {y: abs(px - py) for y, py in at.items()} for x, px in at.items()}}
+    return Problem(name="line", agents=("a",), tasks=tasks, travel=travel, origin={"a": "@start"},
+                   precedences=precedences, ticks_per_second=10, objects=frozenset(t.id for t in tasks),
+                   tree={"root": tuple(t.id for t in tasks)}, root="root")
+
+
+def test_a_task_that_carries_its_agent_is_a_short_cut_the_bounds_allow() -> None:
+    """A task whose duration is shorter than the walk between its stations (random instances have such
+    tasks) carries its agent: t, then k (s0 -> s3 in 1 tick), then u takes 11 ticks although t ends at s0
+    and u starts 24 ticks away. The travel between two tasks only one agent does is then no bound on the
+    time between them (the tool's load bound used to claim 34 ticks)."""
+    from xcook.solvers.cpsat import _heads_tails, _metric_agents
+
+    p = _line_problem((Task("t", "t", {"a": 5}, "s0", "s0", resources=frozenset({"knife"})),
+                       Task("k", "k", {"a": 1}, "s0", "s3"), Task("u", "u", {"a": 5}, "s3", "s3")), (("t", "u"),))
+    assert _metric_agents(p) == set()
+    assert _heads_tails(p)[1]["t"] == 5  # u's duration: the least time from t's end to the makespan
+    cp, dp = solve_cpsat(p, OPTS), solve_dp(p, OPTS)
+    assert cp.optimal and dp.optimal and cp.makespan == dp.makespan == 1.1
+    walks = replace(p, tasks=(*p.tasks[:1], replace(p.tasks[1], duration={"a": 24}), p.tasks[2]))
+    assert _metric_agents(walks) == {"a"} and _heads_tails(walks)[1]["t"] == 24 + 5

@@ -44,8 +44,11 @@ def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
 
 
 def _metric_agents(problem: Problem) -> set[str]:
-    """Agents whose travel obeys the triangle inequality and all of whose tasks have stations: walking
-    from one task to another never gets shorter by doing something else in between."""
+    """Agents whose travel obeys the triangle inequality, all of whose tasks have stations and take at
+    least the walk from their start station to their end station (as a recipe's steps do: their duration
+    includes the walks between their actions): walking from one task to another never gets shorter by
+    doing something else in between. (A task that "carries" its agent across the kitchen faster than it
+    could walk, as random instances' tasks may, would be such a short cut.)"""
     out = set()
     for a in problem.agents:
         mine = [t for t in problem.tasks if a in t.duration]
@@ -54,7 +57,8 @@ def _metric_agents(problem: Problem) -> set[str]:
             continue
         try:
             if all(problem.travel_time(a, x, z) <= problem.travel_time(a, x, y) + problem.travel_time(a, y, z)
-                   for x in places for y in places for z in places):
+                   for x in places for y in places for z in places) and all(
+                    t.duration[a] >= problem.travel_time(a, t.start_station, t.end_station) for t in mine):
                 out.add(a)
         except KeyError:
             continue
