@@ -11,6 +11,7 @@ import pytest
 
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_spec
+from xcook.diagnostics import XcookError
 from xcook.solvers import Problem, SolveOptions, Task, problem_from_aog, random_problem, validate_schedule
 from xcook.solvers.cpsat import solve_cpsat
 from xcook.solvers.dp import solve_dp
@@ -130,3 +131,16 @@ def test_a_task_that_carries_its_agent_is_a_short_cut_the_bounds_allow() -> None
     assert cp.optimal and dp.optimal and cp.makespan == dp.makespan == 1.1
     walks = replace(p, tasks=(*p.tasks[:1], replace(p.tasks[1], duration={"a": 24}), p.tasks[2]))
     assert _metric_agents(walks) == {"a"} and _heads_tails(walks)[1]["t"] == 24 + 5
+
+
+def test_cpsat_checks_its_proof_against_its_schedule(monkeypatch: pytest.MonkeyPatch) -> None:
+    """CP-SAT checks its own proof: were the travel short cut above still taken for a metric (the bound
+    that claimed 34 ticks), the optimum's makespan would exceed its schedule's end, and it says so
+    instead of returning a schedule it calls optimal."""
+    import xcook.solvers.cpsat as cpsat
+
+    p = _line_problem((Task("t", "t", {"a": 5}, "s0", "s0", resources=frozenset({"knife"})),
+                       Task("k", "k", {"a": 1}, "s0", "s3"), Task("u", "u", {"a": 5}, "s3", "s3")), (("t", "u"),))
+    monkeypatch.setattr(cpsat, "_metric_agents", lambda problem: {"a"})
+    with pytest.raises(XcookError, match="redundant constraint is unsound"):
+        solve_cpsat(p, OPTS)

@@ -380,5 +380,10 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                   if solver.value(choose[t.id, a])}
     optimal = status == cp_model.OPTIMAL
     bound = solver.value(makespan) if optimal else math.ceil(solver.best_objective_bound - 1e-6)
+    real = max([base, *(solver.value(end[t.id]) for t in tasks if solver.value(present[t.id]))])
+    if optimal and solver.value(makespan) != real:  # sound bounds never lift it above the schedule's end
+        raise XcookError(f"{problem.name}: internal error: CP-SAT's makespan {solver.value(makespan)} exceeds its "
+                         f"schedule's end {real} (ticks): a redundant constraint is unsound; please report it "
+                         "with the spec", Kind.PLAN)
     return build_schedule(problem, "cpsat", assignment, chosen, optimal=optimal, bound=bound,
                           seconds=time.monotonic() - t_start)
