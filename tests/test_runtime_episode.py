@@ -61,6 +61,20 @@ def test_mind_policy_needs_disparity_for_its_patience_and_respects_the_cooldown(
     assert fired == [6.0, 14.0]
 
 
+def test_mind_policy_explains_only_while_the_disparity_is_evident() -> None:
+    """A disparity held by P(match) < tau but no longer on evidence (the Bayes factor) keeps its
+    clock and is explained once it is evident again, not before."""
+    m = Mind(tau=0.35, patience=1.0, cooldown=8.0)
+    fired = []
+    for i in range(0, 60):
+        t = round(i * 0.1, 9)
+        evident = not 0.5 <= t < 3.0  # held, not evident, from 0.5 s to 3.0 s
+        if m.decide(Signals(t, 0.0, False, 0.1, True, evident)) is not None:
+            m.fired(t)
+            fired.append(t)
+    assert fired == [3.0]  # the patience ran out at 1.0 s; it waited for the evidence
+
+
 def _heuristic_gaps(log_path: Path) -> list[float]:
     """For each explanation of a log: seconds since the later of the human's last action event and
     the previous explanation."""
@@ -540,7 +554,9 @@ def test_a_disparity_begins_on_evidence_against_the_plan_and_lasts_while_p_match
     assert slight < tau and mind.params.disparity_factor == 3.0
     assert not mind.disparity("human", post(slight))  # below tau and below the share: no evidence to speak of
     assert mind.disparity("human", post(strong))  # begins
+    assert mind.evident("human")
     assert mind.disparity("human", post(slight))  # lasts while below tau
+    assert not mind.evident("human")  # but is not on evidence now: no explanation for it
     assert mind.disparity("human", post(tau - 0.01))
     assert not mind.disparity("human", post(tau + 0.01))  # ends
     assert not mind.disparity("human", post(slight))  # and must begin again on evidence

@@ -336,9 +336,11 @@ def _replay_terminals(aog: ir.AoG, log: Log, player: str, params: Params, engine
             body = world.bodies[player]
             if mind is not None:
                 disparity, p_match = mind.disparity(player, post), mind.p_match(player, post)
+                evident = mind.evident(player)
             else:
-                disparity, p_match = None, max(post.probs.values())
-            trigger = timing.decide(Signals(world.t, body.last_action_time, body.busy, p_match, disparity))
+                disparity, p_match, evident = None, max(post.probs.values()), True
+            trigger = timing.decide(Signals(world.t, body.last_action_time, body.busy, p_match, disparity,
+                                            evident))
             if trigger is not None and (robots or mind is None):
                 timing.fired(world.t)
                 out.decisions.append(_decision(world, mind, player, post, bool(disparity), params.level,

@@ -249,7 +249,8 @@ class Episode:
         disparity = mind.disparity(h, post)
         p_match = mind.p_match(h, post)
         policy = self.policies[h]
-        trigger = policy.decide(ExplainSignals(w.t, body.last_action_time, body.busy, p_match, disparity))
+        trigger = policy.decide(ExplainSignals(w.t, body.last_action_time, body.busy, p_match, disparity,
+                                               mind.evident(h)))
         if trigger is None or not self.robots:
             return []
         policy.fired(w.t)

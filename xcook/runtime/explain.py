@@ -7,8 +7,9 @@ Timing, the paper's three conditions (all respect a cool-down after the previous
   human's last action (start or end of an atomic action) or the last explanation, whichever is
   later; never while the human is performing an action;
 * ``mind`` - when there has been a disparity for ``mind_patience`` seconds: ``P(pg^h = pg^r) <
-  tau`` (and, from the runtime, below the uninformed prior's share of the plan's expectation, see
-  :meth:`xcook.runtime.mind.RobotMind.disparity`).
+  tau`` (and, from the runtime, the evidence against the plan's expectation by a Bayes factor,
+  see :meth:`xcook.runtime.mind.RobotMind.disparity`), and the disparity is evident now (the
+  Bayes factor holds on this tick, ``Signals.evident``).
 
 Content, as data (:class:`Content`) and text; each level includes the ones below it:
 
@@ -57,6 +58,7 @@ class Signals:
     human_busy: bool  # performing an atomic action now
     p_match: float  # P(pg^h_hat = pg^r)
     disparity: bool | None = None  # the runtime's disparity test; None: p_match < tau
+    evident: bool = True  # the disparity is on evidence now (RobotMind.evident): mind explains only then
 
 
 class TimingPolicy(Protocol):
@@ -113,7 +115,8 @@ class Mind:
             return None
         if self.below_since is None:
             self.below_since = s.t
-        if s.t - self.below_since >= self.patience - 1e-9 and s.t - self.last >= self.cooldown - 1e-9:
+        if (s.t - self.below_since >= self.patience - 1e-9 and s.t - self.last >= self.cooldown - 1e-9
+                and s.evident):
             return f"P(pg^h = pg^r) = {s.p_match:.2f} < tau = {self.tau:.2f}"
         return None
 
