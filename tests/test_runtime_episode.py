@@ -61,18 +61,21 @@ def test_mind_policy_needs_disparity_for_its_patience_and_respects_the_cooldown(
     assert fired == [6.0, 14.0]
 
 
-def test_mind_policy_explains_only_while_the_disparity_is_evident() -> None:
-    """A disparity held by P(match) < tau but no longer on evidence (the Bayes factor) keeps its
-    clock and is explained once it is evident again, not before."""
+def test_mind_policy_explains_again_only_while_the_disparity_is_evident() -> None:
+    """The first explanation follows the disparity (held by P(match) < tau); a later one, to a
+    human already told, waits while the disparity is held but not on evidence (the Bayes factor),
+    keeping its clock, and comes once it is evident again."""
     m = Mind(tau=0.35, patience=1.0, cooldown=8.0)
     fired = []
-    for i in range(0, 60):
+    for i in range(0, 200):
         t = round(i * 0.1, 9)
-        evident = not 0.5 <= t < 3.0  # held, not evident, from 0.5 s to 3.0 s
+        evident = not (0.5 <= t < 3.0 or 9.0 <= t < 12.0)  # held, not evident, in these spans
         if m.decide(Signals(t, 0.0, False, 0.1, True, evident)) is not None:
             m.fired(t)
             fired.append(t)
-    assert fired == [3.0]  # the patience ran out at 1.0 s; it waited for the evidence
+    # the first at 1.0 s though not evident; the next when the cool-down is over (9.0 s) and
+    # the evidence is back (12.0 s)
+    assert fired == [1.0, 12.0]
 
 
 def _heuristic_gaps(log_path: Path) -> list[float]:

@@ -322,3 +322,39 @@ def test_standing_still_away_from_a_station_is_evidence_against_it() -> None:
     assert Params().stand_likelihood < 1.0
     assert stood[plate] < 0.2 * window_only[plate]
     assert stood[serve] > arrived[serve] and stood[serve] > window_only[serve]
+
+
+def test_no_other_candidate_in_the_middle_of_a_sub_task() -> None:
+    """An agent that has begun a sub-task can only go on with it or wait (no action outside the
+    AoG), so 'other' is no candidate then: a detour with the patty in hand, away from the grill,
+    does not send the posterior to 'none of the candidates'."""
+    world = World(aog_of("burger.xcook"))
+    grill = next(s for s, st in world.tasks.subtasks.items() if st.label == "put-on-grill patty1")
+    assert "other" in {c.id for c in candidates(world, "human")}
+    pick = world.tasks.subtasks[grill].terminals[0]
+    world.command_go("human", world.tasks.terminal(pick).station)
+    while not world.at_station("human", world.tasks.terminal(pick).station) or world.bodies["human"].moving:
+        world.step()
+    world.start("human", pick)
+    while pick not in world.done:
+        world.step()
+    cands = candidates(world, "human")
+    assert {c.id for c in cands} == {grill, IDLE}
+    # a detour: two cells away from the grill before turning to it
+    here = world.cell("human")
+    dist = world.kitchen.station_distances("grill")
+    away = [here]
+    for _ in range(2):
+        away.append(max((n for n in world.kitchen.neighbours(away[-1]) if n in dist and n not in away),
+                        key=lambda n: (dist[n], n)))
+    assert dist[away[-1]] > dist[here]
+    def detour(cands: list[Candidate]) -> list[dict[str, float]]:
+        w = World(aog_of("burger.xcook"))
+        w.bodies["human"].pos = world.bodies["human"].pos.copy()
+        inf = Inference(w.kitchen, GridSampler(w.kitchen, 16, 2.0, 0), Params(), speed=1.0, tick=0.1)
+        return walk(w, inf, cands, away)
+
+    post = detour(cands)
+    assert post[-1][grill] > 0.9 and min(p[grill] for p in post) >= 0.5  # never below tau
+    with_other = detour([*cands, Candidate("other", "other", None)])  # as before: it took the mass
+    assert with_other[-1][grill] < 0.35

@@ -8,8 +8,8 @@ Timing, the paper's three conditions (all respect a cool-down after the previous
   later; never while the human is performing an action;
 * ``mind`` - when there has been a disparity for ``mind_patience`` seconds: ``P(pg^h = pg^r) <
   tau`` (and, from the runtime, the evidence against the plan's expectation by a Bayes factor,
-  see :meth:`xcook.runtime.mind.RobotMind.disparity`), and the disparity is evident now (the
-  Bayes factor holds on this tick, ``Signals.evident``).
+  see :meth:`xcook.runtime.mind.RobotMind.disparity`); after its first explanation to the human,
+  only while the disparity is evident (the Bayes factor holds on this tick, ``Signals.evident``).
 
 Content, as data (:class:`Content`) and text; each level includes the ones below it:
 
@@ -58,7 +58,7 @@ class Signals:
     human_busy: bool  # performing an atomic action now
     p_match: float  # P(pg^h_hat = pg^r)
     disparity: bool | None = None  # the runtime's disparity test; None: p_match < tau
-    evident: bool = True  # the disparity is on evidence now (RobotMind.evident): mind explains only then
+    evident: bool = True  # the disparity is on evidence now (RobotMind.evident): mind explains again only then
 
 
 class TimingPolicy(Protocol):
@@ -115,8 +115,12 @@ class Mind:
             return None
         if self.below_since is None:
             self.below_since = s.t
+        # once it has explained, it explains again only on evidence now: a human walking back from
+        # where it saw its mistake keeps P(match) low a while (its walk there is still in the
+        # evidence), but no longer against the plan by the Bayes factor
+        again = self.last > float("-inf")
         if (s.t - self.below_since >= self.patience - 1e-9 and s.t - self.last >= self.cooldown - 1e-9
-                and s.evident):
+                and (s.evident or not again)):
             return f"P(pg^h = pg^r) = {s.p_match:.2f} < tau = {self.tau:.2f}"
         return None
 

@@ -150,7 +150,10 @@ def candidates(world: World, agent: str, *, idle: bool = True, other: bool = Tru
     walk to one too early) are candidates too, their weight times ``unready``; none can start.
 
     While the agent is in the middle of a sub-task (it has done some of its actions) that one is
-    the only sub-task candidate: the simulated and the paper's agents do not interleave sub-tasks.
+    the only sub-task candidate: the simulated and the paper's agents do not interleave sub-tasks;
+    and there is no ``other`` then: the world has no action outside the AoG (no "put it down
+    anywhere"), so an agent in the middle of a sub-task can only go on with it or wait - a detour
+    of a noisy walk with the patty in hand is not "none of the candidates".
     The set depends only on what the robot observed (finished and begun actions, who did them).
     """
     tasks = world.tasks
@@ -180,7 +183,7 @@ def candidates(world: World, agent: str, *, idle: bool = True, other: bool = Tru
                                      unready * or_prior(world, st.choices), st.choices))
     if idle:
         out.append(Candidate(IDLE, IDLE, None, prior=mean))
-    if other:
+    if other and not current:  # in the middle of a sub-task it goes on with it (or waits): see above
         out.append(Candidate(OTHER, OTHER, None, prior=mean))
     return out
 

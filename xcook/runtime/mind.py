@@ -9,9 +9,10 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
    uninformed prior gives the expectation over its posterior odds: so a uniform prior over many
    candidates is not a disparity before any evidence, nor is a walk that cannot tell the
    expectation from the other sub-tasks at its station); once begun it lasts while
-   ``P(pg^h = pg^r) < tau``, but the robot explains only while it is *evident* (the Bayes factor
-   holds on that tick, :meth:`RobotMind.evident`): a P(match) that has come back to about the
-   prior's share says the robot no longer knows better than its prior;
+   ``P(pg^h = pg^r) < tau``; a human already explained to is explained to again only while the
+   disparity is *evident* (the Bayes factor holds on that tick, :meth:`RobotMind.evident`): a
+   P(match) that has come back to about the prior's share says the robot no longer knows better
+   than its prior;
 2. replans when needed: at once when the plan became impossible (a robot's next sub-task was
    taken by someone else); on a disparity only when the human *persists after the explanation*:
    the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
@@ -202,7 +203,7 @@ class RobotMind:
 
     def evident(self, human: str) -> bool:
         """Whether the human's disparity is on evidence now (the Bayes factor against the plan's
-        expectation, as when it began), not only held by P(match) < tau: an explanation needs it."""
+        expectation, as when it began), not only held by P(match) < tau: explaining again needs it."""
         d = self.disparities.get(human)
         return d is not None and d.evident
 
