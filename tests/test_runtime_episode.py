@@ -78,6 +78,19 @@ def test_mind_policy_explains_again_only_while_the_disparity_is_evident() -> Non
     assert fired == [1.0, 12.0]
 
 
+def test_a_fluent_human_walking_back_from_its_look_is_not_explained_to_again() -> None:
+    """Burger, a participant who believes the tomato already on the board: it is explained to on
+    its walk to the board, sees the truth there and walks back past the grill to the fridge. The
+    walk there keeps P(match) below tau on the way back, but not against the plan by the Bayes
+    factor: no second explanation when the cool-down ends (before: one at 8 s after the first, to
+    a human no longer erring)."""
+    burger = aog_of(str(SPECS / "burger.xcook"))
+    traits = replace(sample_population(10, 100)[0], error="fluent")
+    s = run_episode(burger, EpisodeConfig(condition="mind", seed=0, traits=traits))
+    assert s.misled_time > 2.0
+    assert [e.human_erring for e in s.explanations] == [True]
+
+
 def _heuristic_gaps(log_path: Path) -> list[float]:
     """For each explanation of a log: seconds since the later of the human's last action event and
     the previous explanation."""
@@ -559,7 +572,7 @@ def test_a_disparity_begins_on_evidence_against_the_plan_and_lasts_while_p_match
     assert mind.disparity("human", post(strong))  # begins
     assert mind.evident("human")
     assert mind.disparity("human", post(slight))  # lasts while below tau
-    assert not mind.evident("human")  # but is not on evidence now: no explanation for it
+    assert not mind.evident("human")  # but is not on evidence now: no further explanation for it
     assert mind.disparity("human", post(tau - 0.01))
     assert not mind.disparity("human", post(tau + 0.01))  # ends
     assert not mind.disparity("human", post(slight))  # and must begin again on evidence

@@ -12,7 +12,7 @@ import pytest
 from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.runtime.dtw import dtw_distance, dtw_numpy
-from xcook.runtime.inference import IDLE, Candidate, Inference, candidates, observe_agent
+from xcook.runtime.inference import IDLE, OTHER, Candidate, Inference, candidates, observe_agent
 from xcook.runtime.params import Params
 from xcook.runtime.sampling import GridSampler, RRTStarSampler, noisy_path, timed
 from xcook.runtime.world import World
@@ -330,7 +330,7 @@ def test_no_other_candidate_in_the_middle_of_a_sub_task() -> None:
     does not send the posterior to 'none of the candidates'."""
     world = World(aog_of("burger.xcook"))
     grill = next(s for s, st in world.tasks.subtasks.items() if st.label == "put-on-grill patty1")
-    assert "other" in {c.id for c in candidates(world, "human")}
+    assert OTHER in {c.id for c in candidates(world, "human")}
     pick = world.tasks.subtasks[grill].terminals[0]
     world.command_go("human", world.tasks.terminal(pick).station)
     while not world.at_station("human", world.tasks.terminal(pick).station) or world.bodies["human"].moving:
@@ -348,6 +348,7 @@ def test_no_other_candidate_in_the_middle_of_a_sub_task() -> None:
         away.append(max((n for n in world.kitchen.neighbours(away[-1]) if n in dist and n not in away),
                         key=lambda n: (dist[n], n)))
     assert dist[away[-1]] > dist[here]
+
     def detour(cands: list[Candidate]) -> list[dict[str, float]]:
         w = World(aog_of("burger.xcook"))
         w.bodies["human"].pos = world.bodies["human"].pos.copy()
@@ -356,5 +357,5 @@ def test_no_other_candidate_in_the_middle_of_a_sub_task() -> None:
 
     post = detour(cands)
     assert post[-1][grill] > 0.9 and min(p[grill] for p in post) >= 0.5  # never below tau
-    with_other = detour([*cands, Candidate("other", "other", None)])  # as before: it took the mass
+    with_other = detour([*cands, Candidate(OTHER, OTHER, None)])  # as before: it took the mass
     assert with_other[-1][grill] < 0.35
