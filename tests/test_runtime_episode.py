@@ -61,6 +61,36 @@ def test_mind_policy_needs_disparity_for_its_patience_and_respects_the_cooldown(
     assert fired == [6.0, 14.0]
 
 
+def test_mind_policy_explains_again_only_while_the_disparity_is_evident() -> None:
+    """The first explanation follows the disparity (held by P(match) < tau); a later one, to a
+    human already told, waits while the disparity is held but not on evidence (the Bayes factor),
+    keeping its clock, and comes once it is evident again."""
+    m = Mind(tau=0.35, patience=1.0, cooldown=8.0)
+    fired = []
+    for i in range(0, 200):
+        t = round(i * 0.1, 9)
+        evident = not (0.5 <= t < 3.0 or 9.0 <= t < 12.0)  # held, not evident, in these spans
+        if m.decide(Signals(t, 0.0, False, 0.1, True, evident)) is not None:
+            m.fired(t)
+            fired.append(t)
+    # the first at 1.0 s though not evident; the next when the cool-down is over (9.0 s) and
+    # the evidence is back (12.0 s)
+    assert fired == [1.0, 12.0]
+
+
+def test_a_fluent_human_walking_back_from_its_look_is_not_explained_to_again() -> None:
+    """Burger, a participant who believes the tomato already on the board: it is explained to on
+    its walk to the board, sees the truth there and walks back past the grill to the fridge. The
+    walk there keeps P(match) below tau on the way back, but not against the plan by the Bayes
+    factor: no second explanation when the cool-down ends (before: one at 8 s after the first, to
+    a human no longer erring)."""
+    burger = aog_of(str(SPECS / "burger.xcook"))
+    traits = replace(sample_population(10, 100)[0], error="fluent")
+    s = run_episode(burger, EpisodeConfig(condition="mind", seed=0, traits=traits))
+    assert s.misled_time > 2.0
+    assert [e.human_erring for e in s.explanations] == [True]
+
+
 def _heuristic_gaps(log_path: Path) -> list[float]:
     """For each explanation of a log: seconds since the later of the human's last action event and
     the previous explanation."""
@@ -624,7 +654,9 @@ def test_a_disparity_begins_on_evidence_against_the_plan_and_lasts_while_p_match
     assert slight < tau and mind.params.disparity_factor == 3.0
     assert not mind.disparity("human", post(slight))  # below tau and below the share: no evidence to speak of
     assert mind.disparity("human", post(strong))  # begins
+    assert mind.evident("human")
     assert mind.disparity("human", post(slight))  # lasts while below tau
+    assert not mind.evident("human")  # but is not on evidence now: no further explanation for it
     assert mind.disparity("human", post(tau - 0.01))
     assert not mind.disparity("human", post(tau + 0.01))  # ends
     assert not mind.disparity("human", post(slight))  # and must begin again on evidence
