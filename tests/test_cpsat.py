@@ -11,7 +11,7 @@ import pytest
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_spec
 from xcook.solvers import Problem, SolveOptions, Task, problem_from_aog, random_problem, validate_schedule
-from xcook.solvers.cpsat import solve_cpsat
+from xcook.solvers.cpsat import implied_precedences, solve_cpsat
 from xcook.solvers.dp import solve_dp
 from xcook.solvers.problem import Goal
 from xcook.solvers.symmetry import block_chains, swap_map, swaps_map, symmetry_chains
@@ -103,3 +103,40 @@ def test_hint_and_bounds_keep_the_optimum_with_travel(seed: int) -> None:
     for s in results:
         assert s.optimal and validate_schedule(p, s) is None
     assert len({s.makespan for s in results}) == 1
+
+
+def _tool_chain() -> Problem:
+    """cut (knife) -> wash (no tool, 5 or 7 ticks) -> peel (knife); dice (knife) right after cut."""
+    def task(name: str, duration: dict[str, int], tools: frozenset[str]) -> Task:
+        return Task(id=name, label=name, duration=duration, resources=tools, key=(name,))
+    knife = frozenset({"knife"})
+    tasks = (task("cut", {"robot": 3}, knife), task("wash", {"robot": 5, "human": 7}, frozenset()),
+             task("peel", {"human": 4}, knife), task("dice", {"robot": 2, "human": 2}, knife))
+    return Problem(name="chain", agents=("robot", "human"), tasks=tasks, travel={},
+                   origin={"robot": "@start", "human": "@start"},
+                   precedences=(("cut", "wash"), ("wash", "peel"), ("cut", "dice")))
+
+
+def test_implied_precedences_between_a_tools_users() -> None:
+    p = _tool_chain()
+    knife_users = {t.id for t in p.tasks if "knife" in t.resources}
+    # peel starts at least wash's least duration after cut ends; cut -> dice is already a precedence
+    # without a gap, and dice and peel are not ordered
+    assert implied_precedences(p, [knife_users]) == {("cut", "peel"): 5}
+    assert implied_precedences(p, [{"cut", "dice"}]) == {}
+    s = solve_cpsat(p, OPTS)
+    assert s.optimal and s.makespan == solve_dp(p, OPTS).makespan
+    assert validate_schedule(p, s) is None
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_tool_precedences_keep_the_optimum(seed: int) -> None:
+    """Random instances where most sub-tasks share one of two tools and the precedence graph is dense:
+    the model with the implied precedences (and the other redundant constraints) has the DP's optimum and
+    the plain model's."""
+    p = random_problem(10, seed, stations=0, resources=2, resource_p=0.6, edge_p=0.3, or_nodes=seed % 2,
+                       steps=seed % 3, processes=seed % 2)
+    cp, plain, dp = solve_cpsat(p, OPTS), solve_cpsat(p, OPTS, redundant=False), solve_dp(p, OPTS)
+    for s in (cp, plain, dp):
+        assert s.optimal and validate_schedule(p, s) is None
+    assert cp.makespan == plain.makespan == dp.makespan

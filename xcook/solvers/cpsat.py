@@ -115,6 +115,42 @@ def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
     return out
 
 
+def implied_precedences(problem: Problem, groups: list[set[str]]) -> dict[tuple[str, str], int]:
+    """Redundant precedences inside each group of tasks that can never overlap (the users of one tool):
+    ``(u, v) -> delay`` when a chain of precedences over always-present tasks leads from u to v, so that
+    v starts at least ``delay`` ticks (the chain's least durations and processes) after u ends. The
+    precedence graph already implies them; stated directly they let the tool's no-overlap reason with
+    the order (and the gap) of its users. Direct precedences without a gap are left out."""
+    fixed = problem.fixed
+    present = {t.id for t in problem.tasks if t.option is None and t.id not in fixed}
+    least = {t.id: min(t.duration.values()) + t.process for t in problem.tasks}
+    pred: dict[str, set[str]] = {x: set() for x in present}
+    for a, b in problem.precedences:
+        if a in present and b in present:
+            pred[b].add(a)
+    try:
+        order = list(TopologicalSorter(pred).static_order())
+    except CycleError:  # infeasible anyway
+        return {}
+    succ: dict[str, list[str]] = {x: [] for x in order}
+    for b, ps in pred.items():
+        for a in ps:
+            succ[a].append(b)
+    pos = {x: i for i, x in enumerate(order)}
+    out: dict[tuple[str, str], int] = {}
+    for users in groups:
+        for u in sorted(users & present):
+            gap = {u: 0}  # the longest chain from u's end to each task's start
+            for x in order[pos[u]:]:
+                if x in gap:
+                    for y in succ[x]:
+                        gap[y] = max(gap.get(y, 0), gap[x] + (least[x] if x != u else 0))
+            for v in sorted(users & gap.keys() - {u}):
+                if gap[v] > 0 or v not in succ[u]:
+                    out[u, v] = max(out.get((u, v), 0), gap[v])
+    return out
+
+
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
                 hint: bool | None = None) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
@@ -322,6 +358,10 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add_max_equality(used, [present[u.id] for u in users])
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
+    if redundant:  # measured: more tool instances proven (docs/planning.md)
+        tool_users = [{t.id for t in tasks if r in t.resources} for r in resources]
+        for (earlier, later), delay in implied_precedences(problem, tool_users).items():
+            m.add(start[later] >= end[earlier] + delay)
     if redundant:
         # identical objects (the apples): their representative sub-tasks start in object order
         for chain in block_chains(problem):
