@@ -17,7 +17,7 @@ issue's reference figures). Columns:
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
     .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--sizes 50,100]
-        [--only dp|cpsat|travel|recipes]
+        [--only dp|cpsat|tools|travel|recipes]
 """
 
 from __future__ import annotations
@@ -147,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes only")
     ap.add_argument("--sizes", type=lambda v: [int(x) for x in v.split(",")],
                     help="sub-task counts of the plain dp and cpsat rows (comma-separated)")
-    ap.add_argument("--only", choices=["dp", "cpsat", "travel", "recipes"], help="one part of the table")
+    ap.add_argument("--only", choices=["dp", "cpsat", "tools", "travel", "recipes"],
+                    help="one part of the table (tools, travel: that cpsat row alone)")
     args = ap.parse_args(argv)
     opts = SolveOptions(time_limit=args.time_limit, seed=0, workers=2)
     cp_sizes = [5, 10, 20] if args.quick else [5, 10, 20, 30, 50, 100]
@@ -222,6 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quick:
             cp_rows("cpsat 2 res.", [50], resources=2)
             cp_rows("cpsat travel", [50], stations=4)
+    if part == "tools":
+        cp_rows("cpsat 2 res.", [50], resources=2)
     if part == "travel":
         cp_rows("cpsat travel", [50], stations=4)
     if part not in (None, "recipes"):

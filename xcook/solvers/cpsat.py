@@ -6,7 +6,8 @@ enforced on presence; per agent a circuit over its intervals carrying the sequen
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
 per-tool load constraints with static heads and tails (load <= makespan; with travel also over the
-circuit's arcs) and a cumulative of capacity |agents| over all sub-tasks, and symmetry is broken
+circuit's arcs), a cumulative of capacity |agents| over all sub-tasks and the precedences the graph
+implies between a tool's users (and an agent's own tasks), and symmetry is broken
 between identical objects and interchangeable blocks of objects (whole orders: their representative
 sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's
 greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
@@ -116,11 +117,12 @@ def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
 
 
 def implied_precedences(problem: Problem, groups: list[set[str]]) -> dict[tuple[str, str], int]:
-    """Redundant precedences inside each group of tasks that can never overlap (the users of one tool):
-    ``(u, v) -> delay`` when a chain of precedences over always-present tasks leads from u to v, so that
-    v starts at least ``delay`` ticks (the chain's least durations and processes) after u ends. The
-    precedence graph already implies them; stated directly they let the tool's no-overlap reason with
-    the order (and the gap) of its users. Direct precedences without a gap are left out."""
+    """Redundant precedences inside each group of tasks that never overlap (the users of one tool, the
+    tasks only one agent can do): ``(u, v) -> delay`` when a chain of precedences over always-present
+    tasks leads from u to v, so that v starts at least ``delay`` ticks (the chain's least durations and
+    processes) after u ends. The precedence graph already implies them; stated directly they let the
+    group's no-overlap (the tool's, the agent's) reason with the order of its members and the gaps
+    between them. Direct precedences without a gap are left out."""
     fixed = problem.fixed
     present = {t.id for t in problem.tasks if t.option is None and t.id not in fixed}
     least = {t.id: min(t.duration.values()) + t.process for t in problem.tasks}
@@ -359,8 +361,9 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
     if redundant:  # measured: more tool instances proven (docs/planning.md)
-        tool_users = [{t.id for t in tasks if r in t.resources} for r in resources]
-        for (earlier, later), delay in implied_precedences(problem, tool_users).items():
+        disjoint = [{t.id for t in tasks if r in t.resources} for r in resources]  # a tool's users
+        disjoint += [{t.id for t in tasks if t.agents == (a,)} for a in agents]  # what only one agent can do
+        for (earlier, later), delay in implied_precedences(problem, disjoint).items():
             m.add(start[later] >= end[earlier] + delay)
     if redundant:
         # identical objects (the apples): their representative sub-tasks start in object order
