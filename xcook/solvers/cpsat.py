@@ -360,7 +360,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add_max_equality(used, [present[u.id] for u in users])
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
-    if redundant:  # measured: more tool instances proven (docs/planning.md)
+    if redundant:  # measured: faster proofs with tools, neutral without (docs/planning.md)
         disjoint = [{t.id for t in tasks if r in t.resources} for r in resources]  # a tool's users
         disjoint += [{t.id for t in tasks if t.agents == (a,)} for a in agents]  # what only one agent can do
         for (earlier, later), delay in implied_precedences(problem, disjoint).items():
