@@ -61,10 +61,10 @@ def test_mind_policy_needs_disparity_for_its_patience_and_respects_the_cooldown(
     assert fired == [6.0, 14.0]
 
 
-def test_mind_policy_explains_again_only_while_the_disparity_is_evident() -> None:
-    """The first explanation follows the disparity (held by P(match) < tau); a later one, to a
-    human already told, waits while the disparity is held but not on evidence (the Bayes factor),
-    keeping its clock, and comes once it is evident again."""
+def test_mind_policy_explains_once_the_disparity_has_been_evident_for_its_patience() -> None:
+    """The patience runs while the disparity is on evidence (the Bayes factor), not while P(match)
+    < tau alone holds it: a break in the evidence starts the clock again, for the first
+    explanation as for a later one (after the cool-down)."""
     m = Mind(tau=0.35, patience=1.0, cooldown=8.0)
     fired = []
     for i in range(0, 200):
@@ -73,9 +73,9 @@ def test_mind_policy_explains_again_only_while_the_disparity_is_evident() -> Non
         if m.decide(Signals(t, 0.0, False, 0.1, True, evident)) is not None:
             m.fired(t)
             fired.append(t)
-    # the first at 1.0 s though not evident; the next when the cool-down is over (9.0 s) and
-    # the evidence is back (12.0 s)
-    assert fired == [1.0, 12.0]
+    # evident 0.0-0.5 s (too short), again from 3.0 s: at 4.0; the cool-down ends at 12.0 s, when
+    # the evidence is back: at 13.0
+    assert fired == [4.0, 13.0]
 
 
 def test_a_fluent_human_walking_back_from_its_look_is_not_explained_to_again() -> None:
@@ -629,6 +629,40 @@ def test_a_pursued_sub_task_that_must_wait_is_explained_not_planned_around() -> 
     assert replans_after_persisting(serve) == 0
     robot_plate = sub(aog, "robot-fetches-plate plate1")  # ready, not what the plan expects of the human
     assert replans_after_persisting(robot_plate) == 1
+
+
+def test_an_unexplained_disparity_is_planned_around_only_on_evidence_held_long_enough() -> None:
+    """Without an explanation the mind replans around a persisting human only once the disparity
+    has been evident (the Bayes factor against the plan on every tick) for ``mind_patience +
+    replan_patience``: a disparity held by P(match) < tau alone, after a moment of evidence (an
+    improbable step of a noisy walk), is not."""
+    from xcook.runtime.inference import Posterior
+    from xcook.runtime.mind import RobotMind
+    from xcook.runtime.world import World
+
+    aog = aog_of(SALAD)
+    robot_plate = sub(aog, "robot-fetches-plate plate1")  # ready, not what the plan expects of the human
+
+    def replans(evident_for: float, then: float) -> int:
+        """The human looks like pursuing the robot's plate: strongly for ``evident_for`` seconds,
+        then (as confidently, but no longer against the plan by the Bayes factor) ``then`` more."""
+        world = World(aog)
+        mind = RobotMind(world, default_planner(), Params(), robots=["robot"], humans=["human"])
+        expected = sorted(mind.expected("human"))
+        prior = {c: 0.2 / len(expected) for c in expected} | {robot_plate: 0.4, "idle": 0.4}  # share 0.2
+        for i in range(round((evident_for + then) / world.tick)):
+            match = 0.01 if i * world.tick < evident_for else 0.3  # 0.3: below tau, above the share
+            probs = {c: match / len(expected) for c in expected} | {robot_plate: 0.95 - match, "idle": 0.05}
+            post = Posterior(world.t, probs, {}, prior=prior)
+            mind.disparity("human", post)
+            mind.step({"human": post})
+            if mind.replans:
+                return 1
+            world.step()
+        return 0
+
+    assert replans(0.5, 5.0) == 0  # a moment of evidence, then held only by P(match) < tau
+    assert replans(2.5, 0.0) == 1  # evident for mind_patience + replan_patience
 
 
 def test_a_disparity_begins_on_evidence_against_the_plan_and_lasts_while_p_match_is_below_tau() -> None:

@@ -58,7 +58,7 @@ class Signals:
     human_busy: bool  # performing an atomic action now
     p_match: float  # P(pg^h_hat = pg^r)
     disparity: bool | None = None  # the runtime's disparity test; None: p_match < tau
-    evident: bool = True  # the disparity is on evidence now (RobotMind.evident): mind explains again only then
+    evident: bool = True  # the disparity is on evidence now (RobotMind.evident): mind's patience runs only then
 
 
 class TimingPolicy(Protocol):
@@ -110,17 +110,18 @@ class Mind:
     below_since: float | None = None
 
     def decide(self, s: Signals) -> str | None:
-        if not (s.p_match < self.tau if s.disparity is None else s.disparity):
+        # the patience runs while the disparity is on evidence (the Bayes factor against the plan's
+        # expectation holds on the tick), not only while P(match) < tau holds it: a step or two of a
+        # noisy walk that looks like another sub-task, or a human walking back from where it saw its
+        # mistake (its walk there still in the evidence), keeps P(match) low without being against the
+        # plan for a whole second
+        held = s.p_match < self.tau if s.disparity is None else s.disparity and s.evident
+        if not held:
             self.below_since = None
             return None
         if self.below_since is None:
             self.below_since = s.t
-        # once it has explained, it explains again only on evidence now: a human walking back from
-        # where it saw its mistake keeps P(match) low a while (its walk there is still in the
-        # evidence), but no longer against the plan by the Bayes factor
-        again = self.last > float("-inf")
-        if (s.t - self.below_since >= self.patience - 1e-9 and s.t - self.last >= self.cooldown - 1e-9
-                and (s.evident or not again)):
+        if s.t - self.below_since >= self.patience - 1e-9 and s.t - self.last >= self.cooldown - 1e-9:
             return f"P(pg^h = pg^r) = {s.p_match:.2f} < tau = {self.tau:.2f}"
         return None
 

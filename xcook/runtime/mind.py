@@ -9,15 +9,17 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
    uninformed prior gives the expectation over its posterior odds: so a uniform prior over many
    candidates is not a disparity before any evidence, nor is a walk that cannot tell the
    expectation from the other sub-tasks at its station); once begun it lasts while
-   ``P(pg^h = pg^r) < tau``; a human already explained to is explained to again only while the
-   disparity is *evident* (the Bayes factor holds on that tick, :meth:`RobotMind.evident`): a
-   P(match) that has come back to about the prior's share says the robot no longer knows better
-   than its prior;
+   ``P(pg^h = pg^r) < tau``. The robot acts on a disparity (explains, or replans around a human it
+   has not explained to) only once it has been *evident* - the Bayes factor holding on every tick
+   (:meth:`RobotMind.evident`) - for its patience ``mind_patience``: a P(match) that has come back
+   to about the prior's share says the robot no longer knows better than its prior, and one or two
+   improbable steps of a noisy walk (through another station's access cell) are evidence for a
+   moment only;
 2. replans when needed: at once when the plan became impossible (a robot's next sub-task was
    taken by someone else); on a disparity only when the human *persists after the explanation*:
    the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
    when none was given - the condition does not explain on disparity, or the cool-down held it
-   back - ``mind_patience + replan_patience`` seconds after it began), and the human pursues a
+   back - ``mind_patience + replan_patience`` seconds after it became evident, evident still), and the human pursues a
    sub-task (inferred with posterior >= ``replan_confidence``, or started). An idle human, or one
    pursuing none of the possible sub-tasks, is not replanned around: it is explained to; only
    when it stays idle ``takeover_patience`` seconds into the disparity does a robot that may do
@@ -80,6 +82,7 @@ class Disparity:
     since: float
     explained: float | None = None
     evident: bool = True  # the evidence is against the expectation by the Bayes factor now
+    evident_since: float | None = None  # since when it has been evident without a break (None: not now)
 
 
 class RobotMind:
@@ -199,6 +202,7 @@ class RobotMind:
         d = self.disparities[human]
         if d is not None:
             d.evident = share == 0 or against
+            d.evident_since = (d.evident_since if d.evident_since is not None else self.world.t) if d.evident else None
         return now
 
     def evident(self, human: str) -> bool:
@@ -255,6 +259,9 @@ class RobotMind:
                     robot, sid = takeover
                     return (f"idle: {human} has not begun {w.tasks.subtasks[sid].label} for "
                             f"{w.t - d.since:.1f} s; {robot} takes it over", {robot: sid})
+                continue
+            if d.explained is None and (d.evident_since is None or  # unexplained: on evidence held as long
+                                        w.t - d.evident_since < p.mind_patience + p.replan_patience - 1e-9):
                 continue
             said = "after the explanation" if d.explained is not None else "unexplained"
             return (f"intent: {human} persists in {w.tasks.subtasks[pursued].label} ({said})",
