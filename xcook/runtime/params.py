@@ -131,7 +131,9 @@ class Params(BaseModel):
     heuristic_idle: float = Field(default=9.3, gt=0, le=3600, description="heuristic: seconds without a human action")
     cooldown: float = Field(default=8.0, ge=0, le=3600, description="seconds between two explanations")
     mind_patience: float = Field(
-        default=1.0, ge=0, le=3600, description="mind: P(match) must stay below tau this long before explaining"
+        default=1.0, ge=0, le=3600,
+        description="mind: the disparity must be evident (the Bayes factor against the plan on every tick) "
+        "this long before explaining",
     )
     level: Literal[1, 2, 3] = Field(default=1, description="content level whose text is shown")
 
@@ -139,7 +141,7 @@ class Params(BaseModel):
     replan_patience: float = Field(
         default=1.0, ge=0, le=3600,
         description="patience: replan when the human persists this long after an explanation of a disparity "
-        "(pursuing another sub-task than planned); without one, mind_patience + this after it began",
+        "(pursuing another sub-task than planned); without one, after it has been evident mind_patience + this",
     )
     replan_confidence: float = Field(
         default=0.6, gt=0, le=1, description="posterior mass needed to commit the human to a sub-task"
