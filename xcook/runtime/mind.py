@@ -81,8 +81,8 @@ class Disparity:
 
     since: float
     explained: float | None = None
-    evident: bool = True  # the evidence is against the expectation by the Bayes factor now
-    evident_since: float | None = None  # since when it has been evident without a break (None: not now)
+    evident_since: float | None = None  # since when the evidence has been against the expectation by the
+    # Bayes factor on every tick (None: not now)
 
 
 class RobotMind:
@@ -201,15 +201,15 @@ class RobotMind:
             self.disparities[human] = Disparity(self.world.t)
         d = self.disparities[human]
         if d is not None:
-            d.evident = share == 0 or against
-            d.evident_since = (d.evident_since if d.evident_since is not None else self.world.t) if d.evident else None
+            evident = share == 0 or against
+            d.evident_since = None if not evident else self.world.t if d.evident_since is None else d.evident_since
         return now
 
     def evident(self, human: str) -> bool:
         """Whether the human's disparity is on evidence now (the Bayes factor against the plan's
         expectation, as when it began), not only held by P(match) < tau: explaining again needs it."""
         d = self.disparities.get(human)
-        return d is not None and d.evident
+        return d is not None and d.evident_since is not None
 
     def explained(self, human: str) -> None:
         """An explanation was just given to the human."""

@@ -369,7 +369,6 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         disjoint += [{t.id for t in tasks if t.agents == (a,)} for a in agents]  # what only one agent can do
         for (earlier, later), delay in implied_precedences(problem, disjoint).items():
             m.add(start[later] >= end[earlier] + delay)
-    if redundant:
         # identical objects (the apples): their representative sub-tasks start in object order
         for chain in block_chains(problem):
             for a, b in itertools.pairwise(chain):
