@@ -30,11 +30,13 @@ episodes. Run: ``.venv/bin/python benchmarks/bench_explanations.py`` (about 5 mi
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
 from pathlib import Path
 
 from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_file
+from xcook.diagnostics import XcookError
 from xcook.runtime.episode import EpisodeConfig, run_episode
 from xcook.runtime.humans import CAUSE, sample_population
 from xcook.runtime.mind import default_planner
@@ -43,14 +45,14 @@ from xcook.runtime.params import DEFAULT, load_params
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10, help="participants per belief error (default 10)")
     ap.add_argument("--right", type=int, default=20, help="right-belief episodes per spec (default 20)")
     ap.add_argument("--misled", type=float, default=1.0, help="seconds misled for an episode to count")
     ap.add_argument("--misled-long", type=float, default=2.0,
                     help="seconds misled for the second recall column (default 2)")
-    ap.add_argument("--specs", nargs="*",
+    ap.add_argument("--specs", nargs="*", help="spec files, or names in specs/ (default: the four shipped recipes)",
                     default=["salad.xcook", "salad_plated.xcook", "apple_juice.xcook", "burger.xcook"])
     ap.add_argument("--population", type=int, default=100,
                     help="seed of the sampled participants (default 100; right-belief ones: this + 100); "
@@ -60,12 +62,16 @@ def main() -> None:
     ap.add_argument("--no-right", action="store_true", help="skip the right-belief (false alarm) episodes")
     ap.add_argument("--params", default=None, metavar="JSON", help="runtime parameters (default: the defaults)")
     args = ap.parse_args()
-    args.runtime = load_params(args.params) if args.params else DEFAULT
+    try:  # every input is read before the first episode: a bad one is an error, not a traceback
+        args.runtime = load_params(args.params) if args.params else DEFAULT
+        aogs = [(spec, compile_file(Path(spec) if Path(spec).is_file() else SPECS / spec).aog) for spec in args.specs]
+    except XcookError as err:
+        print(err, file=sys.stderr)
+        return 1
     print(f"| spec | belief (cause) | episodes misled | explanations | precision | recall "
           f"| recall, misled >= {args.misled_long:g} s | cause right |")
     print("|---|---|---|---|---|---|---|---|")
-    for spec in args.specs:
-        aog = compile_file(SPECS / spec).aog
+    for spec, aog in aogs:
         first = {n.id: n.children[0] for n in aog.nodes if isinstance(n, ir.OrNode)}
         planned = default_planner()(aog, None, []).choices
         variants: list[tuple[str, dict[str, str]]] = [(spec, {})]
@@ -73,6 +79,7 @@ def main() -> None:
             variants.append((f"{spec} (first Or alternatives)", first))
         for name, choices in variants:
             measure(aog, name, choices, args)
+    return 0
 
 
 def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Namespace) -> None:
@@ -85,8 +92,8 @@ def measure(aog: ir.AoG, name: str, choices: dict[str, str], args: argparse.Name
             given += len(s.explanations)
             good = [e for e in s.explanations if e.human_erring]
             warranted += len(good)
-            right_cause += sum(1 for e in good if isinstance(e.data.get("cause"), dict)
-                               and e.data["cause"].get("kind") == CAUSE[error])  # type: ignore[union-attr]
+            causes = [e.data.get("cause") for e in good]
+            right_cause += sum(isinstance(c, dict) and c.get("kind") == CAUSE[error] for c in causes)
             if s.misled_time >= args.misled:
                 misled += 1
                 caught += bool(good)
@@ -112,4 +119,4 @@ def _ratio(k: int, n: int) -> str:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
