@@ -225,15 +225,13 @@ def main(argv: list[str] | None = None) -> int:
         dp_rows("dp 3 agents", [10] if args.quick else [10, 14], agents=3)
         if not args.quick:
             dp_rows("dp 10 Or", [26], "per graph", per_parse_graph, or_nodes=10)
-    if part in (None, "cpsat"):
+    every_cpsat_row = part in (None, "cpsat")
+    if every_cpsat_row:
         cp_rows("cpsat", cp_sizes)
         cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
-        if not args.quick:
-            cp_rows("cpsat 2 res.", [50], resources=2)
-            cp_rows("cpsat travel", [50], gaps=True, stations=4)
-    if part == "tools":
+    if part == "tools" or every_cpsat_row and not args.quick:
         cp_rows("cpsat 2 res.", [50], resources=2)
-    if part == "travel":
+    if part == "travel" or every_cpsat_row and not args.quick:
         cp_rows("cpsat travel", [50], gaps=True, stations=4)
     if part not in (None, "recipes"):
         return 0

@@ -8,8 +8,8 @@ Timing, the paper's three conditions (all respect a cool-down after the previous
   later; never while the human is performing an action;
 * ``mind`` - when there has been a disparity for ``mind_patience`` seconds: ``P(pg^h = pg^r) <
   tau`` (and, from the runtime, the evidence against the plan's expectation by a Bayes factor,
-  see :meth:`xcook.runtime.mind.RobotMind.disparity`); after its first explanation to the human,
-  only while the disparity is evident (the Bayes factor holds on this tick, ``Signals.evident``).
+  see :meth:`xcook.runtime.mind.RobotMind.disparity`), the patience counted while the disparity is
+  evident (the Bayes factor holds on every tick, ``Signals.evident``).
 
 Content, as data (:class:`Content`) and text; each level includes the ones below it:
 

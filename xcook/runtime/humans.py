@@ -263,7 +263,11 @@ class SimulatedHuman:
         (the sub-task, or within the same sub-task the action it believes next), or it stands confused
         where it would have something to do without the error (confused and waiting alike - nothing to
         do either way - it acts as it would without the error)."""
-        mine, right = self.intention(), self._choose(self.truth)
+        return self._erring(self._choose(self.truth))
+
+    def _erring(self, right: str | None) -> bool:
+        """``erring``, given what it would pursue without the error."""
+        mine = self.intention()
         if not self._alike(mine, right) or (self.confused and right is not None):
             return True
         # the same sub-task: is the action it believes next the right one?
@@ -275,10 +279,10 @@ class SimulatedHuman:
         """Its belief makes it act otherwise now: ``erring``, and not walking a step that brings it
         closer to where the same human without the error would go (a wrong belief that still sends
         it the right way has cost nothing yet: the board one cell past the basket)."""
-        if not self.erring:
+        right = self._choose(self.truth)
+        if not self._erring(right):
             return False
         w = self.world
-        right = self._choose(self.truth)
         tid = self.next_action(right, self.truth) if right is not None else None
         station = w.tasks.terminal(tid).station if tid is not None else None
         body = w.bodies[self.name]

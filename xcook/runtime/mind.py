@@ -19,7 +19,7 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
    taken by someone else); on a disparity only when the human *persists after the explanation*:
    the disparity still holds ``replan_patience`` seconds after the explanation given during it (or,
    when none was given - the condition does not explain on disparity, or the cool-down held it
-   back - ``mind_patience + replan_patience`` seconds after it became evident, evident still), and the human pursues a
+   back - once it has been evident ``mind_patience + replan_patience`` seconds), and the human pursues a
    sub-task (inferred with posterior >= ``replan_confidence``, or started). An idle human, or one
    pursuing none of the possible sub-tasks, is not replanned around: it is explained to; only
    when it stays idle ``takeover_patience`` seconds into the disparity does a robot that may do
@@ -193,21 +193,20 @@ class RobotMind:
         share = self.prior_match(human, post)  # 0: what the plan expects is not even possible now
         # a disparity begins when the evidence is against the expectation by the Bayes factor
         # odds(share) / odds(p) and lasts while P(match) stays below tau
-        against = share * (1 - p) >= self.params.disparity_factor * p * (1 - share)
-        now = p < self.params.tau and (share == 0 or against or self.disparities[human] is not None)
+        evident = share == 0 or share * (1 - p) >= self.params.disparity_factor * p * (1 - share)
+        now = p < self.params.tau and (evident or self.disparities[human] is not None)
         if not now:
             self.disparities[human] = None
-        elif self.disparities[human] is None:
-            self.disparities[human] = Disparity(self.world.t)
+            return False
         d = self.disparities[human]
-        if d is not None:
-            evident = share == 0 or against
-            d.evident_since = None if not evident else self.world.t if d.evident_since is None else d.evident_since
-        return now
+        if d is None:
+            d = self.disparities[human] = Disparity(self.world.t)
+        d.evident_since = (d.evident_since if d.evident_since is not None else self.world.t) if evident else None
+        return True
 
     def evident(self, human: str) -> bool:
         """Whether the human's disparity is on evidence now (the Bayes factor against the plan's
-        expectation, as when it began), not only held by P(match) < tau: explaining again needs it."""
+        expectation, as when it began), not only held by P(match) < tau: acting on it needs that."""
         d = self.disparities.get(human)
         return d is not None and d.evident_since is not None
 

@@ -66,22 +66,32 @@ def _metric_agents(problem: Problem) -> set[str]:
     return out
 
 
+def _precedence_dag(problem: Problem, ids: list[str]) -> tuple[list[str], dict[str, list[str]],
+                                                                 dict[str, list[str]]] | None:
+    """The precedences among ``ids``: the tasks in a topological order, each one's predecessors and
+    successors; None when they form a cycle (infeasible anyway)."""
+    pred: dict[str, list[str]] = {x: [] for x in ids}
+    succ: dict[str, list[str]] = {x: [] for x in ids}
+    for a, b in problem.precedences:
+        if a in pred and b in pred:
+            succ[a].append(b)
+            pred[b].append(a)
+    try:
+        return list(TopologicalSorter(pred).static_order()), pred, succ
+    except CycleError:
+        return None
+
+
 def _heads_tails(problem: Problem) -> tuple[dict[str, int], dict[str, int]]:
     """Static bounds with least durations along precedences over tasks that are always present when the
     task is (no Or option): the earliest start of each task, and the least time from the end of its
     agent's part to the makespan (its process, then its longest chain of successors). Between two tasks
     only one agent can do, that agent's travel counts too."""
     least = {t.id: min(t.duration.values()) for t in problem.tasks}
-    succ: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
-    pred: dict[str, list[str]] = {t.id: [] for t in problem.tasks}
-    for a, b in problem.precedences:
-        if a in succ and b in succ and a not in problem.fixed and b not in problem.fixed:
-            succ[a].append(b)
-            pred[b].append(a)
-    try:
-        order = list(TopologicalSorter(pred).static_order())
-    except CycleError:  # infeasible anyway: no bounds
-        return {t: problem.t0 for t in succ}, dict.fromkeys(succ, 0)
+    dag = _precedence_dag(problem, [t.id for t in problem.tasks if t.id not in problem.fixed])
+    if dag is None:  # no bounds
+        return {t.id: problem.t0 for t in problem.tasks}, {t.id: 0 for t in problem.tasks}
+    order, pred, succ = dag
     metric = _metric_agents(problem)
 
     def gap(t: Task, u: Task) -> int:
@@ -89,12 +99,12 @@ def _heads_tails(problem: Problem) -> tuple[dict[str, int], dict[str, int]]:
             return problem.travel_time(t.agents[0], t.end_station, u.start_station)
         return 0
 
-    heads: dict[str, int] = {}
+    heads: dict[str, int] = dict.fromkeys(problem.fixed, problem.t0)
     for x in order:
         t = problem.task(x)
         heads[x] = max([problem.t0, *(heads[p] + least[p] + max(problem.task(p).process, gap(problem.task(p), t))
                                       for p in pred[x] if problem.task(p).option is None)])
-    tails: dict[str, int] = {}
+    tails: dict[str, int] = {x: problem.task(x).process for x in problem.fixed}
     for x in reversed(order):
         t = problem.task(x)
         tails[x] = max([t.process, *(max(t.process, gap(t, problem.task(u))) + least[u] + tails[u]
@@ -127,25 +137,16 @@ def implied_precedences(problem: Problem, groups: list[set[str]]) -> dict[tuple[
     processes) after u ends. The precedence graph already implies them; stated directly they let the
     group's no-overlap (the tool's, the agent's) reason with the order of its members and the gaps
     between them. Direct precedences without a gap are left out."""
-    fixed = problem.fixed
-    present = {t.id for t in problem.tasks if t.option is None and t.id not in fixed}
+    present = [t.id for t in problem.tasks if t.option is None and t.id not in problem.fixed]
     least = {t.id: min(t.duration.values()) + t.process for t in problem.tasks}
-    pred: dict[str, set[str]] = {x: set() for x in present}
-    for a, b in problem.precedences:
-        if a in present and b in present:
-            pred[b].add(a)
-    try:
-        order = list(TopologicalSorter(pred).static_order())
-    except CycleError:  # infeasible anyway
+    dag = _precedence_dag(problem, present)
+    if dag is None:
         return {}
-    succ: dict[str, list[str]] = {x: [] for x in order}
-    for b, ps in pred.items():
-        for a in ps:
-            succ[a].append(b)
+    order, _, succ = dag
     pos = {x: i for i, x in enumerate(order)}
     out: dict[tuple[str, str], int] = {}
     for users in groups:
-        for u in sorted(users & present):
+        for u in sorted(users & set(present)):
             gap = {u: 0}  # the longest chain from u's end to each task's start
             for x in order[pos[u]:]:
                 if x in gap:
@@ -381,13 +382,14 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         if greedy is not None:
             chosen, placed = greedy
             value: dict[cp_model.IntVar, int] = {lit: o in chosen for o, lit in opt_lit.items()}
+            where = {t.id: placed.get(t.id, ("", problem.t0)) for t in tasks}  # absent: no agent
             for t in tasks:
-                agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
+                agent, at = where[t.id]
                 value[start[t.id]] = at
                 value.update({choose[t.id, a]: a == agent for a in t.duration})
             if not problem.waits:  # (a waiting task's end depends on its producers: no more than that)
                 for t in tasks:
-                    agent, at = placed[t.id] if t.id in placed else ("", problem.t0)
+                    agent, at = where[t.id]
                     d = t.duration.get(agent, 0)
                     value[sizes[t.id]], value[busy_end[t.id]], value[end[t.id]] = d, at + d, at + d + t.process
                 for (tid, _), length in lengths.items():
