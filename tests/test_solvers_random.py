@@ -233,3 +233,27 @@ def test_validator_rejects_committed_task_ending_before_its_need() -> None:
     assert validate_schedule(p, good) is None
     t1_end = round(good.slot("t1")[1].end * scale)  # type: ignore[index]
     assert round(good.slot("t0")[1].end * scale) == max(d0, t1_end + 1)  # type: ignore[index]
+
+
+@pytest.mark.parametrize(("seed", "resources"), [(61, 0), (125, 0), (101, 1)])
+def test_dp_bound_lets_an_agent_walk_while_it_waits(seed: int, resources: int) -> None:
+    """Found in stop 19: the DP's agent-load bound counted an agent's walk to its next step after the
+    step's ready time, although the agent walks while it waits; the pruned DP then called a schedule
+    0.1-0.2 s too long optimal. The unpruned DP and CP-SAT give the optimum."""
+    p = random_problem(6, seed, stations=4, resources=resources)
+    dp, plain, cp = solve_dp(p, OPTS), solve_dp(p, OPTS, prune=False), solve_cpsat(p, OPTS)
+    assert dp.optimal and plain.optimal and cp.optimal
+    assert dp.makespan == plain.makespan == cp.makespan
+
+
+def test_dp_pruning_keeps_the_optimum_with_four_stations() -> None:
+    """The pruned DP against the unpruned one on many small instances with sequence-dependent travel on
+    four stations (where the walk into a step is often longer than the wait for it)."""
+    wrong = []
+    for seed in range(110):
+        p = random_problem(6, seed, stations=4, resources=1)
+        dp, plain = solve_dp(p, OPTS), solve_dp(p, OPTS, prune=False)
+        assert dp.optimal and plain.optimal and validate_schedule(p, dp) is None
+        if dp.makespan != plain.makespan:
+            wrong.append((seed, dp.makespan, plain.makespan))
+    assert wrong == []

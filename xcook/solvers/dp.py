@@ -137,6 +137,8 @@ class _Model:
     min_dur: list[int]
     cost: list[list[int]]  # task -> agent -> its duration plus the least travel into it (load bounds)
     min_cost: list[int]
+    walk_in: list[list[int]]  # task -> agent -> the travel into it counted in ``cost`` (all 0: no travel)
+    walks: bool  # some walk_in is positive
     only: list[int]  # the single capable agent, or -1
     res_users: list[int]  # resource -> bitmask of tasks (not the committed ones)
     cap_users: list[int]  # capacity station -> bitmask of tasks
@@ -281,7 +283,9 @@ def _build(problem: Problem, choices: list[frozenset[str]], chains: list[list[st
         cost.append(row)
     capable = [[i for i, d in enumerate(row) if d < BIG] for row in dur]
     agent_sets = [list(c) for c in sorted({tuple(c) for c in capable})]
+    walk_in = [[c - d if d < BIG else 0 for c, d in zip(cost[j], dur[j], strict=True)] for j in range(m)]
     model = _Model(ids=ids, n_agents=len(agents), dur=dur, proc=proc, cost=cost, min_cost=[min(r) for r in cost],
+                   walk_in=walk_in, walks=any(map(any, walk_in)),
                    capable=capable,
                    start_loc=[l_idx[t.start_station] if t.start_station is not None else -1 for t in tasks],
                    end_loc=[l_idx[t.end_station] if t.end_station is not None else -1 for t in tasks],
@@ -492,7 +496,9 @@ def _lower_bound(model: _Model, node: _Node) -> int:
     sure_all, shared, own, _ = model.choices.info(node.dec)
     sure = rest & sure_all
     ready = vec[model.ready_at:-1]
-    first = [BIG] * len(model.agent_sets)  # the earliest ready time of a first step, per agent set
+    # the earliest an agent can set out for a first step: the step's ready time less the walk into it
+    # (counted in its cost; the agent may walk while it waits), per agent set, or per agent with travel
+    first = [BIG] * (a_n if model.walks else len(model.agent_sets))
     load = list(own)
     latest = -1  # the latest ready time of a task every completion does
     pending = model.pending
@@ -500,8 +506,13 @@ def _lower_bound(model: _Model, node: _Node) -> int:
         if not rest >> j & 1:
             continue
         r = ready[j]
-        if model.head[j] and r < first[model.agent_set[j]]:
-            first[model.agent_set[j]] = r
+        if model.head[j]:
+            if model.walks:
+                for v in model.capable[j]:
+                    if r - model.walk_in[j][v] < first[v]:
+                        first[v] = r - model.walk_in[j][v]
+            elif r < first[model.agent_set[j]]:
+                first[model.agent_set[j]] = r
         if not sure >> j & 1:
             continue
         if pending >> j & 1:  # its duration is already in its agent's free time
@@ -517,7 +528,10 @@ def _lower_bound(model: _Model, node: _Node) -> int:
             shared += model.min_cost[j]
     for v in range(a_n):  # the earliest agent v can start anything: its open step, or a first step
         step = node.open[v]
-        start = ready[step] if step >= 0 else min([first[i] for i in model.sets_of[v]], default=BIG)
+        if step >= 0:
+            start = ready[step] - model.walk_in[step][v]
+        else:
+            start = first[v] if model.walks else min([first[i] for i in model.sets_of[v]], default=BIG)
         load[v] += max(avail[v], min(start, latest))  # (if it does nothing more, a sure task ends later)
     lb = max(lb, *load, -(-(sum(load) + shared) // a_n))
     for r, users in enumerate(model.res_users):
