@@ -13,7 +13,7 @@ from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_spec
 from xcook.diagnostics import XcookError
 from xcook.solvers import Problem, SolveOptions, Task, problem_from_aog, random_problem, validate_schedule
-from xcook.solvers.cpsat import implied_precedences, solve_cpsat
+from xcook.solvers.cpsat import ancestor_sets, implied_precedences, solve_cpsat
 from xcook.solvers.dp import solve_dp
 from xcook.solvers.problem import Goal
 from xcook.solvers.symmetry import block_chains, swap_map, swaps_map, symmetry_chains
@@ -170,13 +170,37 @@ def test_implied_precedences_between_a_tools_users() -> None:
     assert validate_schedule(p, s) is None
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(16))
 def test_tool_precedences_keep_the_optimum(seed: int) -> None:
     """Random instances where most sub-tasks share one of two tools and the precedence graph is dense:
     the model with the implied precedences (and the other redundant constraints) has the DP's optimum and
     the plain model's."""
     p = random_problem(10, seed, stations=0, resources=2, resource_p=0.6, edge_p=0.3, or_nodes=seed % 2,
                        steps=seed % 3, processes=seed % 2)
+    cp, plain, dp = solve_cpsat(p, OPTS), solve_cpsat(p, OPTS, redundant=False), solve_dp(p, OPTS)
+    for s in (cp, plain, dp):
+        assert s.optimal and validate_schedule(p, s) is None
+    assert cp.makespan == plain.makespan == dp.makespan
+
+
+def test_ancestor_sets_follow_the_precedences_transitively() -> None:
+    p = _tool_chain()
+    sets = ancestor_sets(p)
+    assert sets["peel"] == ({"cut", "wash"}, set())
+    assert sets["cut"] == (set(), {"wash", "peel", "dice"})
+    assert sets["dice"] == ({"cut"}, set())
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_ancestor_loads_keep_the_optimum_with_a_commitment(seed: int) -> None:
+    """The same dense-tool instances with one committed task (started at 0, now later): the chain bounds
+    over the agents' and tools' predecessors and successors leave the committed task out, and the
+    optimum is still the DP's and the plain model's."""
+    p = random_problem(9, seed, stations=0, resources=2, resource_p=0.6, edge_p=0.3, processes=seed % 2)
+    first = p.tasks[0]  # t0 has no predecessors in random_problem's DAG
+    agent = sorted(first.duration)[seed % len(first.duration)]
+    now = first.duration[agent] // 2
+    p = replace(p, fixed={first.id: (agent, 0)}, t0=now, release=dict.fromkeys(p.agents, now))
     cp, plain, dp = solve_cpsat(p, OPTS), solve_cpsat(p, OPTS, redundant=False), solve_dp(p, OPTS)
     for s in (cp, plain, dp):
         assert s.optimal and validate_schedule(p, s) is None

@@ -158,6 +158,23 @@ def implied_precedences(problem: Problem, groups: list[set[str]]) -> dict[tuple[
     return out
 
 
+def ancestor_sets(problem: Problem) -> dict[str, tuple[set[str], set[str]]]:
+    """For each always-present task, its transitive predecessors and successors over always-present
+    tasks (the precedences among them are enforced whenever the task is present)."""
+    present = [t.id for t in problem.tasks if t.option is None and t.id not in problem.fixed]
+    dag = _precedence_dag(problem, present)
+    if dag is None:
+        return {}
+    order, pred, succ = dag
+    after: dict[str, set[str]] = {}
+    for x in reversed(order):
+        after[x] = set().union(*({y} | after[y] for y in succ[x]))
+    before: dict[str, set[str]] = {}
+    for x in order:
+        before[x] = set().union(*({y} | before[y] for y in pred[x]))
+    return {x: (before[x], after[x]) for x in order}
+
+
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
                 hint: bool | None = None) -> Schedule:
     """Build and solve the CP-SAT model; ``redundant=False`` is the plain-model baseline (no redundant
@@ -365,6 +382,27 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add_max_equality(used, [present[u.id] for u in users])
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
+    shared = [r for r in resources if sum(r in t.resources for t in tasks) > 1]
+    if redundant and shared:  # measured on the two-tool family only (docs/planning.md)
+        # a group that never overlaps (an agent's tasks, a tool's users) does its members among a task's
+        # predecessors one after another before the task starts, and those among its successors after it
+        # ends. Per group and member: its use ((ticks, literal) per agent) and the least time from the end
+        # of its use to the makespan (a tool is held through its users' processes)
+        groups: list[dict[str, tuple[list[tuple[int, cp_model.IntVar]], int]]] = [
+            {t.id: ([(t.duration[a], choose[t.id, a])], tails[t.id]) for t in tasks if a in t.duration}
+            for a in agents]
+        groups += [{t.id: ([(d + t.process, choose[t.id, b]) for b, d in t.duration.items()], tails[t.id] - t.process)
+                    for t in tasks if r in t.resources} for r in shared]
+        family = ancestor_sets(problem)
+        for group in groups:
+            for tid, (ancestors, descendants) in family.items():
+                early, late = ancestors & group.keys(), descendants & group.keys()
+                if len(early) >= 2:
+                    m.add(start[tid] >= min(est[j] for j in early)
+                          + sum(w * lit for j in early for w, lit in group[j][0]))
+                if len(late) >= 2:
+                    m.add(makespan >= end[tid] + min(group[j][1] for j in late)
+                          + sum(w * lit for j in late for w, lit in group[j][0]))
     if redundant:  # measured: faster proofs with tools, neutral without (docs/planning.md)
         disjoint = [{t.id for t in tasks if r in t.resources} for r in resources]  # a tool's users
         disjoint += [{t.id for t in tasks if t.agents == (a,)} for a in agents]  # what only one agent can do
