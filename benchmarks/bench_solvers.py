@@ -230,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         cp_rows("cpsat", cp_sizes)
         cp_rows("cpsat 3 ag.", [20] if args.quick else [30, 50], agents=3)
     if part == "tools" or every_cpsat_row and not args.quick:
-        cp_rows("cpsat 2 res.", [50], resources=2)
+        cp_rows("cpsat 2 res.", [50], gaps=True, resources=2)
     if part == "travel" or every_cpsat_row and not args.quick:
         cp_rows("cpsat travel", [50], gaps=True, stations=4)
     if part not in (None, "recipes"):

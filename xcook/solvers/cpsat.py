@@ -6,8 +6,10 @@ enforced on presence; per agent a circuit over its intervals carrying the sequen
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
 per-tool load constraints with static heads and tails (load <= makespan; with travel also over the
-circuit's arcs), a cumulative of capacity |agents| over all sub-tasks and the precedences the graph
-implies between a tool's users (and an agent's own tasks), and symmetry is broken
+circuit's arcs), a cumulative of capacity |agents| over all sub-tasks, the precedences the graph
+implies between a tool's users (and an agent's own tasks) and, where a tool is shared, each agent's and
+each tool's work among a task's ancestors (before its start) and descendants (after its end), and
+symmetry is broken
 between identical objects and interchangeable blocks of objects (whole orders: their representative
 sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's
 greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
