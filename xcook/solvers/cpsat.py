@@ -6,8 +6,10 @@ enforced on presence; per agent a circuit over its intervals carrying the sequen
 times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
 node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
 per-tool load constraints with static heads and tails (load <= makespan; with travel also over the
-circuit's arcs), a cumulative of capacity |agents| over all sub-tasks and the precedences the graph
-implies between a tool's users (and an agent's own tasks), and symmetry is broken
+circuit's arcs), a cumulative of capacity |agents| over all sub-tasks, the precedences the graph
+implies between a tool's users (and an agent's own tasks) and, where a tool is shared, each agent's and
+each tool's work among a task's ancestors (before its start) and descendants (after its end), and
+symmetry is broken
 between identical objects and interchangeable blocks of objects (whole orders: their representative
 sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's
 greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
@@ -156,6 +158,23 @@ def implied_precedences(problem: Problem, groups: list[set[str]]) -> dict[tuple[
                 if gap[v] > 0 or v not in succ[u]:
                     out[u, v] = max(out.get((u, v), 0), gap[v])
     return out
+
+
+def ancestor_sets(problem: Problem) -> dict[str, tuple[set[str], set[str]]]:
+    """For each always-present task, its transitive predecessors and successors over always-present
+    tasks (the precedences among them are enforced whenever the task is present)."""
+    present = [t.id for t in problem.tasks if t.option is None and t.id not in problem.fixed]
+    dag = _precedence_dag(problem, present)
+    if dag is None:
+        return {}
+    order, pred, succ = dag
+    after: dict[str, set[str]] = {}
+    for x in reversed(order):
+        after[x] = set().union(*({y} | after[y] for y in succ[x]))
+    before: dict[str, set[str]] = {}
+    for x in order:
+        before[x] = set().union(*({y} | before[y] for y in pred[x]))
+    return {x: (before[x], after[x]) for x in order}
 
 
 def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redundant: bool = True,
@@ -365,6 +384,27 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 m.add_max_equality(used, [present[u.id] for u in users])
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
+    shared = [r for r in resources if sum(r in t.resources for t in tasks) > 1]
+    if redundant and shared:  # measured on the two-tool family only (docs/planning.md)
+        # a group that never overlaps (an agent's tasks, a tool's users) does its members among a task's
+        # predecessors one after another before the task starts, and those among its successors after it
+        # ends. Per group and member: its use ((ticks, literal) per agent) and the least time from the end
+        # of its use to the makespan (a tool is held through its users' processes)
+        groups: list[dict[str, tuple[list[tuple[int, cp_model.IntVar]], int]]] = [
+            {t.id: ([(t.duration[a], choose[t.id, a])], tails[t.id]) for t in tasks if a in t.duration}
+            for a in agents]
+        groups += [{t.id: ([(d + t.process, choose[t.id, b]) for b, d in t.duration.items()], tails[t.id] - t.process)
+                    for t in tasks if r in t.resources} for r in shared]
+        family = ancestor_sets(problem)
+        for group in groups:
+            for tid, (ancestors, descendants) in family.items():
+                early, late = ancestors & group.keys(), descendants & group.keys()
+                if len(early) >= 2:
+                    m.add(start[tid] >= min(est[j] for j in early)
+                          + sum(w * lit for j in early for w, lit in group[j][0]))
+                if len(late) >= 2:
+                    m.add(makespan >= end[tid] + min(group[j][1] for j in late)
+                          + sum(w * lit for j in late for w, lit in group[j][0]))
     if redundant:  # measured: faster proofs with tools, neutral without (docs/planning.md)
         disjoint = [{t.id for t in tasks if r in t.resources} for r in resources]  # a tool's users
         disjoint += [{t.id for t in tasks if t.agents == (a,)} for a in agents]  # what only one agent can do
