@@ -9,7 +9,10 @@ issue's reference figures). Columns:
 - dp: the exact DP with dominance, bounds and symmetry pruning; dijkstra: a plain Dijkstra over
   (done set, agents' running tasks), time-driven, without pruning (the baseline);
 - "3 agents": the same family with three agents; "2 res.": two exclusive resources (each sub-task
-  uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel);
+  uses each with probability 0.3); "travel": four stations on a line (sequence-dependent travel), each
+  task's duration including its agent's walk from its start to its end station (as a recipe step's
+  does); "travel, tasks carry agents": the same without that walk (a task may move its agent across
+  the line faster than walking: the earlier family, kept beside it);
 - "10 Or": 26 sub-tasks, ten Or nodes over two groups of 1-2 sub-tasks each (1024 parse graphs); the DP
   chooses the options inside one search; "per graph": the DP run on each parse graph alone (the baseline);
 - recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers and the
@@ -174,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
             ok = bok = 0
             secs, bsecs = [], []
             for seed in range(args.seeds):
-                p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
+                p = random_problem(n, seed, own_walk=False, **{"stations": 0, "resources": 0, **family})
                 print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
                 s = solve_dp(p, opts)
                 assert validate_schedule(p, s) is None
@@ -188,14 +191,14 @@ def main(argv: list[str] | None = None) -> int:
                     assert abs(value - s.makespan) < 1e-6, (n, seed, value, s.makespan)
             row(n, label, ok, secs, base, bok, bsecs)
 
-    def cp_rows(label: str, sizes: list[int], gaps: bool = False, **family: int) -> None:
+    def cp_rows(label: str, sizes: list[int], gaps: bool = False, own_walk: bool = False, **family: int) -> None:
         """``gaps``: a line per seed with both makespans and the bounds of the unproven ones."""
         for n in sizes:
             ok = bok = 0
             secs: list[float] = []
             bsecs: list[float] = []
             for seed in range(args.seeds):
-                p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
+                p = random_problem(n, seed, own_walk=own_walk, **{"stations": 0, "resources": 0, **family})
                 print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
                 found = []
                 for redundant in (True, False):
@@ -232,7 +235,10 @@ def main(argv: list[str] | None = None) -> int:
     if part == "tools" or every_cpsat_row and not args.quick:
         cp_rows("cpsat 2 res.", [50], resources=2)
     if part == "travel" or every_cpsat_row and not args.quick:
-        cp_rows("cpsat travel", [50], gaps=True, stations=4)
+        # a task's duration includes its agent's walk between its stations, as a recipe step's does
+        cp_rows("cpsat travel", [50], gaps=True, stations=4, own_walk=True)
+        # the earlier family: a task may carry its agent across the line faster than it walks (no spec can)
+        cp_rows("cpsat travel, tasks carry agents", [50], gaps=True, stations=4)
     if part not in (None, "recipes"):
         return 0
     if not args.quick:

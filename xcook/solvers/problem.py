@@ -325,7 +325,7 @@ class Problem:
 def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, only_p: float = 0.25,
                    resources: int = 2, resource_p: float = 0.3, stations: int = 4, or_nodes: int = 0,
                    twins: int = 0, max_duration: int = 20, steps: int = 0, processes: int = 0,
-                   capacity: int = 1) -> Problem:
+                   capacity: int = 1, own_walk: bool = False) -> Problem:
     """A seeded random instance: a precedence DAG, capabilities, resources, durations, travel.
 
     ``only_p`` is the chance that a task is restricted to a single agent; ``or_nodes`` adds Or nodes
@@ -333,7 +333,10 @@ def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, 
     preds and succs) to exercise symmetry pruning. Agents move on a line of ``stations``. ``steps``
     tasks become sub-tasks of two steps (the first holds the task's resources, the second none);
     ``processes`` tasks become passive processes (the agent starts them in no time, the effects come
-    after the duration) at the station "oven" of ``capacity``.
+    after the duration) at the station "oven" of ``capacity``. With ``own_walk`` each task's duration for
+    an agent includes that agent's walk from the task's start station to its end station, as a recipe
+    step's does (its actions' walks are part of it); without it a task may "carry" its agent between two
+    stations faster than the agent walks, which no spec produces.
     """
     rng = random.Random(seed)
     names = [f"a{i}" for i in range(agents)]
@@ -396,6 +399,9 @@ def random_problem(n: int, seed: int, *, agents: int = 2, edge_p: float = 0.15, 
         tasks[k:k + 1] = [one, two]
         edges = [(one.id if a == t.id else a, one.id if b == t.id else b) for a, b in edges]
         edges = [(two.id if a == one.id and b != two.id else a, b) for a, b in edges] + [(one.id, two.id)]
+    if own_walk:
+        tasks = [replace(t, duration={a: d + travel[a][t.start_station][t.end_station] for a, d in t.duration.items()})
+                 if t.start_station is not None and t.end_station is not None else t for t in tasks]
     tree: dict[str, tuple[str, ...]] = {}
     top: list[str] = [t.sub for t in tasks if t.option is None and t.step == 0] + or_ids
     for or_id in or_ids:
