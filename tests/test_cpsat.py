@@ -8,12 +8,14 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_spec
 from xcook.diagnostics import XcookError
 from xcook.solvers import Problem, SolveOptions, Task, problem_from_aog, random_problem, validate_schedule
-from xcook.solvers.cpsat import implied_precedences, solve_cpsat
+from xcook.solvers.cpsat import _metric_agents, implied_precedences, solve_cpsat
 from xcook.solvers.dp import solve_dp
 from xcook.solvers.problem import Goal
 from xcook.solvers.symmetry import block_chains, swap_map, swaps_map, symmetry_chains
@@ -121,16 +123,16 @@ def test_a_task_that_carries_its_agent_is_a_short_cut_the_bounds_allow() -> None
     tasks) carries its agent: t, then k (s0 -> s3 in 1 tick), then u takes 11 ticks although t ends at s0
     and u starts 24 ticks away. The travel between two tasks only one agent does is then no bound on the
     time between them (the tool's load bound used to claim 34 ticks)."""
-    from xcook.solvers.cpsat import _heads_tails, _metric_agents
+    from xcook.solvers.cpsat import _heads_tails
 
     p = _line_problem((Task("t", "t", {"a": 5}, "s0", "s0", resources=frozenset({"knife"})),
                        Task("k", "k", {"a": 1}, "s0", "s3"), Task("u", "u", {"a": 5}, "s3", "s3")), (("t", "u"),))
     assert _metric_agents(p) == set()
-    assert _heads_tails(p)[1]["t"] == 5  # u's duration: the least time from t's end to the makespan
+    assert _heads_tails(p, set())[1]["t"] == 5  # u's duration: the least time from t's end to the makespan
     cp, dp = solve_cpsat(p, OPTS), solve_dp(p, OPTS)
     assert cp.optimal and dp.optimal and cp.makespan == dp.makespan == 1.1
     walks = replace(p, tasks=(*p.tasks[:1], replace(p.tasks[1], duration={"a": 24}), p.tasks[2]))
-    assert _metric_agents(walks) == {"a"} and _heads_tails(walks)[1]["t"] == 24 + 5
+    assert _metric_agents(walks) == {"a"} and _heads_tails(walks, {"a"})[1]["t"] == 24 + 5
 
 
 def test_cpsat_checks_its_proof_against_its_schedule(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -141,7 +143,8 @@ def test_cpsat_checks_its_proof_against_its_schedule(monkeypatch: pytest.MonkeyP
 
     p = _line_problem((Task("t", "t", {"a": 5}, "s0", "s0", resources=frozenset({"knife"})),
                        Task("k", "k", {"a": 1}, "s0", "s3"), Task("u", "u", {"a": 5}, "s3", "s3")), (("t", "u"),))
-    monkeypatch.setattr(cpsat, "_metric_agents", lambda problem: {"a"})
+    heads_tails = cpsat._heads_tails
+    monkeypatch.setattr(cpsat, "_heads_tails", lambda problem, metric: heads_tails(problem, {"a"}))
     with pytest.raises(XcookError, match="redundant constraint is unsound"):
         solve_cpsat(p, OPTS)
 
@@ -180,4 +183,35 @@ def test_tool_precedences_keep_the_optimum(seed: int) -> None:
     cp, plain, dp = solve_cpsat(p, OPTS), solve_cpsat(p, OPTS, redundant=False), solve_dp(p, OPTS)
     for s in (cp, plain, dp):
         assert s.optimal and validate_schedule(p, s) is None
+    assert cp.makespan == plain.makespan == dp.makespan
+
+
+@st.composite
+def walking_problems(draw: st.DrawFn) -> Problem:
+    """Small random instances whose tasks take at least their own walk (every agent metric: the setup-time
+    model), with sub-tasks of several steps, passive processes, Or nodes, tools and sometimes a
+    commitment (the first task started at 0 by one agent, now = t0)."""
+    p = random_problem(draw(st.integers(2, 7)), draw(st.integers(0, 10**6)), own_walk=True,
+                       stations=draw(st.integers(2, 4)), edge_p=draw(st.sampled_from([0.05, 0.15, 0.3])),
+                       only_p=draw(st.floats(0, 0.6)), resources=draw(st.integers(0, 1)),
+                       or_nodes=draw(st.integers(0, 1)), steps=draw(st.integers(0, 2)),
+                       processes=draw(st.integers(0, 1)), capacity=draw(st.integers(1, 2)))
+    if draw(st.booleans()):
+        c = p.tasks[0]
+        if c.option is None and c.duration[(agent := draw(st.sampled_from(sorted(c.duration))))] > 0:
+            t0 = draw(st.integers(0, c.duration[agent]))
+            p = replace(p, fixed={c.id: (agent, 0)}, t0=t0, release=dict.fromkeys(p.agents, t0))
+    return p
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(walking_problems())
+def test_setup_times_keep_the_optimum(problem: Problem) -> None:
+    """Where every agent is metric, the model sequences each agent by setup times between its sub-tasks
+    (no circuit): the same optimum as the unpruned DP and as the plain model (circuits), valid schedules."""
+    assert _metric_agents(problem) == set(problem.agents)
+    cp, plain, dp = (solve_cpsat(problem, OPTS), solve_cpsat(problem, OPTS, redundant=False),
+                     solve_dp(problem, OPTS, prune=False))
+    for s in (cp, plain, dp):
+        assert s.optimal and validate_schedule(problem, s) is None
     assert cp.makespan == plain.makespan == dp.makespan

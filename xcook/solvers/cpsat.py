@@ -82,17 +82,16 @@ def _precedence_dag(problem: Problem, ids: list[str]) -> tuple[list[str], dict[s
         return None
 
 
-def _heads_tails(problem: Problem) -> tuple[dict[str, int], dict[str, int]]:
+def _heads_tails(problem: Problem, metric: set[str]) -> tuple[dict[str, int], dict[str, int]]:
     """Static bounds with least durations along precedences over tasks that are always present when the
     task is (no Or option): the earliest start of each task, and the least time from the end of its
     agent's part to the makespan (its process, then its longest chain of successors). Between two tasks
-    only one agent can do, that agent's travel counts too."""
+    only one agent can do, that agent's travel counts too, when the agent is ``metric``."""
     least = {t.id: min(t.duration.values()) for t in problem.tasks}
     dag = _precedence_dag(problem, [t.id for t in problem.tasks if t.id not in problem.fixed])
     if dag is None:  # no bounds
         return {t.id: problem.t0 for t in problem.tasks}, {t.id: 0 for t in problem.tasks}
     order, pred, succ = dag
-    metric = _metric_agents(problem)
 
     def gap(t: Task, u: Task) -> int:
         if len(t.duration) == 1 and t.duration.keys() == u.duration.keys() and t.agents[0] in metric:
@@ -110,6 +109,25 @@ def _heads_tails(problem: Problem) -> tuple[dict[str, int], dict[str, int]]:
         tails[x] = max([t.process, *(max(t.process, gap(t, problem.task(u))) + least[u] + tails[u]
                                      for u in succ[x] if problem.task(u).option is None)])
     return heads, tails
+
+
+def _group_order(problem: Problem) -> set[tuple[str, str]]:
+    """Pairs of sub-tasks (g, h) such that, whenever both are present, a step of g precedes a step of h
+    through a chain of precedences whose inner tasks are always present: one agent doing both does g
+    first (a sub-task's steps are consecutive on its agent)."""
+    dag = _precedence_dag(problem, [t.id for t in problem.tasks])
+    if dag is None:
+        return set()
+    order, _, succ = dag
+    reach: dict[str, set[str]] = {}
+    for x in reversed(order):
+        out = set(succ[x])
+        for y in succ[x]:
+            if problem.task(y).option is None:
+                out |= reach[y]
+        reach[x] = out
+    return {(problem.task(x).sub, problem.task(y).sub) for x in order for y in reach[x]
+            if problem.task(x).sub != problem.task(y).sub}
 
 
 def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
@@ -260,6 +278,11 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
     lengths: dict[tuple[str, str], cp_model.IntVar] = {}
     arcs_of: dict[str, dict[tuple[str | None, str | None], cp_model.IntVar]] = {}  # None: the depot
     walks: dict[str, list[tuple[int, cp_model.IntVar]]] = {}
+    groups = problem.groups()
+    metric = _metric_agents(problem) if redundant else set()
+    group_order = _group_order(problem) if metric else set()
+    before: dict[tuple[str, str], cp_model.IntVar] = {}  # sub-task g before h on whichever agent does both
+    travelling = False  # some agent's sequence carries travel (circuit or setup times)
     for a in agents:
         ivs = agent_iv[a]
         # one sub-task at a time: its steps' span (the agent may wait inside it) never overlaps another
@@ -275,6 +298,43 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 blocks.append(m.new_optional_interval_var(start[tid], length, busy_end[final], choose[tid, a],
                                                           f"span[{tid},{a}]"))
         m.add_no_overlap(blocks)
+        if a in metric:
+            # a metric agent: a setup time (its walk_to) between every two of its sub-tasks, in the order they
+            # come (exact: walking via other work is never shorter), and from its origin or commitment
+            travelling |= _travels(problem, a, [tid for tid, _ in ivs])
+
+            def walk_to(here: str, there: str, who: str = a) -> int:  # from the end of one task to another's start
+                return problem.travel_time(who, problem.task(here).end_station, problem.task(there).start_station)
+
+            own = [sub for sub, steps in groups.items() if (steps[0], a) in choose]
+            committed = problem.task(fixed_on[a]).sub if a in fixed_on else None
+            for sub in own:
+                steps, x = groups[sub], choose[groups[sub][0], a]
+                for done, then in itertools.pairwise(steps):
+                    m.add(start[then] >= busy_end[done] + walk_to(done, then)).only_enforce_if(x)
+                if committed is None:
+                    m.add(start[steps[0]] >= problem.agent_release(a) + problem.travel_time(
+                        a, problem.origin[a], problem.task(steps[0]).start_station)).only_enforce_if(x)
+                elif sub != committed:
+                    last = groups[committed][-1]
+                    m.add(start[steps[0]] >= busy_end[last] + walk_to(last, steps[0])).only_enforce_if(x)
+            for one, two in itertools.combinations([sub for sub in own if sub != committed], 2):
+                first1, last1, first2, last2 = groups[one][0], groups[one][-1], groups[two][0], groups[two][-1]
+                both = [choose[first1, a], choose[first2, a]]
+                there, back = walk_to(last1, first2), walk_to(last2, first1)
+                if (one, two) in group_order:
+                    if there:
+                        m.add(start[first2] >= busy_end[last1] + there).only_enforce_if(both)
+                elif (two, one) in group_order:
+                    if back:
+                        m.add(start[first1] >= busy_end[last2] + back).only_enforce_if(both)
+                elif there or back:
+                    if (one, two) not in before:
+                        before[one, two] = m.new_bool_var(f"before[{one},{two}]")
+                    ahead = before[one, two]
+                    m.add(start[first2] >= busy_end[last1] + there).only_enforce_if([ahead, *both])
+                    m.add(start[first1] >= busy_end[last2] + back).only_enforce_if([~ahead, *both])
+            continue
         instant = any(problem.task(tid).duration[a] == 0 for tid, _ in ivs)
         if not _travels(problem, a, [tid for tid, _ in ivs]) and not (instant and len(blocks) < len(ivs)):
             # no travel: the no-overlap is the whole sequencing constraint (no circuit needed), unless an
@@ -317,6 +377,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 if nxt[ti] == tj:  # the next step of its sub-task comes right after it
                     m.add(lit == xi)
         m.add_circuit(arcs)
+        travelling = True
         walks[a] = walking
 
     resources = sorted({r for t in tasks for r in t.resources})
@@ -332,7 +393,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         m.add(makespan >= end[t.id]).only_enforce_if(present[t.id])
     flags: dict[tuple[str, str], cp_model.IntVar] = {}  # per agent, per resource: is it used at all
     if redundant:
-        est, tails = _heads_tails(problem)
+        est, tails = _heads_tails(problem, metric)
         for a in agents:
             # load <= makespan: the agent's sub-tasks and the least travel into each, from the earliest
             # its first one can start, plus the least that must follow its last one
@@ -375,8 +436,8 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             for a, b in itertools.pairwise(chain):
                 if a in start and b in start:
                     m.add(start[a] <= start[b]).only_enforce_if([present[a], present[b]])
-    if hint is None:  # measured: it helps where the circuits make first solutions hard, slows down elsewhere
-        hint = redundant and bool(arcs_of)
+    if hint is None:  # measured: it helps where travel makes first solutions hard, slows down elsewhere
+        hint = redundant and travelling
     if hint:  # the DP's greedy schedule as a solution hint (every variable, unless a task waits)
         greedy = greedy_schedule(problem)
         if greedy is not None:
@@ -399,6 +460,8 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                         value[start[tid]], value[busy_end[tid]], problem.task(tid).step))
                     path = set(itertools.pairwise([None, *order, None])) if order else {(None, None)}
                     value.update({lit: arc in path for arc, lit in named.items()})
+                for (one, two), lit in before.items():
+                    value[lit] = value[start[groups[one][0]]] <= value[start[groups[two][0]]]
                 for (kind, key), lit in flags.items():
                     value[lit] = any(key in (t.resources if kind == "resource" else {placed[t.id][0]})
                                      for t in tasks if t.id in placed)
