@@ -2,15 +2,17 @@
 
 Per sub-task a presence literal (its Or option), start/end variables and one optional fixed-size
 interval per capable agent (exactly one present when the sub-task is); precedences and ``requires``
-enforced on presence; per agent a circuit over its intervals carrying the sequence-dependent travel
-times, plus a no-overlap; a no-overlap per exclusive resource; exactly one option per active Or
-node. With ``redundant=True`` (the default) the lower bound is tightened by per-agent and
-per-tool load constraints with static heads and tails (load <= makespan; with travel also over the
-circuit's arcs), a cumulative of capacity |agents| over all sub-tasks and the precedences the graph
-implies between a tool's users (and an agent's own tasks), and symmetry is broken
-between identical objects and interchangeable blocks of objects (whole orders: their representative
-sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's
-greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
+enforced on presence; per agent a no-overlap and a circuit over its intervals carrying the
+sequence-dependent travel times (with ``redundant=True``, for an agent whose walks are metric, setup
+times between every two of its sub-tasks instead, one order literal per unordered pair); a
+no-overlap per exclusive resource; exactly one option per active Or node. With ``redundant=True``
+(the default) the lower bound is tightened by per-agent and per-tool load constraints with static
+heads and tails (load <= makespan; with a circuit also over its arcs), a cumulative of capacity
+|agents| over all sub-tasks and the precedences the graph implies between a tool's users (and an
+agent's own tasks), and symmetry is broken between identical objects and interchangeable blocks of
+objects (whole orders: their representative sub-tasks start in order,
+:func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's greedy schedule is a
+complete solution hint. Integer ticks, a fixed seed and worker count.
 """
 
 from __future__ import annotations
@@ -45,11 +47,12 @@ def _travels(problem: Problem, agent: str, task_ids: list[str]) -> bool:
 
 
 def _metric_agents(problem: Problem) -> set[str]:
-    """Agents whose travel obeys the triangle inequality, all of whose tasks have stations and take at
-    least the walk from their start station to their end station (as a recipe's steps do: their duration
-    includes the walks between their actions): walking from one task to another never gets shorter by
-    doing something else in between. (A task that "carries" its agent across the kitchen faster than it
-    could walk, as random instances' tasks may, would be such a short cut.)"""
+    """Agents whose travel obeys the triangle inequality (from their origin too), all of whose tasks have
+    stations and take at least the walk from their start station to their end station (as a recipe's
+    steps do: their duration includes the walks between their actions): walking from one task (or the
+    origin) to another never gets shorter by doing something else in between. (A task that "carries" its
+    agent across the kitchen faster than it could walk, as random instances' tasks may, would be such a
+    short cut.)"""
     out = set()
     for a in problem.agents:
         mine = [t for t in problem.tasks if a in t.duration]
@@ -58,7 +61,7 @@ def _metric_agents(problem: Problem) -> set[str]:
             continue
         try:
             if all(problem.travel_time(a, x, z) <= problem.travel_time(a, x, y) + problem.travel_time(a, y, z)
-                   for x in places for y in places for z in places) and all(
+                   for x in places | {problem.origin[a]} for y in places for z in places) and all(
                     t.duration[a] >= problem.travel_time(a, t.start_station, t.end_station) for t in mine):
                 out.add(a)
         except KeyError:
