@@ -17,7 +17,7 @@ from xcook.diagnostics import XcookError
 from xcook.solvers import Problem, SolveOptions, Task, problem_from_aog, random_problem, validate_schedule
 from xcook.solvers.cpsat import _metric_agents, implied_precedences, solve_cpsat
 from xcook.solvers.dp import solve_dp
-from xcook.solvers.problem import Goal
+from xcook.solvers.problem import Goal, Wait
 from xcook.solvers.symmetry import block_chains, swap_map, swaps_map, symmetry_chains
 
 ROOT = Path(__file__).parent.parent
@@ -201,6 +201,13 @@ def walking_problems(draw: st.DrawFn) -> Problem:
         if c.option is None and c.duration[(agent := draw(st.sampled_from(sorted(c.duration))))] > 0:
             t0 = draw(st.integers(0, c.duration[agent]))
             p = replace(p, fixed={c.id: (agent, 0)}, t0=t0, release=dict.fromkeys(p.agents, t0))
+            others = [t.id for t in p.tasks if t.sub != c.sub and t.option is None]
+            # it waits for what another sub-task makes (a wait inside a sub-task of several steps is left
+            # out: its merged slot does not show the validator where the waiting step ends)
+            if others and p.next_step(c.id) is None and draw(st.booleans()):
+                wait = Wait(task=c.id, fluent="(made x)", value=True, producers=(draw(st.sampled_from(others)),),
+                            lag=draw(st.integers(0, c.duration[agent])))
+                p = replace(p, waits=(wait,))
     return p
 
 
@@ -210,8 +217,16 @@ def test_setup_times_keep_the_optimum(problem: Problem) -> None:
     """Where every agent is metric, the model sequences each agent by setup times between its sub-tasks
     (no circuit): the same optimum as the unpruned DP and as the plain model (circuits), valid schedules."""
     assert _metric_agents(problem) == set(problem.agents)
-    cp, plain, dp = (solve_cpsat(problem, OPTS), solve_cpsat(problem, OPTS, redundant=False),
-                     solve_dp(problem, OPTS, prune=False))
-    for s in (cp, plain, dp):
-        assert s.optimal and validate_schedule(problem, s) is None
-    assert cp.makespan == plain.makespan == dp.makespan
+    results = []
+    for solve in (solve_cpsat, lambda p, o: solve_cpsat(p, o, redundant=False),
+                  lambda p, o: solve_dp(p, o, prune=False)):
+        try:
+            results.append(solve(problem, OPTS))
+        except XcookError:  # infeasible: the committed agent itself must make what it waits for
+            results.append(None)
+    if None in results:
+        assert results == [None] * 3
+        return
+    for s in results:
+        assert s is not None and s.optimal and validate_schedule(problem, s) is None
+    assert len({s.makespan for s in results if s is not None}) == 1
