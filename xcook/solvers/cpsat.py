@@ -133,6 +133,30 @@ def _group_order(problem: Problem) -> set[tuple[str, str]]:
             if problem.task(x).sub != problem.task(y).sub}
 
 
+def _potential_walks(problem: Problem, agent: str, mine: list[Task]) -> list[tuple[int, dict[str, int]]]:
+    """Lower bounds on a metric agent's walks between its tasks (from its origin on), linear in which
+    tasks it does: for a potential pi over its places with pi(t) - pi(s) <= travel(s, t) from the origin
+    and every end station to every start station, the walks along any sequence telescope to at least
+    sum(pi(start) - pi(end)) over its tasks + min pi(end stations) - pi(origin). The potentials: the
+    distance from each place, and minus the distance to it. Each bound is (constant, task -> coefficient).
+    (The circuit's LP relaxation gives such bounds too; the setup-time model has no circuit.)"""
+    origin = problem.origin[agent]
+    ends = {str(t.end_station) for t in mine}
+    starts = {str(t.start_station) for t in mine}
+    places = sorted({origin, *starts, *ends})
+    out = []
+    for x, sign in itertools.product(places, (1, -1)):
+        try:  # (the travel into the origin may be unknown: no potential there)
+            pi = {y: problem.travel_time(agent, x, y) if sign > 0 else -problem.travel_time(agent, y, x)
+                  for y in places}
+        except KeyError:
+            continue
+        if all(pi[t] - pi[s] <= problem.travel_time(agent, s, t) for s in ends | {origin} for t in starts):
+            out.append((min(pi[e] for e in ends) - pi[origin],
+                        {t.id: pi[str(t.start_station)] - pi[str(t.end_station)] for t in mine}))
+    return out
+
+
 def _walk_in(problem: Problem, agent: str, mine: list[Task]) -> dict[str, int]:
     """The least travel into each of the agent's tasks from a task it can follow (a later step only
     follows its previous step; a first step follows the last step of another sub-task); the travel from
@@ -419,6 +443,10 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 first_at = problem.fixed[fixed_on[a]][1] if a in fixed_on else problem.agent_release(a)
                 m.add(makespan >= first_at + after + sum(t.duration[a] * choose[t.id, a] for t in mine)
                       + sum(g * lit for g, lit in walks[a] if g)).only_enforce_if(works)
+            if a in metric and a not in fixed_on:  # the same with a potential bound on the walks between
+                for const, coef in _potential_walks(problem, a, mine):
+                    m.add(makespan >= problem.agent_release(a) + after + const + sum(
+                        (t.duration[a] + coef[t.id]) * choose[t.id, a] for t in mine)).only_enforce_if(works)
         m.add_cumulative(busy_iv, [1] * len(busy_iv), len(agents))
         for r in resources:
             users = [t for t in tasks if r in t.resources]
