@@ -7,12 +7,12 @@ sequence-dependent travel times (with ``redundant=True``, for an agent whose wal
 times between every two of its sub-tasks instead, one order literal per unordered pair); a
 no-overlap per exclusive resource; exactly one option per active Or node. With ``redundant=True``
 (the default) the lower bound is tightened by per-agent and per-tool load constraints with static
-heads and tails (load <= makespan; with a circuit also over its arcs), a cumulative of capacity
-|agents| over all sub-tasks and the precedences the graph implies between a tool's users (and an
-agent's own tasks), and symmetry is broken between identical objects and interchangeable blocks of
-objects (whole orders: their representative sub-tasks start in order,
-:func:`xcook.solvers.symmetry.block_chains`); where agents travel the DP's greedy schedule is a
-complete solution hint. Integer ticks, a fixed seed and worker count.
+heads and tails (load <= makespan; with a circuit also over its arcs, with setup times also with
+potential bounds on the walks), a cumulative of capacity |agents| over all sub-tasks and the
+precedences the graph implies between a tool's users (and an agent's own tasks), and symmetry is
+broken between identical objects and interchangeable blocks of objects (whole orders: their
+representative sub-tasks start in order, :func:`xcook.solvers.symmetry.block_chains`); where agents
+travel the DP's greedy schedule is a complete solution hint. Integer ticks, a fixed seed and worker count.
 """
 
 from __future__ import annotations
