@@ -226,9 +226,8 @@ def walking_problems(draw: st.DrawFn) -> Problem:
             t0 = draw(st.integers(0, c.duration[agent]))
             p = replace(p, fixed={c.id: (agent, 0)}, t0=t0, release=dict.fromkeys(p.agents, t0))
             others = [t.id for t in p.tasks if t.sub != c.sub and t.option is None]
-            # it waits for what another sub-task makes (a wait inside a sub-task of several steps is left
-            # out: its merged slot does not show the validator where the waiting step ends)
-            if others and p.next_step(c.id) is None and draw(st.booleans()):
+            # it waits for what another sub-task makes (a passive process's effects come after its agent left)
+            if others and draw(st.booleans()):
                 wait = Wait(task=c.id, fluent="(made x)", value=True, producers=(draw(st.sampled_from(others)),),
                             lag=draw(st.integers(0, c.duration[agent])))
                 p = replace(p, waits=(wait,))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from xcook.solvers import Problem, Schedule, Slot, SolveOptions, random_problem, validate_schedule
@@ -177,15 +177,25 @@ def waiting_problems(draw: st.DrawFn) -> Problem:
     stations = draw(st.sampled_from([0, 2]))
     p = random_problem(n, draw(st.integers(0, 10**6)), edge_p=draw(st.sampled_from([0.05, 0.2])),
                        only_p=draw(st.floats(0, 0.6)), resources=draw(st.integers(0, 1)), stations=stations,
-                       max_duration=draw(st.sampled_from([5, 20])))
-    c = p.tasks[0]  # t0 has no predecessors in random_problem's DAG
+                       max_duration=draw(st.sampled_from([5, 20])), steps=draw(st.integers(0, 2)),
+                       processes=draw(st.integers(0, 2)))
+    c = p.tasks[0]  # t0 (or its first step) has no predecessors in random_problem's DAG
     agent = draw(st.sampled_from(sorted(c.duration)))
-    others = [t.id for t in p.tasks[1:]]
+    others = [t.id for t in p.tasks if t.sub != c.sub]
+    assume(others)
     producers = tuple(draw(st.lists(st.sampled_from(others), min_size=1, max_size=2, unique=True)))
     lag = draw(st.integers(0, c.duration[agent]))
     t0 = draw(st.integers(0, c.duration[agent]))
     return replace(p, fixed={c.id: (agent, 0)}, t0=t0, release={a: t0 for a in p.agents},
                    waits=(Wait(task=c.id, fluent="(made x)", value=True, producers=producers, lag=lag),))
+
+
+def _unit(problem: Problem, schedule: Schedule, task: str) -> tuple[str, float, float]:
+    """Who does ``task`` (a sub-task or one of its steps), when its agent's part ends, when its effects hold."""
+    found = schedule.slot(problem.task(task).sub)
+    assert found is not None
+    agent, slot = found
+    return next((agent, end, ready) for tid, _, end, ready in slot.units() if tid == task)
 
 
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -206,10 +216,10 @@ def test_waiting_commitment_dp_and_cpsat_agree(problem: Problem) -> None:
     for s in (dp, cp):
         assert validate_schedule(problem, s) is None
         (w,) = problem.waits
-        agent, slot = s.slot(w.task)  # type: ignore[misc]
+        agent, end, _ = _unit(problem, s, w.task)
         for prod in w.producers:
-            assert slot.end >= s.slot(prod)[1].end + w.lag / problem.ticks_per_second - 1e-9  # type: ignore[index]
-            assert s.slot(prod)[0] != agent  # type: ignore[index]
+            by, _, made = _unit(problem, s, prod)
+            assert end >= made + w.lag / problem.ticks_per_second - 1e-9 and by != agent
     assert dp.makespan == cp.makespan
 
 
@@ -257,3 +267,23 @@ def test_dp_pruning_keeps_the_optimum_with_four_stations() -> None:
         if dp.makespan != plain.makespan:
             wrong.append((seed, dp.makespan, plain.makespan))
     assert wrong == []
+
+
+def test_a_committed_step_waits_for_a_process_s_effects() -> None:
+    """Found in stop 19: committed step t0.1 (of two) waits for what a passive process makes; both
+    solvers planned it right, but the schedule ended the wait when the process's agent left, not when
+    its effects came, so the validator rejected the plan."""
+    from dataclasses import replace
+
+    from xcook.solvers.problem import Wait
+
+    p = random_problem(2, 0, stations=2, resources=1, steps=1, processes=1, own_walk=True)
+    step, oven = p.task("t0.1"), p.task("t1")
+    assert p.next_step(step.id) == "t0.2" and oven.process > 0 and max(oven.duration.values()) == 0
+    p = replace(p, fixed={step.id: ("a0", 0)}, waits=(Wait(task=step.id, fluent="(made x)", value=True,
+                                                           producers=(oven.id,), lag=0),))
+    for s in (solve_dp(p, OPTS), solve_cpsat(p, OPTS)):
+        assert s.optimal and validate_schedule(p, s) is None
+        slot = next(sl for sl in s.agents["a0"] if sl.subtask == "t0")
+        made = next(sl for row in s.agents.values() for sl in row if sl.subtask == "t1").end  # its effects
+        assert slot.steps[0].end == made and slot.steps[1].start >= made

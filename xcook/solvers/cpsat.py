@@ -296,7 +296,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             m.add(end[a] <= start[b]).only_enforce_if([present[a], present[b]])
     for (p, c), lag in problem.lags().items():
         if p in end and c in end:  # a committed task ends after what it waits for is made
-            m.add(end[c] >= end[p] + lag).only_enforce_if(present[p])
+            m.add(busy_end[c] >= end[p] + lag).only_enforce_if(present[p])
     for c, producers in problem.requires:
         if c in present:
             ps = [present[p] for p in producers if p in present]

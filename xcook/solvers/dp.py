@@ -323,8 +323,8 @@ def _build(problem: Problem, choices: list[frozenset[str]], chains: list[list[st
         opened[v] = nxt[j]
         for ri in model.res[j]:
             rfree[ri] = max(rfree[ri], end + proc[j])
-        if model.cap[j] >= 0:
-            _take_slot(model, cfree, model.cap[j], end + proc[j])
+        if model.cap[j] >= 0:  # (a waiting one holds its slot until it is appended)
+            _take_slot(model, cfree, model.cap[j], BIG if pending >> j & 1 else end + proc[j])
         if pending >> j & 1:  # appended later, once its producers are: it ends at ready[j]
             ready[j] = max(ready[j], end)
             continue
@@ -589,6 +589,8 @@ def _children(model: _Model, node: _Node, prune: bool, monotone: bool = True, bo
         if model.cap[j] >= 0:
             off, size = model.cap_slots[model.cap[j]]
             slot_free = min(cfree[off:off + size])
+            if slot_free >= BIG:
+                continue  # every slot is held by a waiting commitment
         new_done = done | 1 << j
         succ = model.succs[j]
         if model.head[j]:
@@ -646,6 +648,11 @@ def _append_committed(model: _Model, node: _Node, j: int, bound: bool) -> _Node:
     avail[v] = end
     for r in model.res[j]:
         rfree[r] = max(rfree[r], finish)
+    if model.cap[j] >= 0:  # the slot it held since the start is free when its process ends
+        off, size = model.cap_slots[model.cap[j]]
+        slots = cfree[off:off + size]
+        slots[slots.index(max(slots))] = finish
+        cfree[off:off + size] = sorted(slots)
     for k in range(len(ready)):
         if model.succs[j] >> k & 1 and ready[k] < finish + model.lag[j].get(k, 0):
             ready[k] = finish + model.lag[j].get(k, 0)

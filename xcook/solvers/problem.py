@@ -25,10 +25,11 @@ Semantics (shared by both solvers and the validator):
   is chosen; a task is present iff its ``option`` is chosen (or it has none); ``forced`` options are
   chosen;
 - ``fixed`` tasks (commitments) keep their agent and start; every other task starts at or after ``t0``;
-  a fixed task ends at ``start + duration`` unless it ``waits``: then it ends at
-  ``max(start + duration, end(p) + lag)`` over the present producers p of each of its waits (a need
-  that did not hold when it was committed; ``lag`` = the part of it from the first action needing
-  the fluent to its end), and its agent and its resources are busy until that end;
+  a fixed task's part ends at ``start + duration`` unless it ``waits``: then it ends at
+  ``max(start + duration, end(p) + lag)`` over the present producers p of each of its waits (``end(p)``:
+  when p's effects hold, its process included; a wait is a need that did not hold when the task was
+  committed; ``lag`` = the part of the task from the first action needing the fluent to its end), and
+  its agent and its resources are busy until that end;
 - the makespan is the latest end (at least ``t0``), minimised.
 """
 
@@ -197,17 +198,18 @@ class Problem:
                 out[p, w.task] = max(out.get((p, w.task), 0), w.lag)
         return out
 
-    def fixed_ends(self, ends: dict[str, int]) -> dict[str, int]:
-        """The end of every fixed task, given the ends of the other scheduled tasks (absent ones left
-        out): ``max(start + duration, end(p) + lag)`` over its present producers."""
+    def fixed_ends(self, ready: dict[str, int]) -> dict[str, int]:
+        """The end of the agent's part of every fixed task, given when the effects of the other scheduled
+        tasks hold (their end plus their process; absent ones left out): ``max(start + duration,
+        effects(p) + lag)`` over its present producers p."""
         lags = self.lags()
         out: dict[str, int] = {}
 
-        def end_of(tid: str, seen: frozenset[str]) -> int | None:
+        def end_of(tid: str, seen: frozenset[str]) -> int | None:  # when tid's effects hold
             if tid not in self.fixed:
-                return ends.get(tid)
+                return ready.get(tid)
             if tid in out:
-                return out[tid]
+                return out[tid] + self.task(tid).process
             agent, at = self.fixed[tid]
             e = at + self.task(tid).duration[agent]
             for (p, c), lag in lags.items():
@@ -216,7 +218,7 @@ class Problem:
                     if pe is not None:
                         e = max(e, pe + lag)
             out[tid] = e
-            return e
+            return e + self.task(tid).process
 
         for tid in self.fixed:
             end_of(tid, frozenset({tid}))

@@ -84,7 +84,8 @@ def build_schedule(problem: Problem, solver: str, assignment: dict[str, tuple[st
     end_max = problem.t0
     ends = {tid: start + problem.task(tid).duration[agent] for tid, (agent, start) in assignment.items()
             if tid not in problem.fixed}
-    ends.update(problem.fixed_ends(ends))  # a committed sub-task waiting for a need ends later
+    # a committed sub-task waiting for a need ends later: after its producers' effects
+    ends.update(problem.fixed_ends({tid: e + problem.task(tid).process for tid, e in ends.items()}))
     by_sub: dict[str, list[str]] = {}
     for task_id in sorted(assignment, key=lambda t: (problem.task(t).step, assignment[t][1])):
         by_sub.setdefault(problem.task(task_id).sub, []).append(task_id)
