@@ -177,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
             ok = bok = 0
             secs, bsecs = [], []
             for seed in range(args.seeds):
-                p = random_problem(n, seed, own_walk=False, **{"stations": 0, "resources": 0, **family})
+                p = random_problem(n, seed, **{"stations": 0, "resources": 0, **family})
                 print(f"  {label} n={n} seed={seed} ...", file=sys.stderr)
                 s = solve_dp(p, opts)
                 assert validate_schedule(p, s) is None
