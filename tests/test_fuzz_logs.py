@@ -173,9 +173,10 @@ def test_replay_of_a_fuzzed_log_exits_0_or_1_and_changes_nothing_on_failure(
         err = capsys.readouterr().err
         assert code in (0, 1) and "Traceback" not in err
         event(f"replay exit {code}")
-        if code == 1:
-            first = err.splitlines()[0]
-            assert first.startswith(str(log)) and ": error: " in first, err
+        if code == 1:  # located lines (warnings for skipped records may come first), one of them an error
+            lines = [line for line in err.splitlines() if line and not line.startswith(" ")]
+            assert lines and all(line.startswith(str(log)) for line in lines), err
+            assert any(": error: " in line for line in lines), err
             assert (report / "index.html").read_text() == "the previous report"
             assert [p.name for p in report.iterdir()] == ["index.html"]
 
