@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from xcook.cli import main
-from xcook.evaluation.replay import load_aog, replay
+from xcook.evaluation.replay import load_aog, next_target_matrix, replay
 from xcook.logs.schema import read_log
 from xcook.runtime.tasks import build_task_model
 
@@ -82,10 +83,18 @@ def test_the_report_of_an_xcook_run_log_scores_and_marks_its_interactions(tmp_pa
     triangles = [ln for ln in fig.axes[0].get_lines() if isinstance(ln, Line2D) and ln.get_marker() == "v"]
     assert len(triangles) == len(track.events)
     assert "triangles: actual interactions" in fig.axes[0].get_title()
-    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in res.ticks])
     score = Score()
-    score.add(probs, track)
+    score.add(next_target_matrix(res, track), track)
     bars = [p for p in summary_figure(score).axes[0].patches if isinstance(p, Rectangle)]
     assert bars and any(b.get_height() > 0 for b in bars)
+    # a tick that predicts nothing still gives every kind EPS of the uniform (the report's log-likelihood
+    # was -inf once: it scored the raw rows)
+    blank = replace(res, ticks=[replace(r, next_target={}) for r in res.ticks])
+    probs = next_target_matrix(blank, track)
+    assert probs.shape == (len(res.ticks), len(track.kinds)) and probs.min() > 0
+    worst = Score()
+    worst.add(probs, track)
+    assert np.isfinite(worst.ll) and worst.n == score.n
+    assert next_target_matrix(replace(res, ticks=[]), track).shape == (0, len(track.kinds))
     assert main(["replay", str(SPEC), str(path), "--report", str(tmp_path / "rep")]) == 0
     assert (tmp_path / "rep" / "summary.png").stat().st_size > 1000

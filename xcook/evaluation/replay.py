@@ -553,8 +553,9 @@ def model_predictor(model: Model, aogs: dict[str, ir.AoG], logs: dict[str, Log])
 
 def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:
     """The replay's per-tick ``next_target`` as the probability rows ``evaluate`` scores."""
-    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks])
-    return (1 - EPS) * probs + EPS / probs.shape[1]
+    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks], dtype=float)
+    probs = probs.reshape(len(result.ticks), len(track.kinds))
+    return (1 - EPS) * probs + EPS / max(1, len(track.kinds))
 
 
 CONTEXT_DEFAULT = ("held", "last", "pot", "partner")

@@ -19,7 +19,7 @@ from xcook.compiler import ir
 from xcook.diagnostics import XcookError
 from xcook.evaluation.baselines import Track
 from xcook.evaluation.evaluate import Score
-from xcook.evaluation.replay import ReplayResult
+from xcook.evaluation.replay import ReplayResult, next_target_matrix
 from xcook.fileio import write_atomic
 
 if TYPE_CHECKING:
@@ -109,9 +109,8 @@ def write_report(result: ReplayResult, track: Track, aog: ir.AoG, directory: str
     files = []
     write_atomic(out / "timeline.png", timeline_png(result, track))
     files.append(str(out / "timeline.png"))
-    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks])
-    score = Score()
-    score.add(probs, track)
+    score = Score()  # scored as `xcook evaluate` scores it (mixed with EPS of the uniform: no log 0)
+    score.add(next_target_matrix(result, track), track)
     write_atomic(out / "summary.png", summary_png(score))
     files.append(str(out / "summary.png"))
     rows = []
