@@ -201,7 +201,10 @@ class RobotMind:
         d = self.disparities[human]
         if d is None:
             d = self.disparities[human] = Disparity(self.world.t)
-        d.evident_since = (d.evident_since if d.evident_since is not None else self.world.t) if evident else None
+        if not evident:
+            d.evident_since = None
+        elif d.evident_since is None:
+            d.evident_since = self.world.t
         return True
 
     def evident(self, human: str) -> bool:

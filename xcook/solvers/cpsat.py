@@ -22,6 +22,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Callable, Iterable
 from graphlib import CycleError, TopologicalSorter
 
 from ortools.sat.python import cp_model
@@ -116,6 +117,16 @@ def _heads_tails(problem: Problem, metric: set[str]) -> tuple[dict[str, int], di
     return heads, tails
 
 
+def _reach(order: Iterable[str], step: dict[str, list[str]], through: Callable[[str], bool] = lambda _: True,
+           ) -> dict[str, set[str]]:
+    """For each task, the tasks reachable from it along ``step`` (its successors, or its predecessors),
+    going on only through tasks that pass ``through``; ``order`` visits every task after those it steps to."""
+    out: dict[str, set[str]] = {}
+    for x in order:
+        out[x] = set(step[x]).union(*(out[y] for y in step[x] if through(y)))
+    return out
+
+
 def _group_order(problem: Problem) -> set[tuple[str, str]]:
     """Pairs of sub-tasks (g, h) such that, whenever both are present, a step of g precedes a step of h
     through a chain of precedences whose inner tasks are always present: one agent doing both does g
@@ -124,13 +135,7 @@ def _group_order(problem: Problem) -> set[tuple[str, str]]:
     if dag is None:
         return set()
     order, _, succ = dag
-    reach: dict[str, set[str]] = {}
-    for x in reversed(order):
-        out = set(succ[x])
-        for y in succ[x]:
-            if problem.task(y).option is None:
-                out |= reach[y]
-        reach[x] = out
+    reach = _reach(reversed(order), succ, lambda y: problem.task(y).option is None)
     return {(problem.task(x).sub, problem.task(y).sub) for x in order for y in reach[x]
             if problem.task(x).sub != problem.task(y).sub}
 
@@ -213,12 +218,7 @@ def ancestor_sets(problem: Problem) -> dict[str, tuple[set[str], set[str]]]:
     if dag is None:
         return {}
     order, pred, succ = dag
-    after: dict[str, set[str]] = {}
-    for x in reversed(order):
-        after[x] = set().union(*({y} | after[y] for y in succ[x]))
-    before: dict[str, set[str]] = {}
-    for x in order:
-        before[x] = set().union(*({y} | before[y] for y in pred[x]))
+    before, after = _reach(order, pred), _reach(reversed(order), succ)
     return {x: (before[x], after[x]) for x in order}
 
 

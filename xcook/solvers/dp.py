@@ -412,11 +412,12 @@ def _option_work(model: _Model) -> None:
     ch.work = [of(k) for k in range(n)]
 
 
-def _take_slot(model: _Model, cfree: list[int], c: int, until: int) -> None:
-    """The earliest free slot of capacity station c is busy until ``until``."""
+def _take_slot(model: _Model, cfree: list[int], c: int, until: int, *, held: bool = False) -> None:
+    """The earliest free slot of capacity station c is busy until ``until`` (``held``: the slot a waiting
+    commitment has held since the start, free at BIG, is)."""
     off, size = model.cap_slots[c]
     slots = cfree[off:off + size]
-    slots[slots.index(min(slots))] = until
+    slots[slots.index(max(slots) if held else min(slots))] = until
     cfree[off:off + size] = sorted(slots)
 
 
@@ -649,10 +650,7 @@ def _append_committed(model: _Model, node: _Node, j: int, bound: bool) -> _Node:
     for r in model.res[j]:
         rfree[r] = max(rfree[r], finish)
     if model.cap[j] >= 0:  # the slot it held since the start is free when its process ends
-        off, size = model.cap_slots[model.cap[j]]
-        slots = cfree[off:off + size]
-        slots[slots.index(max(slots))] = finish
-        cfree[off:off + size] = sorted(slots)
+        _take_slot(model, cfree, model.cap[j], finish, held=True)
     for k in range(len(ready)):
         if model.succs[j] >> k & 1 and ready[k] < finish + model.lag[j].get(k, 0):
             ready[k] = finish + model.lag[j].get(k, 0)
