@@ -23,7 +23,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", nargs="+", metavar="SPEC", help="a spec, or an HDDL domain and problem")
     p.add_argument("--solver", choices=[*SOLVERS, "both", "htn"], default=None,
                    help="which solver (default dp; htn for HDDL problems dp cannot plan); 'both' runs dp and cpsat "
-                        "and exits 1 when their makespans differ; htn: HDDL only")
+                        "and exits 1 only when their results contradict each other (both proven optimal with different "
+                        "makespans, or one below the other's proof); htn: HDDL only")
     p.add_argument("--ipc-plan", metavar="FILE", help="htn: write the plan in the IPC 2020 format here")
     p.add_argument("--time-limit", type=A.seconds, default=10.0, metavar="S", help="seconds per solver (default 10)")
     p.add_argument("--seed", type=A.seed, default=0, help=f"CP-SAT random seed, 0-{A.MAX_SEED} (default 0)")
