@@ -283,3 +283,35 @@ def test_plan_and_run_errors_carry_the_position_of_their_node(tmp_path: Path,
         assert main(command) == 1
         err = capsys.readouterr().err
         assert f"{spec}:{line}:{col}: error: sub-task 'both-eggs' contains the Or node 'cook egg1'" in err
+
+
+def test_an_action_in_an_or_branch_that_can_never_run_rules_out_the_branch_with_a_warning() -> None:
+    from xcook.solvers import plan
+
+    text = MINI.replace("(s1 (pick human ?f shelf))", "(s1 (pick human ?f counter))")
+    result = compile_text(text)
+    assert [(w.kind, w.span.line, w.span.col) for w in result.warnings if w.span] == [
+        (Kind.UNREACHABLE_FLUENT, *_at(text, "(s1 @@(pick human ?f counter))"))]
+    message = result.warnings[0].message
+    assert "(at egg1 counter)" in message and "never takes the branch 'cook-by-human egg1'" in message
+    aog = result.aog
+    for solver in ("dp", "cpsat"):
+        schedule = plan(aog, solver=solver)
+        chosen = {aog.node(c).label for c in schedule.choices.values()}
+        assert chosen == {"cook-it egg1", "cook-it egg2"}, solver
+
+
+def test_an_action_no_branch_can_avoid_is_still_an_error() -> None:
+    text = MINI.replace("(s1 (pick human ?f shelf))", "(s1 (pick human ?f counter))")
+    text = text.replace("(and (pick ?a ?f shelf) (finish ?a ?f))", "(and (pick ?a ?f counter) (finish ?a ?f))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.UNREACHABLE_FLUENT, *_at(text, "(and @@(pick ?a ?f counter)")),
+                                       (Kind.UNREACHABLE_FLUENT, *_at(text, "(s1 @@(pick human ?f counter))"))]
+    assert not any("never takes the branch" in e[3] for e in errors)
+
+
+def test_a_sub_task_that_leaves_the_hand_full_is_reported_by_check_at_its_method() -> None:
+    text = MINI.replace("(and (pick ?a ?f shelf) (finish ?a ?f)))", "(pick ?a ?f shelf))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.UNSUPPORTED, *_at(text, "(:method @@cook-it"))]
+    assert "'cook-it egg1' leaves human's hand full" in errors[0][3]

@@ -4,12 +4,17 @@
   agent: an agent for whom some precondition of an action can never hold (not in ``:init``, and no
   action that can run ever makes it, e.g. ``(hand-empty robot)`` missing from ``:init``) can never
   perform it; it is dropped from the action's agents with a warning, and an action that no agent can
-  ever perform is an error.
+  ever perform is an error - unless an Or node above it has a branch without such actions: then the
+  planner never takes the branch holding it, a warning that names that branch.
 - *Needs made too late.* A precondition that is not in ``:init`` and that only actions ordered after
   the action needing it make (an assembly order that places the producer after the consumer; actions
   in other branches of an Or node above both do not count) is an error: no schedule can satisfy it.
 
-Both are reported once per source position (every grounded instance of a method shares its spans).
+- *Sub-tasks the planner cannot schedule.* One agent does a whole sub-task and ends it with its hand
+  empty: a sub-task whose actions no single agent may all do, that holds an Or node, or that leaves
+  its agent holding something is an error (planning would stop at the first of them).
+
+All are reported once per source position (every grounded instance of a method shares its spans).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from __future__ import annotations
 from graphlib import CycleError, TopologicalSorter
 
 from xcook.compiler import ir
-from xcook.diagnostics import Diagnostics, Kind, Span
+from xcook.diagnostics import Diagnostics, Kind, Span, XcookError
 
 MAX_ORDER_CHECK_NODES = 5_000  # the order check keeps a bit set per node (quadratic memory): skipped above
 
@@ -30,9 +35,83 @@ def check_causal(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
     """Report needs that can never hold or are made too late; returns the AoG with the agents that can
     never perform an action removed from it."""
     aog = _restrict_agents(aog, diags)
-    if len(aog.nodes) <= MAX_ORDER_CHECK_NODES:
-        _made_too_late(aog, diags)
+    late = _made_too_late(aog, diags) if len(aog.nodes) <= MAX_ORDER_CHECK_NODES else set()
+    _subtask_shapes(aog, diags, late)
     return aog
+
+
+# -- sub-tasks ---------------------------------------------------------------------------------------
+
+def subtask_actions(aog: ir.AoG, node: ir.AndNode) -> list[ir.Terminal]:
+    """The actions of a sub-task in its temporal order (children order breaks ties)."""
+    kids = list(node.children)
+    preds = {k: {a for a, b in node.order if b == k} for k in kids}
+    out: list[ir.Terminal] = []
+    placed: set[str] = set()
+    while len(placed) < len(kids):
+        ready = [k for k in kids if k not in placed and preds[k] <= placed]
+        if not ready:
+            raise XcookError(f"sub-task '{node.label}' has a cyclic order", Kind.CYCLIC_ORDERING, node.id)
+        k = ready[0]
+        placed.add(k)
+        child = aog.node(k)
+        if isinstance(child, ir.Terminal):
+            out.append(child)
+        elif isinstance(child, ir.AndNode):
+            out += subtask_actions(aog, child)
+        else:
+            raise XcookError(f"sub-task '{node.label}' contains the Or node '{child.label}'; the planner "
+                             "needs Or nodes above sub-tasks", Kind.UNSUPPORTED, child.id)
+    return out
+
+
+def hand_left_full(made: dict[str, bool], agent: str) -> bool:
+    """Whether the net effects ``made`` of a sub-task done by ``agent`` leave something in its hand."""
+    holds = any(val and ir.atom_parts(a)[0] == "holding" and agent in ir.atom_parts(a) for a, val in made.items())
+    return holds or made.get(ir.atom("hand-empty", [agent])) is False
+
+
+def _subtasks(aog: ir.AoG) -> list[ir.Terminal | ir.AndNode]:
+    """The sub-tasks as the planner reads them: And nodes marked ``subtask``, and actions under none."""
+    out: list[ir.Terminal | ir.AndNode] = []
+    stack = [aog.root]
+    while stack:
+        node = aog.node(stack.pop())
+        if isinstance(node, ir.Terminal) or (isinstance(node, ir.AndNode) and node.subtask):
+            out.append(node)
+        else:
+            stack += reversed(node.children)
+    return out
+
+
+def _subtask_shapes(aog: ir.AoG, diags: Diagnostics, late: set[str]) -> None:
+    """Sub-tasks the planner cannot schedule; one whose order was reported (``late``) is not checked again."""
+    reported: set[object] = set()
+    for node in _subtasks(aog):
+        if node.source is not None and node.source in reported:
+            continue
+        reported.add(node.source)
+        try:
+            terms = subtask_actions(aog, node) if isinstance(node, ir.AndNode) else [node]
+        except XcookError as e:
+            if e.kinds != [Kind.CYCLIC_ORDERING]:  # (a cycle is validate's to report)
+                diags.error(e.kinds[0], e.diagnostics[0].message, _span(aog.node(e.diagnostics[0].node or node.id)))
+            continue
+        if any(t.id in late for t in terms):
+            continue
+        agents = [a.name for a in aog.agents if all(a.name in t.agents for t in terms)]
+        if not agents and all(t.agents for t in terms):  # (an action with no agent at all: lower's)
+            diags.error(Kind.STATION_UNREACHABLE, f"no single agent can perform every action of sub-task "
+                        f"'{node.label}'", _span(node))
+        for v in agents:
+            made: dict[str, bool] = {}
+            for t in terms:
+                made.update({ir.bind_agent(a, v): False for a in t.delete})
+                made.update({ir.bind_agent(a, v): True for a in t.add})
+            if hand_left_full(made, v):
+                diags.error(Kind.UNSUPPORTED, f"sub-task '{node.label}' leaves {v}'s hand full; every sub-task "
+                            "must end with the agent's hand empty", _span(node))
+                break
 
 
 # -- needs that can never hold ----------------------------------------------------------------------
@@ -64,30 +143,44 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
                 makers.setdefault(ir.bind_agent(a, agent), []).append(t)
     # one diagnostic per agent (or group of agents), at the first action in pre-order: the earliest step,
     # whose missing need is the cause; the later actions it blocks are counted, not reported
-    first: dict[tuple[bool, tuple[str, ...]], tuple[ir.Terminal, str]] = {}  # (nobody else, agents) -> cause
-    blocked: dict[tuple[bool, tuple[str, ...]], int] = {}
+    Key = tuple[bool, tuple[str, ...], object]  # (nobody else, agents, where the Or branch it rules out is)
+    first: dict[Key, tuple[ir.Terminal, str, str | None]] = {}
+    blocked: dict[Key, int] = {}
     replaced: dict[str, ir.Terminal] = {}
+    nevers: dict[str, dict[str, str]] = {}  # action -> agent -> a need that can never hold for it
+    dead: set[str] = set()  # the actions nobody can ever perform
     for t in aog.terminals():
         missing = {agent: next((b for a in t.pre if (b := ir.bind_agent(a, agent)) not in reached), None)
                    for agent in t.agents}
-        never = {agent: atom for agent, atom in missing.items() if atom is not None}
-        if not never:  # (an action with no agent at all is reported by lower)
+        if never := {agent: atom for agent, atom in missing.items() if atom is not None}:
+            nevers[t.id] = never  # (an action with no agent at all is reported by lower)
+            if len(never) == len(t.agents):
+                dead.add(t.id)
+    ruled_out = _dead_branches(aog, dead)
+    for t in aog.terminals():
+        if t.id not in nevers:
             continue
-        everyone = len(never) == len(t.agents)
+        never = nevers[t.id]
+        everyone = t.id in dead
         for group in [tuple(never)] if everyone else [(agent,) for agent in never]:
-            group_key = (everyone, group)
-            first.setdefault(group_key, (t, never[group[0]]))
+            branch = ruled_out.get(t.id) if everyone else None
+            group_key: Key = (everyone, group, None if branch is None else aog.node(branch).source or branch)
+            first.setdefault(group_key, (t, never[group[0]], branch))
             blocked[group_key] = blocked.get(group_key, 0) + 1
         if not everyone:
             keep = [a for a in t.agents if a not in never]
             replaced[t.id] = t.model_copy(update={"agents": keep, "duration": {a: t.duration[a] for a in keep}})
-    for group_key, (t, atom) in first.items():
+    for group_key, (t, atom, branch) in first.items():
         more = blocked[group_key] - 1
         also = f" ({more} more action{'s' * (more != 1)} cannot be performed because of it)" if more else ""
-        everyone, group = group_key
-        if everyone:
+        everyone, group, _ = group_key
+        if everyone and branch is None:
             diags.error(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: "
                         f"it needs {atom}, {_why(atom, makers)}{also}", _span(t))
+        elif branch is not None:
+            diags.warning(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: "
+                          f"it needs {atom}, {_why(atom, makers)}{also}; the planner never takes the branch "
+                          f"'{aog.node(branch).label}' that holds it", _span(t))
         else:
             diags.warning(Kind.UNREACHABLE_FLUENT, f"agent '{group[0]}' can never perform '{t.label}': it needs "
                           f"{atom}, {_why(atom, makers)}{also}", _span(t))
@@ -96,6 +189,33 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
     restricted = aog.model_copy(update={"nodes": [replaced.get(n.id, n) for n in aog.nodes]})
     restricted.__dict__.pop("index", None)  # the cached id -> node map of the old nodes
     return restricted
+
+
+def _dead_branches(aog: ir.AoG, dead: set[str]) -> dict[str, str]:
+    """Per action nobody can perform, the child of the lowest Or node above it that stays possible
+    (another of its branches can be performed): the planner never takes that branch. Actions whose
+    every Or node above is ruled out too are missing: they make the whole task network impossible."""
+    impossible: set[str] = set()
+    for n in reversed(aog.nodes):  # pre-order reversed: children before their parents
+        if isinstance(n, ir.Terminal):
+            if n.id in dead:
+                impossible.add(n.id)
+        elif isinstance(n, ir.OrNode):
+            if n.children and all(c in impossible for c in n.children):
+                impossible.add(n.id)
+        elif any(c in impossible for c in n.children):
+            impossible.add(n.id)
+    parent = {c: n.id for n in aog.nodes if isinstance(n, ir.AndNode | ir.OrNode) for c in n.children}
+    out: dict[str, str] = {}
+    for t in dead:
+        node = t
+        while node in parent:
+            up = parent[node]
+            if isinstance(aog.node(up), ir.OrNode) and up not in impossible:
+                out[t] = node
+                break
+            node = up
+    return out
 
 
 def _why(atom: str, makers: dict[str, list[ir.Terminal]]) -> str:
@@ -160,7 +280,8 @@ def _compatible(a: dict[str, str], b: dict[str, str]) -> bool:
     return all(b.get(o, c) == c for o, c in a.items())
 
 
-def _made_too_late(aog: ir.AoG, diags: Diagnostics) -> None:
+def _made_too_late(aog: ir.AoG, diags: Diagnostics) -> set[str]:
+    """Report needs made only after the actions needing them; returns those actions."""
     agents = {a.name for a in aog.agents}
     terminals = aog.terminals()
     initial = {_shape(a, agents) for a in aog.init}
@@ -170,9 +291,10 @@ def _made_too_late(aog: ir.AoG, diags: Diagnostics) -> None:
             makers.setdefault(_shape(a, agents), []).append(i)
     after = _after(aog)
     if after is None:
-        return
+        return set()
     branch = _branches(aog)
     reported: set[object] = set()
+    late: set[str] = set()
     for t in terminals:
         for atom in t.pre:
             shape = _shape(atom, agents)
@@ -183,6 +305,7 @@ def _made_too_late(aog: ir.AoG, diags: Diagnostics) -> None:
                 continue  # never made at all is the reachability check's to report
             if all(after[t.id] >> i & 1 for i in producers):
                 reported.add(t.source)
+                late.add(t.id)
                 made = sorted({terminals[i].label for i in producers})
                 first = terminals[producers[0]]
                 line = f" (line {first.source.line})" if first.source else ""
@@ -190,3 +313,4 @@ def _made_too_late(aog: ir.AoG, diags: Diagnostics) -> None:
                         f"every action that makes it ({', '.join(repr(m) for m in made[:3])}) is")
                 diags.error(Kind.NEED_AFTER, f"'{t.label}' needs {atom}, which is not in "
                             f":init, but {what} ordered after it", _span(t))
+    return {t.id for t in terminals if t.id in late or (t.source is not None and t.source in reported)}

@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from xcook.compiler import ir
+from xcook.compiler.causal import hand_left_full, subtask_actions
 from xcook.compiler.layout import Grid, bfs
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.solvers.problem import TICKS_PER_SECOND, Goal, Option, Problem, Task, Wait, ticks
@@ -67,7 +68,7 @@ class _Walk:
                 self.options.append(opt)
                 found += self.visit(child, opt.id, inherited)
         elif node.subtask:
-            found = self.task(node, self.flatten(node), option, inherited + tuple(node.pre))
+            found = self.task(node, subtask_actions(self.aog, node), option, inherited + tuple(node.pre))
         else:
             found = []
             for child in node.children:
@@ -76,28 +77,6 @@ class _Walk:
                 self.order += [(x, y) for x in self.below[a] for y in self.below[b]]
         self.below[node_id] = found
         return found
-
-    def flatten(self, node: ir.AndNode) -> list[ir.Terminal]:
-        """The terminals of a sub-task in its temporal order (children order breaks ties)."""
-        kids = list(node.children)
-        preds = {k: {a for a, b in node.order if b == k} for k in kids}
-        out: list[ir.Terminal] = []
-        placed: set[str] = set()
-        while len(placed) < len(kids):
-            ready = [k for k in kids if k not in placed and preds[k] <= placed]
-            if not ready:
-                raise XcookError(f"sub-task '{node.label}' has a cyclic order", Kind.CYCLIC_ORDERING, node.id)
-            k = ready[0]
-            placed.add(k)
-            child = self.aog.node(k)
-            if isinstance(child, ir.Terminal):
-                out.append(child)
-            elif isinstance(child, ir.AndNode):
-                out += self.flatten(child)
-            else:
-                raise XcookError(f"sub-task '{node.label}' contains the Or node '{child.label}'; the planner "
-                                 "needs Or nodes above sub-tasks", Kind.UNSUPPORTED, child.id)
-        return out
 
     def private(self, atom: str) -> bool:
         return any(arg in self.agent_names or arg == ir.AGENT for arg in ir.atom_parts(atom)[1:])
@@ -267,8 +246,7 @@ class _Walk:
                 made[ir.bind_agent(a, v)] = False
             for a in t.add:
                 made[ir.bind_agent(a, v)] = True
-        full = [a for a, val in made.items() if val and ir.atom_parts(a)[0] == "holding" and v in ir.atom_parts(a)]
-        if whole and (full or made.get(ir.atom("hand-empty", [v])) is False):
+        if whole and hand_left_full(made, v):
             raise _error(Kind.UNSUPPORTED, f"sub-task '{node.label}' leaves {v}'s hand full; every sub-task "
                          "must end with the agent's hand empty", node)
         return total, needs, made
