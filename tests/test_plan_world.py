@@ -46,11 +46,12 @@ def test_salad_plan_beats_45_s() -> None:
 
 
 def _variant(text: str, seed: int) -> str:
-    """Random durations (0.25 s steps), speeds (whose cell time is a whole number of ticks) and capacities."""
+    """Random durations (0.25 s steps), speeds (also ones whose cell time is no whole number of ticks:
+    the planner rounds travel up, as the world walks) and capacities."""
     rng = random.Random(seed)
     text = re.sub(r":duration [0-9.]+", lambda m: f":duration {rng.randint(2, 16) / 4:g}", text)
     text = re.sub(r"\((human|robot) ([0-9.]+)\)", lambda m: f"({m.group(1)} {rng.randint(2, 16) / 4:g})", text)
-    text = re.sub(r":speed [0-9.]+", lambda m: f":speed {rng.choice([0.5, 0.8, 1.0, 1.25, 2.0]):g}", text)
+    text = re.sub(r":speed [0-9.]+", lambda m: f":speed {rng.choice([0.5, 0.7, 0.8, 0.9, 1.0, 1.2, 1.25, 2.0]):g}", text)
     return re.sub(r":capacity [0-9]+", lambda m: f":capacity {rng.choice([1, 2])}", text)
 
 

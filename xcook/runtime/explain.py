@@ -239,24 +239,49 @@ class Content:
         }
 
 
+PARTICLES = frozenset({"up", "down", "out", "in", "off", "on", "over", "away", "back", "through", "together"})
+PREPOSITIONS = frozenset({"in", "into", "on", "onto", "to", "from", "with", "under", "over", "through"})
+
+
 def gerund(verb: str) -> str:
-    irregular = {"get": "getting", "put": "putting", "cut": "cutting", "run": "running", "pick": "picking up"}
+    """"slicing", "chopping", "picking up": a short verb ending consonant-vowel-consonant doubles its
+    last letter (chop, prep, stir), as English spells it."""
+    irregular = {"pick": "picking up"}
     if verb in irregular:
         return irregular[verb]
     if verb.endswith("ie"):
         return verb[:-2] + "ying"
     if verb.endswith("e") and not verb.endswith("ee"):
         return verb[:-1] + "ing"
+    vowels = "aeiou"
+    if (len(verb) >= 3 and verb[-1] not in vowels + "wxy" and verb[-2] in vowels and verb[-3] not in vowels
+            and sum(c in vowels for c in verb) == 1):
+        return verb + verb[-1] + "ing"
     return verb + "ing"
+
+
+def _words(name: str) -> str:
+    """A spec name as words: "plate-rack" -> "plate rack", "hob_1" -> "hob 1"."""
+    return name.replace("-", " ").replace("_", " ")
 
 
 def _object_phrase(aog: ir.AoG, name: str) -> str:
     kind = aog.objects.get(name)
     if kind == "station":
-        return f"the {name.replace('-', ' ')}"
+        return f"the {_words(name)}"
     if kind is None or kind == "agent":
         return name
-    return f"the {kind}"
+    return f"the {_words(kind)}"
+
+
+def _kinds(aog: ir.AoG, name: str) -> set[str]:
+    """The object's type and every type above it."""
+    out: set[str] = set()
+    kind = aog.objects.get(name)
+    while kind is not None and kind not in out:
+        out.add(kind)
+        kind = aog.types.get(kind)
+    return out
 
 
 def subtask_phrase(tasks: TaskModel, sid: str | None) -> str:
@@ -271,11 +296,14 @@ def subtask_phrase(tasks: TaskModel, sid: str | None) -> str:
             break
         anc_node = aog.node(anc)
         task = anc_node.task if isinstance(anc_node, ir.OrNode) else None
-    words = (task or (node.label.split()[0] if node.label else sid)).split("-")
-    phrase = [gerund(words[0]), *words[1:]]
+    words = _words(task or (node.label.split()[0] if node.label else sid)).split()
+    verb = gerund(words[0])
+    if len(words) > 1 and words[1] in PARTICLES:  # a phrasal verb ("dish-up"): "dishing up the onion"
+        verb, words = f"{verb} {words[1]}", [words[0], *words[2:]]
+    phrase = [verb, *words[1:]]
     objects = [a for a in node.label.split()[1:] if a in aog.objects]
     named = set(words[1:])
-    extra = [_object_phrase(aog, o) for o in objects if aog.objects.get(o) not in named]
+    extra = [_object_phrase(aog, o) for o in objects if not _kinds(aog, o) & named]
     if extra:
         head = " ".join(phrase[:1] + ["the"] + phrase[1:]) if len(phrase) > 1 else phrase[0]
         if len(phrase) > 1:
@@ -290,15 +318,22 @@ def action_phrase(tasks: TaskModel, tid: str | None) -> str:
         return ""
     term = tasks.terminal(tid)
     aog = tasks.aog
-    words = [gerund(term.action.split("-")[0]), *term.action.split("-")[1:]]
+    verb, *rest = _words(term.action).split()
     objects = [a for a in term.label.split()[1:] if a in aog.objects and aog.objects[a] not in ("agent",)]
     things = [_object_phrase(aog, o) for o in objects if aog.objects.get(o) != "station"]
     places = [_object_phrase(aog, o) for o in objects if aog.objects.get(o) == "station"]
-    text = " ".join(words)
+    place = places[-1] if places else f"the {_words(term.station)}" if term.station else None
+    if rest and rest[0] in PREPOSITIONS:  # "drop-in-pot": "dropping the onion in the pot"
+        where = " ".join([rest[0], "the", *rest[1:]]) if len(rest) > 1 else rest[0]
+        named = f"the {' '.join(rest[1:])}"
+        things = [t for t in things if t != named]
+        text = " ".join([gerund(verb), *([" and ".join(things[:2])] if things else []), where])
+        return text if place is None or place == named else f"{text} at {place}"
+    text = " ".join([gerund(verb), *rest])
     if things:
         text += " " + " and ".join(things[:2])
-    if places or term.station:
-        text += " at " + (places[-1] if places else f"the {term.station}")
+    if place is not None:
+        text += " at " + place
     return text
 
 

@@ -3,18 +3,18 @@
 Sub-tasks are the And nodes with ``subtask=True``; a terminal under none of them is a sub-task of
 its own. For agent v a sub-task lasts the sum of its actions' durations for v plus the travel
 between the stations of consecutive actions (layout distances / v's speed), each part rounded to
-ticks. Its agents are those that may do all of its actions. Causal pre-conditions are the fluents
-its actions need that it does not produce itself; fluents naming an agent (``(hand-empty robot)``,
-``(holding ?agent x)``) are that agent's own and are not ordered across sub-tasks - instead every
-sub-task must leave its agent's hand empty (so one agent at a time holding one object follows from
-one sub-task at a time per agent). A needed fluent that does not hold yet orders the sub-task after
-every sub-task producing it (and requires one of them); a sub-task that would undo a fluent another
-one needs is ordered after that one (conservative). The goal is a constraint: one of its literal's
-makers is present (or it holds now and no breaker is), breakers before makers. Temporal ``order``
-edges between two nodes order every sub-task below the first before every sub-task below the
-second. Exclusive resources are the *tools* of a sub-task: objects its actions mention but never
-change (``knife1``). A committed sub-task's need that does not hold now becomes a :class:`Wait`:
-its end waits for the producers.
+ticks (travel up, as the world walks). Its agents are those that may do all of its actions. Causal
+pre-conditions are the fluents its actions need that it does not produce itself; fluents naming an
+agent (``(hand-empty robot)``, ``(holding ?agent x)``) are that agent's own and are not ordered
+across sub-tasks - instead every sub-task must leave its agent's hand empty (so one agent at a time
+holding one object follows from one sub-task at a time per agent). A needed fluent that does not
+hold yet orders the sub-task after every sub-task producing it (and requires one of them); a
+sub-task that would undo a fluent another one needs is ordered after that one (conservative). The
+goal is a constraint: one of its literal's makers is present (or it holds now and no breaker is),
+breakers before makers. Temporal ``order`` edges between two nodes order every sub-task below the
+first before every sub-task below the second. Exclusive resources are the *tools* of a sub-task:
+objects its actions mention but never change (``knife1``). A committed sub-task's need that does not
+hold now becomes a :class:`Wait`: its end waits for the producers.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from xcook.compiler import ir
 from xcook.compiler.causal import hand_left_full, subtask_actions
 from xcook.compiler.layout import Grid, bfs
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
-from xcook.solvers.problem import TICKS_PER_SECOND, Goal, Option, Problem, Task, Wait, ticks
+from xcook.solvers.problem import TICKS_PER_SECOND, Goal, Option, Problem, Task, Wait, ticks, walk_ticks
 from xcook.solvers.state import Commitment, WorldState
 
 Literal = tuple[str, bool]
@@ -190,7 +190,7 @@ class _Walk:
         for t in terms[first:]:
             if t.station is not None:
                 if here is not None and here != t.station:
-                    total += ticks(dist[here][t.station] / self.speed[v], self.scale)
+                    total += walk_ticks(dist[here][t.station], self.speed[v], self.scale)
                 here = t.station
             total += ticks(t.duration[v], self.scale)
         return total
@@ -202,7 +202,7 @@ class _Walk:
         for t in self.terms[task_id]:
             if t.station is not None:
                 if here is not None and here != t.station:
-                    total += ticks(dist[here][t.station] / self.speed[v], self.scale)
+                    total += walk_ticks(dist[here][t.station], self.speed[v], self.scale)
                 here = t.station
             if t.id == terminal:
                 return total
@@ -234,7 +234,7 @@ class _Walk:
                     steps = dist.get(here, {}).get(t.station)
                     if steps is None:
                         return None, {}, {}
-                    total += ticks(steps / self.speed[v], self.scale)
+                    total += walk_ticks(steps, self.speed[v], self.scale)
                 here = t.station
             total += ticks(t.duration[v], self.scale)
             for atoms, value in ((t.pre, True), (t.pre_not, False)):
@@ -265,7 +265,7 @@ def _origin_travel(aog: ir.AoG, agent: ir.Agent, cell: tuple[int, int], scale: i
         cells = [work[s.name]] if s.name in work else s.access  # the cell the agent works from
         steps = [dist[c] for c in cells if c in dist]
         if steps:
-            out[s.name] = ticks(min(steps) / agent.speed, scale)
+            out[s.name] = walk_ticks(min(steps), agent.speed, scale)
     return out
 
 
@@ -428,7 +428,7 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     origin: dict[str, str] = {}
     for ag in aog.agents:
         rows = aog.layout.distances.get(ag.name, {})
-        travel[ag.name] = {src: {dst: ticks(steps / ag.speed, scale) for dst, steps in row.items()}
+        travel[ag.name] = {src: {dst: walk_ticks(steps, ag.speed, scale) for dst, steps in row.items()}
                            for src, row in rows.items()}
         if not aog.layout.rows:  # no kitchen (HDDL input): nothing to walk, every action is station-less
             travel[ag.name].setdefault("@start", {})

@@ -35,6 +35,7 @@ Semantics (shared by both solvers and the validator):
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass, field, replace
 
@@ -43,8 +44,15 @@ NO_STATION = None
 
 
 def ticks(seconds: float, scale: int = TICKS_PER_SECOND) -> int:
-    """Seconds to integer ticks, rounding half up (the one rounding rule of the planner)."""
+    """Seconds to integer ticks, rounding half up (the rounding rule of the planner's durations)."""
     return int(seconds * scale + 0.5)
+
+
+def walk_ticks(cells: float, speed: float, scale: int = TICKS_PER_SECOND) -> int:
+    """Ticks to walk ``cells`` at ``speed`` cells per second, rounded up: the world moves an agent
+    ``speed / scale`` cells per tick and it arrives on the first tick that covers the distance (1.2
+    cells/s walks one cell in 84 ticks of 0.01 s, not 83)."""
+    return max(0, math.ceil(cells / speed * scale - 1e-6))
 
 
 @dataclass(frozen=True)

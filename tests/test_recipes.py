@@ -1,0 +1,126 @@
+"""Recipes unlike the shipped ones, end to end: specs/soup.xcook (three agents with their own names, a
+pot of capacity 2), tests/data/tea.xcook (Or branches that can never run or never reach a negative
+goal, nested tasks, stations named hob_1 and hatch-9) and tests/data/bakery.yaml (YAML, a sub-type,
+an agent oven_bot, a 14x6 layout)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from xcook.compiler.emit import aog_json
+from xcook.compiler.fmt import fmt_spec
+from xcook.compiler.ir import AoG
+from xcook.compiler.parse import parse_spec
+from xcook.compiler.pipeline import compile_file, compile_spec, load_spec
+from xcook.diagnostics import Kind
+from xcook.runtime.explain import action_phrase, gerund, subtask_phrase
+from xcook.runtime.world import World
+from xcook.solvers import plan, problem_from_aog, validate_schedule
+from xcook.solvers.problem import TICKS_PER_SECOND, walk_ticks
+
+ROOT = Path(__file__).resolve().parent.parent
+SOUP = ROOT / "specs" / "soup.xcook"
+TEA = ROOT / "tests" / "data" / "tea.xcook"
+BAKERY = ROOT / "tests" / "data" / "bakery.yaml"
+
+
+def _subtask(w: World, label: str) -> str:
+    return next(s.id for s in w.tasks.subtasks.values() if s.label == label)
+
+
+def _terminal(aog: AoG, label: str) -> str:
+    return next(t.id for t in aog.terminals() if t.label == label)
+
+
+@pytest.mark.parametrize(("verb", "expected"), [
+    ("chop", "chopping"), ("prep", "prepping"), ("stir", "stirring"), ("cut", "cutting"), ("open", "opening"),
+    ("fix", "fixing"), ("boil", "boiling"), ("serve", "serving"), ("tie", "tying"), ("pick", "picking up")])
+def test_gerund(verb: str, expected: str) -> None:
+    assert gerund(verb) == expected
+
+
+def test_explanations_phrase_task_and_action_names_of_any_shape() -> None:
+    soup = World(compile_file(SOUP).aog)
+    assert subtask_phrase(soup.tasks, _subtask(soup, "ladle-and-serve onion-1 bowl-a1")) == "dishing up the onion"
+    assert subtask_phrase(soup.tasks, _subtask(soup, "chop-onion onion-1")) == "prepping the onion"
+    drop = _terminal(soup.aog, "drop-in-pot onion-1")
+    assert action_phrase(soup.tasks, drop) == "dropping the onion in the pot"
+    assert action_phrase(soup.tasks, _terminal(soup.aog, "pick onion-1 chop-2")) == "picking up the onion at the chop 2"
+    bakery = World(compile_file(BAKERY).aog)  # dough-a is a loaf-dough, a sub-type of dough
+    assert subtask_phrase(bakery.tasks, _subtask(bakery, "baker-kneads dough-a")) == "working the dough"
+    assert subtask_phrase(bakery.tasks, _subtask(bakery, "tin-it dough-a tin1")) == "shaping the loaf dough"
+    tea = World(compile_file(TEA).aog)
+    assert action_phrase(tea.tasks, _terminal(tea.aog, "place kettle2 hob_1")) == "placing the kettle at the hob 1"
+
+
+def test_or_branches_that_cannot_run_or_cannot_reach_the_goal_are_never_planned() -> None:
+    result = compile_file(TEA)
+    assert [(w.kind, w.severity) for w in result.warnings] == [(Kind.UNREACHABLE_FLUENT, "warning")]
+    assert "'heat-on-stove kettle2'" in result.warnings[0].message
+    aog = result.aog
+    problem = problem_from_aog(aog)
+    makespans = set()
+    for solver in ("dp", "cpsat"):
+        schedule = plan(aog, solver=solver)
+        assert validate_schedule(problem, schedule, aog) is None
+        # wiping leaves the mug dirty, and the goal says (not (dirty mug-1)); the stove is unpowered
+        assert {aog.node(c).label for c in schedule.choices.values()} == {"wash-mug mug-1", "heat-on-hob kettle2"}
+        assert schedule.optimal
+        makespans.add(schedule.makespan)
+    assert len(makespans) == 1
+
+
+@pytest.mark.parametrize("path", [TEA, BAKERY], ids=lambda p: p.name)
+def test_fmt_of_a_fixture_recipe_compiles_to_the_same_aog(path: Path) -> None:
+    spec = compile_file(path)
+    text = fmt_spec(load_spec(path), path.read_text() if path.suffix == ".xcook" else None)
+    again = compile_spec(parse_spec(text, "formatted.xcook"))
+    assert aog_json(again.aog) == aog_json(spec.aog)
+
+
+def _simmering(aog: AoG, solver: str) -> tuple[float, list[tuple[float, float]]]:
+    """The makespan and the (start, end) of every onion's simmering in the solver's schedule."""
+    problem = problem_from_aog(aog)
+    simmer = {t.id for t in aog.terminals() if t.action == "simmer"}
+    pot = {task.id for task in problem.tasks if simmer & set(task.nodes)}
+    schedule = plan(aog, solver=solver)
+    assert validate_schedule(problem, schedule, aog) is None
+    windows = [(step.end, step.ready) for rows in schedule.agents.values() for row in rows
+               for step in row.steps if step.id in pot]
+    return schedule.makespan, sorted(windows)
+
+
+def _most_at_once(windows: list[tuple[float, float]]) -> int:
+    return max(sum(s <= t < e for s, e in windows) for t, _ in windows)
+
+
+@pytest.mark.parametrize("solver", ["dp", "cpsat"])
+def test_the_soup_pot_holds_two_simmering_onions_and_one_when_its_capacity_is_one(solver: str) -> None:
+    aog = compile_file(SOUP).aog
+    assert [(a.name, a.kind) for a in aog.agents] == [("chef", "human"), ("arm1", "robot"), ("arm2", "robot")]
+    assert all(t.agents == ["arm1", "arm2"] for t in aog.terminals() if t.action == "ladle")
+    makespan, windows = _simmering(aog, solver)
+    assert len(windows) == 3 and _most_at_once(windows) <= 2
+    text = SOUP.read_text().replace("(P pot :capacity 2)", "(P pot :capacity 1)")
+    assert text != SOUP.read_text()
+    single = compile_spec(parse_spec(text, "soup1.xcook")).aog
+    makespan1, windows1 = _simmering(single, solver)
+    assert len(windows1) == 3 and _most_at_once(windows1) == 1
+    assert makespan1 >= makespan
+
+
+@pytest.mark.parametrize("cells", [1, 2, 3, 7])
+def test_the_planner_walks_as_long_as_the_world_at_a_speed_of_1_2(cells: int) -> None:
+    aog = compile_file(SOUP).aog  # the chef walks 1.2 cells/s: 83.3 ticks of 0.01 s per cell
+    chef = next(a for a in aog.agents if a.name == "chef")
+    world = World(aog, tick=1 / TICKS_PER_SECOND)
+    row, col = chef.start
+    world.command_path("chef", [(row, col + k) for k in range(1, cells + 1)])
+    steps = 0
+    while world.bodies["chef"].moving:
+        world.step()
+        steps += 1
+    assert steps == walk_ticks(cells, chef.speed) == math.ceil(cells / chef.speed * TICKS_PER_SECOND)
