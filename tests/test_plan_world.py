@@ -51,7 +51,8 @@ def _variant(text: str, seed: int) -> str:
     rng = random.Random(seed)
     text = re.sub(r":duration [0-9.]+", lambda m: f":duration {rng.randint(2, 16) / 4:g}", text)
     text = re.sub(r"\((human|robot) ([0-9.]+)\)", lambda m: f"({m.group(1)} {rng.randint(2, 16) / 4:g})", text)
-    text = re.sub(r":speed [0-9.]+", lambda m: f":speed {rng.choice([0.5, 0.7, 0.8, 0.9, 1.0, 1.2, 1.25, 2.0]):g}", text)
+    speeds = [0.5, 0.7, 0.8, 0.9, 1.0, 1.2, 1.25, 2.0]
+    text = re.sub(r":speed [0-9.]+", lambda m: f":speed {rng.choice(speeds):g}", text)
     return re.sub(r":capacity [0-9]+", lambda m: f":capacity {rng.choice([1, 2])}", text)
 
 

@@ -5,6 +5,7 @@ an agent oven_bot, a 14x6 layout)."""
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -124,3 +125,22 @@ def test_the_planner_walks_as_long_as_the_world_at_a_speed_of_1_2(cells: int) ->
         world.step()
         steps += 1
     assert steps == walk_ticks(cells, chef.speed) == math.ceil(cells / chef.speed * TICKS_PER_SECOND)
+
+
+def test_validate_names_the_sub_task_of_a_violation_by_its_label(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    from xcook.cli import main
+
+    good = tmp_path / "plan.json"
+    assert main(["plan", str(SOUP), "--solver", "dp", "-o", str(good)]) == 0
+    assert main(["validate", str(SOUP), str(good)]) == 0
+    data = json.loads(good.read_text())
+    schedule = data["dp"]["schedule"] if "dp" in data else data
+    slot = next(s for s in schedule["agents"]["arm1"] if s["label"].startswith("ladle-and-serve"))
+    schedule["agents"]["chef"].append(slot)  # the same sub-task twice
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(schedule))
+    capsys.readouterr()
+    assert main(["validate", str(SOUP), str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert f"'{slot['subtask']}' is scheduled twice ('{slot['subtask']}' is {slot['label']})" in err

@@ -238,6 +238,14 @@ def validate_schedule_cli(spec_path: str, schedule_path: str) -> int:
         if violation is None:
             print(f"{label}: valid, makespan {schedule.makespan:g} s")
         else:
-            print(f"{schedule_path}: error: {name}: {violation}", file=sys.stderr)
+            print(f"{schedule_path}: error: {name}: {violation}{_named(problem, violation)}", file=sys.stderr)
             code = 1
     return code
+
+
+def _named(problem: Problem, violation: Violation) -> str:
+    """" ('n6' is start-pot onion-1)": the label of the sub-task a violation names by id."""
+    tid = violation.subtask
+    if tid is None or tid not in problem.index or problem.task(tid).label in violation.message:
+        return ""
+    return f" ('{tid}' is {problem.task(tid).label})"
