@@ -17,7 +17,7 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_file, compile_spec, load_spec
 from xcook.diagnostics import Kind
-from xcook.runtime.explain import action_phrase, gerund, subtask_phrase
+from xcook.runtime.explain import action_phrase, content, gerund, subtask_phrase
 from xcook.runtime.world import World
 from xcook.solvers import plan, problem_from_aog, validate_schedule
 from xcook.solvers.problem import TICKS_PER_SECOND, walk_ticks
@@ -144,3 +144,22 @@ def test_validate_names_the_sub_task_of_a_violation_by_its_label(tmp_path: Path,
     assert main(["validate", str(SOUP), str(bad)]) == 1
     err = capsys.readouterr().err
     assert f"'{slot['subtask']}' is scheduled twice ('{slot['subtask']}' is {slot['label']})" in err
+
+
+def test_with_two_robots_the_one_whose_sub_task_the_human_pursues_explains() -> None:
+    from xcook.runtime.inference import Posterior
+    from xcook.runtime.mind import RobotMind, default_planner
+    from xcook.runtime.params import Params
+
+    world = World(compile_file(SOUP).aog)
+    mind = RobotMind(world, default_planner(), Params(), robots=["arm1", "arm2"], humans=["chef"])
+    for robot in ("arm1", "arm2"):
+        slots = mind.schedule.agents[robot]
+        taken = slots[0].subtask  # the human is seen doing this robot's first sub-task
+        post = Posterior(0.0, {taken: 0.9, "idle": 0.1}, {})
+        assert mind.speaker(post) == robot
+        said = mind.explanation("chef", post, disparity=True)
+        own = content(world, robot, *mind.goal(robot), "chef", *mind.planned("chef"))
+        assert (said.robot_subtask, said.robot_goal) == (own.robot_subtask, own.robot_goal)
+    idle = Posterior(0.0, {"idle": 1.0}, {})
+    assert mind.speaker(idle) == "arm1"  # nothing of a robot's: the first robot

@@ -255,7 +255,7 @@ class Episode:
             return []
         policy.fired(w.t)
         mind.explained(h)
-        speaker = self.robots[0]
+        speaker = mind.speaker(post)
         hsub = mind.planned(h)[0]
         inferred = post.best()
         c = mind.explanation(h, post, disparity)

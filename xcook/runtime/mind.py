@@ -219,11 +219,18 @@ class RobotMind:
         if d is not None:
             d.explained = self.world.t
 
+    def speaker(self, post: Posterior) -> str:
+        """The robot that explains: the one pg^r gives the sub-task the human is inferred to pursue
+        (with several robots, the disparity is about its plan), else the first robot."""
+        inferred = post.best()
+        owner = self.owner(inferred) if inferred in self.world.tasks.subtasks else None
+        return owner if owner in self.robots else self.robots[0]
+
     def explanation(self, human: str, post: Posterior, disparity: bool) -> Content:
-        """What the first robot says to the human now: both agents' goals in pg^r and, on a
+        """What the speaking robot says to the human now: both agents' goals in pg^r and, on a
         disparity with the plan's expectation, the inferred cause (the run and replay both use it)."""
         w = self.world
-        speaker = self.robots[0]
+        speaker = self.speaker(post)
         rsub, rtid = self.goal(speaker)
         hsub, htid = self.planned(human)
         cause = None
