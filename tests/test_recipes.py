@@ -1,7 +1,8 @@
 """Recipes unlike the shipped ones, end to end: specs/soup.xcook (three agents with their own names, a
 pot of capacity 2), tests/data/tea.xcook (Or branches that can never run or never reach a negative
-goal, nested tasks, stations named hob_1 and hatch-9) and tests/data/bakery.yaml (YAML, a sub-type,
-an agent oven_bot, a 14x6 layout)."""
+goal, nested tasks, stations named hob_1 and hatch-9), tests/data/bakery.yaml (YAML, a sub-type,
+an agent oven_bot, a 14x6 layout) and tests/data/deli.xcook (a :subtask method over nested tasks,
+an explicit :agent, equality, agents alice and r2-d2)."""
 
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SOUP = ROOT / "specs" / "soup.xcook"
 TEA = ROOT / "tests" / "data" / "tea.xcook"
 BAKERY = ROOT / "tests" / "data" / "bakery.yaml"
+DELI = ROOT / "tests" / "data" / "deli.xcook"
 
 
 def _subtask(w: World, label: str) -> str:
@@ -74,7 +76,7 @@ def test_or_branches_that_cannot_run_or_cannot_reach_the_goal_are_never_planned(
     assert len(makespans) == 1
 
 
-@pytest.mark.parametrize("path", [TEA, BAKERY], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", [TEA, BAKERY, DELI], ids=lambda p: p.name)
 def test_fmt_of_a_fixture_recipe_compiles_to_the_same_aog(path: Path) -> None:
     spec = compile_file(path)
     text = fmt_spec(load_spec(path), path.read_text() if path.suffix == ".xcook" else None)
@@ -163,3 +165,56 @@ def test_with_two_robots_the_one_whose_sub_task_the_human_pursues_explains() -> 
         assert (said.robot_subtask, said.robot_goal) == (own.robot_subtask, own.robot_goal)
     idle = Posterior(0.0, {"idle": 1.0}, {})
     assert mind.speaker(idle) == "arm1"  # nothing of a robot's: the first robot
+
+
+def _check_errors(text: str) -> list[tuple[Kind, int, int, str]]:
+    from xcook.diagnostics import XcookError
+
+    with pytest.raises(XcookError) as info:
+        compile_spec(parse_spec(text, "deli.xcook"))
+    return [(d.kind, d.span.line, d.span.col, d.message) for d in info.value.diagnostics
+            if d.severity == "error" and d.span]
+
+
+def _line_col(text: str, snippet: str, at: str) -> tuple[int, int]:
+    index = text.index(snippet) + snippet.index(at)
+    return text.count("\n", 0, index) + 1, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def test_deli_plans_with_a_sub_task_over_nested_tasks_and_an_explicit_actor() -> None:
+    aog = compile_file(DELI).aog
+    stuff = [n for n in aog.nodes if n.label.startswith("stuff-both")]
+    assert len(stuff) == 2 and all(n.kind == "and" and n.subtask for n in stuff)
+    problem = problem_from_aog(aog)
+    spans = set()
+    for solver in ("dp", "cpsat"):
+        schedule = plan(aog, solver=solver)
+        assert validate_schedule(problem, schedule, aog) is None and schedule.optimal
+        spans.add(schedule.makespan)
+        # the htn orders the first sandwich before the second
+        rows = [sl for row in schedule.agents.values() for sl in row]
+        end1 = max(sl.end for sl in rows if "rye1" in sl.label)
+        assert all(sl.start >= end1 - 1e-9 for sl in rows if "rye2" in sl.label)
+    assert len(spans) == 1
+
+
+def test_check_reports_an_or_node_inside_a_sub_task_at_its_call() -> None:
+    text = DELI.read_text()
+    second = ("  (:method add-first-by-hand\n    :parameters (?b - bread ?f - filling ?a - agent)\n"
+              "    :task (add ?b ?f)\n    :ordered-subtasks (and (pick ?f fridge ?a) (first-fill ?a ?b ?f)))\n")
+    text = text.replace("  (:method add-second", second + "  (:method add-second")
+    errors = _check_errors(text)
+    call = ":subtask\n    :ordered-subtasks (and (add ?b ?f)"
+    assert [e[:3] for e in errors] == [(Kind.UNSUPPORTED, *_line_col(text, call, "(add ?b ?f)"))]
+    assert "contains the Or node 'add rye1 ham1'" in errors[0][3]
+
+
+def test_check_reports_a_sub_task_no_single_agent_can_do() -> None:
+    text = DELI.read_text().replace("    :location block\n    :duration ((alice 2.0) (r2-d2 3.0))",
+                                    "    :location block\n    :agents (alice)\n    :duration ((alice 2.0))")
+    text = text.replace("    :agent ?a\n    :location ?s\n    :duration ((alice 1.0) (r2-d2 1.5))",
+                        "    :agent ?a\n    :location ?s\n    :agents (r2-d2)\n    :duration ((r2-d2 1.5))")
+    errors = _check_errors(text)
+    assert [e[0] for e in errors] == [Kind.STATION_UNREACHABLE] * len(errors) and errors
+    assert errors[0][1:3] == _line_col(text, "(:method cut-bread", "cut-bread")
+    assert "no single agent can perform every action of sub-task 'cut-bread rye1'" in errors[0][3]
