@@ -156,7 +156,7 @@ LONG = """\
     :location ?source-station
     :duration 1.0
     :precondition (and (at ?first-object ?source-station) (at ?second-object ?source-station) (hand-empty ?a) (at ?o ?source-station))
-    :effect (and (holding ?a ?first-object) (not (at ?first-object ?source-station)) (not (hand-empty ?a))))
+    :effect (and (at ?second-object ?source-station) (not (at ?first-object ?source-station)) (hand-empty ?a)))
   (:task go)
   (:method go-1
     :task (go)
@@ -169,7 +169,7 @@ LONG = """\
   (:stations (S shelf))
   (:init (at lettuce-number-one shelf) (at lettuce-number-two shelf) (at lettuce-number-three shelf) (hand-empty human))
   (:htn :subtasks (go))
-  (:goal (and (holding human lettuce-number-one) (at lettuce-number-two shelf) (at lettuce-number-three shelf))))
+  (:goal (and (not (at lettuce-number-one shelf)) (at lettuce-number-two shelf) (at lettuce-number-three shelf))))
 """  # noqa: E501 - the long lines are the point
 
 
