@@ -315,3 +315,10 @@ def test_a_sub_task_that_leaves_the_hand_full_is_reported_by_check_at_its_method
     errors = _errors(text)
     assert [e[:3] for e in errors] == [(Kind.UNSUPPORTED, *_at(text, "(:method @@cook-it"))]
     assert "'cook-it egg1' leaves human's hand full" in errors[0][3]
+
+
+def test_a_misspelt_agent_in_a_duration_is_one_diagnostic_that_names_the_agent_left_without_one() -> None:
+    text = MINI.replace("((human 1.0) (robot 2.0))", "((human 1.0) (robto 2.0))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.UNKNOWN_AGENT, *_at(text, "(human 1.0) @@(robto 2.0)"))]
+    assert "unknown agent 'robto'" in errors[0][3] and "did you mean 'robot'?" in errors[0][3]

@@ -122,10 +122,15 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
     for name in action.agents or []:
         if key(name) not in sym.agents:
             diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}'", action.at(f"agents.{name}"))
+    allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
+    given = {key(n) for n in action.duration}
+    missing = [a for a in allowed if key(a) in sym.agents and key(a) not in given] if "*" not in given else []
+    unknown = [n for n in action.duration if n != "*" and key(n) not in sym.agents]
     for name, seconds in action.duration.items():
         where = action.spans.get(f"duration.{name}", action.at("duration"))
-        if name != "*" and key(name) not in sym.agents:
-            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration", where)
+        if name in unknown:  # one misspelt name is one mistake: the agent left without a duration is named here
+            hint = f" (did you mean '{missing[0]}'? it has no duration)" if len(missing) == len(unknown) == 1 else ""
+            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration{hint}", where)
         if not math.isfinite(seconds) or seconds <= 0:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not a positive, "
                         "finite number of seconds", where)
@@ -138,14 +143,10 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
     elif action.passive and len(set(action.duration.values())) > 1:
         diags.error(Kind.BAD_DURATION, f"passive process '{action.name}' runs on its own: give one ':duration' for "
                     "every agent", action.at("duration"))
-    elif "*" not in action.duration:
-        allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
-        given = {key(n) for n in action.duration}
-        for agent in allowed:
-            if key(agent) in sym.agents and key(agent) not in given:
-                diags.error(Kind.MISSING_DURATION,
-                            f"agent '{agent}' may perform '{action.name}' but has no duration for it",
-                            action.at("duration"))
+    elif not unknown:
+        for agent in missing:
+            message = f"agent '{agent}' may perform '{action.name}' but has no duration for it"
+            diags.error(Kind.MISSING_DURATION, message, action.at("duration"))
     if action.location is not None:
         loc = action.location
         if loc.is_variable:
