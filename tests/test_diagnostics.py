@@ -12,6 +12,7 @@ import pytest
 
 from xcook.compiler import compile_spec
 from xcook.compiler.parse import parse_spec
+from xcook.compiler.yaml_front import parse_yaml
 from xcook.compiler.pipeline import Compiled
 from xcook.diagnostics import Kind, XcookError
 
@@ -322,3 +323,25 @@ def test_a_misspelt_agent_in_a_duration_is_one_diagnostic_that_names_the_agent_l
     errors = _errors(text)
     assert [e[:3] for e in errors] == [(Kind.UNKNOWN_AGENT, *_at(text, "(human 1.0) @@(robto 2.0)"))]
     assert "unknown agent 'robto'" in errors[0][3] and "did you mean 'robot'?" in errors[0][3]
+
+
+@pytest.mark.parametrize(("old", "new"), [("(robot :start r", "(robot :start q"), ('"Xh rC"', '"Xh qC"')])
+def test_a_start_symbol_missing_from_the_layout_beside_one_unknown_symbol_is_one_diagnostic(old: str,
+                                                                                            new: str) -> None:
+    text = MINI.replace(old, new)
+    errors = _errors(text)
+    start = "q" if "start q" in new else "r"
+    assert [e[:3] for e in errors] == [(Kind.AGENT_START, *_at(text, f"(robot @@:start {start}"))]
+    stray = "r" if start == "q" else "q"
+    assert f"start symbol '{start}' of 'robot' is not on the layout" in errors[0][3]
+    assert f"unknown symbol '{stray}' (row 2, column 4): is it robot's?" in errors[0][3]
+
+
+def test_a_yaml_layout_symbol_is_located_in_its_row() -> None:
+    text = (Path(__file__).parent / "data" / "bakery.yaml").read_text()
+    bad = text.replace('"X         o  X"', '"X      ?  o  X"')
+    with pytest.raises(XcookError) as info:
+        compile_spec(parse_yaml(bad, "bakery.yaml"))
+    [d] = [d for d in info.value.diagnostics if d.kind == Kind.LAYOUT_UNKNOWN_SYMBOL]
+    line = bad.splitlines().index('    - "X      ?  o  X"') + 1
+    assert d.span is not None and (d.span.line, d.span.col) == (line, len('    - "X      ?'))

@@ -255,6 +255,18 @@ class Problem(Node):
     goal: list[LiteralField] = []
     htn: TaskNetwork | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _row_spans(cls, data: Any) -> Any:
+        """YAML: each layout row's span ``layout.i`` one column before its text, as the .xcook
+        front end records a row at its opening quote (so a cell's column is the row's + 1 + index)."""
+        rows = data.get("layout") if isinstance(data, dict) else None
+        if not isinstance(rows, list):
+            return data
+        spans = {f"layout.{i}": Span(sp.path, sp.line, sp.col - 1) for i, row in enumerate(rows)
+                 if (sp := getattr(row, "span", None)) is not None}
+        return {**data, "__spans__": {**data.get("__spans__", {}), **spans}} if spans else data
+
 
 class Spec(Node):
     """A whole recipe: a domain and a problem."""

@@ -350,17 +350,29 @@ def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
         hint = f" ('{orphans[0]}' on the layout is nobody's start now: is it {ag.name}'s?)" if orphans else ""
         diags.error(Kind.AGENT_START, f"agents '{first.name}' and '{ag.name}' both start at '{ag.start}'; each agent "
                     f"needs a start symbol of its own{hint}", ag.at("start"))
+    # an agent's start symbol missing from the layout and one unknown symbol on it: one mistake, said once
+    cells = {ch for row in p.layout for ch in row}
+    absent = [symbol for symbol in start_symbols if symbol not in cells]
+    strays = [ch for ch, where in unknown.items() if len(where) == 1 and ch.isalpha() and ch not in orphans[:1]]
+    stray = strays[0] if len(absent) == 1 and len(strays) == 1 else None
     for ch, where in unknown.items():
-        if ch not in orphans[:1]:
+        if ch not in orphans[:1] and ch != stray:
             for at in where:
                 diags.error(Kind.LAYOUT_UNKNOWN_SYMBOL, f"unknown layout symbol '{ch}'", at)
-    grid = read_grid(p.layout, set(station_symbols), set(start_symbols) | set(orphans[:1]))  # as it was meant
+    meant = set(start_symbols) | set(orphans[:1]) | ({stray} if stray else set())
+    grid = read_grid(p.layout, set(station_symbols), meant)  # as it was meant
     reach: set[tuple[int, int]] = set()
     for symbol, ag in start_symbols.items():
-        if symbol not in grid.start_cells:
-            diags.error(Kind.AGENT_START, f"start symbol '{symbol}' of '{ag.name}' is not on the layout",
+        if symbol not in cells:
+            hint = ""
+            if stray is not None:
+                r, c = grid.start_cells[stray]
+                hint = (f"; the layout has the unknown symbol '{stray}' (row {r + 1}, column {c + 1}): "
+                        f"is it {ag.name}'s?")
+                reach |= reachable_floor(grid, grid.start_cells[stray])
+            diags.error(Kind.AGENT_START, f"start symbol '{symbol}' of '{ag.name}' is not on the layout{hint}",
                         ag.at("start"))
-        else:
+        elif symbol in grid.start_cells:
             reach |= reachable_floor(grid, grid.start_cells[symbol])
     for symbol, st in station_symbols.items():
         if symbol not in grid.station_cells:
