@@ -12,8 +12,8 @@ import pytest
 
 from xcook.compiler import compile_spec
 from xcook.compiler.parse import parse_spec
-from xcook.compiler.yaml_front import parse_yaml
 from xcook.compiler.pipeline import Compiled
+from xcook.compiler.yaml_front import parse_yaml
 from xcook.diagnostics import Kind, XcookError
 
 MINI = (Path(__file__).parent / "data" / "mini.xcook").read_text()
