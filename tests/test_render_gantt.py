@@ -80,3 +80,20 @@ def test_a_short_sub_task_widens_the_chart_instead_of_cutting_its_label() -> Non
     svg = run_dot(gantt_dot(schedule), "svg").decode()
     width = float(re.search(r'<svg width="([\d.]+)pt"', svg).group(1))  # type: ignore[union-attr]
     assert 1000 < width <= 1700
+
+
+def test_a_passive_process_is_a_thin_band_after_its_agents_bar_not_part_of_it() -> None:
+    aog = compile_file(SPECS / "burger.xcook").aog
+    schedule = plan(aog, solver="dp")
+    nodes = _nodes(gantt_dot(schedule, aog))
+    passive = [(list(schedule.agents).index(agent), k, s) for agent, row in schedule.agents.items()
+               for k, s in enumerate(row) if s.steps and s.steps[-1].ready > s.steps[-1].end]
+    assert passive  # the grill cooks on its own
+    for i, k, s in passive:
+        bar, band = nodes[f"slot{i}_{k}"], nodes[f"process{i}_{k}"]
+        agent_part = s.steps[-1].end - s.start
+        process = s.end - s.steps[-1].end
+        assert float(band["width"]) / float(bar["width"]) == pytest.approx(process / agent_part, rel=0.02)
+        assert float(band["height"]) < float(bar["height"])
+    assert len([n for n in nodes if n.startswith("process")]) == len(passive)
+    assert "a process running on its own" in nodes["xlabel"]["label"]

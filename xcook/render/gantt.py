@@ -5,7 +5,9 @@ like every other view: ``.dot`` as it is, ``.svg``/``.png``/``.pdf`` through Gra
 the sub-task's method (all "prepare-lettuce" sub-tasks share a hue, each instance a shade) so the
 same kind of work reads alike across agents. The walk between two sub-tasks of an agent (from where
 one ends to where the next starts, drawn right after the first ends) is a grey band; walking inside
-a sub-task is part of its bar. Labels are never cut: the chart is widened until each label fits its
+a sub-task is part of its bar. A sub-task that ends with a passive process (the grill cooks on its own)
+has a bar as long as its agent works on it and, after it, a thin band in its colour until the process
+is done: the agent is free meanwhile. Labels are never cut: the chart is widened until each label fits its
 bar (wrapped on up to three lines); a label that still does not fit is numbered and listed below.
 """
 
@@ -91,6 +93,11 @@ def _needed_width(label: str) -> float:
     return width + 6
 
 
+def busy_until(slot: Slot) -> float:
+    """When the agent's own part of the sub-task ends (before the passive process it started, if any)."""
+    return slot.units()[-1][2]
+
+
 def walks(schedule: Schedule, aog: ir.AoG) -> dict[str, list[tuple[float, float]]]:
     """Per agent, the (start, end) in seconds of each walk between its sub-tasks, from the layout's
     distances; empty when the schedule does not match the AoG's sub-tasks."""
@@ -117,7 +124,7 @@ def walks(schedule: Schedule, aog: ir.AoG) -> dict[str, list[tuple[float, float]
             if seconds > 0:
                 segments.append((free, min(free + seconds, s.start)))
             here = last.end_station or last.start_station or here
-            free = s.end
+            free = busy_until(s)
         out[agent] = segments
     return out
 
@@ -130,7 +137,7 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
     t_min = min([0.0, *(s.start for s in slots)])
     span = max(schedule.makespan - t_min, 1e-9)
     base = min(PX_PER_S_MAX, (BASE_WIDTH - LEFT - RIGHT) / span)
-    wanted = max([base, *(_needed_width(s.label) / max(s.end - s.start, 1e-9) for s in slots)])
+    wanted = max([base, *(_needed_width(s.label) / max(busy_until(s) - s.start, 1e-9) for s in slots)])
     scale = min(wanted, max(base, (MAX_WIDTH - LEFT - RIGHT) / span))
     walked = walks(schedule, aog) if aog is not None else {}
 
@@ -138,7 +145,7 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
         return LEFT + (t - t_min) * scale
 
     axis_y = TOP + len(agents) * (ROW_H + ROW_GAP)
-    unfit = sum(1 for s in slots if wrap(s.label, max((s.end - s.start) * scale, 1.0) - 6) is None)
+    unfit = sum(1 for s in slots if wrap(s.label, max((busy_until(s) - s.start) * scale, 1.0) - 6) is None)
     height = axis_y + BOTTOM + 14 * unfit + 6
     pin = _Pins(height)
     notes: list[tuple[int, Slot]] = []
@@ -154,7 +161,12 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
         for k, s in enumerate(schedule.agents[agent]):
             fam = _family(s.subtask, s.label, aog)
             shades[fam] = shades.get(fam, -1) + 1
-            w = max((s.end - s.start) * scale, 1.0)
+            busy = busy_until(s)
+            w = max((busy - s.start) * scale, 1.0)
+            if s.end > busy + 1e-9:  # the process it started runs on while the agent is free
+                shapes.append(pin.box(f"process{i}_{k}", x(busy), y_top + ROW_H * 0.4, (s.end - busy) * scale,
+                                      ROW_H * 0.2, _colour(fam, shades[fam]), "", dashed=True,
+                                      tooltip=f"{s.label} ({s.subtask}): runs on its own {busy:g}-{s.end:g} s"))
             lines = wrap(s.label, w - 6)
             if lines is None:
                 notes.append((len(notes) + 1, s))
@@ -176,6 +188,8 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
         t += step
     shapes.append(pin.line("axis", LEFT, axis_y, x(schedule.makespan), axis_y, "black"))
     legend = "   grey dashed bands: walking between sub-tasks" if walked else ""
+    if any(s.end > busy_until(s) + 1e-9 for s in slots):
+        legend += "   thin bands: a process running on its own"
     shapes.append(pin.text("xlabel", "time (s)" + legend, LEFT + span * scale / 2, axis_y + 28, 10))
     y = axis_y + BOTTOM
     for n, s in notes:
