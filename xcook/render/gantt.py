@@ -1,14 +1,15 @@
 """The schedule as a Gantt chart (the paper's Fig. 6): one row per agent, a colour per sub-task.
 
 DOT text with every shape pinned at its position (``layout=neato``, points), so the chart is written
-like every other view: ``.dot`` as it is, ``.svg``/``.png``/``.pdf`` through Graphviz. Colours come from
-the sub-task's method (all "prepare-lettuce" sub-tasks share a hue, each instance a shade) so the
-same kind of work reads alike across agents. The walk between two sub-tasks of an agent (from where
-one ends to where the next starts, drawn right after the first ends) is a grey band; walking inside
-a sub-task is part of its bar. A sub-task that ends with a passive process (the grill cooks on its own)
-has a bar as long as its agent works on it and, after it, a thin band in its colour until the process
-is done: the agent is free meanwhile. Labels are never cut: the chart is widened until each label fits its
-bar (wrapped on up to three lines); a label that still does not fit is numbered and listed below.
+like every other view: ``.dot`` as it is, ``.svg``/``.png``/``.pdf`` through Graphviz. Colours come
+from the sub-task's method (all "prepare-lettuce" sub-tasks share a hue, each instance a shade) so
+the same kind of work reads alike across agents. The walk between two sub-tasks of an agent (from
+where one ends to where the next starts, drawn right after the first ends) is a grey band; walking
+inside a sub-task is part of its bar. A sub-task that ends with a passive process (the grill cooks
+on its own) has a bar as long as its agent works on it and, after it, a thin band in its colour
+until the process is done: the agent is free meanwhile. Labels are never cut: the chart is widened
+until each label fits its bar (wrapped on up to three lines); a label that still does not fit is
+numbered and listed below.
 """
 
 from __future__ import annotations
