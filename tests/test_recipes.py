@@ -218,3 +218,17 @@ def test_check_reports_a_sub_task_no_single_agent_can_do() -> None:
     assert [e[0] for e in errors] == [Kind.STATION_UNREACHABLE] * len(errors) and errors
     assert errors[0][1:3] == _line_col(text, "(:method cut-bread", "cut-bread")
     assert "no single agent can perform every action of sub-task 'cut-bread rye1'" in errors[0][3]
+
+
+def test_an_episode_log_of_soup_scores_its_cook_not_its_robot_arms(tmp_path: Path) -> None:
+    from xcook.evaluation.baselines import tracks_of
+    from xcook.logs.schema import read_log
+    from xcook.runtime.episode import EpisodeConfig, run_episode
+
+    path = tmp_path / "soup.jsonl"
+    summary = run_episode(compile_file(SOUP).aog, EpisodeConfig(condition="mind", seed=1), spec=str(SOUP),
+                          log=str(path), progress=False)
+    assert summary.success and summary.agents == {"chef": "human", "arm1": "robot", "arm2": "robot"}
+    log = read_log(path)
+    assert [tr.player for tr in tracks_of(log)] == ["chef"]
+    assert [tr.player for tr in tracks_of(log, ["arm2"])] == ["arm2"]  # named, a robot is scored too

@@ -96,14 +96,15 @@ def kind_distances(log: Log) -> dict[str, dict[Cell, int]]:
 
 
 def tracks_of(log: Log, players: list[str] | None = None, name: str | None = None) -> list[Track]:
-    """One track per player (default: every agent of the header)."""
+    """One track per player (default: every agent of the header but its robots, whose moves xcook's
+    own plan made: the predictors are scored on people)."""
     header = log.header
     layout = header.layout.name or header.source.layout or "?"
     dists = kind_distances(log)
     lay = header.layout
     cell_kind = {(int(c[0]), int(c[1])): lay.station_kinds.get(st, st) for st, cs in lay.stations.items() for c in cs}
     out = []
-    for player in players or header.agent_names():
+    for player in players or [a.name for a in header.agents if a.role != "robot"]:
         n = len(log.ticks)
         cells: list[Cell] = []
         pos: list[tuple[float, float]] = []
