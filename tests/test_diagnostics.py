@@ -345,3 +345,11 @@ def test_a_yaml_layout_symbol_is_located_in_its_row() -> None:
     [d] = [d for d in info.value.diagnostics if d.kind == Kind.LAYOUT_UNKNOWN_SYMBOL]
     line = bad.splitlines().index('    - "X      ?  o  X"') + 1
     assert d.span is not None and (d.span.line, d.span.col) == (line, len('    - "X      ?'))
+
+
+def test_an_agent_named_like_a_station_is_one_diagnostic_naming_both() -> None:
+    text = MINI.replace("(robot :start r :speed 0.5)", "(shelf :start r :speed 0.5)")
+    text = text.replace("(hand-empty robot))", "(hand-empty shelf))").replace("(robot 2.0)", "(shelf 2.0)")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.DUPLICATE, *_at(text, "(@@shelf :start r"))]
+    assert "'shelf' is declared twice, as a station and as an agent" in errors[0][3]

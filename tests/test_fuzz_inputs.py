@@ -80,10 +80,12 @@ def xcli(*argv: str | Path) -> tuple[int, str]:
 
 def assert_located(code: int, err: str, *paths: Path) -> None:
     assert code in (0, 1), err
-    if code == 1:
-        first = err.splitlines()[0] if err else ""
+    if code == 1:  # every diagnostic located at an input; warnings (sorted by position) may come first
+        lines = err.splitlines()
         located = "|".join(re.escape(str(p)) for p in paths)
-        assert re.match(rf"^({located})(:\d+:\d+)?: error: \S", first), err[:3000]
+        diagnostic = rf"^({located})(:\d+:\d+)?: (error|warning|note): \S"
+        assert lines and re.match(diagnostic, lines[0]), err[:3000]
+        assert any(re.match(rf"^({located})(:\d+:\d+)?: error: \S", ln) for ln in lines), err[:3000]
 
 
 def fuzz_file(tmp: Path, name: str, data: bytes) -> Path:

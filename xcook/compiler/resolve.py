@@ -32,6 +32,7 @@ class Symbols:
     unknown_types: set[str] = field(default_factory=set)  # reported once each; their uses are not checked
     duplicate_stations: list[tuple[S.StationDecl, S.StationDecl]] = field(default_factory=list)  # (first, again)
     unresolved_stations: dict[str, int] = field(default_factory=dict)  # undeclared station name -> uses
+    clashing: set[str] = field(default_factory=set)  # names declared twice as different things: uses unchecked
 
     def is_unknown(self, typ: str) -> bool:
         """An undeclared type (already reported): nothing is checked against it."""
@@ -130,11 +131,22 @@ def _declare_object(sym: Symbols, name: str, typ: str, diags: Diagnostics, decl:
     if k in sym.objects:
         if sym.objects[k] == key(typ) and key(typ) in ("agent", "station"):
             return  # `human - agent` among the objects and again in (:agents ...) is fine
-        diags.error(Kind.DUPLICATE, f"object '{name}' is declared twice", decl.span)
+        first = sym.objects[k]
+        if first == key(typ):
+            diags.error(Kind.DUPLICATE, f"object '{name}' is declared twice", decl.span)
+        else:  # its uses would each contradict one of the two: they are not checked
+            sym.clashing.add(k)
+            diags.error(Kind.DUPLICATE, f"'{name}' is declared twice, as {an(first)} and as {an(key(typ))}; "
+                        "objects, stations and agents each need a name of their own", decl.span)
         return
     if key(typ) not in sym.parents:
         unknown_type(sym, typ, decl.at("type"), diags)
     sym.objects[k] = key(typ)
+
+
+def an(word: str) -> str:
+    """``an object``, ``a lettuce``: the indefinite article for a type name."""
+    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
 
 
 def check_params(params: list[S.TypedName], sym: Symbols, diags: Diagnostics) -> None:

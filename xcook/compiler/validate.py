@@ -7,18 +7,13 @@ import math
 from xcook.compiler import spec as S
 from xcook.compiler.graphs import find_cycle, on_cycles
 from xcook.compiler.layout import COUNTER, FLOOR, reachable_floor, read_grid
-from xcook.compiler.resolve import Symbols, key
+from xcook.compiler.resolve import Symbols, an, key
 from xcook.diagnostics import Diagnostics, Kind, Span
 from xcook.inputs import MAX_SECONDS, MAX_SPEED, MIN_SPEED, TICK_SECONDS
 
 PROBABILITY_TOLERANCE = 1e-6
 REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions", ":equality", ":hierarchy",
                           ":method-preconditions", ":xcook"})
-
-
-def an(word: str) -> str:
-    """``an object``, ``a lettuce``: the indefinite article for a type name."""
-    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
 
 
 class Scope:
@@ -75,8 +70,8 @@ def check_args(what: str, params: list[S.TypedName], args: list[S.Term], span: S
     for arg, prm in zip(args, params, strict=False):
         want = key(prm.type)
         typ = term_type(arg, scope, sym, diags, station=sym.is_subtype(want, "station"))
-        if typ is None or sym.is_unknown(typ) or sym.is_unknown(want):
-            continue  # the unknown type is reported once where it is used first
+        if typ is None or sym.is_unknown(typ) or sym.is_unknown(want) or key(arg.name) in sym.clashing:
+            continue  # the unknown type (or the name declared as two things) is reported once
         if not sym.is_subtype(typ, want) and not (arg.is_variable and sym.is_subtype(want, typ)):
             diags.error(Kind.ARG_TYPE, f"argument '{arg.name}' of {what} is {an(typ)}, expected {an(prm.type)}",
                         arg.span)
