@@ -232,3 +232,15 @@ def test_an_episode_log_of_soup_scores_its_cook_not_its_robot_arms(tmp_path: Pat
     log = read_log(path)
     assert [tr.player for tr in tracks_of(log)] == ["chef"]
     assert [tr.player for tr in tracks_of(log, ["arm2"])] == ["arm2"]  # named, a robot is scored too
+
+
+def test_the_layout_view_names_each_station_and_a_limited_capacity() -> None:
+    from xcook.render.layout import layout_dot
+
+    aog = compile_file(SOUP).aog
+    dot = layout_dot(aog)
+    for st in aog.layout.stations:
+        assert f">{st.name}" in dot
+        assert (f"{st.name}<br/>(capacity {st.capacity})" in dot) == (st.capacity is not None)
+    assert any(st.capacity == 2 for st in aog.layout.stations)
+    assert all(f">{a.name}<" in dot for a in aog.agents)

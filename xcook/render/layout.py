@@ -1,4 +1,5 @@
-"""The kitchen grid as DOT (an HTML table): counters, floor, stations by name, agents' start cells."""
+"""The kitchen grid as DOT (an HTML table): counters, floor, stations by name (with their capacity,
+how many processes run there at once, when the spec limits it), agents' start cells."""
 
 from __future__ import annotations
 
@@ -16,15 +17,19 @@ def layout_dot(aog: ir.AoG) -> str:
     for r, row in enumerate(rows):
         tds = []
         for c, ch in enumerate(row):
+            lines: list[str] = []
             if (r, c) in station_at:
-                text, colour = station_at[(r, c)].name, COLOURS["station"]
+                st = station_at[(r, c)]
+                lines, colour = [st.name], COLOURS["station"]
+                if st.capacity is not None:
+                    lines.append(f"(capacity {st.capacity})")
             elif (r, c) in start_at:
-                text, colour = start_at[(r, c)].name, COLOURS["start"]
+                lines, colour = [start_at[(r, c)].name], COLOURS["start"]
             elif ch in "X#":
-                text, colour = "", COLOURS["counter"]
+                colour = COLOURS["counter"]
             else:
-                text, colour = "", COLOURS["floor"]
-            body = f'<font point-size="8">{html_escape(text)}</font>' if text else " "
+                colour = COLOURS["floor"]
+            body = f'<font point-size="8">{"<br/>".join(map(html_escape, lines))}</font>' if lines else " "
             tds.append(f'<td width="48" height="48" fixedsize="true" bgcolor="{colour}">{body}</td>')
         cells.append("<tr>" + "".join(tds) + "</tr>")
     table = '<table border="0" cellborder="1" cellspacing="0">' + "".join(cells) + "</table>"
