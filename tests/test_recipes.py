@@ -244,3 +244,14 @@ def test_the_layout_view_names_each_station_and_a_limited_capacity() -> None:
         assert (f"{st.name}<br/>(capacity {st.capacity})" in dot) == (st.capacity is not None)
     assert any(st.capacity == 2 for st in aog.layout.stations)
     assert all(f">{a.name}<" in dot for a in aog.agents)
+
+
+def test_run_of_a_kitchen_of_robots_only_reports_no_human(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from xcook.cli import main
+
+    spec = tmp_path / "robots.xcook"
+    spec.write_text(SOUP.read_text().replace("(chef :start c :speed 1.2 :kind human)",
+                                             "(chef :start c :speed 1.2 :kind robot)"))
+    assert main(["run", str(spec), "--seed", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "no human: done" in out and "human idle" not in out and "human belief" not in out

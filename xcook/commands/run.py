@@ -62,11 +62,14 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary.model_dump(mode="json"), indent=2))
         return code
     status = "done" if summary.success else f"FAILED ({summary.reason})"
-    print(f"{summary.spec}: {args.condition}, seed {args.seed}, human belief '{traits.error}': {status} "
-          f"in {summary.total_time:.1f} s (planned {summary.planned_makespan:.1f} s)")
+    people = "human" in summary.agents.values()
+    who = f"human belief '{traits.error}'" if people else "no human"
+    print(f"{summary.spec}: {args.condition}, seed {args.seed}, {who}: {status} "
+          f"in {summary.total_time:.1f} s (planned {summary.planned_makespan:g} s)")
     print(f"  orders delivered at: {', '.join(f'{t:.1f} s' for t in summary.order_times) or 'none'}")
-    print(f"  replans: {summary.replans}, human idle {summary.idle_time:.1f} s, robot idle "
-          f"{summary.robot_idle_time:.1f} s, inference {summary.inference_ms:.2f} ms/update")
+    idle = f"human idle {summary.idle_time:.1f} s, " if people else ""
+    print(f"  replans: {summary.replans}, {idle}robot idle {summary.robot_idle_time:.1f} s, "
+          f"inference {summary.inference_ms:.2f} ms/update")
     for e in summary.explanations:
         print(f"  {e.time:6.1f} s  to {e.receiver} [level {e.level}] {e.text}  ({e.trigger})")
     if not summary.success:
