@@ -255,3 +255,26 @@ def test_run_of_a_kitchen_of_robots_only_reports_no_human(tmp_path: Path, capsys
     assert main(["run", str(spec), "--seed", "2"]) == 0
     out = capsys.readouterr().out
     assert "no human: done" in out and "human idle" not in out and "human belief" not in out
+
+
+def _without_washing() -> str:
+    """tea.xcook with only the wiping method for the mug: nothing ever makes the mug clean."""
+    text = TEA.read_text()
+    start, end = text.index("  (:method wash-mug"), text.index("  (:method wipe-mug")
+    return (text[:start] + text[end:]).replace("    :probability 0.7\n", "")
+
+
+def test_a_negative_need_that_init_contradicts_and_nothing_deletes_is_one_error_at_its_action() -> None:
+    from xcook.diagnostics import XcookError
+
+    text = _without_washing()
+    with pytest.raises(XcookError) as info:
+        compile_spec(parse_spec(text, "tea.xcook"))
+    errors = [d for d in info.value.diagnostics if d.severity == "error"]
+    assert len(errors) == 1 and errors[0].kind == Kind.UNREACHABLE_FLUENT
+    assert errors[0].span is not None
+    assert (errors[0].span.line, errors[0].span.col) == _line_col(text, "(pour ?a ?k ?m)", "(pour")
+    assert "'pour kettle2 mug-1'" in errors[0].message and "(not (dirty mug-1))" in errors[0].message
+    assert "no action deletes it" in errors[0].message and "more actions cannot be performed" in errors[0].message
+    warnings = [d.message for d in info.value.diagnostics if d.severity == "warning"]
+    assert any("goal (not (dirty mug-1))" in w for w in warnings)

@@ -2,10 +2,11 @@
 
 - *Needs that can never hold.* Delete-relaxed reachability over the AoG's actions, per performing
   agent: an agent for whom some precondition of an action can never hold (not in ``:init``, and no
-  action that can run ever makes it, e.g. ``(hand-empty robot)`` missing from ``:init``) can never
-  perform it; it is dropped from the action's agents with a warning, and an action that no agent can
+  action that can run ever makes it, e.g. ``(hand-empty robot)`` missing from ``:init``; or a
+  ``(not ...)`` whose atom ``:init`` has and no action that can run deletes) can never perform it; it is dropped from the action's agents with a warning, and an action that no agent can
   ever perform is an error - unless an Or node above it has a branch without such actions: then the
-  planner never takes the branch holding it, a warning that names that branch.
+  planner never takes the branch holding it, a warning that names that branch. An action whose need
+  only such actions make is their consequence, counted in their diagnostic.
 - *Needs made too late.* A precondition that is not in ``:init`` and that only actions ordered after
   the action needing it make (an assembly order that places the producer after the consumer; actions
   in other branches of an Or node above both do not count) is an error: no schedule can satisfy it.
@@ -116,31 +117,48 @@ def _subtask_shapes(aog: ir.AoG, diags: Diagnostics, late: set[str]) -> None:
 
 # -- needs that can never hold ----------------------------------------------------------------------
 
-def relaxed_reachable(aog: ir.AoG) -> set[str]:
-    """Every atom some sequence of the AoG's actions can make true, ignoring deletes and order."""
-    reached = set(aog.init)
+def relaxed_reachable(aog: ir.AoG) -> tuple[set[str], set[str]]:
+    """Every atom some sequence of the AoG's actions can make true, and every atom of ``:init`` one can
+    make false (deletes it), ignoring order and the other direction of every effect: an action can run
+    once its atoms can be true and its ``not`` atoms false (not in ``:init``, or deleted)."""
+    reached, deleted = set(aog.init), set[str]()
     pending = [(t, agent) for t in aog.terminals() for agent in t.agents]
     changed = True
     while changed:
         changed = False
         left = []
         for t, agent in pending:
-            if all(ir.bind_agent(a, agent) in reached for a in t.pre):
+            if _unmet(t, agent, reached, deleted, set(aog.init)) is None:
                 reached.update(ir.bind_agent(a, agent) for a in t.add)
+                deleted.update(ir.bind_agent(a, agent) for a in t.delete)
                 changed = True
             else:
                 left.append((t, agent))
         pending = left
-    return reached
+    return reached, deleted
+
+
+def _unmet(t: ir.Terminal, agent: str, reached: set[str], deleted: set[str], init: set[str]) -> str | None:
+    """The first need of ``t`` done by ``agent`` that can never hold (``(not ...)`` for a negative one)."""
+    for a in t.pre:
+        if (b := ir.bind_agent(a, agent)) not in reached:
+            return b
+    for a in t.pre_not:
+        if (b := ir.bind_agent(a, agent)) in init and b not in deleted:
+            return f"(not {b})"
+    return None
 
 
 def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
-    reached = relaxed_reachable(aog)
-    makers: dict[str, list[ir.Terminal]] = {}
+    reached, deleted = relaxed_reachable(aog)
+    init = set(aog.init)
+    makers: dict[str, list[ir.Terminal]] = {}  # atom -> the actions that make it ("(not atom)": delete it)
     for t in aog.terminals():
         for agent in t.agents:
             for a in t.add:
                 makers.setdefault(ir.bind_agent(a, agent), []).append(t)
+            for a in t.delete:
+                makers.setdefault(f"(not {ir.bind_agent(a, agent)})", []).append(t)
     # one diagnostic per agent (or group of agents), at the first action in pre-order: the earliest step,
     # whose missing need is the cause; the later actions it blocks are counted, not reported
     Key = tuple[bool, tuple[str, ...], object]  # (nobody else, agents, where the Or branch it rules out is)
@@ -150,23 +168,32 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
     nevers: dict[str, dict[str, str]] = {}  # action -> agent -> a need that can never hold for it
     dead: set[str] = set()  # the actions nobody can ever perform
     for t in aog.terminals():
-        missing = {agent: next((b for a in t.pre if (b := ir.bind_agent(a, agent)) not in reached), None)
-                   for agent in t.agents}
+        missing = {agent: _unmet(t, agent, reached, deleted, init) for agent in t.agents}
         if never := {agent: atom for agent, atom in missing.items() if atom is not None}:
             nevers[t.id] = never  # (an action with no agent at all is reported by lower)
             if len(never) == len(t.agents):
                 dead.add(t.id)
     ruled_out = _dead_branches(aog, dead)
+    blamed: dict[str, Key] = {}  # an action nobody can perform -> the diagnostic that counts it
     for t in aog.terminals():
         if t.id not in nevers:
             continue
         never = nevers[t.id]
         everyone = t.id in dead
+        if everyone:  # its need is made only by actions already reported: a consequence, counted there
+            makes = makers.get(next(iter(never.values())), [])
+            cause = next((blamed[m.id] for m in makes if m.id in blamed), None)
+            if cause is not None and all(m.id in dead for m in makes):
+                blocked[cause] += 1
+                blamed[t.id] = cause
+                continue
         for group in [tuple(never)] if everyone else [(agent,) for agent in never]:
             branch = ruled_out.get(t.id) if everyone else None
             group_key: Key = (everyone, group, None if branch is None else aog.node(branch).source or branch)
             first.setdefault(group_key, (t, never[group[0]], branch))
             blocked[group_key] = blocked.get(group_key, 0) + 1
+            if everyone:
+                blamed[t.id] = group_key
         if not everyone:
             keep = [a for a in t.agents if a not in never]
             replaced[t.id] = t.model_copy(update={"agents": keep, "duration": {a: t.duration[a] for a in keep}})
@@ -219,6 +246,12 @@ def _dead_branches(aog: ir.AoG, dead: set[str]) -> dict[str, str]:
 
 
 def _why(atom: str, makers: dict[str, list[ir.Terminal]]) -> str:
+    if atom.startswith("(not ") and atom not in makers:
+        return "but :init has the atom and no action deletes it"
+    if atom.startswith("(not "):
+        labels = sorted({f"'{t.label}'" for t in makers[atom]})
+        return (f"but :init has the atom, and the actions that delete it ({', '.join(labels[:3])}"
+                f"{', ...' if len(labels) > 3 else ''}) can never run before it")
     if atom not in makers:
         return "which nothing in :init provides and no action makes"
     labels = sorted({f"'{t.label}'" for t in makers[atom]})

@@ -157,23 +157,19 @@ def _fluents(nodes: list[ir.Terminal | ir.AndNode | ir.OrNode], g: Grounding) ->
 
 def _goal_reachability(aog: ir.AoG, spec: S.Spec, diags: Diagnostics) -> None:
     """Warn when the problem has no goal (the planner then only runs the AoG), or when a goal fluent is
-    neither true initially nor added by any action of the AoG (relaxed)."""
+    neither true initially nor added by any action of the AoG, or a ``(not ...)`` goal holds initially
+    and no action deletes it (relaxed)."""
+    from xcook.compiler.causal import relaxed_reachable
+
     if not aog.goal and not aog.goal_not:
         diags.warning(Kind.MISSING_SECTION, "the problem has no goal '(:goal ...)': the planner cannot check that "
                       "a parse graph achieves anything", spec.problem.span)
-    reached = set(aog.init)
-    actions = [(t, agent) for t in aog.terminals() for agent in t.agents]
-    changed = True
-    while changed:
-        changed = False
-        for t, agent in actions:
-            if all(ir.bind_agent(a, agent) in reached for a in t.pre):
-                for a in t.add:
-                    bound = ir.bind_agent(a, agent)
-                    if bound not in reached:
-                        reached.add(bound)
-                        changed = True
+    reached, deleted = relaxed_reachable(aog)
     for g in aog.goal:
         if g not in reached:
             diags.warning(Kind.UNREACHABLE_GOAL, f"no parse graph can reach the goal {g}",
                           spec.problem.at("goal"))
+    for g in aog.goal_not:
+        if g in aog.init and g not in deleted:
+            diags.warning(Kind.UNREACHABLE_GOAL, f"no parse graph can reach the goal (not {g}): :init has {g} "
+                          "and no action deletes it", spec.problem.at("goal"))
