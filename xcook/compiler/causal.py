@@ -3,14 +3,14 @@
 - *Needs that can never hold.* Delete-relaxed reachability over the AoG's actions, per performing
   agent: an agent for whom some precondition of an action can never hold (not in ``:init``, and no
   action that can run ever makes it, e.g. ``(hand-empty robot)`` missing from ``:init``; or a
-  ``(not ...)`` whose atom ``:init`` has and no action that can run deletes) can never perform it; it is dropped from the action's agents with a warning, and an action that no agent can
-  ever perform is an error - unless an Or node above it has a branch without such actions: then the
+  ``(not ...)`` whose atom ``:init`` has and no action that can run deletes) can never perform it;
+  it is dropped from the action's agents with a warning, and an action that no agent can ever
+  perform is an error - unless an Or node above it has a branch without such actions: then the
   planner never takes the branch holding it, a warning that names that branch. An action whose need
   only such actions make is their consequence, counted in their diagnostic.
 - *Needs made too late.* A precondition that is not in ``:init`` and that only actions ordered after
   the action needing it make (an assembly order that places the producer after the consumer; actions
   in other branches of an Or node above both do not count) is an error: no schedule can satisfy it.
-
 - *Sub-tasks the planner cannot schedule.* One agent does a whole sub-task and ends it with its hand
   empty: a sub-task whose actions no single agent may all do, that holds an Or node, or that leaves
   its agent holding something is an error (planning would stop at the first of them).
