@@ -278,3 +278,17 @@ def test_a_negative_need_that_init_contradicts_and_nothing_deletes_is_one_error_
     assert "no action deletes it" in errors[0].message and "more actions cannot be performed" in errors[0].message
     warnings = [d.message for d in info.value.diagnostics if d.severity == "warning"]
     assert any("goal (not (dirty mug-1))" in w for w in warnings)
+
+
+def test_a_replan_from_a_state_missing_a_need_names_the_sub_task_at_its_spec_position() -> None:
+    from xcook.diagnostics import XcookError
+    from xcook.solvers.state import WorldState
+
+    aog = compile_file(SOUP).aog
+    fluents = [f for f in aog.init if f != "(at onion-1 larder)"]  # the onion vanished; nothing was done
+    with pytest.raises(XcookError) as info:
+        problem_from_aog(aog, WorldState(fluents=fluents))
+    [d] = info.value.diagnostics
+    chop = next(n for n in aog.nodes if n.label == "chop-onion onion-1")
+    assert d.node == chop.id and aog.span(d.node) is not None
+    assert "(at onion-1 larder)" in d.message

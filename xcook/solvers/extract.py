@@ -408,11 +408,11 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
                 if not ps:
                     raise XcookError(f"committed sub-task '{index[c].label}' ({c}) needs "
                                      f"{'' if val else 'not '}{a}, which does not hold and no open sub-task "
-                                     "makes true", Kind.PLAN, c)
+                                     "makes true", Kind.PLAN, index[c].sub)  # (an AoG node: its position)
                 waits.append(Wait(task=c, fluent=a, value=val, producers=ps, lag=walk.tail(c, agent, a, val)))
             elif not ps and index[c].option is None:
                 raise XcookError(f"sub-task '{index[c].label}' ({index[c].sub}) needs {'' if val else 'not '}{a}, "
-                                 "which does not hold and no open sub-task makes true", Kind.PLAN, c)
+                                 "which does not hold and no open sub-task makes true", Kind.PLAN, index[c].sub)
             elif index[c].sub in committed_subs:  # a later step of a running sub-task
                 inside.append(Wait(task=c, fluent=a, value=val, producers=ps, lag=0))
             if c not in fixed:
