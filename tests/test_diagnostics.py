@@ -13,6 +13,7 @@ import pytest
 from xcook.compiler import compile_spec
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import Compiled
+from xcook.compiler.yaml_front import parse_yaml
 from xcook.diagnostics import Kind, XcookError
 
 MINI = (Path(__file__).parent / "data" / "mini.xcook").read_text()
@@ -283,3 +284,72 @@ def test_plan_and_run_errors_carry_the_position_of_their_node(tmp_path: Path,
         assert main(command) == 1
         err = capsys.readouterr().err
         assert f"{spec}:{line}:{col}: error: sub-task 'both-eggs' contains the Or node 'cook egg1'" in err
+
+
+def test_an_action_in_an_or_branch_that_can_never_run_rules_out_the_branch_with_a_warning() -> None:
+    from xcook.solvers import plan
+
+    text = MINI.replace("(s1 (pick human ?f shelf))", "(s1 (pick human ?f counter))")
+    result = compile_text(text)
+    assert [(w.kind, w.span.line, w.span.col) for w in result.warnings if w.span] == [
+        (Kind.UNREACHABLE_FLUENT, *_at(text, "(s1 @@(pick human ?f counter))"))]
+    message = result.warnings[0].message
+    assert "(at egg1 counter)" in message and "never takes the branch 'cook-by-human egg1'" in message
+    aog = result.aog
+    for solver in ("dp", "cpsat"):
+        schedule = plan(aog, solver=solver)
+        chosen = {aog.node(c).label for c in schedule.choices.values()}
+        assert chosen == {"cook-it egg1", "cook-it egg2"}, solver
+
+
+def test_an_action_no_branch_can_avoid_is_still_an_error() -> None:
+    text = MINI.replace("(s1 (pick human ?f shelf))", "(s1 (pick human ?f counter))")
+    text = text.replace("(and (pick ?a ?f shelf) (finish ?a ?f))", "(and (pick ?a ?f counter) (finish ?a ?f))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.UNREACHABLE_FLUENT, *_at(text, "(and @@(pick ?a ?f counter)")),
+                                       (Kind.UNREACHABLE_FLUENT, *_at(text, "(s1 @@(pick human ?f counter))"))]
+    assert not any("never takes the branch" in e[3] for e in errors)
+
+
+def test_a_sub_task_that_leaves_the_hand_full_is_reported_by_check_at_its_method() -> None:
+    text = MINI.replace("(and (pick ?a ?f shelf) (finish ?a ?f)))", "(pick ?a ?f shelf))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.UNSUPPORTED, *_at(text, "(:method @@cook-it"))]
+    assert "'cook-it egg1' leaves human's hand full" in errors[0][3]
+
+
+def test_a_misspelt_agent_in_a_duration_is_one_diagnostic_that_names_the_agent_left_without_one() -> None:
+    text = MINI.replace("((human 1.0) (robot 2.0))", "((human 1.0) (robto 2.0))")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.UNKNOWN_AGENT, *_at(text, "(human 1.0) @@(robto 2.0)"))]
+    assert "unknown agent 'robto'" in errors[0][3] and "did you mean 'robot'?" in errors[0][3]
+
+
+@pytest.mark.parametrize(("old", "new"), [("(robot :start r", "(robot :start q"), ('"Xh rC"', '"Xh qC"')])
+def test_a_start_symbol_missing_from_the_layout_beside_one_unknown_symbol_is_one_diagnostic(old: str,
+                                                                                            new: str) -> None:
+    text = MINI.replace(old, new)
+    errors = _errors(text)
+    start = "q" if "start q" in new else "r"
+    assert [e[:3] for e in errors] == [(Kind.AGENT_START, *_at(text, f"(robot @@:start {start}"))]
+    stray = "r" if start == "q" else "q"
+    assert f"start symbol '{start}' of 'robot' is not on the layout" in errors[0][3]
+    assert f"unknown symbol '{stray}' (row 2, column 4): is it robot's?" in errors[0][3]
+
+
+def test_a_yaml_layout_symbol_is_located_in_its_row() -> None:
+    text = (Path(__file__).parent / "data" / "bakery.yaml").read_text()
+    bad = text.replace('"X         o  X"', '"X      ?  o  X"')
+    with pytest.raises(XcookError) as info:
+        compile_spec(parse_yaml(bad, "bakery.yaml"))
+    [d] = [d for d in info.value.diagnostics if d.kind == Kind.LAYOUT_UNKNOWN_SYMBOL]
+    line = bad.splitlines().index('    - "X      ?  o  X"') + 1
+    assert d.span is not None and (d.span.line, d.span.col) == (line, len('    - "X      ?'))
+
+
+def test_an_agent_named_like_a_station_is_one_diagnostic_naming_both() -> None:
+    text = MINI.replace("(robot :start r :speed 0.5)", "(shelf :start r :speed 0.5)")
+    text = text.replace("(hand-empty robot))", "(hand-empty shelf))").replace("(robot 2.0)", "(shelf 2.0)")
+    errors = _errors(text)
+    assert [e[:3] for e in errors] == [(Kind.DUPLICATE, *_at(text, "(@@shelf :start r"))]
+    assert "'shelf' is declared twice, as a station and as an agent" in errors[0][3]

@@ -7,18 +7,13 @@ import math
 from xcook.compiler import spec as S
 from xcook.compiler.graphs import find_cycle, on_cycles
 from xcook.compiler.layout import COUNTER, FLOOR, reachable_floor, read_grid
-from xcook.compiler.resolve import Symbols, key
+from xcook.compiler.resolve import Symbols, an, key
 from xcook.diagnostics import Diagnostics, Kind, Span
 from xcook.inputs import MAX_SECONDS, MAX_SPEED, MIN_SPEED, TICK_SECONDS
 
 PROBABILITY_TOLERANCE = 1e-6
 REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions", ":equality", ":hierarchy",
                           ":method-preconditions", ":xcook"})
-
-
-def an(word: str) -> str:
-    """``an object``, ``a lettuce``: the indefinite article for a type name."""
-    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
 
 
 class Scope:
@@ -75,8 +70,8 @@ def check_args(what: str, params: list[S.TypedName], args: list[S.Term], span: S
     for arg, prm in zip(args, params, strict=False):
         want = key(prm.type)
         typ = term_type(arg, scope, sym, diags, station=sym.is_subtype(want, "station"))
-        if typ is None or sym.is_unknown(typ) or sym.is_unknown(want):
-            continue  # the unknown type is reported once where it is used first
+        if typ is None or sym.is_unknown(typ) or sym.is_unknown(want) or key(arg.name) in sym.clashing:
+            continue  # the unknown type (or the name declared as two things) is reported once
         if not sym.is_subtype(typ, want) and not (arg.is_variable and sym.is_subtype(want, typ)):
             diags.error(Kind.ARG_TYPE, f"argument '{arg.name}' of {what} is {an(typ)}, expected {an(prm.type)}",
                         arg.span)
@@ -122,10 +117,15 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
     for name in action.agents or []:
         if key(name) not in sym.agents:
             diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}'", action.at(f"agents.{name}"))
+    allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
+    given = {key(n) for n in action.duration}
+    missing = [a for a in allowed if key(a) in sym.agents and key(a) not in given] if "*" not in given else []
+    unknown = [n for n in action.duration if n != "*" and key(n) not in sym.agents]
     for name, seconds in action.duration.items():
         where = action.spans.get(f"duration.{name}", action.at("duration"))
-        if name != "*" and key(name) not in sym.agents:
-            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration", where)
+        if name in unknown:  # one misspelt name is one mistake: the agent left without a duration is named here
+            hint = f" (did you mean '{missing[0]}'? it has no duration)" if len(missing) == len(unknown) == 1 else ""
+            diags.error(Kind.UNKNOWN_AGENT, f"unknown agent '{name}' in the duration{hint}", where)
         if not math.isfinite(seconds) or seconds <= 0:
             diags.error(Kind.BAD_DURATION, f"duration {seconds:g} of '{action.name}' for '{name}' is not a positive, "
                         "finite number of seconds", where)
@@ -138,14 +138,10 @@ def _action(action: S.Action, sym: Symbols, diags: Diagnostics) -> None:
     elif action.passive and len(set(action.duration.values())) > 1:
         diags.error(Kind.BAD_DURATION, f"passive process '{action.name}' runs on its own: give one ':duration' for "
                     "every agent", action.at("duration"))
-    elif "*" not in action.duration:
-        allowed = action.agents if action.agents is not None else [a.name for a in sym.agents.values()]
-        given = {key(n) for n in action.duration}
-        for agent in allowed:
-            if key(agent) in sym.agents and key(agent) not in given:
-                diags.error(Kind.MISSING_DURATION,
-                            f"agent '{agent}' may perform '{action.name}' but has no duration for it",
-                            action.at("duration"))
+    elif not unknown:
+        for agent in missing:
+            message = f"agent '{agent}' may perform '{action.name}' but has no duration for it"
+            diags.error(Kind.MISSING_DURATION, message, action.at("duration"))
     if action.location is not None:
         loc = action.location
         if loc.is_variable:
@@ -349,17 +345,29 @@ def _layout(p: S.Problem, sym: Symbols, diags: Diagnostics) -> None:
         hint = f" ('{orphans[0]}' on the layout is nobody's start now: is it {ag.name}'s?)" if orphans else ""
         diags.error(Kind.AGENT_START, f"agents '{first.name}' and '{ag.name}' both start at '{ag.start}'; each agent "
                     f"needs a start symbol of its own{hint}", ag.at("start"))
+    # an agent's start symbol missing from the layout and one unknown symbol on it: one mistake, said once
+    cells = {ch for row in p.layout for ch in row}
+    absent = [symbol for symbol in start_symbols if symbol not in cells]
+    strays = [ch for ch, where in unknown.items() if len(where) == 1 and ch.isalpha() and ch not in orphans[:1]]
+    stray = strays[0] if len(absent) == 1 and len(strays) == 1 else None
     for ch, where in unknown.items():
-        if ch not in orphans[:1]:
+        if ch not in orphans[:1] and ch != stray:
             for at in where:
                 diags.error(Kind.LAYOUT_UNKNOWN_SYMBOL, f"unknown layout symbol '{ch}'", at)
-    grid = read_grid(p.layout, set(station_symbols), set(start_symbols) | set(orphans[:1]))  # as it was meant
+    meant = set(start_symbols) | set(orphans[:1]) | ({stray} if stray else set())
+    grid = read_grid(p.layout, set(station_symbols), meant)  # as it was meant
     reach: set[tuple[int, int]] = set()
     for symbol, ag in start_symbols.items():
-        if symbol not in grid.start_cells:
-            diags.error(Kind.AGENT_START, f"start symbol '{symbol}' of '{ag.name}' is not on the layout",
+        if symbol not in cells:
+            hint = ""
+            if stray is not None:
+                r, c = grid.start_cells[stray]
+                hint = (f"; the layout has the unknown symbol '{stray}' (row {r + 1}, column {c + 1}): "
+                        f"is it {ag.name}'s?")
+                reach |= reachable_floor(grid, grid.start_cells[stray])
+            diags.error(Kind.AGENT_START, f"start symbol '{symbol}' of '{ag.name}' is not on the layout{hint}",
                         ag.at("start"))
-        else:
+        elif symbol in grid.start_cells:
             reach |= reachable_floor(grid, grid.start_cells[symbol])
     for symbol, st in station_symbols.items():
         if symbol not in grid.station_cells:
