@@ -121,14 +121,15 @@ def relaxed_reachable(aog: ir.AoG) -> tuple[set[str], set[str]]:
     """Every atom some sequence of the AoG's actions can make true, and every atom of ``:init`` one can
     make false (deletes it), ignoring order and the other direction of every effect: an action can run
     once its atoms can be true and its ``not`` atoms false (not in ``:init``, or deleted)."""
-    reached, deleted = set(aog.init), set[str]()
+    init = set(aog.init)
+    reached, deleted = set(init), set[str]()
     pending = [(t, agent) for t in aog.terminals() for agent in t.agents]
     changed = True
     while changed:
         changed = False
         left = []
         for t, agent in pending:
-            if _unmet(t, agent, reached, deleted, set(aog.init)) is None:
+            if _unmet(t, agent, reached, deleted, init) is None:
                 reached.update(ir.bind_agent(a, agent) for a in t.add)
                 deleted.update(ir.bind_agent(a, agent) for a in t.delete)
                 changed = True
