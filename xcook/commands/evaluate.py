@@ -25,7 +25,7 @@ from xcook.evaluation.evaluate import (
 from xcook.evaluation.fit import fit_params
 from xcook.evaluation.model import load_model, seen_in_training
 from xcook.evaluation.replay import MindPredictor, load_aog, model_predictor
-from xcook.logs.match import check_log
+from xcook.logs.match import aog_digest, check_log
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
 
@@ -69,11 +69,18 @@ def load_aogs(specs: Path, logs: list[Log], player: str | None = None) -> dict[s
     differs is printed)."""
     aogs: dict[str, ir.AoG] = {}
     spec_of: dict[str, Path] = {}
+    compiled: dict[Path, ir.AoG] = {}
     for log in logs:
-        lay = log.header.layout.name or "?"
+        lay = log.header.layout_key()
+        spec = spec_for(specs, log)
+        if spec not in compiled:
+            compiled[spec] = load_aog(spec)
         if lay not in aogs:
-            spec_of[lay] = spec_for(specs, log)
-            aogs[lay] = load_aog(spec_of[lay])
+            spec_of[lay], aogs[lay] = spec, compiled[spec]
+        elif compiled[spec] is not aogs[lay] and aog_digest(compiled[spec]) != aog_digest(aogs[lay]):
+            raise XcookError(f"{log.path}: its spec {spec} and {spec_of[lay]} (of the logs before it) are two "
+                             f"different specs of one layout {lay!r}; logs are grouped by layout name, so give "
+                             "each spec's logs in their own run (or name the layouts apart)", Kind.BAD_LOG)
         for line in check_log(log, aogs[lay], str(spec_of[lay]), player):
             print(line, file=sys.stderr)
     return aogs

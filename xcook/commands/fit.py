@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     if args.per_layout > 0:
         kept, count = [], dict[str | None, int]()
         for log in logs:
-            lay = log.header.layout.name
+            lay = log.header.layout_key()
             if count.get(lay, 0) < args.per_layout:
                 kept.append(log)
                 count[lay] = count.get(lay, 0) + 1

@@ -7,6 +7,7 @@ import json
 import sys
 
 from xcook.commands import args as A
+from xcook.diagnostics import Kind, XcookError
 from xcook.evaluation.baselines import tracks_of
 from xcook.evaluation.model import load_model
 from xcook.evaluation.replay import iter_json, load_aog, replay
@@ -43,9 +44,13 @@ def run(args: argparse.Namespace) -> int:
     aog = load_aog(args.spec)
     for line in check_log(log, aog, args.spec, args.player):
         print(line, file=sys.stderr)
-    tables = model.tables(log.header.layout.name) if model else None
+    who = args.player or log.header.default_player()
+    if not any(who in tk.agents for tk in log.ticks):  # a log that matches its spec but has nothing to replay
+        raise XcookError(f"{args.log}: no tick of the log records agent {who!r} ({len(log.ticks)} ticks): "
+                         "nothing to replay", Kind.BAD_LOG)
+    tables = model.tables(log.header.layout_key()) if model else None
     if model is not None and tables is None:
-        print(f"{args.model}: warning: no tables for layout {log.header.layout.name!r} (the model has "
+        print(f"{args.model}: warning: no tables for layout {log.header.layout_key()!r} (the model has "
               f"{', '.join(sorted(model.layouts)) or 'none'}); using its parameters only", file=sys.stderr)
     result = replay(aog, log, args.player, params, seed=args.seed, policy=args.policy, tables=tables)
     if args.report:

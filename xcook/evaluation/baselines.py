@@ -46,7 +46,7 @@ class Track:
     last: list[str | None]  # kind of the last effective interaction before this tick
     seg_start: list[Cell]  # cell where the current segment started
     target: list[str | None]  # kind of the next effective interaction (at or after this tick)
-    ahead: list[int | None]  # ticks until it
+    ahead: list[int | None]  # records until it (its record index minus this one's)
     events: list[tuple[int, str, str]]  # (tick index, event kind, station kind)
     objects: list[dict[str, str]]
     faced: list[str | None] = field(default_factory=list)  # kind of the station the player faces, if any
@@ -99,11 +99,12 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
     """One track per player (default: every agent of the header but its robots, whose moves xcook's
     own plan made: the predictors are scored on people)."""
     header = log.header
-    layout = header.layout.name or header.source.layout or "?"
+    layout = header.layout_key()
     dists = kind_distances(log)
     lay = header.layout
     cell_kind = {(int(c[0]), int(c[1])): lay.station_kinds.get(st, st) for st, cs in lay.stations.items() for c in cs}
     out = []
+    starts = {a.name: a.start for a in header.agents}
     for player in players or [a.name for a in header.agents if a.role != "robot"]:
         n = len(log.ticks)
         cells: list[Cell] = []
@@ -111,12 +112,14 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
         held: list[str | None] = []
         faced: list[str | None] = []
         events: list[tuple[int, str, str]] = []
+        first = starts.get(player) or next((tk.agents[player].pos for tk in log.ticks if player in tk.agents),
+                                           (0.0, 0.0))
         for i, tk in enumerate(log.ticks):
             st = tk.agents.get(player)
-            if st is None:  # the agent is absent from this tick: keep the previous state
+            if st is None:  # the agent is absent from this tick: keep the previous state (at first, its start)
                 faced.append(None)
-                pos.append(pos[-1] if pos else (0.0, 0.0))
-                cells.append(cells[-1] if cells else (0, 0))
+                pos.append(pos[-1] if pos else (float(first[0]), float(first[1])))
+                cells.append(cells[-1] if cells else (int(round(first[0])), int(round(first[1]))))
                 held.append(held[-1] if held else None)
                 continue
             pos.append((float(st.pos[0]), float(st.pos[1])))

@@ -46,7 +46,8 @@ class Score:
         self.n += len(idx)
         self.correct += int(hit.sum())
         self.ll += float(np.log(pt).sum())
-        ahead = np.array([track.ahead[i] for i in idx])
+        # ticks ahead: the tick numbers' difference (a log may skip tick numbers), not the records'
+        ahead = np.array([track.ticks[i + track.ahead[i]] - track.ticks[i] for i in idx])
         for lo, hi in AHEAD_BINS:
             m = (ahead >= lo) & (ahead <= hi)
             cell = self.by_ahead.setdefault(bin_name(lo, hi), [0, 0])

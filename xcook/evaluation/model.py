@@ -77,7 +77,7 @@ def trial_id(log: Log) -> str | None:
 
 def training_log(log: Log) -> TrainingLog:
     return TrainingLog(name=Path(log.path or "?").name, sha256=sha256_of(log.path or ""),
-                       layout=log.header.layout.name or "?", ticks=len(log.ticks), trial=trial_id(log))
+                       layout=log.header.layout_key(), ticks=len(log.ticks), trial=trial_id(log))
 
 
 def seen_in_training(model: Model, log: Log) -> bool:

@@ -261,9 +261,9 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     else the defaults, seed 0 and ``mind``."""
     h = log.header
     if params is None:
-        params = _logged_params(log) or Params().for_layout(h.layout.name)
+        params = _logged_params(log) or Params().for_layout(h.layout_key())
     else:
-        params = params.for_layout(h.layout.name)
+        params = params.for_layout(h.layout_key())
     seed = seed if seed is not None else (h.seed if isinstance(h.seed, int) else 0)
     policy = policy or (h.condition if h.condition in CONDITIONS else "mind")
     tables = tables or LayoutTables()
@@ -615,7 +615,7 @@ def fit_blocked(source: TemplateCandidates, tracks: list[Track], lo: float = 0.0
     offered: dict[str, float] = {}  # "" = unblocked, else the blocked action
     chosen: dict[str, float] = {}
     for tr in tracks:
-        starts = [0] + [i + 1 for i, _k, _s in tr.events if i + 1 < len(tr.ticks)]
+        starts = [i for i in [0, *(e[0] + 1 for e in tr.events)] if i < len(tr.ticks)]  # a log may have no ticks
         for i in starts:
             if tr.target[i] is None:
                 continue

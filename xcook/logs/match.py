@@ -40,8 +40,11 @@ def differences(log: Log, aog: ir.AoG, player: str | None = None) -> list[str]:
     if foreign:
         out.append(f"agents {_listed(foreign)} of the log are not agents of the spec (it has {_listed(spec_agents)})")
     if h.layout.rows is not None:
-        mine = _grid(h.layout.rows, [(int(a.start[0]), int(a.start[1])) for a in h.agents if a.start is not None])
-        theirs = _grid(aog.layout.rows, [(a.start[0], a.start[1]) for a in aog.agents])
+        # start cells are blanked on both sides: the log's (trials start in different cells) and the
+        # spec's (a header need not record the starts)
+        starts = [(int(round(a.start[0])), int(round(a.start[1]))) for a in h.agents if a.start is not None]
+        starts += [(a.start[0], a.start[1]) for a in aog.agents]
+        mine, theirs = _grid(h.layout.rows, starts), _grid(aog.layout.rows, starts)
         if mine != theirs:
             size = f"{len(h.layout.rows)}x{max((len(r) for r in h.layout.rows), default=0)}"
             spec_size = f"{len(aog.layout.rows)}x{max((len(r) for r in aog.layout.rows), default=0)}"
@@ -69,8 +72,6 @@ def differences(log: Log, aog: ir.AoG, player: str | None = None) -> list[str]:
     who = player or h.default_player()
     if who not in h.agent_names():
         out.append(f"no agent {who!r} in the log (its agents: {_listed(set(h.agent_names()))})")
-    elif not any(who in tk.agents for tk in log.ticks):
-        out.append(f"no tick of the log records agent {who!r} ({len(log.ticks)} ticks)")
     return out
 
 

@@ -181,6 +181,12 @@ class Header(_Model):
     def agent_names(self) -> list[str]:
         return [a.name for a in self.agents]
 
+    def layout_key(self) -> str:
+        """What evaluate, fit and the model group logs by: the layout's name, else the source's
+        layout, else the spec's file stem (``"?"`` when the header names none of them)."""
+        spec = Path(self.spec.replace("\\", "/")).stem if self.spec else None
+        return self.layout.name or self.source.layout or spec or "?"
+
     def default_player(self) -> str:
         """The agent replay infers when none is named: the first human, else the first agent."""
         humans = [a.name for a in self.agents if a.role == "human"]

@@ -1,0 +1,121 @@
+"""Valid logs unlike the shipped ones (issue 20): a header-only log, a header without starts or a
+layout name, ticks that skip numbers or leave an agent out, two specs of one layout name. Every log
+here is made by `xcook run` on a spec of tests/data and then edited as docs/logs.md allows."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from xcook.cli import main
+from xcook.evaluation.baselines import tracks_of
+from xcook.evaluation.evaluate import Score
+from xcook.logs.schema import read_log
+
+DATA = Path(__file__).parent / "data"
+MINI = DATA / "mini.xcook"
+
+
+@pytest.fixture(scope="module")
+def mini_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    log = tmp_path_factory.mktemp("run") / "mini.jsonl"
+    assert main(["run", str(MINI), "--seed", "1", "--log", str(log), "--json"]) == 0
+    return log
+
+
+def records(log: Path) -> list[dict[str, object]]:
+    return [json.loads(line) for line in log.read_text().splitlines()]
+
+
+def write(path: Path, recs: list[dict[str, object]]) -> Path:
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    return path
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    capsys.readouterr()
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_a_header_only_log_is_nothing_to_replay_and_scores_nothing(
+        mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    specs, logs = tmp_path / "specs", tmp_path / "logs"
+    specs.mkdir()
+    logs.mkdir()
+    shutil.copy(MINI, specs)
+    shutil.copy(mini_log, logs / "a.jsonl")
+    write(logs / "b.jsonl", records(mini_log)[:1])  # the header alone: a valid log of no ticks
+    code, _, err = run(capsys, "replay", str(MINI), str(logs / "b.jsonl"))
+    assert code == 1 and "Traceback" not in err
+    assert "no tick of the log records agent 'human' (0 ticks): nothing to replay" in err
+    assert "does not match the spec" not in err  # it does match
+    for how in (["--folds", "2"], ["--in-sample"]):  # cross-validation once crashed fitting on it
+        code, out, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(logs), "--json", *how)
+        assert code == 0, err
+        res = json.loads(out)["results"]
+        full = res["xcook"]["overall"]["ticks"]
+        assert full == sum(1 for _ in tracks_of(read_log(logs / "a.jsonl"))[0].scored())
+        assert all(r["overall"]["ticks"] == full for r in res.values())
+
+
+def test_a_header_without_starts_still_matches_its_spec(mini_log: Path, tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    recs = records(mini_log)
+    header = dict(recs[0])
+    header["agents"] = [{k: v for k, v in a.items() if k != "start"} for a in header["agents"]]  # type: ignore[attr-defined]
+    log = write(tmp_path / "nostart.jsonl", [header, *recs[1:]])
+    code, out, err = run(capsys, "replay", str(MINI), str(log), "--json")
+    assert code == 0, err  # was: "the layout differs: row 1 is 'Xh rC' in the log, 'Xh rC' in the spec"
+    assert out.splitlines()[1:] == run(capsys, "replay", str(MINI), str(mini_log), "--json")[1].splitlines()[1:]
+
+
+def test_logs_are_grouped_by_layout_key_and_two_specs_of_one_layout_are_named(
+        mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    specs, logs = tmp_path / "specs", tmp_path / "logs"
+    specs.mkdir()
+    logs.mkdir()
+    shutil.copy(MINI, specs)
+    other = specs / "mini2.xcook"  # the same layout name, another station and AoG
+    text = MINI.read_text().replace("(C counter)", "(C bench)")
+    other.write_text(text.replace(":location counter", ":location bench"))
+    shutil.copy(mini_log, logs / "a.jsonl")
+    assert main(["run", str(other), "--seed", "1", "--log", str(logs / "b.jsonl"), "--json"]) == 0
+    code, _, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(logs), "--in-sample")
+    assert code == 1 and "Traceback" not in err
+    assert f"{logs / 'b.jsonl'}: error: its spec {other} and {specs / 'mini.xcook'}" in err
+    assert "two different specs of one layout 'mini-1'" in err
+    # a header without a layout name is grouped by its spec's name, and evaluated
+    recs = records(logs / "b.jsonl")
+    recs[0]["layout"] = {k: v for k, v in recs[0]["layout"].items() if k != "name"}  # type: ignore[attr-defined]
+    write(logs / "b.jsonl", recs)
+    assert read_log(logs / "b.jsonl").header.layout_key() == "mini2"
+    code, out, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(logs), "--in-sample", "--json")
+    assert code == 0, err
+    assert set(json.loads(out)["results"]["xcook"]) == {"mini-1", "mini2", "overall"}
+
+
+def test_ticks_that_skip_numbers_and_absent_agents(mini_log: Path, tmp_path: Path) -> None:
+    recs = records(mini_log)
+    header, ticks = recs[0], [r for r in recs if r["record"] == "tick"]
+    # every other tick number only, and the human left out of the first three records
+    kept = [dict(t) for t in ticks if int(t["tick"]) % 2 == 0]  # type: ignore[call-overload]
+    for t in kept[:3]:
+        t["agents"] = {a: s for a, s in t["agents"].items() if a != "human"}  # type: ignore[attr-defined]
+    log = read_log(write(tmp_path / "gaps.jsonl", [header, *kept]), strict=True)
+    (tr,) = tracks_of(log)
+    start = next(a["start"] for a in header["agents"] if a["name"] == "human")  # type: ignore[attr-defined]
+    assert tr.positions[0] == tuple(start) and tr.cells[0] == tuple(int(x) for x in start)  # not (0, 0)
+    score = Score()
+    score.add(np.full((len(tr.ticks), len(tr.kinds)), 1 / len(tr.kinds)), tr)
+    idx = tr.scored()
+    ahead = [tr.ticks[i + tr.ahead[i]] - tr.ticks[i] for i in idx]  # type: ignore[operator]
+    assert max(ahead) == 2 * max(tr.ahead[i] for i in idx)  # type: ignore[type-var]
+    binned = {b: n for b, (_c, n) in score.by_ahead.items()}
+    assert binned["0"] == sum(1 for a in ahead if a == 0) and binned["1-2"] == sum(1 for a in ahead if 1 <= a <= 2)
+    assert sum(binned.values()) == len(idx)
