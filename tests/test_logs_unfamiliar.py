@@ -119,3 +119,43 @@ def test_ticks_that_skip_numbers_and_absent_agents(mini_log: Path, tmp_path: Pat
     binned = {b: n for b, (_c, n) in score.by_ahead.items()}
     assert binned["0"] == sum(1 for a in ahead if a == 0) and binned["1-2"] == sum(1 for a in ahead if 1 <= a <= 2)
     assert sum(binned.values()) == len(idx)
+
+
+def two_humans(tmp_path: Path) -> Path:
+    """tests/data/mini.xcook with two people, ann and bo, and the robot."""
+    s = MINI.read_text()
+    for old, new in [(":duration ((human 1.0) (robot 2.0))", ":duration ((ann 1.0) (bo 1.5) (robot 2.0))"),
+                     ("(pick human ?f shelf)", "(pick ann ?f shelf)"), ("(finish human ?f)", "(finish ann ?f)"),
+                     ("(:agents (human :start h) (robot :start r :speed 0.5))",
+                      "(:agents (ann :start h :kind human) (bo :start b :kind human) (robot :start r :speed 0.5))"),
+                     ('"XXSXX"', '"XXSXXX"'), ('"Xh rC"', '"Xhbr C"'), ('"XXXXX")', '"XXXXXX")'),
+                     ("(hand-empty human) (hand-empty robot)", "(hand-empty ann) (hand-empty bo) (hand-empty robot)")]:
+        assert old in s
+        s = s.replace(old, new)
+    spec = tmp_path / "two.xcook"
+    spec.write_text(s)
+    return spec
+
+
+def test_study_analyze_counts_every_human(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec, logs = two_humans(tmp_path), tmp_path / "logs"
+    logs.mkdir()
+    log = logs / "p1.jsonl"
+    assert main(["run", str(spec), "--seed", "1", "--log", str(log), "--json"]) == 0
+    recs = records(log)
+    acted = {a for r in recs if r["record"] == "tick" for a, s in r["agents"].items()  # type: ignore[attr-defined]
+             if s.get("event")}
+    assert acted >= {"ann", "bo"}  # both people work, so each is idle for part of the episode
+    ran = next(r for r in recs if r["record"] == "outcome")["data"]["idle_time"]  # type: ignore[index]
+    messages = [{"record": "message", "tick": 3, "t": 0.3, "receiver": who, "text": f"to {who}"}
+                for who in ("ann", "bo", "robot")]
+    write(log, [recs[0], *messages, *recs[1:]])
+    code, out, err = run(capsys, "study", "analyze", "--logs", str(logs), "--out", str(tmp_path / "out"), "--json")
+    assert code == 0, err
+    row = (tmp_path / "out" / "results.csv").read_text().splitlines()
+    got = dict(zip(row[0].split(","), row[1].split(","), strict=True))
+    assert got["explanations"] == "2"  # to ann and to bo, not to the robot
+    # summed over both people like the run's own count (was: ann's alone, about half); the log's
+    # count leaves out the first waiting tick of a stretch (a hand-over), so it may be a tick short
+    assert abs(float(got["idle_time"]) - ran) <= 2 * 0.1 + 1e-9
+    assert float(got["idle_time"]) > 0.75 * ran

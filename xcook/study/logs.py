@@ -2,10 +2,10 @@
 
 From each log: the condition and seed from the header (``condition`` is required), the orders'
 delivery times from the outcome record, the explanations from the ``message`` records (``kind``
-explanation; ``data.retained`` and ``data.human_erring`` when the writer recorded them), the
-human's idle time from the ticks (ticks on which the human waits - action ``wait``, or, when the
-log records no action, neither moving nor interacting - as it did on the tick before), and replans
-from ``outcome.data``.
+explanation, to any of the humans; ``data.retained`` and ``data.human_erring`` when the writer
+recorded them), the humans' idle time from the ticks, summed over them as ``xcook run`` does (ticks
+on which a human waits - action ``wait``, or, when the log records no action, neither moving nor
+interacting - as it did on the tick before), and replans from ``outcome.data``.
 The participant's name is ``header.source.details.participant`` when present, else the file name.
 """
 
@@ -46,16 +46,15 @@ def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[
     return out
 
 
-def _human(log: Log) -> str:
+def _humans(log: Log) -> list[str]:
+    """The people of the episode: its ``human`` agents, else every agent that is not a robot."""
     names = log.header.agent_names()
     humans = [a.name for a in log.header.agents if a.role == "human"]
-    if humans:
-        return humans[0]
-    others = [a.name for a in log.header.agents if a.role != "robot"]
+    others = humans or [a.name for a in log.header.agents if a.role != "robot"]
     if not others:
         raise XcookError(Diagnostic(Kind.BAD_LOG, f"no human agent in the header (agents: {', '.join(names)})",
                                     Span(log.path or "<log>", 1, 1)))
-    return others[0]
+    return others
 
 
 def idle_time(log: Log, human: str) -> float:
@@ -81,7 +80,7 @@ def participant_from_log(log: Log) -> Participant:
     if not h.condition:
         raise XcookError(Diagnostic(Kind.BAD_LOG, "the header has no 'condition' (control, heuristic, mind, ...)",
                                     Span(path, 1, 1)))
-    human = _human(log)
+    humans = _humans(log)
     outcome = log.outcome
     delivered = tuple(sorted(outcome.order_times)) if outcome else ()
     end = outcome.t if outcome else (log.ticks[-1].t if log.ticks else 0.0)
@@ -89,7 +88,7 @@ def participant_from_log(log: Log) -> Participant:
         print(f"{path}: warning: no outcome record: counted as not finished", file=sys.stderr)
     explanations = []
     for m in log.messages:
-        if m.kind != "explanation" or (m.receiver is not None and m.receiver != human):
+        if m.kind != "explanation" or (m.receiver is not None and m.receiver not in humans):
             continue
         retained, erring = m.data.get("retained"), m.data.get("human_erring")
         explanations.append(Explanation(
@@ -102,7 +101,7 @@ def participant_from_log(log: Log) -> Participant:
     return Participant(
         condition=h.condition, participant=str(name), seed=h.seed,
         success=bool(outcome.success) if outcome and outcome.success is not None else bool(delivered),
-        delivered=delivered, total_time=round(end, 3), idle_time=idle_time(log, human),
+        delivered=delivered, total_time=round(end, 3), idle_time=round(sum(idle_time(log, h) for h in humans), 3),
         replans=replans if isinstance(replans, int) else None,
         traits=dict(traits) if isinstance(traits, dict) else {},
         explanations=tuple(explanations),
