@@ -159,3 +159,17 @@ def test_study_analyze_counts_every_human(tmp_path: Path, capsys: pytest.Capture
     # count leaves out the first waiting tick of a stretch (a hand-over), so it may be a tick short
     assert abs(float(got["idle_time"]) - ran) <= 2 * 0.1 + 1e-9
     assert float(got["idle_time"]) > 0.75 * ran
+
+
+def test_study_analyze_warns_when_the_logs_are_of_different_tasks(
+        mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    shutil.copy(mini_log, logs / "a.jsonl")
+    assert main(["run", str(DATA / "tea.xcook"), "--seed", "1", "--log", str(logs / "b.jsonl"), "--json"]) == 0
+    code, _, err = run(capsys, "study", "analyze", "--logs", str(logs), "--out", str(tmp_path / "o1"))
+    assert code == 0 and "warning: the logs are of 2 different tasks" in err and "tea.xcook (1 log)" in err
+    (logs / "b.jsonl").unlink()
+    shutil.copy(mini_log, logs / "c.jsonl")
+    code, _, err = run(capsys, "study", "analyze", "--logs", str(logs), "--out", str(tmp_path / "o2"))
+    assert code == 0 and "different tasks" not in err

@@ -32,6 +32,7 @@ def find_logs(folder: str | Path) -> list[Path]:
 def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[Participant]:
     """Every log under ``folder``; all bad logs are reported together."""
     out, errors = [], []
+    tasks: dict[str, list[str]] = {}  # the AoG hash (else the spec) -> the specs its logs name
     for path in find_logs(folder):
         try:
             log = read_log(path, strict=strict)
@@ -41,8 +42,14 @@ def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[
             continue
         for w in problems_summary(log):
             print(w, file=sys.stderr)
+        h = log.header
+        tasks.setdefault(h.aog or h.spec or "?", []).append(h.spec or path.name)
     if errors:
         raise XcookError(errors)
+    if len(tasks) > 1:
+        what = "; ".join(f"{names[0]} ({len(names)} log{'s' if len(names) > 1 else ''})" for names in tasks.values())
+        print(f"{folder}: warning: the logs are of {len(tasks)} different tasks (specs or AoG hashes): {what}; "
+              "their order times are compared as if of one task", file=sys.stderr)
     return out
 
 
