@@ -26,6 +26,8 @@ def run(args: argparse.Namespace) -> int:
         raise XcookError(f"{source}: no such file", Kind.IO)
     with located_at(args.file):  # e.g. a layout error of the importer names the trials file
         result = import_overcooked(args.file, args.out, print_progress if sys.stderr.isatty() else None)
+    for line in result.warnings:
+        print(line, file=sys.stderr)
     if args.json:
         print(json.dumps({"specs": [str(p) for p in result.specs], "logs": [str(p) for p in result.logs],
                           "ticks": result.ticks}, indent=2))

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from xcook.compiler.parse import parse_spec
@@ -34,6 +34,7 @@ class Imported:
     specs: list[Path]
     logs: list[Path]
     ticks: int
+    warnings: list[str] = field(default_factory=list)
 
 
 def kitchen_for(trial: Trial) -> Kitchen:
@@ -170,7 +171,20 @@ def import_overcooked(path: str | Path, out: str | Path,
         total += len(ticks)
         if progress:
             progress(n + 1, len(trials))
-    return Imported(specs=[sp for sp, _, _ in specs.values()], logs=logs, ticks=total)
+    return Imported(specs=[sp for sp, _, _ in specs.values()], logs=logs, ticks=total,
+                    warnings=_tomato_warnings(str(path), trials))
+
+
+def _tomato_warnings(source: str, trials: list[Trial]) -> list[str]:
+    """The generated spec is onion soup (2019 rules): say so for layouts whose players use tomatoes
+    (the 2020 trials), whose tomato interactions then have no sub-task."""
+    used: dict[str, int] = {}
+    for trial in trials:
+        if any(pl.held == "tomato" for row in trial.rows for pl in row.state.players):
+            used[trial.layout_name] = used.get(trial.layout_name, 0) + 1
+    return [f"{source}: warning: layout {lay!r}: the players of {n} trial(s) use tomatoes; the generated spec "
+            "is onion soup under the 2019 rules, so their tomato interactions have no sub-task (xcook predicts "
+            "them only through its off-task candidates)" for lay, n in sorted(used.items())]
 
 
 def print_progress(done: int, total: int) -> None:
