@@ -186,3 +186,29 @@ def test_importing_trials_that_use_tomatoes_says_the_spec_is_onion_soup(
     pickle = DATA / "overcooked" / "train_2019_sample.pickle"  # onions only
     code, _, err = run(capsys, "import", "overcooked", str(pickle), "--out", str(tmp_path / "b"))
     assert code == 0 and "tomato" not in err
+
+
+def test_evaluate_names_layouts_without_training_and_labels_the_baselines(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["import", "overcooked", str(DATA / "overcooked" / "hh_2020_sample.csv"),
+                 "--out", str(tmp_path / "a")]) == 0
+    assert main(["import", "overcooked", str(DATA / "overcooked" / "train_2019_sample.pickle"),
+                 "--out", str(tmp_path / "b")]) == 0
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    for sp in [*(tmp_path / "a" / "specs").iterdir(), *(tmp_path / "b" / "specs").iterdir()]:
+        shutil.copy(sp, specs)
+    model = Path(__file__).parents[1] / "models" / "overcooked-2019-train.json"  # fitted on 2019 layouts only
+    code, out, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(tmp_path / "a" / "logs"),
+                         "--model", str(model), "--in-sample")
+    assert code == 0
+    assert f"{model}: warning: no tables for layout(s) counter_circuit, you_shall_not_pass" in err
+    assert "the model's tables, held out; the baselines IN-SAMPLE" in out  # they were fitted on these logs
+    code, out, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(tmp_path / "a" / "logs"),
+                         "--model", str(model), "--in-sample", "--json")
+    doc = json.loads(out)
+    assert doc["evaluation"] == "held-out" and doc["baselines_evaluation"] == "in-sample"
+    code, out, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(tmp_path / "b" / "logs"),
+                         "--train", str(tmp_path / "a" / "logs"), "--no-mind")
+    assert code == 0
+    assert "warning: no train log of layout(s) cramped_room, random0: the predictors are untrained there" in err

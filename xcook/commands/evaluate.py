@@ -113,6 +113,18 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_mind:
         mind = model_predictor(model, aogs, by_name) if model else MindPredictor(aogs, by_name, params)
     progress = print_progress if sys.stderr.isatty() else None
+    scored = sorted({tr.layout for tr in test})
+    if args.train:
+        untrained = [lay for lay in scored if lay not in {tr.layout for tr in train}]
+        if untrained:
+            print(f"{args.train}: warning: no train log of layout(s) {', '.join(untrained)}: the predictors "
+                  "are untrained there (uniform or priors only)", file=sys.stderr)
+    if as_is and mind is not None and model is not None:
+        untabled = [lay for lay in scored if lay not in model.layouts]
+        if untabled:
+            print(f"{args.model}: warning: no tables for layout(s) {', '.join(untabled)} (the model has "
+                  f"{', '.join(sorted(model.layouts)) or 'none'}); xcook uses its parameters only there",
+                  file=sys.stderr)
     if args.train or args.in_sample:
         kind = "held-out" if args.train else "in-sample"
         if model is not None and as_is:
@@ -130,14 +142,16 @@ def run(args: argparse.Namespace) -> int:
         kind, folds = "cross-validated", args.folds
     if args.json:
         doc = {"logs": len(logs), "train_logs": len(train_logs), "tracks": len(test), "evaluation": kind,
-               "folds": folds, "refit": bool(args.refit), "params": params.model_dump(), "results": results}
+               "baselines_evaluation": "in-sample" if as_is else kind, "folds": folds, "refit": bool(args.refit),
+               "params": params.model_dump(), "results": results}
         if mind is not None:
             doc["mind_ticks_per_second"] = round(mind.ticks / max(mind.seconds, 1e-9), 1)
         print(json.dumps(doc, indent=2))
         return 0
     what = {"cross-validated": f"{folds}-fold cross-validation by trial (fitted on the other folds"
                                + (", parameters refitted" if args.refit else "") + ")",
-            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else "the model's tables, held out",
+            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else
+                        "the model's tables, held out; the baselines IN-SAMPLE (fitted on the logs they score)",
             "in-sample": "IN-SAMPLE: fitted on the logs it scores" if not as_is else
                          "IN-SAMPLE: the model's tables on logs it was fitted on"}[kind]
     print(f"{len(test)} tracks of {len(logs)} logs; {what}")
