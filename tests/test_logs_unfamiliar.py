@@ -212,3 +212,36 @@ def test_evaluate_names_layouts_without_training_and_labels_the_baselines(
                          "--train", str(tmp_path / "a" / "logs"), "--no-mind")
     assert code == 0
     assert "warning: no train log of layout(s) cramped_room, random0: the predictors are untrained there" in err
+
+
+def test_a_header_without_its_layout_takes_the_specs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The header's layout is optional: replay, evaluate and fit take the grid and stations from the
+    spec and the station kinds from the events (an evaluation once crashed on an empty kind list)."""
+    out = tmp_path / "oc"
+    assert main(["import", "overcooked", str(DATA / "overcooked" / "train_2019_sample.pickle"), "--out", str(out)]) == 0
+    full, bare = tmp_path / "full", tmp_path / "bare"
+    full.mkdir()
+    bare.mkdir()
+    src = out / "logs" / "cramped_room__1.jsonl"
+    shutil.copy(src, full / "a.jsonl")
+    recs = records(src)
+    recs[0]["layout"] = {"name": "cramped_room"}  # no rows, stations or station kinds
+    write(bare / "a.jsonl", recs)
+    spec = out / "specs" / "cramped_room.xcook"
+    model = Path(__file__).parents[1] / "models" / "overcooked-2019-train.json"
+    got = []
+    for logs in (full, bare):
+        code, res, err = run(capsys, "evaluate", "--specs", str(out / "specs"), "--logs", str(logs),
+                             "--model", str(model), "--in-sample", "--json")
+        assert code == 0, err
+        got.append(json.loads(res)["results"])
+        code, res, err = run(capsys, "replay", str(spec), str(logs / "a.jsonl"), "--model", str(model), "--json")
+        assert code == 0, err
+        got.append(res.splitlines()[1:])
+    assert got[0] == got[2] and got[1] == got[3]
+    assert got[0]["xcook"]["overall"]["ticks"] > 0
+    code, _, err = run(capsys, "fit", "--specs", str(out / "specs"), "--logs", str(bare), "--no-search", "--folds", "0",
+                       "-o", str(tmp_path / "m.json"))
+    assert code == 0, err
+    fitted = json.loads((tmp_path / "m.json").read_text())["layouts"]["cramped_room"]
+    assert set(fitted["kinds"]) >= {"onion_dispenser", "pot", "dish_dispenser", "serving"}

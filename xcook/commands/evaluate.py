@@ -25,7 +25,7 @@ from xcook.evaluation.evaluate import (
 from xcook.evaluation.fit import fit_params
 from xcook.evaluation.model import load_model, seen_in_training
 from xcook.evaluation.replay import MindPredictor, load_aog, model_predictor
-from xcook.logs.match import aog_digest, check_log
+from xcook.logs.match import aog_digest, check_log, with_spec_layout
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
 
@@ -86,6 +86,11 @@ def load_aogs(specs: Path, logs: list[Log], player: str | None = None) -> dict[s
     return aogs
 
 
+def complete_layouts(logs: list[Log], aogs: dict[str, ir.AoG]) -> list[Log]:
+    """Each log with its spec's grid and stations where its header has none (``with_spec_layout``)."""
+    return [with_spec_layout(log, aogs[log.header.layout_key()]) for log in logs]
+
+
 def run(args: argparse.Namespace) -> int:
     names = [n for n in args.baselines.split(",") if n]
     bad = [n for n in names if n not in BASELINES]
@@ -103,10 +108,12 @@ def run(args: argparse.Namespace) -> int:
     logs = load_logs(args.logs, strict=args.strict)
     train_logs = load_logs(args.train, strict=args.strict) if args.train else logs
     check_train(train_logs)
+    aogs = load_aogs(Path(args.specs), [*logs, *train_logs] if args.train else logs, args.player)
+    logs = complete_layouts(logs, aogs)
+    train_logs = complete_layouts(train_logs, aogs) if args.train else logs
     test: list[Track] = all_tracks(logs, args.player)
     train: list[Track] = all_tracks(train_logs, args.player)
     every = [*logs, *train_logs] if args.train else logs
-    aogs = {} if args.no_mind else load_aogs(Path(args.specs), every, args.player)
     by_name = {Path(log.path or "?").name: log for log in every}
     as_is = model is not None and args.in_sample
     mind = None

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from xcook.commands import args as A
-from xcook.commands.evaluate import load_aogs
+from xcook.commands.evaluate import complete_layouts, load_aogs
 from xcook.evaluation.evaluate import all_tracks, baseline_predictors, check_train, cross_validate, load_logs
 from xcook.evaluation.fit import fit_params, print_progress
 from xcook.evaluation.model import Model, Scores, save_model, training_log
@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
                 count[lay] = count.get(lay, 0) + 1
         logs = kept
     aogs = load_aogs(Path(args.specs), logs, args.player)
+    logs = complete_layouts(logs, aogs)
     tracks = all_tracks(logs, args.player)
     by_name = {Path(log.path or "?").name: log for log in logs}
     progress = print_progress if sys.stderr.isatty() else None

@@ -11,7 +11,7 @@ from xcook.diagnostics import Kind, XcookError
 from xcook.evaluation.baselines import tracks_of
 from xcook.evaluation.model import load_model
 from xcook.evaluation.replay import iter_json, load_aog, replay
-from xcook.logs.match import check_log
+from xcook.logs.match import check_log, with_spec_layout
 from xcook.logs.schema import problems_summary, read_log
 from xcook.runtime.params import load_params
 
@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     aog = load_aog(args.spec)
     for line in check_log(log, aog, args.spec, args.player):
         print(line, file=sys.stderr)
+    log = with_spec_layout(log, aog)
     who = args.player or log.header.default_player()
     if not any(who in tk.agents for tk in log.ticks):  # a log that matches its spec but has nothing to replay
         raise XcookError(f"{args.log}: no tick of the log records agent {who!r} ({len(log.ticks)} ticks): "

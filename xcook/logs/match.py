@@ -92,3 +92,24 @@ def check_log(log: Log, aog: ir.AoG, spec: str, player: str | None = None) -> li
         return [f"{path}: warning: the log was recorded on another version of {spec}{recorded}: its AoG hash is "
                 f"{log.header.aog[:19]}..., this spec's is {digest[:19]}... (agents, layout and actions match)"]
     return []
+
+
+def with_spec_layout(log: Log, aog: ir.AoG) -> Log:
+    """``log`` with the grid and the stations of its spec where its header has none, and the kind of
+    each station its events name with a ``station_kind`` where the header gives none (all optional in
+    the format; distances, facing and the baselines need them; a spec does not know kinds)."""
+    lay = log.header.layout
+    kinds = dict(lay.station_kinds)
+    for tk in log.ticks:
+        for st in tk.agents.values():
+            ev = st.event
+            if ev is not None and ev.station and ev.station_kind and ev.station not in kinds:
+                kinds[ev.station] = ev.station_kind
+    if lay.rows is not None and lay.stations and kinds == lay.station_kinds:
+        return log
+    filled = lay.model_copy(update={
+        "rows": lay.rows if lay.rows is not None else list(aog.layout.rows),
+        "stations": lay.stations or {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations},
+        "station_kinds": kinds,
+    })
+    return log.model_copy(update={"header": log.header.model_copy(update={"layout": filled})})
