@@ -245,3 +245,36 @@ def test_a_header_without_its_layout_takes_the_specs(tmp_path: Path, capsys: pyt
     assert code == 0, err
     fitted = json.loads((tmp_path / "m.json").read_text())["layouts"]["cramped_room"]
     assert set(fitted["kinds"]) >= {"onion_dispenser", "pot", "dish_dispenser", "serving"}
+
+
+def test_fit_on_logs_where_nobody_interacts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A trial cut to its first rows (valid, no interaction yet): the search has nothing to fit on
+    and says so; --no-search and the cross-validation still work (they crashed on the empty score)."""
+    out = tmp_path / "oc"
+    assert main(["import", "overcooked", str(DATA / "overcooked" / "train_2019_sample.pickle"), "--out", str(out)]) == 0
+    short = tmp_path / "short"
+    short.mkdir()
+    for src in sorted((out / "logs").glob("*.jsonl")):
+        recs = records(src)
+        write(short / src.name, recs[:3])  # the header and two rows
+    params = Path(__file__).parents[1] / "params" / "overcooked-2019-train.json"
+    model = tmp_path / "m.json"
+    code, _, err = run(capsys, "fit", "--specs", str(out / "specs"), "--logs", str(short), "--params", str(params),
+                       "--rounds", "1", "--folds", "0", "-o", str(model))
+    assert code == 1 and "Traceback" not in err and not model.exists()
+    assert f"{short}: error: no tick to fit the parameters on" in err
+    code, _, err = run(capsys, "fit", "--specs", str(out / "specs"), "--logs", str(short), "--no-search",
+                       "--folds", "2", "-o", str(model))
+    assert code == 0, err
+    assert "no tick to score" in err and model.exists()
+    # one layout with nothing to fit on beside one with interactions: that one keeps its parameters
+    mixed = tmp_path / "mixed"
+    mixed.mkdir()
+    shutil.copy(short / "random0__2.jsonl", mixed)
+    shutil.copy(out / "logs" / "cramped_room__1.jsonl", mixed)
+    code, _, err = run(capsys, "fit", "--specs", str(out / "specs"), "--logs", str(mixed), "--params", str(params),
+                       "--rounds", "1", "--folds", "0", "-o", str(model))
+    assert code == 0, err
+    assert "warning: not fitted (no interaction to predict), the start's parameters kept: random0" in err
+    fitted = json.loads(model.read_text())["params"]["by_layout"]
+    assert fitted["random0"] == json.loads(params.read_text())["by_layout"]["random0"]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from xcook.commands import args as A
 from xcook.commands.evaluate import complete_layouts, load_aogs
+from xcook.diagnostics import located_at
 from xcook.evaluation.evaluate import all_tracks, baseline_predictors, check_train, cross_validate, load_logs
 from xcook.evaluation.fit import fit_params, print_progress
 from xcook.evaluation.model import Model, Scores, save_model, training_log
@@ -54,10 +55,14 @@ def run(args: argparse.Namespace) -> int:
     if args.no_search:
         params = start
     else:
-        result = fit_params(aogs, by_name, tracks, start, rounds=args.rounds, progress=progress)
+        with located_at(args.logs):
+            result = fit_params(aogs, by_name, tracks, start, rounds=args.rounds, progress=progress)
         params, notes = result.params, result.notes
         print(f"parameters: {result.evaluations} evaluations on {result.ticks} ticks, in-sample mean "
               f"log-likelihood {result.mean_ll:.4f}, top-1 {result.top1:.4f}", file=sys.stderr)
+        for note in notes:
+            if note.startswith("not fitted"):
+                print(f"{args.logs}: warning: {note}", file=sys.stderr)
     mind = MindPredictor(aogs, by_name, params)
     mind.fit(tracks)
     scores = None
@@ -68,8 +73,11 @@ def run(args: argparse.Namespace) -> int:
         notes.append(f"scores: {args.folds}-fold cross-validation by trial, the tables and baselines fitted on "
                      "the other folds, the parameters fitted once on all these logs")
         overall = results["xcook"]["overall"]
-        print(f"cross-validated ({args.folds} folds): top-1 {overall['top1']:.4f}, mean log-likelihood "
-              f"{overall['mean_ll']:.4f}", file=sys.stderr)
+        if overall["ticks"]:
+            print(f"cross-validated ({args.folds} folds): top-1 {overall['top1']:.4f}, mean log-likelihood "
+                  f"{overall['mean_ll']:.4f}", file=sys.stderr)
+        else:
+            print(f"cross-validated ({args.folds} folds): no tick to score (no player interacts)", file=sys.stderr)
     training = [training_log(log) for log in logs if log.path]
     model = Model(params=params, layouts=mind.tables, training=training, scores=scores, notes=notes)
     save_model(model, args.out)

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from xcook.compiler import ir
+from xcook.diagnostics import Kind, XcookError
 from xcook.evaluation.baselines import Track
 from xcook.evaluation.evaluate import Score
 from xcook.evaluation.replay import MindPredictor
@@ -62,6 +63,10 @@ def score(mind: MindPredictor, tracks: list[Track]) -> Score:
 def fit_params(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[Track], start: Params | None = None,
                *, rounds: int = 2, progress: Callable[[int, int, str], None] | None = None) -> FitResult:
     params = start or Params()
+    if not any(len(tr.scored()) for tr in tracks):
+        raise XcookError(f"no tick to fit the parameters on: no player of the {len(tracks)} track(s) has an "
+                         "interaction to predict (give logs with interactions, or keep the parameters: --no-search)",
+                         Kind.BAD_VALUE)
     if params.evidence == "progress":
         return _fit_per_layout(aogs, logs, tracks, params, rounds=rounds, progress=progress)
     mind = MindPredictor(aogs, logs, params)
@@ -118,7 +123,11 @@ def _fit_per_layout(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[
     trace: list[dict[str, float]] = []
     by_layout: dict[str, dict[str, float]] = {}
     total = Score()
+    idle: list[str] = []  # layouts with nothing to fit on keep the start's parameters
     for lay, group in sorted(groups.items()):
+        if not any(len(tr.scored()) for tr in group):
+            idle.append(lay)
+            continue
         cur = {k: float(getattr(params.for_layout(lay), k)) for k in PROGRESS_GRIDS}
         seen: dict[tuple[float, ...], Score] = {}
 
@@ -153,6 +162,8 @@ def _fit_per_layout(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[
         total.merge(best)
     fitted = params.model_copy(update={"by_layout": {**params.by_layout, **by_layout}})
     notes = [f"fitted per layout (by_layout): {', '.join(PROGRESS_GRIDS)}"]
+    if idle:
+        notes.append(f"not fitted (no interaction to predict), the start's parameters kept: {', '.join(idle)}")
     if not any(log.messages for log in logs.values()):
         notes.append(f"lambda kept at {params.explanation_weight:g}: the logs have no explanation messages")
     return FitResult(params=fitted, mean_ll=total.ll / max(total.n, 1), top1=total.correct / max(total.n, 1),
