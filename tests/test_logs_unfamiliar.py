@@ -278,3 +278,17 @@ def test_fit_on_logs_where_nobody_interacts(tmp_path: Path, capsys: pytest.Captu
     assert "warning: not fitted (no interaction to predict), the start's parameters kept: random0" in err
     fitted = json.loads(model.read_text())["params"]["by_layout"]
     assert fitted["random0"] == json.loads(params.read_text())["by_layout"]["random0"]
+
+
+def test_a_csv_without_time_elapsed_gets_the_nominal_step(tmp_path: Path) -> None:
+    """time_elapsed is optional (as score and next_state are); columns may come in any order."""
+    import pandas as pd
+
+    df = pd.read_csv(DATA / "overcooked" / "hh_2020_sample.csv")
+    src = tmp_path / "bare.csv"
+    df[["layout_name", "cur_gameloop", "joint_action", "trial_id", "layout", "state"]].to_csv(src, index=False)
+    assert main(["import", "overcooked", str(src), "--out", str(tmp_path / "o")]) == 0
+    for log in sorted((tmp_path / "o" / "logs").glob("*.jsonl")):
+        ticks = read_log(log, strict=True).ticks
+        assert len(ticks) > 10
+        assert [tk.t for tk in ticks] == [round(tk.tick * 0.15, 4) for tk in ticks]  # was 0.0 on every tick

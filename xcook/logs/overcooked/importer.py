@@ -22,10 +22,9 @@ from xcook.diagnostics import XcookError
 from xcook.fileio import write_atomic
 from xcook.logs import schema as L
 from xcook.logs.match import aog_digest
-from xcook.logs.overcooked.source import Row, State, Trial, read_trials, row_error
+from xcook.logs.overcooked.source import TICK, Row, State, Trial, read_trials, row_error
 from xcook.logs.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
 
-TICK = 0.15  # seconds per Overcooked step in the human trials (~6.6 steps/s)
 AGENTS = ("p0", "p1")
 
 

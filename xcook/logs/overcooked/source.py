@@ -25,6 +25,7 @@ from typing import Any
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 
 COOK_TIME_2019 = 20  # ticks a 3-onion soup cooks under the 2019 rules
+TICK = 0.15  # seconds per Overcooked step in the human trials (~6.6 steps/s)
 
 
 @dataclass(frozen=True)
@@ -357,7 +358,8 @@ def read_trials(path: str | Path) -> list[Trial]:
                             raise ValueError(f"player {n}'s position {list(pl.pos)} is off the "
                                              f"{width}x{height} layout")
                 acts = parse_joint_action(cols["joint_action"][i])
-                t = _seconds(cols["time_elapsed"][i], "time_elapsed") if "time_elapsed" in cols else 0.0
+                # without a clock (time_elapsed is optional), each row is one nominal step
+                t = _seconds(cols["time_elapsed"][i], "time_elapsed") if "time_elapsed" in cols else len(rows) * TICK
                 if rows and t < rows[-1].time:
                     raise ValueError(f"time_elapsed {t} is before the previous row's {rows[-1].time}")
                 score = cols["score"][i] if "score" in cols else 0.0
