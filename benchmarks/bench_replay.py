@@ -22,7 +22,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from xcook.evaluation.evaluate import all_tracks, baseline_predictors, cross_validate, load_logs  # noqa: E402
+from xcook.evaluation.evaluate import (  # noqa: E402
+    all_tracks,
+    baseline_predictors,
+    cross_validate,
+    load_logs,
+    logs_by_key,
+)
 from xcook.evaluation.model import load_model  # noqa: E402
 from xcook.evaluation.replay import MindPredictor, load_aog, replay  # noqa: E402
 from xcook.logs.overcooked import fetch  # noqa: E402
@@ -76,7 +82,7 @@ def main() -> int:
             logs = keep
         tracks = all_tracks(logs)
         aogs = {lay: load_aog(Path(tmp) / "specs" / f"{lay}.xcook") for lay in {t.layout for t in tracks}}
-        mind = MindPredictor(aogs, {Path(lg.path or "?").name: lg for lg in logs}, model.params)
+        mind = MindPredictor(aogs, logs_by_key(logs), model.params)
         t2 = time.perf_counter()
         results = cross_validate(tracks, lambda: [*baseline_predictors(), mind], args.folds)
         print(f"\n== next-interaction prediction, {args.folds}-fold cross-validation by trial on {len(logs)} train "

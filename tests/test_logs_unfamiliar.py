@@ -292,3 +292,26 @@ def test_a_csv_without_time_elapsed_gets_the_nominal_step(tmp_path: Path) -> Non
         ticks = read_log(log, strict=True).ticks
         assert len(ticks) > 10
         assert [tk.t for tk in ticks] == [round(tk.tick * 0.15, 4) for tk in ticks]  # was 0.0 on every tick
+
+
+def test_train_and_test_logs_of_one_file_name_stay_apart(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--train A --logs B where both folders hold a file of one name: each track replays its own log
+    (they were keyed by file name, so xcook's column silently scored the wrong log)."""
+    out = tmp_path / "oc"
+    assert main(["import", "overcooked", str(DATA / "overcooked" / "train_2019_sample.pickle"), "--out", str(out)]) == 0
+    train, same, other = tmp_path / "train", tmp_path / "same", tmp_path / "other"
+    for d in (train, same, other):
+        d.mkdir()
+    recs = records(out / "logs" / "cramped_room__1.jsonl")
+    ticks = [r for r in recs if r["record"] == "tick"]
+    write(train / "a.jsonl", [recs[0], *ticks[:600]])  # two halves of one trial, as two trials
+    second = [dict(r, tick=int(r["tick"]) - 600) for r in ticks[600:]]  # type: ignore[call-overload]
+    write(same / "a.jsonl", [recs[0], *second])
+    write(other / "b.jsonl", [recs[0], *second])
+    got = []
+    for test in (same, other):
+        code, res, err = run(capsys, "evaluate", "--specs", str(out / "specs"), "--logs", str(test),
+                             "--train", str(train), "--json")
+        assert code == 0, err
+        got.append(json.loads(res)["results"])
+    assert got[0] == got[1]

@@ -10,7 +10,7 @@ import pytest
 
 from xcook.cli import main
 from xcook.diagnostics import XcookError
-from xcook.evaluation.evaluate import all_tracks, load_logs
+from xcook.evaluation.evaluate import all_tracks, load_logs, logs_by_key
 from xcook.evaluation.model import LayoutTables, Model, load_model, save_model
 from xcook.evaluation.replay import load_aog, model_predictor
 from xcook.logs.overcooked.importer import import_overcooked
@@ -36,7 +36,7 @@ def test_replay_with_a_model_gives_the_probabilities_evaluate_scores(
     root, out = fitted
     model = load_model(out)
     logs = load_logs(root / "logs", quiet=True)
-    by_name = {Path(lg.path or "?").name: lg for lg in logs}
+    by_name = logs_by_key(logs)
     tracks = all_tracks(logs)
     aogs = {tr.layout: load_aog(root / "specs" / f"{tr.layout}.xcook") for tr in tracks}
     mind = model_predictor(model, aogs, by_name)  # what `xcook evaluate --model M --in-sample` scores

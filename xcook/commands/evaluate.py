@@ -19,6 +19,7 @@ from xcook.evaluation.evaluate import (
     cross_validate,
     evaluate,
     load_logs,
+    logs_by_key,
     print_progress,
     table,
 )
@@ -114,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     test: list[Track] = all_tracks(logs, args.player)
     train: list[Track] = all_tracks(train_logs, args.player)
     every = [*logs, *train_logs] if args.train else logs
-    by_name = {Path(log.path or "?").name: log for log in every}
+    by_name = logs_by_key(every)
     as_is = model is not None and args.in_sample
     mind = None
     if not args.no_mind:

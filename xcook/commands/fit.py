@@ -9,7 +9,14 @@ from pathlib import Path
 from xcook.commands import args as A
 from xcook.commands.evaluate import complete_layouts, load_aogs
 from xcook.diagnostics import located_at
-from xcook.evaluation.evaluate import all_tracks, baseline_predictors, check_train, cross_validate, load_logs
+from xcook.evaluation.evaluate import (
+    all_tracks,
+    baseline_predictors,
+    check_train,
+    cross_validate,
+    load_logs,
+    logs_by_key,
+)
 from xcook.evaluation.fit import fit_params, print_progress
 from xcook.evaluation.model import Model, Scores, save_model, training_log
 from xcook.evaluation.replay import MindPredictor
@@ -49,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     aogs = load_aogs(Path(args.specs), logs, args.player)
     logs = complete_layouts(logs, aogs)
     tracks = all_tracks(logs, args.player)
-    by_name = {Path(log.path or "?").name: log for log in logs}
+    by_name = logs_by_key(logs)
     progress = print_progress if sys.stderr.isatty() else None
     notes: list[str] = []
     if args.no_search:

@@ -96,6 +96,16 @@ def check_train(logs: list[Log]) -> None:
                              Kind.BAD_VALUE)
 
 
+def log_key(log: Log) -> str:
+    """A log's identity in tracks and predictors (``Track.log``): its path, so that files of one name
+    in two folders (``--logs`` and ``--train``) stay apart."""
+    return log.path or "?"
+
+
+def logs_by_key(logs: list[Log]) -> dict[str, Log]:
+    return {log_key(log): log for log in logs}
+
+
 def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
     out = []
     for log in logs:
@@ -103,7 +113,7 @@ def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
         if player and player not in log.header.agent_names():
             raise XcookError(f"{log.path}: no agent {player!r} (agents: {', '.join(log.header.agent_names())})",
                              Kind.BAD_VALUE)
-        out.extend(tracks_of(log, players, name=Path(log.path or "?").name))
+        out.extend(tracks_of(log, players, name=log_key(log)))
     return out
 
 
