@@ -15,6 +15,7 @@ from xcook.evaluation.baselines import BASELINES, Predictor, Track
 from xcook.evaluation.evaluate import (
     all_tracks,
     baseline_predictors,
+    check_player,
     check_train,
     cross_validate,
     evaluate,
@@ -109,13 +110,13 @@ def run(args: argparse.Namespace) -> int:
     logs = load_logs(args.logs, strict=args.strict)
     train_logs = load_logs(args.train, strict=args.strict) if args.train else logs
     check_train(train_logs)
+    check_player([*logs, *train_logs], args.player)
     aogs = load_aogs(Path(args.specs), [*logs, *train_logs] if args.train else logs, args.player)
     logs = complete_layouts(logs, aogs)
     train_logs = complete_layouts(train_logs, aogs) if args.train else logs
     test: list[Track] = all_tracks(logs, args.player)
     train: list[Track] = all_tracks(train_logs, args.player)
-    every = [*logs, *train_logs] if args.train else logs
-    by_name = logs_by_key(every)
+    by_name = logs_by_key([*logs, *train_logs] if args.train else logs)
     as_is = model is not None and args.in_sample
     mind = None
     if not args.no_mind:

@@ -12,6 +12,7 @@ from xcook.diagnostics import located_at
 from xcook.evaluation.evaluate import (
     all_tracks,
     baseline_predictors,
+    check_player,
     check_train,
     cross_validate,
     load_logs,
@@ -53,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
                 kept.append(log)
                 count[lay] = count.get(lay, 0) + 1
         logs = kept
+    check_player(logs, args.player)
     aogs = load_aogs(Path(args.specs), logs, args.player)
     logs = complete_layouts(logs, aogs)
     tracks = all_tracks(logs, args.player)

@@ -106,15 +106,17 @@ def logs_by_key(logs: list[Log]) -> dict[str, Log]:
     return {log_key(log): log for log in logs}
 
 
-def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
-    out = []
+def check_player(logs: list[Log], player: str | None) -> None:
+    """Refuse a ``--player`` that is not an agent of every log."""
     for log in logs:
-        players = [player] if player else None
         if player and player not in log.header.agent_names():
             raise XcookError(f"{log.path}: no agent {player!r} (agents: {', '.join(log.header.agent_names())})",
                              Kind.BAD_VALUE)
-        out.extend(tracks_of(log, players, name=log_key(log)))
-    return out
+
+
+def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
+    check_player(logs, player)
+    return [tr for log in logs for tr in tracks_of(log, [player] if player else None, name=log_key(log))]
 
 
 Progress = Callable[[str, int, int], None]
