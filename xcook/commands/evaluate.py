@@ -15,17 +15,19 @@ from xcook.evaluation.baselines import BASELINES, Predictor, Track
 from xcook.evaluation.evaluate import (
     all_tracks,
     baseline_predictors,
+    check_player,
     check_train,
     cross_validate,
     evaluate,
     load_logs,
+    logs_by_key,
     print_progress,
     table,
 )
 from xcook.evaluation.fit import fit_params
 from xcook.evaluation.model import load_model, seen_in_training
 from xcook.evaluation.replay import MindPredictor, load_aog, model_predictor
-from xcook.logs.match import check_log
+from xcook.logs.match import aog_digest, check_log, with_spec_layout
 from xcook.logs.schema import Log
 from xcook.runtime.params import Params, load_params
 
@@ -69,14 +71,26 @@ def load_aogs(specs: Path, logs: list[Log], player: str | None = None) -> dict[s
     differs is printed)."""
     aogs: dict[str, ir.AoG] = {}
     spec_of: dict[str, Path] = {}
+    compiled: dict[Path, ir.AoG] = {}
     for log in logs:
-        lay = log.header.layout.name or "?"
+        lay = log.header.layout_key()
+        spec = spec_for(specs, log)
+        if spec not in compiled:
+            compiled[spec] = load_aog(spec)
         if lay not in aogs:
-            spec_of[lay] = spec_for(specs, log)
-            aogs[lay] = load_aog(spec_of[lay])
+            spec_of[lay], aogs[lay] = spec, compiled[spec]
+        elif compiled[spec] is not aogs[lay] and aog_digest(compiled[spec]) != aog_digest(aogs[lay]):
+            raise XcookError(f"{log.path}: its spec {spec} and {spec_of[lay]} (of the logs before it) are two "
+                             f"different specs of one layout {lay!r}; logs are grouped by layout name, so give "
+                             "each spec's logs in their own run (or name the layouts apart)", Kind.BAD_LOG)
         for line in check_log(log, aogs[lay], str(spec_of[lay]), player):
             print(line, file=sys.stderr)
     return aogs
+
+
+def complete_layouts(logs: list[Log], aogs: dict[str, ir.AoG]) -> list[Log]:
+    """Each log with its spec's grid and stations where its header has none (``with_spec_layout``)."""
+    return [with_spec_layout(log, aogs[log.header.layout_key()]) for log in logs]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -96,16 +110,30 @@ def run(args: argparse.Namespace) -> int:
     logs = load_logs(args.logs, strict=args.strict)
     train_logs = load_logs(args.train, strict=args.strict) if args.train else logs
     check_train(train_logs)
+    check_player([*logs, *train_logs], args.player)
+    aogs = load_aogs(Path(args.specs), [*logs, *train_logs] if args.train else logs, args.player)
+    logs = complete_layouts(logs, aogs)
+    train_logs = complete_layouts(train_logs, aogs) if args.train else logs
     test: list[Track] = all_tracks(logs, args.player)
     train: list[Track] = all_tracks(train_logs, args.player)
-    every = [*logs, *train_logs] if args.train else logs
-    aogs = {} if args.no_mind else load_aogs(Path(args.specs), every, args.player)
-    by_name = {Path(log.path or "?").name: log for log in every}
+    by_name = logs_by_key([*logs, *train_logs] if args.train else logs)
     as_is = model is not None and args.in_sample
     mind = None
     if not args.no_mind:
         mind = model_predictor(model, aogs, by_name) if model else MindPredictor(aogs, by_name, params)
     progress = print_progress if sys.stderr.isatty() else None
+    scored = sorted({tr.layout for tr in test})
+    if args.train:
+        untrained = [lay for lay in scored if lay not in {tr.layout for tr in train}]
+        if untrained:
+            print(f"{args.train}: warning: no train log of layout(s) {', '.join(untrained)}: the predictors "
+                  "are untrained there (uniform or priors only)", file=sys.stderr)
+    if as_is and mind is not None and model is not None:
+        untabled = [lay for lay in scored if lay not in model.layouts]
+        if untabled:
+            print(f"{args.model}: warning: no tables for layout(s) {', '.join(untabled)} (the model has "
+                  f"{', '.join(sorted(model.layouts)) or 'none'}); xcook uses its parameters only there",
+                  file=sys.stderr)
     if args.train or args.in_sample:
         kind = "held-out" if args.train else "in-sample"
         if model is not None and as_is:
@@ -123,14 +151,16 @@ def run(args: argparse.Namespace) -> int:
         kind, folds = "cross-validated", args.folds
     if args.json:
         doc = {"logs": len(logs), "train_logs": len(train_logs), "tracks": len(test), "evaluation": kind,
-               "folds": folds, "refit": bool(args.refit), "params": params.model_dump(), "results": results}
+               "baselines_evaluation": "in-sample" if as_is else kind, "folds": folds, "refit": bool(args.refit),
+               "params": params.model_dump(), "results": results}
         if mind is not None:
             doc["mind_ticks_per_second"] = round(mind.ticks / max(mind.seconds, 1e-9), 1)
         print(json.dumps(doc, indent=2))
         return 0
     what = {"cross-validated": f"{folds}-fold cross-validation by trial (fitted on the other folds"
                                + (", parameters refitted" if args.refit else "") + ")",
-            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else "the model's tables, held out",
+            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else
+                        "the model's tables, held out; the baselines IN-SAMPLE (fitted on the logs they score)",
             "in-sample": "IN-SAMPLE: fitted on the logs it scores" if not as_is else
                          "IN-SAMPLE: the model's tables on logs it was fitted on"}[kind]
     print(f"{len(test)} tracks of {len(logs)} logs; {what}")

@@ -46,7 +46,8 @@ class Score:
         self.n += len(idx)
         self.correct += int(hit.sum())
         self.ll += float(np.log(pt).sum())
-        ahead = np.array([track.ahead[i] for i in idx])
+        # ticks ahead: the tick numbers' difference (a log may skip tick numbers), not the records'
+        ahead = np.array([track.ticks[i + track.ahead[i]] - track.ticks[i] for i in idx])
         for lo, hi in AHEAD_BINS:
             m = (ahead >= lo) & (ahead <= hi)
             cell = self.by_ahead.setdefault(bin_name(lo, hi), [0, 0])
@@ -95,15 +96,27 @@ def check_train(logs: list[Log]) -> None:
                              Kind.BAD_VALUE)
 
 
-def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
-    out = []
+def log_key(log: Log) -> str:
+    """A log's identity in tracks and predictors (``Track.log``): its path, so that files of one name
+    in two folders (``--logs`` and ``--train``) stay apart."""
+    return log.path or "?"
+
+
+def logs_by_key(logs: list[Log]) -> dict[str, Log]:
+    return {log_key(log): log for log in logs}
+
+
+def check_player(logs: list[Log], player: str | None) -> None:
+    """Refuse a ``--player`` that is not an agent of every log."""
     for log in logs:
-        players = [player] if player else None
         if player and player not in log.header.agent_names():
             raise XcookError(f"{log.path}: no agent {player!r} (agents: {', '.join(log.header.agent_names())})",
                              Kind.BAD_VALUE)
-        out.extend(tracks_of(log, players, name=Path(log.path or "?").name))
-    return out
+
+
+def all_tracks(logs: list[Log], player: str | None = None) -> list[Track]:
+    check_player(logs, player)
+    return [tr for log in logs for tr in tracks_of(log, [player] if player else None, name=log_key(log))]
 
 
 Progress = Callable[[str, int, int], None]

@@ -40,8 +40,11 @@ def differences(log: Log, aog: ir.AoG, player: str | None = None) -> list[str]:
     if foreign:
         out.append(f"agents {_listed(foreign)} of the log are not agents of the spec (it has {_listed(spec_agents)})")
     if h.layout.rows is not None:
-        mine = _grid(h.layout.rows, [(int(a.start[0]), int(a.start[1])) for a in h.agents if a.start is not None])
-        theirs = _grid(aog.layout.rows, [(a.start[0], a.start[1]) for a in aog.agents])
+        # start cells are blanked on both sides: the log's (trials start in different cells) and the
+        # spec's (a header need not record the starts)
+        starts = [(int(round(a.start[0])), int(round(a.start[1]))) for a in h.agents if a.start is not None]
+        starts += [(a.start[0], a.start[1]) for a in aog.agents]
+        mine, theirs = _grid(h.layout.rows, starts), _grid(aog.layout.rows, starts)
         if mine != theirs:
             size = f"{len(h.layout.rows)}x{max((len(r) for r in h.layout.rows), default=0)}"
             spec_size = f"{len(aog.layout.rows)}x{max((len(r) for r in aog.layout.rows), default=0)}"
@@ -69,8 +72,6 @@ def differences(log: Log, aog: ir.AoG, player: str | None = None) -> list[str]:
     who = player or h.default_player()
     if who not in h.agent_names():
         out.append(f"no agent {who!r} in the log (its agents: {_listed(set(h.agent_names()))})")
-    elif not any(who in tk.agents for tk in log.ticks):
-        out.append(f"no tick of the log records agent {who!r} ({len(log.ticks)} ticks)")
     return out
 
 
@@ -91,3 +92,24 @@ def check_log(log: Log, aog: ir.AoG, spec: str, player: str | None = None) -> li
         return [f"{path}: warning: the log was recorded on another version of {spec}{recorded}: its AoG hash is "
                 f"{log.header.aog[:19]}..., this spec's is {digest[:19]}... (agents, layout and actions match)"]
     return []
+
+
+def with_spec_layout(log: Log, aog: ir.AoG) -> Log:
+    """``log`` with the grid and the stations of its spec where its header has none, and the kind of
+    each station its events name with a ``station_kind`` where the header gives none (all optional in
+    the format; distances, facing and the baselines need them; a spec does not know kinds)."""
+    lay = log.header.layout
+    kinds = dict(lay.station_kinds)
+    for tk in log.ticks:
+        for st in tk.agents.values():
+            ev = st.event
+            if ev is not None and ev.station and ev.station_kind and ev.station not in kinds:
+                kinds[ev.station] = ev.station_kind
+    if lay.rows is not None and lay.stations and kinds == lay.station_kinds:
+        return log
+    filled = lay.model_copy(update={
+        "rows": lay.rows if lay.rows is not None else list(aog.layout.rows),
+        "stations": lay.stations or {s.name: [(int(c[0]), int(c[1])) for c in s.cells] for s in aog.layout.stations},
+        "station_kinds": kinds,
+    })
+    return log.model_copy(update={"header": log.header.model_copy(update={"layout": filled})})

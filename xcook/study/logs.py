@@ -2,10 +2,10 @@
 
 From each log: the condition and seed from the header (``condition`` is required), the orders'
 delivery times from the outcome record, the explanations from the ``message`` records (``kind``
-explanation; ``data.retained`` and ``data.human_erring`` when the writer recorded them), the
-human's idle time from the ticks (ticks on which the human waits - action ``wait``, or, when the
-log records no action, neither moving nor interacting - as it did on the tick before), and replans
-from ``outcome.data``.
+explanation, to any of the humans; ``data.retained`` and ``data.human_erring`` when the writer
+recorded them), the humans' idle time from the ticks, summed over them as ``xcook run`` does (ticks
+on which a human waits - action ``wait``, or, when the log records no action, neither moving nor
+interacting - as it did on the tick before), and replans from ``outcome.data``.
 The participant's name is ``header.source.details.participant`` when present, else the file name.
 """
 
@@ -32,6 +32,7 @@ def find_logs(folder: str | Path) -> list[Path]:
 def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[Participant]:
     """Every log under ``folder``; all bad logs are reported together."""
     out, errors = [], []
+    tasks: dict[str, list[str]] = {}  # the AoG hash (else the spec) -> the specs its logs name
     for path in find_logs(folder):
         try:
             log = read_log(path, strict=strict)
@@ -41,21 +42,26 @@ def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[
             continue
         for w in problems_summary(log):
             print(w, file=sys.stderr)
+        h = log.header
+        tasks.setdefault(h.aog or h.spec or "?", []).append(h.spec or path.name)
     if errors:
         raise XcookError(errors)
+    if len(tasks) > 1:
+        what = "; ".join(f"{names[0]} ({len(names)} log{'s' if len(names) > 1 else ''})" for names in tasks.values())
+        print(f"{folder}: warning: the logs are of {len(tasks)} different tasks (specs or AoG hashes): {what}; "
+              "their order times are compared as if of one task", file=sys.stderr)
     return out
 
 
-def _human(log: Log) -> str:
+def _humans(log: Log) -> list[str]:
+    """The people of the episode: its ``human`` agents, else every agent that is not a robot."""
     names = log.header.agent_names()
     humans = [a.name for a in log.header.agents if a.role == "human"]
-    if humans:
-        return humans[0]
-    others = [a.name for a in log.header.agents if a.role != "robot"]
+    others = humans or [a.name for a in log.header.agents if a.role != "robot"]
     if not others:
         raise XcookError(Diagnostic(Kind.BAD_LOG, f"no human agent in the header (agents: {', '.join(names)})",
                                     Span(log.path or "<log>", 1, 1)))
-    return others[0]
+    return others
 
 
 def idle_time(log: Log, human: str) -> float:
@@ -81,7 +87,7 @@ def participant_from_log(log: Log) -> Participant:
     if not h.condition:
         raise XcookError(Diagnostic(Kind.BAD_LOG, "the header has no 'condition' (control, heuristic, mind, ...)",
                                     Span(path, 1, 1)))
-    human = _human(log)
+    humans = _humans(log)
     outcome = log.outcome
     delivered = tuple(sorted(outcome.order_times)) if outcome else ()
     end = outcome.t if outcome else (log.ticks[-1].t if log.ticks else 0.0)
@@ -89,7 +95,7 @@ def participant_from_log(log: Log) -> Participant:
         print(f"{path}: warning: no outcome record: counted as not finished", file=sys.stderr)
     explanations = []
     for m in log.messages:
-        if m.kind != "explanation" or (m.receiver is not None and m.receiver != human):
+        if m.kind != "explanation" or (m.receiver is not None and m.receiver not in humans):
             continue
         retained, erring = m.data.get("retained"), m.data.get("human_erring")
         explanations.append(Explanation(
@@ -102,7 +108,7 @@ def participant_from_log(log: Log) -> Participant:
     return Participant(
         condition=h.condition, participant=str(name), seed=h.seed,
         success=bool(outcome.success) if outcome and outcome.success is not None else bool(delivered),
-        delivered=delivered, total_time=round(end, 3), idle_time=idle_time(log, human),
+        delivered=delivered, total_time=round(end, 3), idle_time=round(sum(idle_time(log, h) for h in humans), 3),
         replans=replans if isinstance(replans, int) else None,
         traits=dict(traits) if isinstance(traits, dict) else {},
         explanations=tuple(explanations),
