@@ -315,3 +315,22 @@ def test_train_and_test_logs_of_one_file_name_stay_apart(tmp_path: Path, capsys:
         assert code == 0, err
         got.append(json.loads(res)["results"])
     assert got[0] == got[1]
+
+
+def test_evaluate_reads_logs_in_subfolders_as_study_analyze_does(
+        mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    specs, flat, nested = tmp_path / "specs", tmp_path / "flat", tmp_path / "nested"
+    for d in (specs, flat, nested / "session-1", nested / "session-2"):
+        d.mkdir(parents=True)
+    shutil.copy(MINI, specs)
+    assert main(["run", str(MINI), "--seed", "2", "--log", str(flat / "b.jsonl"), "--json"]) == 0
+    shutil.copy(mini_log, flat / "a.jsonl")
+    shutil.copy(flat / "a.jsonl", nested / "session-1" / "a.jsonl")
+    shutil.copy(flat / "b.jsonl", nested / "session-2" / "b.jsonl")
+    scores = []
+    for folder in (flat, nested):
+        code, out, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(folder), "--in-sample", "--json")
+        assert code == 0, err
+        scores.append(json.loads(out)["results"]["xcook"]["overall"])
+    assert scores[1]["ticks"] == scores[0]["ticks"] > 0  # both sessions' logs, found one level down
+    assert scores[1]["top1"] == scores[0]["top1"]

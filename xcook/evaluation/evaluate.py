@@ -74,8 +74,10 @@ class Score:
 
 
 def load_logs(folder: str | Path, *, strict: bool = False, quiet: bool = False) -> list[Log]:
+    """Every ``*.jsonl`` log under ``folder`` (subfolders too, as ``xcook study analyze`` reads them), or
+    the one log ``folder`` names."""
     d = Path(folder)
-    paths = sorted(d.glob("*.jsonl")) if d.is_dir() else [d]
+    paths = sorted(d.rglob("*.jsonl")) if d.is_dir() else [d]
     if not paths or not all(p.is_file() for p in paths):
         raise XcookError(f"{folder}: no .jsonl logs", Kind.IO)
     logs = []
