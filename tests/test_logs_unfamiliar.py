@@ -155,10 +155,9 @@ def test_study_analyze_counts_every_human(tmp_path: Path, capsys: pytest.Capture
     row = (tmp_path / "out" / "results.csv").read_text().splitlines()
     got = dict(zip(row[0].split(","), row[1].split(","), strict=True))
     assert got["explanations"] == "2"  # to ann and to bo, not to the robot
-    # summed over both people like the run's own count (was: ann's alone, about half); the log's
-    # count leaves out the first waiting tick of a stretch (a hand-over), so it may be a tick short
-    assert abs(float(got["idle_time"]) - ran) <= 2 * 0.1 + 1e-9
-    assert float(got["idle_time"]) > 0.75 * ran
+    # summed over both people like the run's own count (was: ann's alone, about half), and equal to
+    # it (was a tick short: a human idle from the first record lost that record's tick)
+    assert float(got["idle_time"]) == pytest.approx(ran, abs=1e-9)
 
 
 def test_study_analyze_warns_when_the_logs_are_of_different_tasks(

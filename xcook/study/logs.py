@@ -66,9 +66,15 @@ def _humans(log: Log) -> list[str]:
 
 def idle_time(log: Log, human: str) -> float:
     """Seconds the human stood still: ticks on which it waits, as on the tick before (a single
-    waiting tick is the hand-over from one action to the next, not idleness)."""
+    waiting tick is the hand-over from one action to the next, not idleness); before its first
+    record it waits at its start, so a human idle from the start counts from there, as ``xcook
+    run`` does."""
     idle = 0.0
-    prev: tuple[float, tuple[float, float], bool] | None = None  # (t, pos, waiting)
+    start = next((a.start for a in log.header.agents if a.name == human), None)
+    # before the first record the human stands at its start, waiting (as the run counts it)
+    prev: tuple[float, tuple[float, float] | None, bool] | None = None  # (t, pos, waiting)
+    if log.ticks and start is not None:
+        prev = (log.ticks[0].t - log.header.tick, (float(start[0]), float(start[1])), True)
     for tk in log.ticks:
         st = tk.agents.get(human)
         if st is None:
