@@ -43,12 +43,18 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     return code, out.out, out.err
 
 
-def test_a_header_only_log_is_nothing_to_replay_and_scores_nothing(
-        mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def spec_and_log_folders(tmp_path: Path) -> tuple[Path, Path]:
+    """``tmp_path/specs`` holding the mini spec, and an empty ``tmp_path/logs``."""
     specs, logs = tmp_path / "specs", tmp_path / "logs"
     specs.mkdir()
     logs.mkdir()
     shutil.copy(MINI, specs)
+    return specs, logs
+
+
+def test_a_header_only_log_is_nothing_to_replay_and_scores_nothing(
+        mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    specs, logs = spec_and_log_folders(tmp_path)
     shutil.copy(mini_log, logs / "a.jsonl")
     write(logs / "b.jsonl", records(mini_log)[:1])  # the header alone: a valid log of no ticks
     code, _, err = run(capsys, "replay", str(MINI), str(logs / "b.jsonl"))
@@ -77,10 +83,7 @@ def test_a_header_without_starts_still_matches_its_spec(mini_log: Path, tmp_path
 
 def test_logs_are_grouped_by_layout_key_and_two_specs_of_one_layout_are_named(
         mini_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    specs, logs = tmp_path / "specs", tmp_path / "logs"
-    specs.mkdir()
-    logs.mkdir()
-    shutil.copy(MINI, specs)
+    specs, logs = spec_and_log_folders(tmp_path)
     other = specs / "mini2.xcook"  # the same layout name, another station and AoG
     text = MINI.read_text().replace("(C counter)", "(C bench)")
     other.write_text(text.replace(":location counter", ":location bench"))

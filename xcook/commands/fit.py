@@ -69,9 +69,9 @@ def run(args: argparse.Namespace) -> int:
         params, notes = result.params, result.notes
         print(f"parameters: {result.evaluations} evaluations on {result.ticks} ticks, in-sample mean "
               f"log-likelihood {result.mean_ll:.4f}, top-1 {result.top1:.4f}", file=sys.stderr)
-        for note in notes:
-            if note.startswith("not fitted"):
-                print(f"{args.logs}: warning: {note}", file=sys.stderr)
+        if result.unfitted:
+            print(f"{args.logs}: warning: not fitted (no interaction to predict), the start's parameters kept: "
+                  f"{', '.join(result.unfitted)}", file=sys.stderr)
     mind = MindPredictor(aogs, by_name, params)
     mind.fit(tracks)
     scores = None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from xcook.compiler import ir
 from xcook.compiler import spec as S
+from xcook.compiler.causal import relaxed_reachable
 from xcook.compiler.ground import GAnd, GNode, GOr, GRef, Grounding, GTerminal
 from xcook.compiler.layout import Grid, bfs, read_grid
 from xcook.compiler.resolve import Symbols, key
@@ -159,8 +160,6 @@ def _goal_reachability(aog: ir.AoG, spec: S.Spec, diags: Diagnostics) -> None:
     """Warn when the problem has no goal (the planner then only runs the AoG), or when a goal fluent is
     neither true initially nor added by any action of the AoG, or a ``(not ...)`` goal holds initially
     and no action deletes it (relaxed)."""
-    from xcook.compiler.causal import relaxed_reachable
-
     if not aog.goal and not aog.goal_not:
         diags.warning(Kind.MISSING_SECTION, "the problem has no goal '(:goal ...)': the planner cannot check that "
                       "a parse graph achieves anything", spec.problem.span)

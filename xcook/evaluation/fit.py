@@ -51,6 +51,7 @@ class FitResult:
     evaluations: int
     trace: list[dict[str, float]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    unfitted: list[str] = field(default_factory=list)  # layouts with nothing to fit on (the start's parameters)
 
 
 def score(mind: MindPredictor, tracks: list[Track]) -> Score:
@@ -167,7 +168,7 @@ def _fit_per_layout(aogs: dict[str, ir.AoG], logs: dict[str, Log], tracks: list[
     if not any(log.messages for log in logs.values()):
         notes.append(f"lambda kept at {params.explanation_weight:g}: the logs have no explanation messages")
     return FitResult(params=fitted, mean_ll=total.ll / max(total.n, 1), top1=total.correct / max(total.n, 1),
-                     ticks=total.n, evaluations=evaluations, trace=trace, notes=notes)
+                     ticks=total.n, evaluations=evaluations, trace=trace, notes=notes, unfitted=idle)
 
 
 def print_progress(done: int, total: int, what: str) -> None:
