@@ -336,3 +336,28 @@ def test_evaluate_reads_logs_in_subfolders_as_study_analyze_does(
         scores.append(json.loads(out)["results"]["xcook"]["overall"])
     assert scores[1]["ticks"] == scores[0]["ticks"] > 0  # both sessions' logs, found one level down
     assert scores[1]["top1"] == scores[0]["top1"]
+
+
+def test_hand_written_messages_that_name_no_sub_task_are_warned_about(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    explained = tmp_path / "explained.jsonl"  # a human who mistakes the assignment gets explanations
+    assert main(["run", str(MINI), "--belief", "assignment", "--seed", "2", "--log", str(explained), "--json"]) == 0
+    recs = records(explained)
+    valid = [r for r in recs if r["record"] == "message" and isinstance(r.get("data", {}).get("human_subtask"), str)]
+    assert valid, "the run explained nothing: the fixture no longer exercises messages"
+    ticks = [r for r in recs if r["record"] == "tick"]
+    plain = [r for r in recs if r["record"] != "message"]
+    at = ticks[len(ticks) // 2]["tick"]
+    hand = [{"record": "message", "tick": at, "t": 0.0, "receiver": "human", "text": "go on",
+             "data": {"human_subtask": name}} for name in ("no-such-node", 7)]
+    code, quiet, err = run(capsys, "replay", str(MINI), str(write(tmp_path / "plain.jsonl", plain)), "--json")
+    assert code == 0 and "warning" not in err
+    code, out, err = run(capsys, "replay", str(MINI), str(write(tmp_path / "hand.jsonl", plain + hand)), "--json")
+    assert code == 0, err
+    assert f"the message at tick {at} to human: its data.human_subtask names 'no-such-node'" in err
+    assert f"the message at tick {at} to human: its data.human_subtask is 7, not a sub-task node id" in err
+    assert err.count("warning") == 2
+    strip = [json.loads(line) for line in out.splitlines()[1:]]
+    assert strip == [json.loads(line) for line in quiet.splitlines()[1:]]  # they change no prediction
+    code, _, err = run(capsys, "replay", str(MINI), str(explained))  # the run's own messages name sub-tasks
+    assert code == 0 and "warning" not in err

@@ -150,38 +150,69 @@ def _unmet(t: ir.Terminal, agent: str, reached: set[str], deleted: set[str], ini
     return None
 
 
+# (nobody else can perform it, its agents, where the Or branch it rules out is): one diagnostic each
+_Key = tuple[bool, tuple[str, ...], object]
+
+
 def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
+    """Report the actions some agent (or nobody) can never perform, and drop those agents from them."""
     reached, deleted = relaxed_reachable(aog)
     init = set(aog.init)
-    makers: dict[str, list[ir.Terminal]] = {}  # atom -> the actions that make it ("(not atom)": delete it)
+    nevers: dict[str, dict[str, str]] = {}  # action -> agent -> a need that can never hold for it
+    dead: set[str] = set()  # the actions nobody can ever perform
+    for t in aog.terminals():  # (an action with no agent at all is reported by lower)
+        missing = {agent: _unmet(t, agent, reached, deleted, init) for agent in t.agents}
+        if never := {agent: atom for agent, atom in missing.items() if atom is not None}:
+            nevers[t.id] = never
+            if len(never) == len(t.agents):
+                dead.add(t.id)
+    makers = _makers(aog)
+    first, blocked = _diagnostic_groups(aog, nevers, dead, makers)
+    for key, (t, atom, branch) in first.items():
+        _report(aog, diags, key, t, atom, branch, blocked[key] - 1, makers)
+    replaced: dict[str, ir.Terminal] = {}
+    for tid, never in nevers.items():
+        if tid not in dead:
+            act = aog.index[tid]
+            assert isinstance(act, ir.Terminal)
+            keep = [a for a in act.agents if a not in never]
+            replaced[tid] = act.model_copy(update={"agents": keep, "duration": {a: act.duration[a] for a in keep}})
+    if not replaced:
+        return aog
+    restricted = aog.model_copy(update={"nodes": [replaced.get(n.id, n) for n in aog.nodes]})
+    restricted.__dict__.pop("index", None)  # the cached id -> node map of the old nodes
+    return restricted
+
+
+def _makers(aog: ir.AoG) -> dict[str, list[ir.Terminal]]:
+    """Atom -> the actions that make it (``"(not atom)"``: those that delete it), per agent's binding."""
+    makers: dict[str, list[ir.Terminal]] = {}
     for t in aog.terminals():
         for agent in t.agents:
             for a in t.add:
                 makers.setdefault(ir.bind_agent(a, agent), []).append(t)
             for a in t.delete:
                 makers.setdefault(f"(not {ir.bind_agent(a, agent)})", []).append(t)
-    # one diagnostic per agent (or group of agents), at the first action in pre-order: the earliest step,
-    # whose missing need is the cause; the later actions it blocks are counted, not reported
-    Key = tuple[bool, tuple[str, ...], object]  # (nobody else, agents, where the Or branch it rules out is)
-    first: dict[Key, tuple[ir.Terminal, str, str | None]] = {}
-    blocked: dict[Key, int] = {}
-    replaced: dict[str, ir.Terminal] = {}
-    nevers: dict[str, dict[str, str]] = {}  # action -> agent -> a need that can never hold for it
-    dead: set[str] = set()  # the actions nobody can ever perform
-    for t in aog.terminals():
-        missing = {agent: _unmet(t, agent, reached, deleted, init) for agent in t.agents}
-        if never := {agent: atom for agent, atom in missing.items() if atom is not None}:
-            nevers[t.id] = never  # (an action with no agent at all is reported by lower)
-            if len(never) == len(t.agents):
-                dead.add(t.id)
+    return makers
+
+
+def _diagnostic_groups(aog: ir.AoG, nevers: dict[str, dict[str, str]], dead: set[str],
+                       makers: dict[str, list[ir.Terminal]]
+                       ) -> tuple[dict[_Key, tuple[ir.Terminal, str, str | None]], dict[_Key, int]]:
+    """One diagnostic per agent (or group of agents), at the first action in pre-order: the earliest
+    step, whose missing need is the cause; the later actions it blocks are counted, not reported. An
+    action nobody can perform whose need only such reported actions make is a consequence, counted at
+    their diagnostic. Returns the diagnostics' (action, need, Or branch it rules out) and counts."""
     ruled_out = _dead_branches(aog, dead)
-    blamed: dict[str, Key] = {}  # an action nobody can perform -> the diagnostic that counts it
+    first: dict[_Key, tuple[ir.Terminal, str, str | None]] = {}
+    blocked: dict[_Key, int] = {}
+    blamed: dict[str, _Key] = {}  # an action nobody can perform -> the diagnostic that counts it
     for t in aog.terminals():
         if t.id not in nevers:
             continue
         never = nevers[t.id]
         everyone = t.id in dead
-        if everyone:  # its need is made only by actions already reported: a consequence, counted there
+        if everyone:
             makes = makers.get(next(iter(never.values())), [])
             cause = next((blamed[m.id] for m in makes if m.id in blamed), None)
             if cause is not None and all(m.id in dead for m in makes):
@@ -190,33 +221,29 @@ def _restrict_agents(aog: ir.AoG, diags: Diagnostics) -> ir.AoG:
                 continue
         for group in [tuple(never)] if everyone else [(agent,) for agent in never]:
             branch = ruled_out.get(t.id) if everyone else None
-            group_key: Key = (everyone, group, None if branch is None else aog.node(branch).source or branch)
-            first.setdefault(group_key, (t, never[group[0]], branch))
-            blocked[group_key] = blocked.get(group_key, 0) + 1
+            key: _Key = (everyone, group, None if branch is None else aog.node(branch).source or branch)
+            first.setdefault(key, (t, never[group[0]], branch))
+            blocked[key] = blocked.get(key, 0) + 1
             if everyone:
-                blamed[t.id] = group_key
-        if not everyone:
-            keep = [a for a in t.agents if a not in never]
-            replaced[t.id] = t.model_copy(update={"agents": keep, "duration": {a: t.duration[a] for a in keep}})
-    for group_key, (t, atom, branch) in first.items():
-        more = blocked[group_key] - 1
-        also = f" ({more} more action{'s' * (more != 1)} cannot be performed because of it)" if more else ""
-        everyone, group, _ = group_key
-        if everyone and branch is None:
-            diags.error(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: "
-                        f"it needs {atom}, {_why(atom, makers)}{also}", _span(t))
-        elif branch is not None:
-            diags.warning(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: "
-                          f"it needs {atom}, {_why(atom, makers)}{also}; the planner never takes the branch "
-                          f"'{aog.node(branch).label}' that holds it", _span(t))
-        else:
-            diags.warning(Kind.UNREACHABLE_FLUENT, f"agent '{group[0]}' can never perform '{t.label}': it needs "
-                          f"{atom}, {_why(atom, makers)}{also}", _span(t))
-    if not replaced:
-        return aog
-    restricted = aog.model_copy(update={"nodes": [replaced.get(n.id, n) for n in aog.nodes]})
-    restricted.__dict__.pop("index", None)  # the cached id -> node map of the old nodes
-    return restricted
+                blamed[t.id] = key
+    return first, blocked
+
+
+def _report(aog: ir.AoG, diags: Diagnostics, key: _Key, t: ir.Terminal, atom: str, branch: str | None, more: int,
+            makers: dict[str, list[ir.Terminal]]) -> None:
+    """An action nobody can perform is an error, unless it sits in an Or branch the planner can avoid
+    (a warning naming the branch); one some agent cannot perform is a warning."""
+    also = f" ({more} more action{'s' * (more != 1)} cannot be performed because of it)" if more else ""
+    everyone, group, _ = key
+    why = f"it needs {atom}, {_why(atom, makers)}{also}"
+    if everyone and branch is None:
+        diags.error(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: {why}",
+                    _span(t))
+    elif branch is not None:
+        diags.warning(Kind.UNREACHABLE_FLUENT, f"'{t.label}' can never be performed by {'/'.join(group)}: {why}; "
+                      f"the planner never takes the branch '{aog.node(branch).label}' that holds it", _span(t))
+    else:
+        diags.warning(Kind.UNREACHABLE_FLUENT, f"agent '{group[0]}' can never perform '{t.label}': {why}", _span(t))
 
 
 def _dead_branches(aog: ir.AoG, dead: set[str]) -> dict[str, str]:

@@ -5,6 +5,7 @@ log of an edited version of the same spec is replayed with a warning."""
 from __future__ import annotations
 
 import hashlib
+import json
 
 from xcook.compiler import ir
 from xcook.compiler.emit import aog_json
@@ -88,10 +89,29 @@ def check_log(log: Log, aog: ir.AoG, spec: str, player: str | None = None) -> li
         what = "\n  - ".join(diffs)
         raise XcookError(Diagnostic(Kind.BAD_LOG, f"the log does not match the spec {spec}{recorded}:\n  - {what}",
                                     Span(path, 0, 0)))
+    out = _message_warnings(log, aog, spec)
     if log.header.aog and log.header.aog != digest:
-        return [f"{path}: warning: the log was recorded on another version of {spec}{recorded}: its AoG hash is "
-                f"{log.header.aog[:19]}..., this spec's is {digest[:19]}... (agents, layout and actions match)"]
-    return []
+        out.insert(0, f"{path}: warning: the log was recorded on another version of {spec}{recorded}: its AoG hash "
+                   f"is {log.header.aog[:19]}..., this spec's is {digest[:19]}... (agents, layout and actions match)")
+    return out
+
+
+def _message_warnings(log: Log, aog: ir.AoG, spec: str) -> list[str]:
+    """A message acts on the replayed mind only through ``data.human_subtask``, a sub-task node of the
+    spec (docs/logs.md): say so where it names something else or is not a string (one line per
+    message; the tick identifies it)."""
+    path = log.path or "<log>"
+    subtasks = {n.id for n in aog.nodes if isinstance(n, ir.AndNode) and n.subtask}
+    out = []
+    for m in log.messages:
+        named = m.data.get("human_subtask")
+        if named is None or isinstance(named, str) and named in subtasks:
+            continue
+        what = (f"names {named!r}, which is no sub-task node of {spec}" if isinstance(named, str)
+                else f"is {json.dumps(named)}, not a sub-task node id")
+        out.append(f"{path}: warning: the message at tick {m.tick} to {m.receiver or '?'}: its data.human_subtask "
+                   f"{what}; the message changes no prediction")
+    return out
 
 
 def with_spec_layout(log: Log, aog: ir.AoG) -> Log:
