@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 
@@ -97,3 +98,35 @@ def test_a_passive_process_is_a_thin_band_after_its_agents_bar_not_part_of_it() 
         assert float(band["height"]) < float(bar["height"])
     assert len([n for n in nodes if n.startswith("process")]) == len(passive)
     assert "a process running on its own" in nodes["xlabel"]["label"]
+
+
+def _box(node: dict[str, str], height: float) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1) top-down in points of a pinned box."""
+    cx, cy = (float(v) for v in node["pos"].rstrip("!").split(","))
+    w, h = float(node["width"]) * 72, float(node["height"]) * 72
+    return cx - w / 2, cx + w / 2, height - cy - h / 2, height - cy + h / 2
+
+
+def test_process_bands_are_never_hidden_by_bars_nor_by_each_other() -> None:
+    from xcook.solvers.schedule import Slot, Step
+
+    def cook(name: str, start: float, agent_end: float, ready: float) -> Slot:
+        return Slot(subtask=name, label=f"cook {name}", start=start, end=ready,
+                    steps=[Step(id=name, start=start, end=agent_end, ready=ready)])
+
+    # the cook starts two pots whose processes overlap, and works on at once after each
+    row = [cook("pot1", 0, 2, 20), cook("pot2", 2, 4, 22), Slot(subtask="chop", label="chop onions", start=4, end=18)]
+    other = [Slot(subtask="wash", label="wash bowls", start=0, end=22)]
+    schedule = Schedule(solver="dp", problem="p", agents={"cook": row, "helper": other}, makespan=22,
+                        optimal=True, bound=22, seconds=0.0)
+    dot = gantt_dot(schedule)
+    h = float(re.search(r'bb="0,0,[\d.]+,([\d.]+)"', dot).group(1))  # type: ignore[union-attr]
+    boxes = {n: a for n, a in _nodes(dot).items() if n.startswith(("slot", "process"))}
+    assert {"process0_0", "process0_1"} <= boxes.keys()
+    rects = {n: _box(a, h) for n, a in boxes.items()}
+    for a, b in itertools.combinations(rects, 2):
+        (ax0, ax1, ay0, ay1), (bx0, bx1, by0, by1) = rects[a], rects[b]
+        assert ax1 <= bx0 + 0.2 or bx1 <= ax0 + 0.2 or ay1 <= by0 + 0.2 or by1 <= ay0 + 0.2, (a, b)
+    # each band below its agent's row and above the next agent's
+    assert rects["slot0_0"][3] < rects["process0_0"][2] < rects["slot1_0"][2]
+    assert rects["process0_1"][3] < rects["slot1_0"][2]

@@ -6,10 +6,11 @@ from the sub-task's method (all "prepare-lettuce" sub-tasks share a hue, each in
 the same kind of work reads alike across agents. The walk between two sub-tasks of an agent (from
 where one ends to where the next starts, drawn right after the first ends) is a grey band; walking
 inside a sub-task is part of its bar. A sub-task that ends with a passive process (the grill cooks
-on its own) has a bar as long as its agent works on it and, after it, a thin band in its colour
-until the process is done: the agent is free meanwhile. Labels are never cut: the chart is widened
-until each label fits its bar (wrapped on up to three lines); a label that still does not fit is
-numbered and listed below.
+on its own) has a bar as long as its agent works on it and, from its end, a thin band in its colour
+until the process is done, in a lane below the agent's row (so the agent's next bars never hide it;
+overlapping processes of one agent get lanes of their own): the agent is free meanwhile. Labels are
+never cut: the chart is widened until each label fits its bar (wrapped on up to three lines); a label
+that still does not fit is numbered and listed below.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from xcook.render.dot import quote
 from xcook.solvers.schedule import Schedule, Slot
 
 ROW_H, ROW_GAP, LEFT, TOP, RIGHT, BOTTOM = 40.0, 18.0, 90.0, 44.0, 30.0, 48.0
+LANE_H = 5.0  # a process band's height, in a lane of its own below its agent's row
 BASE_WIDTH, MAX_WIDTH, PX_PER_S_MAX = 1000.0, 1600.0, 40.0
 FONT, CHAR_W, MAX_LINES = 9.0, 0.55, 3  # label font size, glyph width / size, line height
 WALK_FILL = "#d9d9d9"
@@ -130,6 +132,25 @@ def walks(schedule: Schedule, aog: ir.AoG) -> dict[str, list[tuple[float, float]
     return out
 
 
+def _process_lanes(row: list[Slot]) -> dict[int, int]:
+    """Per slot of one agent that ends with a passive process, the lane below the agent's row its band
+    goes in: the first lane free by the time the process starts (processes of one agent may overlap,
+    and none is hidden under the agent's next bar)."""
+    ends: list[float] = []  # per lane, when its last band ends
+    out = {}
+    for k, s in sorted(enumerate(row), key=lambda ks: busy_until(ks[1])):
+        busy = busy_until(s)
+        if s.end <= busy + 1e-9:
+            continue
+        lane = next((j for j, e in enumerate(ends) if e <= busy + 1e-9), len(ends))
+        if lane == len(ends):
+            ends.append(s.end)
+        else:
+            ends[lane] = s.end
+        out[k] = lane
+    return out
+
+
 def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
     """The Gantt chart of ``schedule`` as DOT with pinned positions; ``aog`` (optional) gives the
     sub-task families and the walks between sub-tasks."""
@@ -145,7 +166,12 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
     def x(t: float) -> float:
         return LEFT + (t - t_min) * scale
 
-    axis_y = TOP + len(agents) * (ROW_H + ROW_GAP)
+    lanes = {agent: _process_lanes(schedule.agents[agent]) for agent in agents}
+    row_top = {}
+    axis_y = TOP
+    for agent in agents:  # each row, then its process lanes, then the gap to the next row
+        row_top[agent] = axis_y
+        axis_y += ROW_H + ROW_GAP + len(set(lanes[agent].values())) * (LANE_H + 1)
     unfit = sum(1 for s in slots if wrap(s.label, max((busy_until(s) - s.start) * scale, 1.0) - 6) is None)
     height = axis_y + BOTTOM + 14 * unfit + 6
     pin = _Pins(height)
@@ -153,7 +179,7 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
     shapes: list[str] = []
     shades: dict[str, int] = {}
     for i, agent in enumerate(agents):
-        y_top = TOP + i * (ROW_H + ROW_GAP)
+        y_top = row_top[agent]
         shapes.append(pin.text(f"agent{i}", agent, LEFT - 8 - text_width(agent, 11) / 2, y_top + ROW_H / 2, 11,
                                bold=True))
         for j, (a, b) in enumerate(walked.get(agent, [])):
@@ -164,9 +190,10 @@ def gantt_dot(schedule: Schedule, aog: ir.AoG | None = None) -> str:
             shades[fam] = shades.get(fam, -1) + 1
             busy = busy_until(s)
             w = max((busy - s.start) * scale, 1.0)
-            if s.end > busy + 1e-9:  # the process it started runs on while the agent is free
-                shapes.append(pin.box(f"process{i}_{k}", x(busy), y_top + ROW_H * 0.4, (s.end - busy) * scale,
-                                      ROW_H * 0.2, _colour(fam, shades[fam]), "", dashed=True,
+            if k in lanes[agent]:  # the process it started runs on while the agent is free: a lane below its row
+                lane_y = y_top + ROW_H + 2 + lanes[agent][k] * (LANE_H + 1)
+                shapes.append(pin.box(f"process{i}_{k}", x(busy), lane_y, (s.end - busy) * scale,
+                                      LANE_H, _colour(fam, shades[fam]), "", dashed=True,
                                       tooltip=f"{s.label} ({s.subtask}): runs on its own {busy:g}-{s.end:g} s"))
             lines = wrap(s.label, w - 6)
             if lines is None:
