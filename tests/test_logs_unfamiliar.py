@@ -361,3 +361,11 @@ def test_hand_written_messages_that_name_no_sub_task_are_warned_about(
     assert strip == [json.loads(line) for line in quiet.splitlines()[1:]]  # they change no prediction
     code, _, err = run(capsys, "replay", str(MINI), str(explained))  # the run's own messages name sub-tasks
     assert code == 0 and "warning" not in err
+
+
+def test_evaluate_names_a_missing_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    specs, logs = spec_and_log_folders(tmp_path)
+    code, _, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(tmp_path / "nowhere"))
+    assert code == 1 and f"{tmp_path / 'nowhere'}: error: no such folder or log" in err
+    code, _, err = run(capsys, "evaluate", "--specs", str(specs), "--logs", str(logs))  # a folder without logs
+    assert code == 1 and f"{logs}: error: no .jsonl logs" in err

@@ -77,6 +77,8 @@ def load_logs(folder: str | Path, *, strict: bool = False, quiet: bool = False) 
     """Every ``*.jsonl`` log under ``folder`` (subfolders too, as ``xcook study analyze`` reads them), or
     the one log ``folder`` names."""
     d = Path(folder)
+    if not d.exists():
+        raise XcookError(f"{folder}: no such folder or log", Kind.IO)
     paths = sorted(d.rglob("*.jsonl")) if d.is_dir() else [d]
     if not paths or not all(p.is_file() for p in paths):
         raise XcookError(f"{folder}: no .jsonl logs", Kind.IO)
