@@ -177,19 +177,6 @@ def test_study_analyze_warns_when_the_logs_are_of_different_tasks(
     assert code == 0 and "different tasks" not in err
 
 
-def test_importing_trials_that_use_tomatoes_says_the_spec_is_onion_soup(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    csv = DATA / "overcooked" / "hh_2020_sample.csv"  # 2020 trials: tomato recipes
-    code, _, err = run(capsys, "import", "overcooked", str(csv), "--out", str(tmp_path / "a"))
-    assert code == 0
-    warned = [line for line in err.splitlines() if "use tomatoes" in line]
-    assert [w.split("'")[1] for w in warned] == ["counter_circuit", "you_shall_not_pass"]
-    assert all(w.startswith(f"{csv}: warning: layout ") and "onion soup under the 2019 rules" in w for w in warned)
-    pickle = DATA / "overcooked" / "train_2019_sample.pickle"  # onions only
-    code, _, err = run(capsys, "import", "overcooked", str(pickle), "--out", str(tmp_path / "b"))
-    assert code == 0 and "tomato" not in err
-
-
 def test_evaluate_names_layouts_without_training_and_labels_the_baselines(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["import", "overcooked", str(DATA / "overcooked" / "hh_2020_sample.csv"),

@@ -27,6 +27,7 @@ from xcook.logs.schema import Log
 
 EPS = 1e-3  # every prediction is mixed with this much of the uniform distribution
 NOT_INTERACTIONS = frozenset({"noop"})
+INGREDIENTS = frozenset({"onion", "tomato"})  # what goes into a pot
 Cell = tuple[int, int]
 BETAS = tuple(float(b) for b in np.round(np.concatenate([np.arange(0, 2, 0.1), np.arange(2, 8.5, 0.5)]), 2))
 
@@ -50,7 +51,7 @@ class Track:
     events: list[tuple[int, str, str]]  # (tick index, event kind, station kind)
     objects: list[dict[str, str]]
     faced: list[str | None] = field(default_factory=list)  # kind of the station the player faces, if any
-    coming: list[int] = field(default_factory=list)  # onions the other players hold
+    coming: list[int] = field(default_factory=list)  # ingredients (onions, tomatoes) the other players hold
     partner: list[str | None] = field(default_factory=list)  # what the other player holds (the first one)
     pots: list[str] = field(default_factory=list)  # the pots' state: ready, cooking, full-soon, filling, empty
     dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(cell) per tick
@@ -163,7 +164,7 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
                    source_steps=[t.source_step for t in log.ticks], cells=cells, positions=pos, held=held,
                    last=last, seg_start=seg, target=target, ahead=ahead, events=events,
                    objects=[dict(t.extra.get("objects", {})) for t in log.ticks], faced=faced,
-                   coming=[sum(1 for a, s in t.agents.items() if a != player and s.held == "onion")
+                   coming=[sum(1 for a, s in t.agents.items() if a != player and s.held in INGREDIENTS)
                            for t in log.ticks],
                    partner=[next((s.held for a, s in t.agents.items() if a != player), None) for t in log.ticks])
         pot_cells = [f"{int(c[0])},{int(c[1])}" for st, cs in lay.stations.items()

@@ -67,8 +67,9 @@ from xcook.runtime.tasks import build_task_model
 from xcook.runtime.world import Event, Kitchen, World
 from xcook.solvers.schedule import Schedule
 
-HOLD_AFTER = {"place": None, "put-in-pot": None, "deliver": None, "scoop": "soup"}
+HOLD_AFTER = {"place": None, "put-in-pot": None, "deliver": None, "scoop": "soup", "start-cook": None}
 NOT_INTERACTIVE = frozenset({"cook"})  # 2019 rules: the pot starts cooking by itself
+START_COOK = "start-cook"  # 2020 rules: a player starts it (an interaction with the pot, empty-handed)
 OFF = "off:"  # off-task candidates (Params.off_task): an interaction with a station kind outside the sub-tasks
 
 
@@ -126,6 +127,10 @@ class TemplateCandidates:
 
     templates: list[Template]
     station_cells: dict[str, list[tuple[int, int]]]
+    explicit_cook: bool = field(init=False)  # 2020 rules: cooking starts by an interaction (a template's step)
+
+    def __post_init__(self) -> None:
+        self.explicit_cook = any(step.action == START_COOK for tpl in self.templates for step in tpl.steps)
 
     def __call__(self, held: str | None, objects: dict[str, str], agent: str | None = None,
                  coming: int = 0) -> tuple[list[Candidate], dict[str, str]]:
@@ -150,17 +155,21 @@ class TemplateCandidates:
         return out, blocked
 
     def _allowed(self, step: Step, nxt: Step | None, objects: dict[str, str], coming: int = 0) -> bool:
-        """``coming``: onions the other players carry, counted as on their way into the pot (the
+        """``coming``: ingredients the other players carry, counted as on their way into the pot (the
         partner's held object is part of the joint state a person plans with)."""
         cells = [f"{r},{c}" for r, c in self.station_cells.get(step.station, [])]
         if step.action == "pick" and step.kind == "counter":  # something of the right type lies there
-            want = {"put-in-pot": "onion", "scoop": "dish"}.get(nxt.action if nxt else "")
+            want = nxt.held if nxt is not None and nxt.action in ("put-in-pot", "scoop") else None
             return want is None or any(objects.get(c, "").split(":")[0] == want for c in cells)
         soups = [_soup(objects.get(c)) for c in cells]
-        if step.action == "put-in-pot":  # a pot with room for an onion
+        if step.action == "put-in-pot":  # a pot with room for an ingredient
             return any(s is None or (s[1] == "idle" and s[0] + coming < 3) for s in soups)
-        if step.action == "scoop":  # a soup that cooks or is ready, or will once the partner's onions are in
-            return any(s is not None and (s[1] in ("cooking", "ready") or s[0] + coming >= 3) for s in soups)
+        if step.action == START_COOK:  # a pot with ingredients, not cooking yet
+            return any(s is not None and s[1] == "idle" and s[0] > 0 for s in soups)
+        if step.action == "scoop":  # a soup that cooks or is ready, or will: once the partner's onions are
+            # in (2019 rules), once a player starts it (2020 rules: any pot with ingredients)
+            return any(s is not None and (s[1] in ("cooking", "ready") or s[0] + coming >= 3
+                                          or (self.explicit_cook and s[0] > 0)) for s in soups)
         return True
 
 

@@ -22,8 +22,17 @@ from xcook.diagnostics import XcookError
 from xcook.fileio import write_atomic
 from xcook.logs import schema as L
 from xcook.logs.match import aog_digest
-from xcook.logs.overcooked.source import TICK, Row, State, Trial, read_trials, row_error
-from xcook.logs.overcooked.spec import LAYOUT_ALIASES, Kitchen, kitchen, spec_text, with_starts
+from xcook.logs.overcooked.rules import RULES_2019, Rules, detect
+from xcook.logs.overcooked.source import INGREDIENTS, TICK, Row, State, Trial, read_trials, row_error
+from xcook.logs.overcooked.spec import (
+    LAYOUT_ALIASES,
+    Kitchen,
+    ingredients_of,
+    kitchen,
+    makeable,
+    spec_text,
+    with_starts,
+)
 
 AGENTS = ("p0", "p1")
 
@@ -76,7 +85,7 @@ def _objects(k: Kitchen, state: State) -> dict[str, str]:
 
 
 def trial_log(trial: Trial, k: Kitchen, *, source_file: str, spec_name: str,
-              aog: str | None = None) -> tuple[L.Header, list[L.Tick]]:
+              aog: str | None = None, rules: Rules = RULES_2019) -> tuple[L.Header, list[L.Tick]]:
     cells = k.cell_station()
     source_kind = f"overcooked-{trial.schema}"
     header = L.Header(
@@ -88,7 +97,9 @@ def trial_log(trial: Trial, k: Kitchen, *, source_file: str, spec_name: str,
         tick=TICK,
         source=L.Source(kind=source_kind, file=source_file, layout=trial.layout_name, trial=trial.trial,
                         tool="xcook import overcooked",
-                        details={**trial.identity, "alias": LAYOUT_ALIASES.get(trial.layout_name)}),
+                        details={**trial.identity, "alias": LAYOUT_ALIASES.get(trial.layout_name),
+                                 **({"rules": "2020", "rules_evidence": rules.evidence}
+                                    if rules.year == "2020" else {})}),
     )
     t0 = trial.rows[0].time if trial.rows else 0.0
     ticks = []
@@ -142,7 +153,12 @@ def import_overcooked(path: str | Path, out: str | Path,
     spec_names, log_names = UniqueNames(), UniqueNames()
     # (layout, grid) -> (spec file, spec text, AoG hash); every kitchen is checked before writing
     specs: dict[tuple[str, tuple[str, ...]], tuple[Path, str, str]] = {}
+    by_key: dict[tuple[str, tuple[str, ...]], list[Trial]] = {}
+    for trial in trials:
+        by_key.setdefault((trial.layout_name, tuple(trial.grid)), []).append(trial)
+    rules = {key: detect(group) for key, group in by_key.items()}  # the rules of each layout's trials
     kitchens = []
+    warnings = []
     for trial in trials:
         key = (trial.layout_name, tuple(trial.grid))
         try:
@@ -150,7 +166,8 @@ def import_overcooked(path: str | Path, out: str | Path,
             if key not in specs:
                 stem = spec_names(trial.layout_name)
                 sp = out / "specs" / f"{stem}.xcook"
-                text = spec_text(k, source=source, problem=stem)
+                text = spec_text(k, source=source, problem=stem, rules=rules[key])
+                warnings += _unmodelled(str(path), k, rules[key], by_key[key])
                 specs[key] = (sp, text, aog_digest(compile_spec(parse_spec(text, str(sp))).aog))
         except XcookError as err:
             d = err.diagnostics[0]
@@ -163,27 +180,36 @@ def import_overcooked(path: str | Path, out: str | Path,
     total = 0
     for n, (trial, k, key) in enumerate(kitchens):
         sp, _, digest = specs[key]
-        header, ticks = trial_log(trial, k, source_file=source, spec_name=sp.name, aog=digest)
+        header, ticks = trial_log(trial, k, source_file=source, spec_name=sp.name, aog=digest, rules=rules[key])
         lp = out / "logs" / f"{log_names(f'{sp.stem}__{trial.trial}')}.jsonl"
         L.write_log(lp, header, ticks)
         logs.append(lp)
         total += len(ticks)
         if progress:
             progress(n + 1, len(trials))
-    return Imported(specs=[sp for sp, _, _ in specs.values()], logs=logs, ticks=total,
-                    warnings=_tomato_warnings(str(path), trials))
+    return Imported(specs=[sp for sp, _, _ in specs.values()], logs=logs, ticks=total, warnings=warnings)
 
 
-def _tomato_warnings(source: str, trials: list[Trial]) -> list[str]:
-    """The generated spec is onion soup (2019 rules): say so for layouts whose players use tomatoes
-    (the 2020 trials), whose tomato interactions then have no sub-task."""
-    used: dict[str, int] = {}
-    for trial in trials:
-        if any(pl.held == "tomato" for row in trial.rows for pl in row.state.players):
-            used[trial.layout_name] = used.get(trial.layout_name, 0) + 1
-    return [f"{source}: warning: layout {lay!r}: the players of {n} trial(s) use tomatoes; the generated spec "
-            "is onion soup under the 2019 rules, so their tomato interactions have no sub-task (xcook predicts "
-            "them only through its off-task candidates)" for lay, n in sorted(used.items())]
+def _unmodelled(source: str, k: Kitchen, rules: Rules, trials: list[Trial]) -> list[str]:
+    """What the layout's spec leaves out: orders of ingredients the kitchen has no dispenser of, and
+    an ingredient the players use that no modelled order takes (its interactions have no sub-task)."""
+    if rules.year == "2019":
+        return []
+    out = []
+    orders = makeable(k, rules.orders)
+    lost = [o for o in rules.orders if o not in orders]
+    if lost:
+        out.append(f"{source}: warning: layout {k.name!r}: no dispenser for the order(s) "
+                   f"{', '.join('+'.join(o) for o in lost)}: the spec leaves them out")
+    have = ingredients_of(orders)
+    for x in INGREDIENTS:
+        n = sum(1 for t in trials if any(pl.held == x for row in t.rows for pl in row.state.players))
+        if n and x not in have:
+            plural = x + ("es" if x.endswith("o") else "s")
+            out.append(f"{source}: warning: layout {k.name!r}: the players of {n} trial(s) use {plural} but no "
+                       f"order of the spec takes one, so their {x} interactions have no sub-task (xcook "
+                       "predicts them only through its off-task candidates)")
+    return out
 
 
 def print_progress(done: int, total: int) -> None:

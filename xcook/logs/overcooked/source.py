@@ -4,7 +4,10 @@
 dict keyed ``"x,y"``, a soup's ``state`` is ``[ingredient, count, cook_ticks]``, trials are
 identified by ``workerid_num`` (per layout). 2020 (``*_hh_trials.csv``, and the later re-release
 of the 2019 data): states are JSON, ``objects`` is a list, a soup has ``_ingredients``,
-``is_cooking``, ``is_ready``; trials are identified by ``trial_id``. Positions are ``[x, y]``.
+``is_cooking``, ``is_ready`` (and ``cook_time``), a state may list its ``all_orders`` and
+``bonus_orders`` (recipes: 1-3 ingredients); trials are identified by ``trial_id``. Positions are
+``[x, y]``. Which *rules* a trial is played under is not the schema's to say (the re-release of the
+2019 data is in the 2020 schema): :mod:`xcook.logs.overcooked.rules` reads them from the play.
 Strings are parsed with ``json`` or ``ast.literal_eval`` (never ``eval``).
 
 Pickles are read by :class:`TrialsUnpickler`, which builds only what a pandas DataFrame of trials is
@@ -26,6 +29,9 @@ from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 
 COOK_TIME_2019 = 20  # ticks a 3-onion soup cooks under the 2019 rules
 TICK = 0.15  # seconds per Overcooked step in the human trials (~6.6 steps/s)
+INGREDIENTS = ("onion", "tomato")
+HELD = (*INGREDIENTS, "dish", "soup")  # what a player can hold
+MAX_RECIPE = 3  # ingredients of a soup (a pot takes at most three)
 
 
 @dataclass(frozen=True)
@@ -42,12 +48,15 @@ class Thing:
     name: str
     count: int = 1  # ingredients in a soup
     status: str = ""  # soups: idle | cooking | ready
+    ingredients: tuple[str, ...] = ()  # soups: their ingredients, sorted
+    cook_ticks: int = -1  # soups (2020 schema): the recipe's cook time in steps, -1 unknown
 
 
 @dataclass(frozen=True)
 class State:
     players: tuple[Player, ...]
     objects: dict[tuple[int, int], Thing]  # (x, y) -> thing
+    orders: tuple[tuple[str, ...], ...] = ()  # all_orders + bonus_orders: recipes, ingredients sorted
 
 
 @dataclass(frozen=True)
@@ -129,6 +138,33 @@ def _dict(v: Any, what: str) -> dict[str, Any]:
     return v
 
 
+def _ingredient(v: Any, what: str) -> str:
+    name = v.get("name") if isinstance(v, dict) else v
+    if name not in INGREDIENTS:
+        raise ValueError(f"{what} {_short(name)} is not an ingredient ({' or '.join(INGREDIENTS)})")
+    return str(name)
+
+
+def _recipe(v: Any, what: str) -> tuple[str, ...]:
+    """A list of 1-3 ingredients (names or objects with a ``name``), sorted."""
+    if not isinstance(v, list | tuple) or not 1 <= len(v) <= MAX_RECIPE:
+        raise ValueError(f"{what} {_short(v)} is not a list of 1 to {MAX_RECIPE} ingredients")
+    return tuple(sorted(_ingredient(x, f"{what}'s ingredient") for x in v))
+
+
+def _orders(data: dict[str, Any]) -> tuple[tuple[str, ...], ...]:
+    out: list[tuple[str, ...]] = []
+    for key in ("all_orders", "bonus_orders"):
+        orders = data.get(key) or []
+        if not isinstance(orders, list):
+            raise ValueError(f"the state's {key} {_short(orders)} is not a list")
+        for order in orders:
+            recipe = _recipe(_dict(order, f"an order of {key}").get("ingredients"), f"an order of {key}")
+            if recipe not in out:
+                out.append(recipe)
+    return tuple(out)
+
+
 def _thing(obj: dict[str, Any]) -> Thing:
     name = str(obj.get("name"))
     if name != "soup":
@@ -143,8 +179,13 @@ def _thing(obj: dict[str, Any]) -> Thing:
     ingredients = obj.get("_ingredients", [])
     if not isinstance(ingredients, list):
         raise ValueError(f"a soup's _ingredients {_short(ingredients)} is not a list")
+    if len(ingredients) > MAX_RECIPE:
+        raise ValueError(f"a soup of {len(ingredients)} ingredients (a pot takes at most {MAX_RECIPE})")
+    names = tuple(sorted(_ingredient(x, "a soup's ingredient") for x in ingredients))
     status = "ready" if obj.get("is_ready") else "cooking" if obj.get("is_cooking") else "idle"
-    return Thing("soup", len(ingredients), status)
+    cook = obj.get("cook_time", -1)
+    cook = _int(cook, "a soup's cook_time", 10**6) if cook is not None else -1
+    return Thing("soup", len(ingredients), status, names, cook)
 
 
 def parse_state(raw: Any) -> tuple[State, str]:
@@ -162,7 +203,9 @@ def parse_state(raw: Any) -> tuple[State, str]:
             raise ValueError(f"player {i}'s orientation {list(facing)} is not a direction")
         held = p.get("held_object")
         if held is not None:
-            held = str(_dict(held, f"player {i}'s held object").get("name"))
+            held = _dict(held, f"player {i}'s held object").get("name")
+            if held not in HELD:
+                raise ValueError(f"player {i} holds {_short(held)} (not one of {', '.join(HELD)})")
         players.append(Player(_pair(p.get("position"), f"player {i}'s position"), facing, held))
     objs = data.get("objects", {})
     if not isinstance(objs, dict | list):
@@ -173,7 +216,7 @@ def parse_state(raw: Any) -> tuple[State, str]:
     for o in items:
         o = _dict(o, "an object")
         objects[_pair(o.get("position"), "an object's position")] = _thing(o)
-    return State(tuple(players), objects), schema
+    return State(tuple(players), objects, _orders(data)), schema
 
 
 def parse_action(a: Any) -> str:
