@@ -16,8 +16,9 @@ running action, interactions, the explanations the log's messages gave). Two sou
   terminals): each AoG sub-task is read as a *template*, the sequence of stations its actions
   happen at and what the agent holds before each; a template is a candidate when what the player
   holds matches one of its steps and the recorded objects allow the step (a pot that is not full
-  for an onion, a cooking or ready soup for a dish, an object on a counter to pick up), and its
-  target is that step's station. Templates keep their identity across steps, so the posterior
+  for an ingredient; a cooking or ready soup for a dish, or where cooking starts by hand (2020
+  rules) a pot with ingredients; an idle pot with ingredients to start; an object on a counter to
+  pick up), and its target is that step's station. Templates keep their identity across steps, so the posterior
   carries the sub-task the player is in from one interaction to the next. Their prior weights come
   from a model's :class:`~xcook.evaluation.model.LayoutTables` (:func:`with_priors`), which
   :func:`fit_tables` counts on train logs.

@@ -4,8 +4,9 @@ Each tick carries the state of its source row (positions, orientations, held obj
 joint action, and the interaction event that action caused, read from the difference between
 the row's state and the next one (the row's ``next_state`` in 2019, the next row otherwise): the
 station kind of the faced cell and what changed in the player's hands (``pickup``, ``drop``,
-``put`` into a pot, ``scoop`` a soup into a dish, ``deliver``, ``use`` a pot with empty hands,
-``noop`` when nothing changed).
+``put`` into a pot, ``scoop`` a soup into a dish, ``deliver``, ``use`` a pot with empty hands
+(under 2020 rules: start its cooking), ``noop`` when nothing changed). The spec of a layout follows
+the rules its trials show (:func:`~xcook.logs.overcooked.rules.detect`).
 """
 
 from __future__ import annotations

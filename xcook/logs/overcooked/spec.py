@@ -1,4 +1,4 @@
-"""An xcook spec for an Overcooked-AI layout: the onion-soup recipe on that kitchen.
+"""An xcook spec for an Overcooked-AI layout: the soup recipe on that kitchen.
 
 Overcooked grid symbols: ``X`` counter, ``O`` onion dispenser, ``T`` tomato dispenser, ``D`` dish
 dispenser, ``P`` pot, ``S`` serving window, ``1``/``2`` the players' start cells, space floor.
@@ -6,10 +6,15 @@ In the spec every Overcooked counter is a cell of one station ``counter`` (symbo
 its own station (``pot1`` = ``P``, ``pot2`` = ``Q``, ...), the two players are agents ``p0``
 (start ``a``) and ``p1`` (start ``b``). Grid cells map one to one, ``(row, col) = (y, x)``.
 
-The recipe (2019 rules): three onions into a pot, cooking starts at three (the ``cook`` terminal,
-done at the pot), a dish from the dish dispenser, the soup into the dish at the pot, delivery at the
-serving window. One soup per pot (``soups_per_pot`` more): the AoG's sub-tasks are ``add-onion``
-(fetch an onion, put it in a pot) and ``serve-soup`` (fetch a dish, scoop, deliver).
+The recipe follows the rules the trials were played under (:mod:`xcook.logs.overcooked.rules`).
+2019 rules: three onions into a pot, cooking starts at three (the ``cook`` terminal, done at the pot,
+not an interaction), a dish from the dish dispenser, the soup into it at the pot, delivery at the
+serving window; the AoG's sub-tasks are ``add-onion`` (fetch an onion, put it in a pot) and
+``serve-soup`` (fetch a dish, scoop, deliver). 2020 rules: ``make-soup`` is an Or over the orders
+(one method per recipe, equally likely), each ingredient its own sub-task (``add-onion``,
+``add-tomato``), then ``start-cooking`` (the ``start-cook`` interaction at the pot, empty-handed),
+then ``serve-soup``. Ingredients and dishes are fetched directly or relayed over a counter, only
+relayed where no single player reaches both ends. One soup per pot (``soups_per_pot`` more).
 """
 
 from __future__ import annotations
