@@ -255,7 +255,8 @@ BAD_2020 = [
     ({"all_orders": [{"ingredients": []}]}, "is not a list of 1 to 3 ingredients"),
     ({"bonus_orders": [{"ingredients": ["onion", "lettuce"]}]},
      "an order of bonus_orders's ingredient 'lettuce' is not an ingredient"),
-    ({"all_orders": {"ingredients": ["onion"]}}, "the state's all_orders"),
+    ({"all_orders": {"ingredients": ["onion"]}}, "the state's all_orders {'ingredients': ['onion']} is not a list"),
+    ({"bonus_orders": 0}, "the state's bonus_orders 0 is not a list"),
     ({"all_orders": ["onion"]}, "an order of all_orders is 'onion', not an object"),
     ({"held": "lettuce"}, "player 0 holds 'lettuce' (not one of onion, tomato, dish, soup)"),
 ]

@@ -155,7 +155,9 @@ def _recipe(v: Any, what: str) -> tuple[str, ...]:
 def _orders(data: dict[str, Any]) -> tuple[tuple[str, ...], ...]:
     out: list[tuple[str, ...]] = []
     for key in ("all_orders", "bonus_orders"):
-        orders = data.get(key) or []
+        orders = data.get(key)
+        if orders is None:
+            continue
         if not isinstance(orders, list):
             raise ValueError(f"the state's {key} {_short(orders)} is not a list")
         for order in orders:
