@@ -214,7 +214,7 @@ def _ingredient_methods(x: str) -> str:
 """
 
 
-_DOMAIN = f"""\
+_DOMAIN_2019 = f"""\
 (define (domain overcooked-onion-soup)
   (:requirements :typing :negative-preconditions :hierarchy :xcook)
   (:types ingredient container food - object
@@ -364,7 +364,7 @@ def _domain(k: Kitchen, rules: Rules = RULES_2019) -> str:
     pots = set(k.pots)
     direct_dish = any({"dish-dispenser", "serving"} <= r and r & pots for r in reach)
     if rules.year == "2019":
-        text, used = _DOMAIN, ["onion"]
+        text, used = _DOMAIN_2019, ["onion"]
     else:
         have = ingredients_of(makeable(k, rules.orders))
         used = list(have)
