@@ -158,12 +158,15 @@ class AtomicFile:
         _install_handlers()
         for _ in range(100):
             tmp = self.target.parent / f"{_tmp_prefix(self.target)}{os.getpid()}.{secrets.token_hex(4)}{SUFFIX}"
+            _LIVE.add(str(tmp))  # before it exists: a signal right after its creation removes it too
             try:
                 fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
-            except FileExistsError:
-                continue
+            except OSError as err:
+                _LIVE.discard(str(tmp))
+                if isinstance(err, FileExistsError):
+                    continue
+                raise
             self.tmp = tmp
-            _LIVE.add(str(tmp))
             return fd
         raise FileExistsError(f"no free temporary name beside {self.target}")
 
