@@ -130,3 +130,12 @@ def test_render_schedule_from_a_saved_plan(tmp_path: Path) -> None:
 def test_file_errors_name_the_file_first(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["compile", "/nonexistent/x.xcook"]) == 1
     assert capsys.readouterr().err.startswith("/nonexistent/x.xcook: error: cannot read")
+
+
+@pytest.mark.parametrize("command", [["run", SALAD, "--solver", "both"],
+                                     ["render", SALAD, "--view", "schedule", "--solver", "nonsense", "-o", "x.svg"]])
+def test_an_unknown_solver_is_a_command_line_error(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(command)
+    assert info.value.code == 2
+    assert "choose from 'dp', 'cpsat'" in capsys.readouterr().err

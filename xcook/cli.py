@@ -34,7 +34,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "import": ("importer", "convert Overcooked-AI human trials into xcook specs and logs"),
     "replay": ("replay", "run the human mind inference over a recorded log"),
     "evaluate": ("evaluate", "score next-interaction predictions on human logs beside baselines"),
-    "fit": ("fit", "fit inference parameters (T, switching, window) to logs by maximum likelihood"),
+    "fit": ("fit", "fit the mind model to recorded logs: parameters by maximum likelihood, tables counted"),
     "run": ("run", "run one simulated episode: robot mind, human mind inference, explanations"),
     "serve": ("serve", "the online user study: the cooking game in the browser, with a study database"),
     "export": ("export", "a study database as xcook logs (one per session) and survey CSV"),

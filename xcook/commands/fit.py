@@ -25,7 +25,7 @@ from xcook.runtime.params import Params, load_params
 
 
 def configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--specs", required=True, metavar="DIR")
+    p.add_argument("--specs", required=True, metavar="DIR", help="the specs of the logs' layouts")
     p.add_argument("--logs", required=True, metavar="DIR", help="train logs (test trials are refused)")
     p.add_argument("-o", "--out", required=True, metavar="FILE", help="write the model (xcook-model/1 JSON) here")
     p.add_argument("--params", default=None, metavar="P", help="start the parameter search from these parameters")
@@ -34,9 +34,10 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="cross-validate the fitted model by trial with K folds (tables refitted per fold; 0 = no)")
     p.add_argument("--per-layout", type=A.integer(0), default=0, metavar="N",
                    help="use only the first N logs of each layout (0 = all; faster)")
-    p.add_argument("--rounds", type=A.integer(0, 100), default=2, help="coordinate-search rounds (0-100)")
-    p.add_argument("--player", default=None)
-    p.add_argument("--strict", action="store_true")
+    p.add_argument("--rounds", type=A.integer(0, 100), default=2,
+                   help="coordinate-search rounds, 0-100 (default 2)")
+    p.add_argument("--player", default=None, help="fit on this agent only (default: every agent of each log)")
+    p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
 
 
 def run(args: argparse.Namespace) -> int:

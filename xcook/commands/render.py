@@ -13,6 +13,7 @@ from xcook.render.aog import aog_dot
 from xcook.render.dot import write_picture
 from xcook.render.layout import layout_dot
 from xcook.render.summary import DEFAULT_MAX_NODES, subtree, summarise, summary_dot
+from xcook.solvers import SOLVERS
 
 VIEWS = ("aog", "layout", "parse-graph", "schedule")
 
@@ -22,7 +23,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--view", choices=VIEWS, default="aog", help="what to draw (default: aog)")
     p.add_argument("-o", "--output", metavar="OUT", required=True, help="OUT.svg, .png, .pdf or .dot")
     p.add_argument("--no-fluents", action="store_true", help="aog: leave the fluent changes out")
-    p.add_argument("--solver", default="dp", help="parse-graph/schedule: the solver that plans (default: dp)")
+    p.add_argument("--solver", choices=list(SOLVERS), default="dp",
+                   help="parse-graph/schedule: the solver that plans (default: dp)")
     p.add_argument("--schedule", metavar="JSON", help="schedule: draw this schedule instead of planning")
     p.add_argument("--max-nodes", type=A.integer(0), default=DEFAULT_MAX_NODES, metavar="N",
                    help=f"aog: above N nodes draw a summary, one node per task/method/action (default: "

@@ -10,9 +10,10 @@ import sys
 
 from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
-from xcook.diagnostics import Kind, XcookError, located_at
+from xcook.diagnostics import located_at
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.humans import ERRORS, HumanTraits, sample_population
+from xcook.solvers import SOLVERS
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -27,7 +28,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
     src.add_argument("--model", metavar="M", help="a mind model (xcook-model/1): its parameters for this spec")
     p.add_argument("--level", type=int, choices=(1, 2, 3), help="explanation content level shown")
-    p.add_argument("--solver", default="dp", help="planner (default: dp)")
+    p.add_argument("--solver", choices=list(SOLVERS), default="dp", help="planner (default: dp)")
     p.add_argument("--log", metavar="OUT.jsonl", help="write the episode log here")
     p.add_argument("--report", metavar="DIR", help="write each explanation's pictures here")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -49,10 +50,7 @@ def run(args: argparse.Namespace) -> int:
         traits = sample_population(1, args.seed)[0]
     else:
         traits = HumanTraits(error=args.belief)
-    try:
-        planner = default_planner(args.solver, seed=args.seed)
-    except KeyError:
-        raise XcookError(f"unknown solver '{args.solver}'", Kind.BAD_VALUE) from None
+    planner = default_planner(args.solver, seed=args.seed)
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
     with located_at(args.spec[-1], compiled.aog.span):  # a solver's error about a node: where the spec defines it
         summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
