@@ -118,6 +118,21 @@ def test_run_takes_a_model_and_uses_its_parameters(tmp_path: Path, capsys: pytes
     assert err.value.code == 2
 
 
+def test_study_takes_the_model_fit_writes_or_a_parameters_file(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    spec = str(Path(__file__).resolve().parent / "data" / "study_two_orders.xcook")
+    model = tmp_path / "m.json"
+    save_model(Model(params=Params(tau=0.4, by_layout={"mini-1": {"tau": 0.45}})), model)
+    params = tmp_path / "p.json"
+    params.write_text('{"tau": 0.3}')
+    for source, tau in ((model, 0.45), (params, 0.3)):  # the model's overrides for this spec's problem
+        out = tmp_path / source.stem
+        assert main(["study", spec, "--participants", "1", "--conditions", "mind", "--seed", "1", "--quiet",
+                     "--model", str(source), "--out", str(out)]) == 0
+        capsys.readouterr()
+        assert json.loads((out / "stats.json").read_text())["design"]["params"]["tau"] == tau
+
+
 def test_scoring_a_model_as_it_is_says_whether_the_people_were_in_its_training(
         fitted: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     root, out = fitted

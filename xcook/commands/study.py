@@ -13,6 +13,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from xcook.runtime.params import Params
 
 FORMS = ("analyze", "sweep")
 SIMULATION = ("participants", "seed", "conditions", "workers", "executor", "scheduler", "model", "population",
@@ -43,7 +47,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     sim.add_argument("--executor", choices=("local", "dask"), default="local",
                      help="local processes, or a Dask cluster (needs --scheduler)")
     sim.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://scheduler-host:8786")
-    sim.add_argument("--model", metavar="M", help="runtime parameters (JSON, as xcook fit writes; docs/runtime.md)")
+    sim.add_argument("--model", metavar="M", help="a mind model (xcook-model/1, from xcook fit: its parameters for "
+                     "this spec) or a runtime parameters JSON (docs/runtime.md)")
     sim.add_argument("--population", metavar="JSON", help="the participants' population (docs/studies.md)")
     sim.add_argument("--matched", action="store_true",
                      help="the same simulated participants in every condition (a counterfactual design)")
@@ -120,14 +125,23 @@ def _conditions(args: argparse.Namespace) -> dict[str, int]:
     return dict(zip(conds, counts, strict=True))
 
 
+def _params(path: str, layout: str) -> Params:
+    """``--model``: a mind model's parameters for ``layout`` (what ``xcook fit`` writes), or a parameters file."""
+    from xcook.evaluation.model import FORMAT, load_model
+    from xcook.inputs import read_json_object
+    from xcook.runtime.params import load_params
+
+    _, data = read_json_object(path, "model", "a model or parameters file")
+    return load_model(path).params.for_layout(layout) if data.get("format") == FORMAT else load_params(path)
+
+
 def _design(args: argparse.Namespace, spec: list[str]):  # type: ignore[no-untyped-def]
     from xcook.compiler.pipeline import compile_paths
-    from xcook.runtime.params import DEFAULT, load_params
+    from xcook.runtime.params import DEFAULT
     from xcook.study.population import DEFAULT_POPULATION, load_population
     from xcook.study.study import Design
 
     conditions = _conditions(args)
-    params = load_params(args.model) if args.model else DEFAULT
     update: dict[str, object] = {}
     if args.level is not None:
         update["level"] = args.level
@@ -135,9 +149,10 @@ def _design(args: argparse.Namespace, spec: list[str]):  # type: ignore[no-untyp
         if args.max_time <= 0:
             args._parser.error("--max-time must be positive")
         update["max_time"] = args.max_time
-    params = params.model_copy(update=update) if update else params
     population = load_population(args.population) if args.population else DEFAULT_POPULATION
     compiled = compile_paths(spec)
+    params = _params(args.model, compiled.aog.name) if args.model else DEFAULT
+    params = params.model_copy(update=update) if update else params
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
     return compiled.aog, Design(spec=spec[0], conditions=conditions, seed=args.seed, population=population,
