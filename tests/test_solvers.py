@@ -154,6 +154,25 @@ def test_validate_cli_rejects_broken(tmp_path: Path, capsys: pytest.CaptureFixtu
         validate_schedule_cli(spec, str(path))
 
 
+
+def test_validate_refuses_a_slot_whose_span_differs_from_its_steps(tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    from xcook.solvers.validate import validate_schedule_cli
+
+    spec = str(ROOT / "specs/salad.xcook")
+    s = plan(compile_file(spec).aog, "dp").model_dump(mode="json")
+    slot = next(x for row in s["agents"].values() for x in row if len(x["steps"]) > 1)
+    path = tmp_path / "s.json"
+    for field, shift in (("start", -0.5), ("end", 10.0)):  # the steps are right, the slot says otherwise
+        edited = json.loads(json.dumps(s))
+        target = next(x for row in edited["agents"].values() for x in row if x["subtask"] == slot["subtask"])
+        target[field] += shift
+        path.write_text(json.dumps(edited))
+        assert validate_schedule_cli(spec, str(path)) == 1
+        err = capsys.readouterr().err
+        assert f"duration: sub-task '{slot['subtask']}' spans" in err and "its steps run from" in err
+
+
 HDDL_DOMAIN = """(define (domain lights) (:requirements :typing :hierarchy)
   (:types lamp) (:predicates (on ?l - lamp))
   (:task light :parameters (?l - lamp))
