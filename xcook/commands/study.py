@@ -30,8 +30,8 @@ def configure(p: argparse.ArgumentParser) -> None:
                "       xcook study analyze --logs DIR --out DIR [--json]\n"
                "       xcook study sweep SPEC --vary NAME=V1,V2,... --participants N --seed S --out DIR [options]")
     p.epilog = ("files written into --out: results.csv, explanations.csv, stats.json, report.md,\n"
-                "completion-times.png/.svg, explanations-over-time.png/.svg (sweep: also sweep.csv, sweep.md).\n"
-                "See docs/studies.md.")
+                "completion-times.png/.svg, explanations-over-time.png/.svg (a sweep: results.csv, sweep.csv,\n"
+                "sweep.md). See docs/studies.md.")
     p.add_argument("words", nargs="*", metavar="SPEC",
                    help="the spec (or an HDDL domain and problem); 'analyze' or 'sweep' first selects that form")
     p.add_argument("--out", metavar="DIR", help="write the study's files here (required)")
