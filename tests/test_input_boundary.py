@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from xcook.cli import main
+from xcook.diagnostics import XcookError
 
 ROOT = Path(__file__).resolve().parent.parent
 SALAD = ROOT / "specs" / "salad.xcook"
@@ -493,3 +494,14 @@ def test_yaml_alias_bomb_is_refused_before_it_expands(tmp_path: Path, capsys: py
     spec = tmp_path / "bomb.yaml"
     spec.write_text(text)  # 26 kB that stand for a million sub-tasks
     assert "expands to more than 500,000 values through its aliases" in bad(capsys, spec, "check", str(spec))
+
+
+def test_a_path_without_dot_or_slash_still_comes_first(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "specs").mkdir()
+    code, _, err = run(capsys, "evaluate", "--specs", "specs", "--logs", "logs")
+    assert code == 1 and err.startswith("logs: error: no such folder or log"), err
+    code, _, err = run(capsys, "import", "overcooked", "trials", "--out", "out")
+    assert code == 1 and err.startswith("trials: error: "), err
+    assert str(XcookError("--speed: 500 is outside 0.1-100")) == "error: --speed: 500 is outside 0.1-100"  # an option

@@ -180,7 +180,8 @@ def sorted_diagnostics(items: list[Diagnostic]) -> list[Diagnostic]:
     return sorted(items, key=key)
 
 
-_PATH_PREFIX = re.compile(r"^([^\s:]*[./][^\s:]*): (.+)$", re.S)
+# "where: what": where is a file (or a problem's name) when it has no space or colon and is no option
+_PATH_PREFIX = re.compile(r"^([^\s:-][^\s:]*): (.+)$", re.S)
 
 
 def _from_message(message: str, kind: Kind) -> Diagnostic:
