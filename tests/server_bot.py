@@ -8,7 +8,8 @@ first, as a participant following the robot's instructions would. A press that s
 action waits for another agent, a pot still cooking) is repeated, and given up after ``patience``
 game seconds. Space starts the first action that can start at the station (the game's rule), which
 may not be the planned one; with ``explore`` the bot then, its plan done, tries every station in
-turn, as a participant finding out what is left would.
+turn (pressing again where a press started something), as a participant finding out what is left
+would.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def planned_stations(aog: ir.AoG, header: dict[str, Any], agent: str) -> list[st
 
 class Bot:
     def __init__(self, start: dict[str, Any], plan: list[str], *, aog: ir.AoG | None = None,
-                 patience: float = 3.0, explore: bool = True) -> None:
+                 patience: float = 3.0, explore: bool = False) -> None:
         """``plan``: station names to interact at, in order; ``aog``: the spec, to follow the
         explanations' expected actions (by their labels) too."""
         self.rows = start["rows"]
@@ -47,6 +48,7 @@ class Bot:
         self.blocked = {tuple(c) for s in start["stations"] for c in s["cells"]}
         self.you = start["you"]
         self.plan = list(plan)
+        self.tour: list[str] = []  # exploring: the stations left to try
         self.seq = 0
         self.wait_until = -1.0
         self.pressed: tuple[float, tuple[Any, ...]] | None = None  # when, and what the world looked like
@@ -96,25 +98,27 @@ class Bot:
         seen = (me["held"], me["action"], tuple(mine))
         if self.pressed is not None:  # did the press start something?
             when, before = self.pressed
-            if seen != before or me["action"] != "wait":
+            started = seen != before or me["action"] != "wait"
+            if started or state["t"] - when >= (self.patience if self.plan else 0.0):
                 self.pressed = None
-                self.plan.pop(0)
-            elif state["t"] - when >= self.patience:  # it waits for something that does not come
-                self.pressed = None
-                self.plan.pop(0)
-        if not self.plan and self.explore:
-            self.plan = list(self.stations)
-        if not self.plan or me["action"] != "wait" or abs(r - round(r)) + abs(c - round(c)) > 1e-6:
+                if self.plan:
+                    self.plan.pop(0)
+                elif not started:  # exploring: the next station (after a success, this one again)
+                    self.tour.pop(0)
+        if not self.plan and not self.tour and self.explore:
+            self.tour = list(self.stations)
+        targets = self.plan or self.tour
+        if not targets or me["action"] != "wait" or abs(r - round(r)) + abs(c - round(c)) > 1e-6:
             return None
         if state["t"] < self.wait_until:
             return None
         cell = (round(r), round(c))
-        station = self.stations[self.plan[0]]
+        station = self.stations[targets[0]]
         access = {tuple(a) for a in station["access"]}
         if cell not in access:
             moves = self.route(cell, access)
             if not moves:  # unreachable from here
-                self.plan.pop(0)
+                targets.pop(0)
                 return None
             return self._send(move=moves[0])
         face = next((m for m, (dr, dc) in STEPS.items() if [cell[0] + dr, cell[1] + dc] in station["cells"]), None)

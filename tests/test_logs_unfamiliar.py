@@ -161,6 +161,9 @@ def test_study_analyze_counts_every_human(tmp_path: Path, capsys: pytest.Capture
     # summed over both people like the run's own count (was: ann's alone, about half), and equal to
     # it (was a tick short: a human idle from the first record lost that record's tick)
     assert float(got["idle_time"]) == pytest.approx(ran, abs=1e-9)
+    # the share of the episode the people were busy: their mean (was 1 - the summed idle time / total)
+    total = float(got["total_time"])
+    assert float(got["efficiency_proxy"]) == round(1 - ran / (2 * total), 4)
 
 
 def test_study_analyze_warns_when_the_logs_are_of_different_tasks(

@@ -23,6 +23,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import io
+import json
 import secrets
 import tempfile
 import time
@@ -36,6 +37,8 @@ from fastapi import FastAPI, Header, HTTPException, WebSocket, WebSocketDisconne
 from fastapi.responses import HTMLResponse, Response
 
 from xcook.compiler import ir
+from xcook.diagnostics import Kind, XcookError
+from xcook.logs.match import aog_digest
 from xcook.logs.schema import Message, Outcome, dumps
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.params import DEFAULT, Params
@@ -99,7 +102,9 @@ class Study:
     def recover(self) -> list[str]:
         """After a restart: rebuild every unfinished game by replaying its recorded inputs (the
         episode is deterministic given its seed), so its participant can reconnect and go on. A
-        game whose replay differs from its record is closed as interrupted. Returns what was done."""
+        game whose replay differs from its record is closed as interrupted. Returns what was done.
+        A database whose sessions were played on another spec (another AoG) is refused first."""
+        self.check_spec()
         notes = []
         for s in self.store.sessions():
             if s.outcome is not None:
@@ -125,6 +130,17 @@ class Study:
                 self.store.end_session(s.id, dumps(outcome))
                 notes.append(f"session {s.id} ({s.participant}, {s.kind}): closed as interrupted (its replay differs)")
         return notes
+
+    def check_spec(self) -> None:
+        """The database's sessions were played on this spec (their headers' AoG hash), else an error."""
+        digest = aog_digest(self.aog)
+        for s in self.store.sessions():
+            header = json.loads(s.header)
+            if header.get("aog") not in (None, digest):
+                raise XcookError(f"{self.store.path}: its sessions were played on another spec "
+                                 f"({header.get('spec') or '?'}, AoG {str(header.get('aog'))[:19]}), not on "
+                                 f"{self.spec or self.aog.name} ({digest[:19]}): serve that spec, or give "
+                                 f"another --db", Kind.BAD_VALUE)
 
     def example(self) -> dict[str, object]:
         """The first explanation of a simulated run of the spec (a simulated human with each belief
@@ -344,8 +360,9 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
         await study.committer.commit(row)  # on disk before the state acknowledges the inputs
         game.ack = game.applied
         await ws.send_json(game.state(record))
-        for m in messages:
-            await ws.send_json(_explanation(m, game.aog))
+        for m in messages:  # another human of the spec is simulated: what it is told is logged, not shown
+            if m.receiver in (None, game.human):
+                await ws.send_json(_explanation(m, game.aog))
         study.stats.add(loop.time() - deadline, period)
     outcome = game.outcome()
     study.store.end_session(sid, dumps(outcome))

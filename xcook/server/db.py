@@ -41,6 +41,8 @@ CREATE TABLE IF NOT EXISTS surveys (
   participant TEXT PRIMARY KEY REFERENCES participants(id), answers TEXT NOT NULL, created REAL NOT NULL);
 """
 
+TABLES = frozenset({"participants", "sessions", "ticks", "explanations", "surveys"})
+
 
 def token_hash(token: str) -> str:
     return hashlib.sha256(token.encode()).hexdigest()
@@ -137,6 +139,13 @@ class Store:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.execute("PRAGMA foreign_keys=ON")
+            tables = {str(r[0]) for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
+                                                          "AND name NOT LIKE 'sqlite_%'")}
+            if tables - TABLES:  # another program's database: not ours to add tables to
+                self._db.close()
+                raise XcookError(f"{path}: not a study database (it has the table(s) "
+                                 f"{', '.join(sorted(tables - TABLES))}; a study database has "
+                                 f"{', '.join(sorted(TABLES))})", Kind.IO)
             self._db.executescript(SCHEMA)
         except sqlite3.DatabaseError as err:
             raise XcookError(f"{path}: not a study database: {err}", Kind.IO) from None

@@ -1,5 +1,7 @@
 """One game a participant plays: the runtime's :class:`~xcook.runtime.episode.Episode` with the
-spec's (first) human played from the keyboard (:class:`~xcook.runtime.player.Player`).
+spec's (first) human played from the keyboard (:class:`~xcook.runtime.player.Player`); any other
+human of the spec is a simulated human (default traits), as in ``xcook run``, and the participant
+sees only the explanations given to its own agent (the log has them all).
 
 ``main``: the orders with the robot under the participant's condition, until the episode ends (goal
 reached, ``params.max_time``, stuck). ``training``: alone (the robots stand still, no explanations)
@@ -59,7 +61,7 @@ class Game:
     def header(self) -> logs.Header:
         h = self.episode.header()
         source = logs.Source(kind="study", tool="xcook serve",
-                             details={"participant": self.participant, "session": self.kind})
+                             details={"participant": self.participant, "session": self.kind, "agent": self.human})
         condition = "training" if self.kind == "training" else self.condition
         return h.model_copy(update={"source": source, "condition": condition})
 

@@ -7,6 +7,9 @@ recorded them), the humans' idle time from the ticks, summed over them as ``xcoo
 on which a human waits - action ``wait``, or, when the log records no action, neither moving nor
 interacting - as it did on the tick before), and replans from ``outcome.data``.
 The participant's name is ``header.source.details.participant`` when present, else the file name.
+A log of ``xcook serve`` names the agent the participant played (``source.details.agent``): it is
+the log's only human for these measures (another human of the spec was simulated), and its traits
+are unknown (``meta.traits`` are the simulated humans').
 """
 
 from __future__ import annotations
@@ -54,8 +57,13 @@ def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[
 
 
 def _humans(log: Log) -> list[str]:
-    """The people of the episode: its ``human`` agents, else every agent that is not a robot."""
+    """The people of the episode: the agent a study's participant played
+    (``source.details.agent``, as ``xcook serve`` writes; any other human of the spec was
+    simulated), else its ``human`` agents, else every agent that is not a robot."""
     names = log.header.agent_names()
+    played = log.header.source.details.get("agent")
+    if isinstance(played, str) and played in names:
+        return [played]
     humans = [a.name for a in log.header.agents if a.role == "human"]
     others = humans or [a.name for a in log.header.agents if a.role != "robot"]
     if not others:
@@ -111,10 +119,13 @@ def participant_from_log(log: Log) -> Participant:
     replans = outcome.data.get("replans") if outcome else None
     name = h.source.details.get("participant") or Path(path).stem
     traits = h.meta.get("traits")
+    if h.source.details.get("agent") in humans:  # a person: its traits are not known (meta.traits: simulated ones')
+        traits = None
     return Participant(
         condition=h.condition, participant=str(name), seed=h.seed,
         success=bool(outcome.success) if outcome and outcome.success is not None else bool(delivered),
         delivered=delivered, total_time=round(end, 3), idle_time=round(sum(idle_time(log, h) for h in humans), 3),
+        humans=len(humans),
         replans=replans if isinstance(replans, int) else None,
         traits=dict(traits) if isinstance(traits, dict) else {},
         explanations=tuple(explanations),

@@ -6,7 +6,8 @@ measures that stand in for the paper's questionnaire are *proxies*, named so eve
 * ``helpfulness_proxy`` (for perceived helpfulness): the share of a participant's explanations that
   came while its belief was misleading it (a simulated human only; undefined without explanations);
 * ``efficiency_proxy`` (for perceived efficiency and fluency): the share of the episode the human
-  was busy, i.e. 1 - human idle time / total time (Hoffman's objective fluency).
+  was busy, i.e. 1 - human idle time / total time (Hoffman's objective fluency); with several
+  humans, 1 - their summed idle time / (total time x their number): the humans' mean.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ def _helpfulness(p: Participant) -> float | None:
 
 
 def _efficiency(p: Participant) -> float | None:
-    return round(1 - p.idle_time / p.total_time, 4) if p.total_time > 0 else None
+    return round(1 - p.idle_time / (p.total_time * p.humans), 4) if p.total_time > 0 else None
 
 
 def measures(orders: int) -> list[Measure]:
