@@ -361,6 +361,27 @@ def test_group_commit_writes_every_tick_and_reports_a_failed_commit(tmp_path: Pa
     assert store.tick_count(sessions[0]) == 40
 
 
+def test_the_writer_outlives_a_game_loop_that_closed_while_its_commit_ran(tmp_path: Path) -> None:
+    import asyncio
+
+    from xcook.server.db import Committer, TickRow
+
+    store = Store(tmp_path / "s.sqlite")
+    store.add_participant("p", "tok", "mind")
+    sid = store.add_session("p", "main", "mind", 0, "{}")
+    committer = Committer(store)
+
+    async def leave() -> None:  # a participant leaves while its tick is being committed
+        task = asyncio.ensure_future(committer.commit(TickRow(sid, 1, "r1", [])))
+        await asyncio.sleep(0.05)
+        task.cancel()
+
+    with store._lock:  # the commit waits for the disk until the game's loop is gone
+        asyncio.run(leave())
+    asyncio.run(asyncio.wait_for(committer.commit(TickRow(sid, 2, "r2", [])), 5.0))  # was: hung for ever
+    assert [t for t, _ in store.ticks(sid)] == [1, 2]
+
+
 def test_agents_of_any_name_are_served_and_a_spec_without_a_human_is_refused(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from tests.test_runtime_episode import _renamed_salad

@@ -142,6 +142,8 @@ def test_with_two_humans_the_participant_plays_the_first_and_sees_only_its_expla
     assert float(row["efficiency_proxy"]) == round(1 - idle_time(log, "ann") / log.outcome.t, 4)  # type: ignore[union-attr]
     assert int(row["explanations"]) == len(end["explanations"])
     assert "error" not in row  # a person's belief error is not known (meta.traits are bo's)
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "simulated counterpart" not in report and "measured on the episodes" in report  # people, not a simulation
 
 
 def test_abandoned_reconnected_and_simultaneous_participants(tmp_path: Path,

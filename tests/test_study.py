@@ -50,6 +50,13 @@ def test_anova_by_hand() -> None:
     assert a["p"] == pytest.approx((1 + 2 * 13 / 6) ** -3)
 
 
+def test_anova_without_variance_says_why() -> None:
+    same = anova([[17.6, 17.6], [17.6, 17.6], [17.6]])  # every participant the same (a passive wait)
+    assert same["F"] is None and same["note"] == "every participant has the same value"
+    within = anova([[1.0, 1.0], [2.0, 2.0]])  # F infinite: the conditions differ, nobody within one
+    assert within["F"] is None and within["note"].startswith("no variance within the conditions")  # type: ignore[union-attr]
+
+
 def test_tukey_by_hand() -> None:
     pairs = {(t["a"], t["b"]): t for t in tukey(["a", "b", "c"], [A, B, C])}
     assert set(pairs) == {("a", "b"), ("a", "c"), ("b", "c")}
@@ -68,7 +75,7 @@ def test_tukey_by_hand() -> None:
 
 def test_undefined_statistics_are_null_with_a_note() -> None:
     out = compare({"x": [1.0, 1.0], "y": [1.0, 1.0]})
-    assert out["anova"]["F"] is None and "variance" in out["anova"]["note"]  # type: ignore[index]
+    assert out["anova"]["F"] is None and "same value" in out["anova"]["note"]  # type: ignore[index]
     one = compare({"x": [1.0, 2.0], "y": [3.0]})
     assert one["tukey"] == [] and "two participants" in one["tukey_note"]  # type: ignore[operator]
     assert compare({"x": [1.0, 2.0], "y": []})["anova"]["F"] is None  # type: ignore[index]
@@ -224,7 +231,8 @@ def test_analyze_reads_the_condition_from_each_log(tmp_path: Path, capsys: pytes
     stats = json.loads((out / "stats.json").read_text())
     assert stats["participants"] == {"control": 2, "heuristic": 2, "mind": 2}
     assert stats["design"]["source"] == "logs"
-    assert "recorded participants" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "recorded participants" in report and "This study " in report and "The simulation" not in report
 
 
 def test_analyze_reports_every_bad_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

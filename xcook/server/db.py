@@ -12,6 +12,7 @@ ticks into one transaction), the ticks are on disk, and only then does the serve
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import hashlib
 import json
 import sqlite3
@@ -115,7 +116,8 @@ class Committer:
             if len(self.batches) > 100_000:
                 del self.batches[:50_000]
             for _, loop, fut in batch:
-                loop.call_soon_threadsafe(_settle, fut, error)
+                with contextlib.suppress(RuntimeError):  # its loop is closed: nobody waits (the thread must live on)
+                    loop.call_soon_threadsafe(_settle, fut, error)
 
 
 def _settle(fut: asyncio.Future[None], error: BaseException | None) -> None:

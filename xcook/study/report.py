@@ -101,10 +101,11 @@ def _verdict(stats: dict[str, Any]) -> list[str]:
     ]
     first = (fastest == "mind" and mc is not None and mc["p"] is not None and mc["p"] < 0.05)
     second = o2["anova"]["p"] is None or o2["anova"]["p"] >= 0.05
-    verdict = ("The simulation reproduces the paper's pattern: mind modeling is fastest on the first order, "
+    who = "The simulation" if stats["design"].get("source") == "simulation" else "This study"
+    verdict = (f"{who} reproduces the paper's pattern: mind modeling is fastest on the first order, "
                "significantly so against control, and the second order shows no significant effect."
                if first and second else
-               "The simulation does not reproduce the paper's pattern: "
+               f"{who} does not reproduce the paper's pattern: "
                + "; ".join(x for x in [
                    None if fastest == "mind" else f"the fastest first order is under {_label(fastest or '?')}",
                    None if fastest != "mind" or first else "mind modeling is fastest on the first order but not "
@@ -169,8 +170,8 @@ def render(stats: dict[str, Any], figures: dict[str, str]) -> str:
         lines += [_order_paragraph(block, conds, figures["completion"]), ""]
     for b in [b for b in stats["measures"].values() if b.get("proxy_of")]:
         a = b["anova"]
-        lines += [f"Proxy of {b['proxy_of']} ({b['label']}; a simulated counterpart of the questionnaire, not a "
-                  f"perception): {_effect(a['p'])} of the condition ({_f(a)}); "
+        lines += [f"Proxy of {b['proxy_of']} ({b['label']}; a counterpart of the questionnaire measured on the "
+                  f"episodes, not a perception): {_effect(a['p'])} of the condition ({_f(a)}); "
                   + ", ".join(f"{LABELS.get(c, c)} {_mean(b, c, '')}" for c in conds) + "."]
         lines.append("")
     lines += ["## Compared with the paper", ""] + _verdict(stats) + [""]

@@ -44,7 +44,9 @@ def anova(groups: Sequence[Sequence[float]]) -> dict[str, object]:
         r = sps.f_oneway(*gs)
     out["F"], out["p"] = _num(r.statistic), _num(r.pvalue)
     if out["F"] is None:
-        out["note"] = "undefined: no variance within or between the conditions"
+        same = len({float(x) for g in gs for x in g}) == 1
+        out["note"] = ("every participant has the same value" if same else
+                       "no variance within the conditions (each participant of a condition has the same value)")
     return out
 
 
