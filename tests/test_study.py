@@ -262,6 +262,7 @@ def test_sweep_tabulates_first_order_times(tmp_path: Path, capsys: pytest.Captur
     table = capsys.readouterr().out
     assert "| explanation_weight | 1.5 |" in table and "| explanation_weight | 4 |" in table
     assert "| population.knowledge | 1 |" in table
+    assert "(n = 1)" in table and "±" not in table  # one participant per cell: no SD (was printed as 0.0)
     rows = list(csv.DictReader((tmp_path / "sweep.csv").open()))
     assert len(rows) == 3 * 2 and {r["condition"] for r in rows} == {"control", "mind"}
     results = list(csv.DictReader((tmp_path / "results.csv").open()))

@@ -108,8 +108,8 @@ def markdown(rows: Sequence[dict[str, object]]) -> str:
         cells = []
         for c in conds:
             g = r["conditions"][c]  # type: ignore[index]
-            cells.append("n/a" if g["mean"] is None else
-                         f"{g['mean']:.1f} ± {g['sd'] if g['sd'] is not None else 0:.1f} (n = {g['n']})")
+            sd = "" if g["sd"] is None else f" ± {g['sd']:.1f}"  # one participant: no SD (not 0)
+            cells.append("n/a" if g["mean"] is None else f"{g['mean']:.1f}{sd} (n = {g['n']})")
         f = "n/a" if r["F"] is None else f"{r['F']:.2f}"
         lines.append(f"| {r['parameter']} | {r['value']:g} | " + " | ".join(cells)
                      + f" | F({r['df_between']}, {r['df_within']}) = {f}, {fmt_p(r['p'])} |")  # type: ignore[arg-type]
