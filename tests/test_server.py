@@ -131,6 +131,8 @@ def test_conditions_are_assigned_balanced(study: Study) -> None:
         _join(client)
     assert study.store.condition_counts(study.conditions) == {"control": 3, "heuristic": 3, "mind": 3}
     assert client.post("/api/consent", json={"consent": False}).status_code == 400
+    assert client.post("/api/consent", json={"consent": "yes"}).status_code == 422  # was taken as consent
+    assert client.post("/api/consent", json={"consent": 1}).status_code == 422
 
 
 def test_tokens_isolate_sessions_and_admin_endpoints_need_the_admin_token(study: Study) -> None:
@@ -150,6 +152,8 @@ def test_tokens_isolate_sessions_and_admin_endpoints_need_the_admin_token(study:
         assert client.get(path).status_code == 401
         assert client.get(path, headers=_auth(a)).status_code == 403
         assert client.get(path, headers=_auth(ADMIN + "x")).status_code == 403
+        accented = {"Authorization": "Bearer \u00e9t\u00e9".encode()}
+        assert client.get(path, headers=accented).status_code == 403  # was 500
     progress = client.get("/api/admin/progress", headers=_auth(ADMIN)).json()
     assert progress["participants"] == 2 and progress["open_games"] == 1
     z = zipfile.ZipFile(io.BytesIO(client.get("/api/admin/export", headers=_auth(ADMIN)).content))
@@ -165,7 +169,9 @@ def test_bad_messages_are_rejected_with_a_reason_and_the_game_goes_on(study: Stu
         bad = ["not json", json.dumps({"type": "teleport"}), json.dumps({"type": "input", "seq": 1, "move": "up",
                                                                           "cheat": True}),
                json.dumps({"type": "input", "seq": -1}), json.dumps({"type": "input", "seq": 1, "move": "north"}),
-               json.dumps({"type": "input", "seq": 1, "x": "a" * 5000})]
+               json.dumps({"type": "input", "seq": 1, "x": "a" * 5000}),
+               json.dumps({"type": "input", "seq": True}),  # not coerced to 1
+               json.dumps({"type": "input", "seq": 2, "interact": "yes"})]
         for text in bad:
             ws.send_text(text)
         ws.send_bytes(b"\x00\xff binary")

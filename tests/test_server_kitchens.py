@@ -214,3 +214,26 @@ def test_a_database_of_another_spec_or_program_is_refused_unchanged(tmp_path: Pa
         assert "not a study database (it has the table(s) users" in err and "Traceback" not in err
     with sqlite3.connect(other) as con:  # nothing was added to it
         assert [r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")] == ["users"]
+
+
+def test_a_spec_the_participant_cannot_play_is_refused_before_the_database(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    mini = (ROOT / "tests" / "data" / "mini.xcook").read_text()
+    finish = ":location counter\n    :duration 1.0"
+    assert finish in mini and ":duration ((human 1.0) (robot 2.0))" in mini
+    by_human = mini[mini.index("  (:method cook-by-human"):mini.index("\n(define (problem")]
+    mini = mini.replace(by_human, "  )\n").replace(":probability 0.5\n", "")  # the robot's way only
+    robot_finishes = mini.replace(finish, ":location counter\n    :agents (robot)\n    :duration 1.0")
+    robot_only = robot_finishes.replace(":duration ((human 1.0) (robot 2.0))", ":agents (robot)\n    :duration 2.0")
+    db = tmp_path / "s.sqlite"
+    for name, text, tries, why in [
+            ("robot-only", robot_only, "0", "'human' can do none of the spec's actions"),
+            ("robot-finishes", robot_finishes, "3", "no sub-task can be done by 'human' alone")]:
+        spec = tmp_path / f"{name}.xcook"
+        spec.write_text(text)
+        assert main(["check", str(spec)]) == 0  # a valid spec ...
+        capsys.readouterr()
+        assert main(["serve", str(spec), "--db", str(db), "--tries", tries]) == 1  # ... that cannot be played
+        err = capsys.readouterr().err
+        assert why in err and "Traceback" not in err and not db.exists()
+    assert "give --tries 0" in err

@@ -51,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
                          f"known: {', '.join(CONDITIONS)}", Kind.BAD_VALUE)
     if not 0.1 <= args.speed <= 100:
         raise XcookError(f"--speed: {args.speed:g} is outside 0.1-100", Kind.BAD_VALUE)
-    Game(compiled.aog, args.spec[0], "main", conditions[0], 0, params, "-")  # the spec can be played
+    for kind in ("main", "training") if args.tries else ("main",):  # the spec can be played
+        Game(compiled.aog, args.spec[0], kind, conditions[0], 0, params, "-", training_time=args.training_time)
     token = args.admin_token or secrets.token_urlsafe(24)
     if not args.admin_token:
         print(f"admin token: {token}", file=sys.stderr)

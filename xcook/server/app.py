@@ -114,7 +114,7 @@ class Study:
             recorded = dict(self.store.ticks(s.id))
             same = True
             for tick, inputs in self.store.inputs(s.id):
-                game.inputs = [Input(type="input", **i) for i in inputs]
+                game.inputs = [Input.model_validate({"type": "input", **i}) for i in inputs]
                 record, _, _ = game.step()
                 game.ack = game.received = game.applied
                 if dumps(record) != recorded[tick]:
@@ -179,7 +179,7 @@ def create_app(study: Study) -> FastAPI:
         return row
 
     def admin(authorization: str | None) -> None:
-        if not secrets.compare_digest(_bearer(authorization), study.admin_token):
+        if not secrets.compare_digest(_bearer(authorization).encode(), study.admin_token.encode()):  # any text
             raise HTTPException(403, "not the admin token")
 
     @app.get("/", response_class=HTMLResponse)

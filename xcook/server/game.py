@@ -19,6 +19,7 @@ from xcook.runtime.episode import Episode, EpisodeConfig, roles
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 from xcook.runtime.player import Command, Player
+from xcook.runtime.tasks import build_task_model
 from xcook.server.protocol import Input
 
 
@@ -45,6 +46,15 @@ class Game:
             raise XcookError(f"{self.spec or self.aog.name}: no human agent for the participant to play "
                              f"(give one ':kind human' in (:agents ...))", Kind.UNKNOWN_AGENT)
         self.human = humans[0]
+        where = self.spec or self.aog.name
+        if not any(self.human in t.agents for t in self.aog.terminals()):
+            raise XcookError(f"{where}: the participant's agent {self.human!r} can do none of the spec's actions "
+                             f"(each names other agents in its :agents): there is nothing to play", Kind.UNKNOWN_AGENT)
+        alone = [s for s in build_task_model(self.aog).subtasks.values() if self.human in s.agents]
+        if self.kind == "training" and not alone:
+            raise XcookError(f"{where}: no sub-task can be done by {self.human!r} alone, so the training (the robots "
+                             f"stand still; passed by finishing a sub-task) cannot be passed: give --tries 0",
+                             Kind.UNKNOWN_AGENT)
         params = self.params
         if self.kind == "training":
             params = params.model_copy(update={"max_time": self.training_time})

@@ -23,7 +23,7 @@ MAX_RATE = 40  # messages per second (a held key repeats at ~30 Hz)
 
 
 class _Msg(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)  # no coercion: "seq": true is refused
 
 
 class Input(_Msg):
