@@ -237,3 +237,24 @@ def test_a_spec_the_participant_cannot_play_is_refused_before_the_database(
         err = capsys.readouterr().err
         assert why in err and "Traceback" not in err and not db.exists()
     assert "give --tries 0" in err
+
+
+def test_a_game_that_replanned_is_resumed_after_a_restart(tmp_path: Path) -> None:
+    spec, db = ROOT / "specs" / "burger.xcook", tmp_path / "s.sqlite"
+    study = _study(spec, db, ("mind",), max_time=40.0, tries=0)
+    client = TestClient(create_app(study))
+    token = _join(client)
+    assert client.post("/api/game", json={"kind": "main"}, headers=_auth(token)).status_code == 200
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:  # the press at the fridge takes a patty,
+        _play(ws, study, stop_after=25.0)                        # not the planned tomato: the robot replans
+    sid = study.store.sessions()[0].id
+    assert any('"replan"' in rec for _, rec in study.store.ticks(sid))
+    study.store.close()  # the server stops; a new one on the database
+    again = Study(study.aog, str(spec), Store(db), "admin", params=study.params, speed=100.0, conditions=("mind",),
+                  tries=0)
+    (note,) = again.recover()
+    assert "resumed at t = 25" in note  # was: closed as interrupted (the new plan's solve time differed)
+    client = TestClient(create_app(again))
+    with client.websocket_connect(f"/api/ws?token={token}") as ws:
+        end = _play(ws, again)
+    assert end["phase"] == "survey" and end["states"][0]["tick"] == again.store.tick_count(sid) - len(end["states"]) + 1

@@ -102,7 +102,8 @@ class Study:
     def recover(self) -> list[str]:
         """After a restart: rebuild every unfinished game by replaying its recorded inputs (the
         episode is deterministic given its seed), so its participant can reconnect and go on. A
-        game whose replay differs from its record is closed as interrupted. Returns what was done.
+        game whose replay differs from its record (but for a replan's wall-clock solve time) is
+        closed as interrupted. Returns what was done.
         A database whose sessions were played on another spec (another AoG) is refused first."""
         self.check_spec()
         notes = []
@@ -117,7 +118,7 @@ class Study:
                 game.inputs = [Input.model_validate({"type": "input", **i}) for i in inputs]
                 record, _, _ = game.step()
                 game.ack = game.received = game.applied
-                if dumps(record) != recorded[tick]:
+                if not _same_tick(dumps(record), recorded[tick]):
                     same = False
                     break
             if same:
@@ -160,6 +161,18 @@ class Study:
                         self._example = _explanation(msgs[0], self.aog)
                         return self._example
         return self._example
+
+
+def _same_tick(replayed: str, recorded: str) -> bool:
+    """The tick records are equal but for a new plan's wall-clock solve time (``seconds``)."""
+    if replayed == recorded:
+        return True
+    a, b = json.loads(replayed), json.loads(recorded)
+    for rec in (a, b):
+        plan = rec.get("extra", {}).get("replan", {}).get("plan")
+        if isinstance(plan, dict):
+            plan.pop("seconds", None)
+    return bool(a == b)
 
 
 def _bearer(authorization: str | None) -> str:
