@@ -133,6 +133,9 @@ def test_with_two_humans_the_participant_plays_the_first_and_sees_only_its_expla
     to = {m.receiver for m in log.messages}
     assert to == {"ann", "bo"}  # the simulated bo is explained to as well (in the log) ...
     assert [e["t"] for e in end["explanations"]] == [m.t for m in log.messages if m.receiver == "ann"]  # ... not shown
+    assert {e["to"] for e in end["explanations"]} == {"ann"}
+    example = client.get("/api/example").json()  # the instructions' example is one given to ann too
+    assert example["text"] and example["to"] == "ann"
     assert log.header.source.details["agent"] == "ann"
     assert main(["study", "analyze", "--logs", str(tmp_path / "out" / "logs"), "--out", str(tmp_path / "a")]) == 0
     (row,) = csv.DictReader((tmp_path / "a" / "results.csv").open())

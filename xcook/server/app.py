@@ -156,7 +156,7 @@ class Study:
                 cfg = EpisodeConfig(condition=condition, params=self.params, traits=HumanTraits(error=error))
                 ep = Episode(self.aog, cfg, default_planner(seed=0), spec=self.spec)
                 while not ep.done():
-                    msgs = ep.tick()
+                    msgs = [m for m in ep.tick() if m.receiver == ep.mind.humans[0]]  # the participant's agent
                     if msgs:
                         self._example = _explanation(msgs[0], self.aog)
                         return self._example
@@ -402,7 +402,7 @@ def _explanation(m: Message, aog: ir.AoG) -> dict[str, object]:
         return aog.node(node).label if isinstance(node, str) and node in ids else None
 
     ids = {n.id for n in aog.nodes}
-    return {"type": "explanation", "t": m.t, "text": m.text, "level": m.level, "from": m.sender,
+    return {"type": "explanation", "t": m.t, "text": m.text, "level": m.level, "from": m.sender, "to": m.receiver,
             "robot_goal": d.get("robot_goal"), "human_goal": d.get("human_goal"),
             "robot_action": label(d.get("robot_action")), "human_action": label(d.get("human_action")),
             "before": d.get("before"), "after_add": d.get("after_add"), "after_delete": d.get("after_delete"),
