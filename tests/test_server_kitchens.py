@@ -149,6 +149,16 @@ def test_with_two_humans_the_participant_plays_the_first_and_sees_only_its_expla
     assert "simulated counterpart" not in report and "measured on the episodes" in report  # people, not a simulation
 
 
+def test_the_training_with_two_humans_is_alone(tmp_path: Path) -> None:
+    study = _study(two_humans(tmp_path), tmp_path / "s.sqlite", ("mind",))
+    client = TestClient(create_app(study))
+    token = _join(client)
+    end = _session(client, study, token, "training")
+    assert end["success"]  # ann finished a sub-task herself ...
+    assert {tuple(s["agents"]["bo"]["pos"]) for s in end["states"]} == {(1.0, 2.0)}  # ... bo stood still (was: worked)
+    assert {tuple(s["agents"]["robot"]["pos"]) for s in end["states"]} == {(1.0, 3.0)}
+
+
 def test_abandoned_reconnected_and_simultaneous_participants(tmp_path: Path,
                                                              capsys: pytest.CaptureFixture[str]) -> None:
     spec = ROOT / "specs" / "soup.xcook"

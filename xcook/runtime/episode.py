@@ -116,7 +116,7 @@ class EpisodeConfig:
     choices: dict[str, str] = field(default_factory=dict)  # Or choices the first plan must use
     tick: float = 0.1
     players: tuple[str, ...] = ()  # humans played by people (Player: commands, not a model)
-    solo: bool = False  # the robots stand still (a participant's single-agent training)
+    solo: bool = False  # only the players act: robots and simulated humans stand still (a participant's training)
 
 
 def roles(aog: ir.AoG, spec: str = "") -> tuple[list[str], list[str]]:
@@ -205,8 +205,9 @@ class Episode:
         if any(r.ok for r in self.mind.replans[replans:]):
             self._new_plan()
         messages = [m for h in self.humans for m in self._explain(h)]
-        for human in self.humans.values():
-            human.act()
+        for h, human in self.humans.items():
+            if not cfg.solo or h in cfg.players:
+                human.act()
         self._account()
         w.step()
         if w.events or any(b.moving for b in w.bodies.values()):

@@ -4,8 +4,9 @@ human of the spec is a simulated human (default traits), as in ``xcook run``, an
 sees only the explanations given to its own agent (the log has them all).
 
 ``main``: the orders with the robot under the participant's condition, until the episode ends (goal
-reached, ``params.max_time``, stuck). ``training``: alone (the robots stand still, no explanations)
-for ``training_time`` seconds; passed when the participant finished a sub-task of the spec.
+reached, ``params.max_time``, stuck). ``training``: alone (the robots and other humans stand still,
+no explanations) for ``training_time`` seconds; passed when the participant finished a sub-task of
+the spec.
 """
 
 from __future__ import annotations
