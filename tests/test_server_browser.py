@@ -67,6 +67,9 @@ def test_a_participant_plays_the_study_in_chromium(tmp_path: Path) -> None:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS,
                                          env={"HOME": str(tmp_path)})
             page = browser.new_page()
+            problems: list[str] = []  # the page's own errors and failed loads (was: a 404 for /favicon.ico)
+            page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda e: problems.append(str(e)))
             page.goto(base)
             page.click("#consent-go")
             assert "tick the box" in page.inner_text("#error")  # no consent, no study
@@ -95,6 +98,7 @@ def test_a_participant_plays_the_study_in_chromium(tmp_path: Path) -> None:
             page.click("#survey-form button[type=submit]")
             page.wait_for_selector("#done", state="visible")
             browser.close()
+        assert problems == []
         progress = httpx.get(f"{base}/api/admin/progress", headers={"Authorization": "Bearer T"}).json()
         assert progress["phases"] == {"done": 1}
     finally:

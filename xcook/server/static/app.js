@@ -113,8 +113,10 @@ function draw() {
     g.fillStyle = "#111"; g.font = "9px sans-serif";
     objs.slice(0, 3).forEach((o, i) => g.fillText(o, col * CELL + 2, r * CELL + 23 + i * 10));
   }
+  const here = {};  // agents may share a cell: each one after the first there is drawn a little lower right
   for (const [name, a] of Object.entries(s.agents)) {
-    const [r, col] = a.pos, agent = map.agents.find((x) => x.name === name);
+    const cell = a.pos.map(Math.round).join(","), k = (here[cell] = (here[cell] || 0) + 1) - 1;
+    const r = a.pos[0] + k * 0.22, col = a.pos[1] + k * 0.22, agent = map.agents.find((x) => x.name === name);
     g.fillStyle = COLORS[agent && agent.kind] || "#444";
     g.beginPath(); g.arc(col * CELL + CELL / 2, r * CELL + CELL / 2, CELL * 0.35, 0, 2 * Math.PI); g.fill();
     g.fillStyle = "#fff"; g.font = "bold 10px sans-serif";
