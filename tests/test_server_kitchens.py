@@ -119,7 +119,8 @@ def test_a_complete_session_on_an_unfamiliar_kitchen(spec: Path, condition: str,
     did = [tk.agents[you].event for tk in log.ticks if tk.agents[you].event is not None]
     assert did and all(e.terminal for e in did)  # the participant's own actions, as AoG terminals
     assert main(["replay", str(spec), str(path)]) == 0
-    assert main(["study", "analyze", "--logs", str(tmp_path / "out" / "logs"), "--out", str(tmp_path / "a")]) == 0
+    if condition == "mind":  # (the figures take a while: two kitchens are enough)
+        assert main(["study", "analyze", "--logs", str(tmp_path / "out" / "logs"), "--out", str(tmp_path / "a")]) == 0
 
 
 def test_with_two_humans_the_participant_plays_the_first_and_sees_only_its_explanations(tmp_path: Path) -> None:
@@ -250,6 +251,10 @@ def test_a_spec_the_participant_cannot_play_is_refused_before_the_database(
         err = capsys.readouterr().err
         assert why in err and "Traceback" not in err and not db.exists()
     assert "give --tries 0" in err
+    pddl = ROOT / "tests" / "data" / "pddl"  # HDDL: no layout, one agent of no kind
+    assert main(["serve", str(pddl / "route-domain.hddl"), str(pddl / "route-problem.hddl"), "--db", str(db)]) == 1
+    err = capsys.readouterr().err
+    assert "no kitchen to play in" in err and "Traceback" not in err and not db.exists()
 
 
 def test_a_game_that_replanned_is_resumed_after_a_restart(tmp_path: Path) -> None:

@@ -42,6 +42,10 @@ class Game:
     ack: int = 0  # the highest seq applied on a committed tick
 
     def __post_init__(self) -> None:
+        if not self.aog.layout.rows:
+            raise XcookError(f"{self.spec or self.aog.name}: no kitchen to play in: the game needs a spec with a "
+                             f"(:layout ...), its (:stations ...) and (:agents ...) of :kind human and robot "
+                             f"(an HDDL domain and problem have none)", Kind.UNKNOWN_AGENT)
         humans, _ = roles(self.aog, self.spec)
         if not humans:
             raise XcookError(f"{self.spec or self.aog.name}: no human agent for the participant to play "
