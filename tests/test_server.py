@@ -245,6 +245,8 @@ def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: 
     assert "not a study database" in capsys.readouterr().err
     assert main(["export", "--db", str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "o")]) == 1
     assert "no such database" in capsys.readouterr().err
+    assert main(["serve", SALAD, "--db", str(tmp_path / "no" / "s.sqlite")]) == 1
+    assert "cannot create the database: no folder" in capsys.readouterr().err  # was: "not a study database"
     Store(tmp_path / "good.sqlite").close()
     assert main(["export", "--db", str(tmp_path / "good.sqlite"), "--out", str(bad)]) == 1
     assert "is not a folder" in capsys.readouterr().err

@@ -136,6 +136,8 @@ class Store:
         self.path = Path(path)
         if self.path.is_dir():
             raise XcookError(f"{path}: is a directory, not a database file", Kind.IO)
+        if not self.path.parent.is_dir():
+            raise XcookError(f"{path}: cannot create the database: no folder {self.path.parent}", Kind.IO)
         try:
             self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
             self._db.execute("PRAGMA journal_mode=WAL")
