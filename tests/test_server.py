@@ -109,6 +109,17 @@ def test_a_participant_goes_through_training_main_task_and_survey(study: Study, 
     assert [t["passed"] for t in training] == ["True"]
     assert main(["replay", SALAD, str(logs[0])]) == 0
     assert main(["study", "analyze", "--logs", str(out / "logs"), "--out", str(tmp_path / "analysis")]) == 0
+    # the questionnaire beside the logs is compared across the conditions too (it was left out)
+    (row,) = csv.DictReader((tmp_path / "analysis" / "results.csv").open())
+    assert row["survey_helpful"] == "6" and row["survey_understood"] == "4"
+    stats = json.loads((tmp_path / "analysis" / "stats.json").read_text())
+    assert stats["measures"]["survey_trust"]["groups"][log.header.condition]["mean"] == 5.0
+    assert "Questionnaire, \"the robot's explanations were helpful (1-7)\"" in (
+        tmp_path / "analysis" / "report.md").read_text()
+    bad = tmp_path / "bad.csv"
+    bad.write_text((out / "surveys.csv").read_text().replace(",6,", ",9,"))
+    assert main(["study", "analyze", "--logs", str(out / "logs"), "--surveys", str(bad), "--out",
+                 str(tmp_path / "a2")]) == 1
 
 
 def test_failed_training_three_times_excludes_the_participant(tmp_path: Path) -> None:

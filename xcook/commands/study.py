@@ -17,7 +17,7 @@ import sys
 FORMS = ("analyze", "sweep")
 SIMULATION = ("participants", "seed", "conditions", "workers", "executor", "scheduler", "model", "population",
               "level", "max_time", "matched")
-ONLY = {"logs": ("analyze",), "strict": ("analyze",), "vary": ("sweep",)}
+ONLY = {"logs": ("analyze",), "strict": ("analyze",), "surveys": ("analyze",), "vary": ("sweep",)}
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -52,6 +52,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     ana = p.add_argument_group("analyze")
     ana.add_argument("--logs", metavar="DIR", help="recorded logs (*.jsonl), the condition in each header")
     ana.add_argument("--strict", action="store_true", help="a bad log line is an error (default: skipped)")
+    ana.add_argument("--surveys", metavar="CSV", help="the post-survey answers (xcook export's surveys.csv; "
+                     "default: surveys.csv in or beside the --logs folder, if there is one)")
     swp = p.add_argument_group("sweep")
     swp.add_argument("--vary", action="append", metavar="NAME=V1,V2,...",
                      help="tau, T, lambda, any runtime parameter or population.FIELD; repeatable")
@@ -169,12 +171,22 @@ def _study(args: argparse.Namespace, spec: list[str]) -> int:
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    from xcook.study.logs import participants_from_logs
+    from pathlib import Path
+
+    from xcook.study.logs import participants_from_logs, with_surveys
     from xcook.study.study import write_outputs
 
     participants = participants_from_logs(args.logs, strict=args.strict)
-    stats = write_outputs(args.out, participants, {"source": "logs", "logs": str(args.logs),
-                                                   "files": len(participants)})
+    design: dict[str, object] = {"source": "logs", "logs": str(args.logs), "files": len(participants)}
+    logs = Path(args.logs)
+    surveys = args.surveys or next((str(f) for f in (logs / "surveys.csv", logs.parent / "surveys.csv")
+                                    if f.is_file()), None)
+    if surveys is not None:  # the questionnaire xcook export wrote beside the logs
+        if not args.quiet:
+            print(f"the questionnaire: {surveys}", file=sys.stderr)
+        participants = with_surveys(participants, surveys)
+        design["surveys"] = surveys
+    stats = write_outputs(args.out, participants, design)
     return _finish(args, stats)
 
 

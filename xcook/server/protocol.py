@@ -79,3 +79,4 @@ class Survey(_Msg):
 
 
 SURVEY_FIELDS = list(Survey.model_fields)
+LIKERT = ("helpful", "efficient", "understood", "trust")  # the 7-point items (``study analyze`` compares them)

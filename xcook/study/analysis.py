@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from xcook.study.participant import Participant
-from xcook.study.results import measures, number_of_orders, order_conditions
+from xcook.study.results import measures, number_of_orders, order_conditions, survey_items
 from xcook.study.stats import compare
 
 FORMAT = "xcook-study/1"
@@ -20,13 +20,15 @@ def analyse(participants: Sequence[Participant], design: dict[str, object]) -> d
     conds = order_conditions([p.condition for p in participants])
     by = {c: [p for p in participants if p.condition == c] for c in conds}
     orders = number_of_orders(participants)
-    ms = measures(orders)
+    ms = measures(orders, survey_items(participants))
     compared = {}
     for m in ms:
         groups = {c: [v for p in by[c] if (v := m.value(p)) is not None] for c in conds}
         block: dict[str, object] = {"label": m.label, "unit": m.unit}
         if m.proxy_of:
             block["proxy_of"] = m.proxy_of
+        if m.questionnaire:
+            block["questionnaire"] = True
         block.update(compare(groups))
         block["excluded"] = {c: len(by[c]) - len(groups[c]) for c in conds}
         compared[m.name] = block

@@ -130,3 +130,55 @@ def participant_from_log(log: Log) -> Participant:
         traits=dict(traits) if isinstance(traits, dict) else {},
         explanations=tuple(explanations),
     )
+
+
+def read_surveys(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
+    """``surveys.csv`` as ``xcook export`` writes it: participant -> (condition, 7-point answers)."""
+    import csv
+
+    from xcook.server.protocol import LIKERT
+
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise XcookError(f"{path}: cannot read the surveys: {getattr(err, 'strerror', None) or err}", Kind.IO) from None
+    rows = csv.DictReader(text.splitlines())
+    if not rows.fieldnames or "participant" not in rows.fieldnames:
+        raise XcookError(Diagnostic(Kind.BAD_LOG, "not a surveys.csv: no 'participant' column (xcook export writes "
+                                    "participant, condition, " + ", ".join(LIKERT) + ", ...)", Span(str(path), 1, 1)))
+    out, errors = {}, []
+    for line, row in enumerate(rows, start=2):
+        answers = {}
+        for k in LIKERT:
+            v = (row.get(k) or "").strip()
+            if not v:
+                continue
+            if not (v.isdigit() and 1 <= int(v) <= 7):
+                errors.append(Diagnostic(Kind.BAD_LOG, f"{k}: {v!r} is not an answer from 1 to 7",
+                                         Span(str(path), line, 1)))
+                continue
+            answers[k] = float(v)
+        out[str(row["participant"])] = (str(row.get("condition") or ""), answers)
+    if errors:
+        raise XcookError(errors)
+    return out
+
+
+def with_surveys(participants: list[Participant], path: str | Path) -> list[Participant]:
+    """The participants with their questionnaire answers (matched by participant name)."""
+    from dataclasses import replace
+
+    surveys = read_surveys(path)
+    out = []
+    for p in participants:
+        condition, answers = surveys.get(p.participant, ("", {}))
+        if condition and condition != p.condition:
+            print(f"{path}: warning: participant {p.participant}: condition {condition!r} in the survey, "
+                  f"{p.condition!r} in the log (the log's is used)", file=sys.stderr)
+        out.append(replace(p, survey=answers))
+    missing = sorted(set(surveys) - {p.participant for p in participants})
+    if missing:
+        print(f"{path}: warning: {len(missing)} survey(s) of no participant of the logs: {', '.join(missing[:5])}"
+              + (" ..." if len(missing) > 5 else ""), file=sys.stderr)
+    return out

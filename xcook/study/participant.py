@@ -60,6 +60,7 @@ class Participant:
     humans: int = 1  # the humans whose idle time ``idle_time`` sums
     traits: dict[str, object] = field(default_factory=dict)
     explanations: tuple[Explanation, ...] = ()
+    survey: dict[str, float] = field(default_factory=dict)  # a recorded participant's questionnaire (1-7)
     point: str = ""
 
     @property

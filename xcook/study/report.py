@@ -174,6 +174,10 @@ def render(stats: dict[str, Any], figures: dict[str, str]) -> str:
                   f"episodes, not a perception): {_effect(a['p'])} of the condition ({_f(a)}); "
                   + ", ".join(f"{LABELS.get(c, c)} {_mean(b, c, '')}" for c in conds) + "."]
         lines.append("")
+    for b in [b for b in stats["measures"].values() if b.get("questionnaire")]:
+        a = b["anova"]
+        lines += [f"Questionnaire, \"{b['label']}\": {_effect(a['p'])} of the condition ({_f(a)}); "
+                  + ", ".join(f"{LABELS.get(c, c)} {_mean(b, c, '')}" for c in conds) + ".", ""]
     lines += ["## Compared with the paper", ""] + _verdict(stats) + [""]
     if any(stats["why"][c]["belief_errors"] for c in conds):
         lines += ["## What drives the times", "", f"![explanations over time]({figures['explanations']}.png)", ""]

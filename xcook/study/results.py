@@ -17,6 +17,7 @@ import io
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from xcook.server.protocol import LIKERT, Survey
 from xcook.study.participant import Participant
 
 CONDITION_ORDER = ("control", "heuristic", "mind")
@@ -30,6 +31,7 @@ class Measure:
     unit: str
     value: Callable[[Participant], float | None]
     proxy_of: str | None = None
+    questionnaire: bool = False  # a post-survey item (recorded participants)
 
 
 def _order_time(k: int) -> Callable[[Participant], float | None]:
@@ -49,8 +51,19 @@ def _efficiency(p: Participant) -> float | None:
     return round(1 - p.idle_time / (p.total_time * p.humans), 4) if p.total_time > 0 else None
 
 
-def measures(orders: int) -> list[Measure]:
-    """Order times first (order 1 .. ``orders``), then the other measures."""
+def survey_items(participants: Sequence[Participant]) -> list[str]:
+    """The questionnaire items some participant answered, in the survey's order."""
+    asked = {k for p in participants for k in p.survey}
+    return [k for k in LIKERT if k in asked]
+
+
+def _answer(item: str) -> Callable[[Participant], float | None]:
+    return lambda p: p.survey.get(item)
+
+
+def measures(orders: int, items: Sequence[str] = ()) -> list[Measure]:
+    """Order times first (order 1 .. ``orders``), then the other measures, then the questionnaire's
+    ``items``."""
     out = [Measure(f"order{k + 1}_time", f"completion time of order {k + 1}", "s", _order_time(k))
            for k in range(orders)]
     out += [
@@ -63,6 +76,8 @@ def measures(orders: int) -> list[Measure]:
         Measure("efficiency_proxy", "share of the episode the human was busy", "", _efficiency,
                 proxy_of="perceived efficiency"),
     ]
+    out += [Measure(f"survey_{k}", f"{Survey.model_fields[k].description} (1-7)", "", _answer(k), questionnaire=True)
+            for k in items]
     return out
 
 
@@ -89,14 +104,15 @@ def _cell(x: object) -> str:
 def results_csv(participants: Sequence[Participant]) -> str:
     """One row per participant, in the order given."""
     orders = number_of_orders(participants)
-    ms = measures(orders)
+    items = survey_items(participants)
+    ms = measures(orders, items)
     trait_keys = sorted({k for p in participants for k in p.traits})
     sweep = any(p.point for p in participants)
     head = (["point"] if sweep else []) + ["condition", "participant", "seed", "success"]
     head += [m.name for m in ms[:orders]] + [f"delivered{k + 1}" for k in range(orders)]
     head += ["total_time", "explanations", "explanations_level1", "explanations_level2", "explanations_level3",
              "explanations_retained", "explanations_erring", "helpfulness_proxy", "efficiency_proxy",
-             "idle_time", "erring_time", "robot_idle_time", "replans"] + trait_keys
+             "idle_time", "erring_time", "robot_idle_time", "replans"] + [f"survey_{k}" for k in items] + trait_keys
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(head)
@@ -108,7 +124,7 @@ def results_csv(participants: Sequence[Participant]) -> str:
         row += [p.total_time, len(ex), *[sum(1 for e in ex if e.level == lv) for lv in (1, 2, 3)],
                 _count(e.retained for e in ex), _count(e.erring for e in ex), _helpfulness(p), _efficiency(p),
                 p.idle_time, p.erring_time, p.robot_idle_time, p.replans]
-        row += [p.traits.get(k) for k in trait_keys]
+        row += [p.survey.get(k) for k in items] + [p.traits.get(k) for k in trait_keys]
         w.writerow([_cell(x) for x in row])
     return buf.getvalue()
 
