@@ -42,22 +42,22 @@ class Game:
     ack: int = 0  # the highest seq applied on a committed tick
 
     def __post_init__(self) -> None:
+        where = self.spec or self.aog.name
         if not self.aog.layout.rows:
-            raise XcookError(f"{self.spec or self.aog.name}: no kitchen to play in: the game needs a spec with a "
-                             f"(:layout ...), its (:stations ...) and (:agents ...) of :kind human and robot "
-                             f"(an HDDL domain and problem have none)", Kind.UNKNOWN_AGENT)
+            raise XcookError(f"{where}: no kitchen to play in: the game needs a spec with a (:layout ...), its "
+                             f"(:stations ...) and (:agents ...) of :kind human and robot (an HDDL domain and "
+                             f"problem have none)", Kind.UNKNOWN_AGENT)
         humans, _ = roles(self.aog, self.spec)
         if not humans:
-            raise XcookError(f"{self.spec or self.aog.name}: no human agent for the participant to play "
+            raise XcookError(f"{where}: no human agent for the participant to play "
                              f"(give one ':kind human' in (:agents ...))", Kind.UNKNOWN_AGENT)
         self.human = humans[0]
-        where = self.spec or self.aog.name
         if not any(self.human in t.agents for t in self.aog.terminals()):
             raise XcookError(f"{where}: the participant's agent {self.human!r} can do none of the spec's actions "
                              f"(each names other agents in its :agents): there is nothing to play", Kind.UNKNOWN_AGENT)
-        alone = [s for s in build_task_model(self.aog).subtasks.values() if self.human in s.agents]
-        if self.kind == "training" and not alone:
-            raise XcookError(f"{where}: no sub-task can be done by {self.human!r} alone, so the training (the robots "
+        if self.kind == "training" and not any(self.human in s.agents for s in
+                                               build_task_model(self.aog).subtasks.values()):
+            raise XcookError(f"{where}: no sub-task can be done by {self.human!r} alone, so the training (the others "
                              f"stand still; passed by finishing a sub-task) cannot be passed: give --tries 0",
                              Kind.UNKNOWN_AGENT)
         params = self.params
