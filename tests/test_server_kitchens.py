@@ -276,3 +276,15 @@ def test_a_game_that_replanned_is_resumed_after_a_restart(tmp_path: Path) -> Non
     with client.websocket_connect(f"/api/ws?token={token}") as ws:
         end = _play(ws, again)
     assert end["phase"] == "survey" and end["states"][0]["tick"] == again.store.tick_count(sid) - len(end["states"]) + 1
+
+
+def test_a_double_click_starts_one_game(tmp_path: Path) -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    study = _study(ROOT / "specs" / "soup.xcook", tmp_path / "s.sqlite", ("mind",), tries=0)  # a game takes ~0.1 s
+    client = TestClient(create_app(study))
+    token = _join(client)
+    with ThreadPoolExecutor(4) as pool:
+        codes = sorted(pool.map(lambda _: client.post("/api/game", json={"kind": "main"},
+                                                      headers=_auth(token)).status_code, range(4)))
+    assert codes == [200, 409, 409, 409] and len(study.store.sessions()) == 1  # was: two or more main sessions

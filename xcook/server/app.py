@@ -26,6 +26,7 @@ import io
 import json
 import secrets
 import tempfile
+import threading
 import time
 import zipfile
 from dataclasses import dataclass, field
@@ -184,6 +185,7 @@ def _bearer(authorization: str | None) -> str:
 def create_app(study: Study) -> FastAPI:
     app = FastAPI(title="xcook study", docs_url=None, redoc_url=None)
     page = resources.files("xcook.server").joinpath("static")
+    starting = threading.Lock()  # the request handlers run in a thread pool
 
     def me(authorization: str | None) -> ParticipantRow:
         row = study.store.participant_by_token(_bearer(authorization))
@@ -218,7 +220,8 @@ def create_app(study: Study) -> FastAPI:
             raise HTTPException(400, "the study needs your consent; thank you for your time")
         token, pid = secrets.token_urlsafe(32), secrets.token_hex(6)
         phase = "instructions" if study.tries else "main"  # no training: the main task opens at once
-        study.store.add_participant(pid, token, study.assign(), phase)
+        with starting:  # the conditions stay balanced when participants consent at once
+            study.store.add_participant(pid, token, study.assign(), phase)
         return {"token": token, "participant": pid, "phase": phase}
 
     @app.get("/api/me")
@@ -233,7 +236,10 @@ def create_app(study: Study) -> FastAPI:
 
     @app.post("/api/game")
     def new_game(body: NewGame, authorization: str | None = Header(default=None)) -> dict[str, object]:
-        p = me(authorization)
+        with starting:  # a double click must not start two games (the second one's checks see the first)
+            return _new_game(body, me(authorization))
+
+    def _new_game(body: NewGame, p: ParticipantRow) -> dict[str, object]:
         if p.id in study.games:
             raise HTTPException(409, "a game is already running: connect to the websocket to play it")
         if body.kind == "training":
