@@ -55,7 +55,7 @@ def _play(ws: WebSocketTestSession, study: Study, *, idle: bool = False,
     or stands ``idle``; ``stop_after``: leave after that many game seconds (None: play to the end)."""
     start = ws.receive_json()
     assert start["type"] == "start", start
-    header = json.loads(study.store.sessions()[-1].header)
+    header = json.loads(next(s.header for s in study.store.sessions() if s.id == start["session"]))
     plan = planned_stations(study.aog, header, start["you"]) if start["kind"] == "main" and not idle else []
     bot = Bot(start, plan, aog=study.aog, explore=not idle)
     states, shown, errors = [], [], []
