@@ -138,6 +138,9 @@ def test_with_two_humans_the_participant_plays_the_first_and_sees_only_its_expla
     example = client.get("/api/example").json()  # the instructions' example is one given to ann too
     assert example["text"] and example["to"] == "ann"
     assert log.header.source.details["agent"] == "ann"
+    from xcook.evaluation.baselines import tracks_of
+
+    assert [tr.player for tr in tracks_of(log)] == ["ann"]  # evaluate and fit score the person, not bo (was both)
     assert main(["study", "analyze", "--logs", str(tmp_path / "out" / "logs"), "--out", str(tmp_path / "a")]) == 0
     (row,) = csv.DictReader((tmp_path / "a" / "results.csv").open())
     from xcook.study.logs import idle_time

@@ -97,7 +97,8 @@ def kind_distances(log: Log) -> dict[str, dict[Cell, int]]:
 
 def tracks_of(log: Log, players: list[str] | None = None, name: str | None = None) -> list[Track]:
     """One track per player (default: every agent of the header but its robots, whose moves xcook's
-    own plan made: the predictors are scored on people)."""
+    own plan made: the predictors are scored on people; in a study's log, the participant's agent
+    alone - another human there was simulated)."""
     header = log.header
     layout = header.layout_key()
     dists = kind_distances(log)
@@ -105,7 +106,8 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
     cell_kind = {(int(c[0]), int(c[1])): lay.station_kinds.get(st, st) for st, cs in lay.stations.items() for c in cs}
     out = []
     starts = {a.name: a.start for a in header.agents}
-    for player in players or [a.name for a in header.agents if a.role != "robot"]:
+    played = header.played()
+    for player in players or ([played] if played else [a.name for a in header.agents if a.role != "robot"]):
         n = len(log.ticks)
         cells: list[Cell] = []
         pos: list[tuple[float, float]] = []

@@ -268,8 +268,7 @@ def replay(aog: ir.AoG, log: Log, player: str | None = None, params: Params | No
     policy = policy or (h.condition if h.condition in CONDITIONS else "mind")
     tables = tables or LayoutTables()
     names = h.agent_names()
-    humans = [a.name for a in h.agents if a.role == "human"]
-    player = player or (humans[0] if humans else names[0])
+    player = player or h.default_player()
     if player not in names:
         raise XcookError(f"{log.path}: no agent {player!r} (agents: {', '.join(names)})", Kind.BAD_VALUE)
     if track is None:

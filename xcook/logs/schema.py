@@ -187,10 +187,17 @@ class Header(_Model):
         spec = Path(self.spec.replace("\\", "/")).stem if self.spec else None
         return self.layout.name or self.source.layout or spec or "?"
 
+    def played(self) -> str | None:
+        """The agent a study's participant played (``source.details.agent``, as ``xcook serve``
+        writes; any other human of that log was simulated), when the header names one."""
+        agent = self.source.details.get("agent")
+        return agent if isinstance(agent, str) and agent in self.agent_names() else None
+
     def default_player(self) -> str:
-        """The agent replay infers when none is named: the first human, else the first agent."""
+        """The agent replay infers when none is named: the participant's agent, else the first
+        human, else the first agent."""
         humans = [a.name for a in self.agents if a.role == "human"]
-        return humans[0] if humans else self.agents[0].name
+        return self.played() or (humans[0] if humans else self.agents[0].name)
 
 
 # -- records ------------------------------------------------------------------------------------

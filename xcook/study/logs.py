@@ -61,8 +61,8 @@ def _humans(log: Log) -> list[str]:
     (``source.details.agent``, as ``xcook serve`` writes; any other human of the spec was
     simulated), else its ``human`` agents, else every agent that is not a robot."""
     names = log.header.agent_names()
-    played = log.header.source.details.get("agent")
-    if isinstance(played, str) and played in names:
+    played = log.header.played()
+    if played is not None:
         return [played]
     humans = [a.name for a in log.header.agents if a.role == "human"]
     others = humans or [a.name for a in log.header.agents if a.role != "robot"]
@@ -119,7 +119,7 @@ def participant_from_log(log: Log) -> Participant:
     replans = outcome.data.get("replans") if outcome else None
     name = h.source.details.get("participant") or Path(path).stem
     traits = h.meta.get("traits")
-    if h.source.details.get("agent") in humans:  # a person: its traits are not known (meta.traits: simulated ones')
+    if h.played() is not None:  # a person: its traits are not known (meta.traits: the simulated humans')
         traits = None
     return Participant(
         condition=h.condition, participant=str(name), seed=h.seed,
