@@ -119,6 +119,9 @@ def test_a_complete_session_on_an_unfamiliar_kitchen(spec: Path, condition: str,
     did = [tk.agents[you].event for tk in log.ticks if tk.agents[you].event is not None]
     assert did and all(e.terminal for e in did)  # the participant's own actions, as AoG terminals
     assert main(["replay", str(spec), str(path)]) == 0
+    plan = tmp_path / "plan.json"  # the robot's first plan, as the log's header has it, is a valid schedule
+    plan.write_text(json.dumps(log.header.meta["plan"]))
+    assert main(["validate", str(spec), str(plan)]) == 0
     if condition == "mind":  # (the figures take a while: two kitchens are enough)
         assert main(["study", "analyze", "--logs", str(tmp_path / "out" / "logs"), "--out", str(tmp_path / "a")]) == 0
 
