@@ -401,6 +401,19 @@ def test_the_writer_outlives_a_game_loop_that_closed_while_its_commit_ran(tmp_pa
     assert [t for t, _ in store.ticks(sid)] == [1, 2]
 
 
+def test_closing_the_database_waits_for_the_transaction_in_flight(tmp_path: Path) -> None:
+    import threading
+
+    store = Store(tmp_path / "s.sqlite")
+    with store._lock:  # as the writer thread holds it while it commits
+        closing = threading.Thread(target=store.close)
+        closing.start()
+        closing.join(0.2)
+        assert closing.is_alive()  # was: closed under the commit (a test run crashed in sqlite)
+    closing.join(5.0)
+    assert not closing.is_alive()
+
+
 def test_agents_of_any_name_are_served_and_a_spec_without_a_human_is_refused(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from tests.test_runtime_episode import _renamed_salad

@@ -98,7 +98,7 @@ def _replays_the_served_explanations(study: Study, out: Path) -> list[Path]:
 
 @pytest.mark.parametrize(("spec", "condition"), KITCHENS, ids=lambda x: getattr(x, "name", x))
 def test_a_complete_session_on_an_unfamiliar_kitchen(spec: Path, condition: str, tmp_path: Path) -> None:
-    study = _study(spec, tmp_path / "s.sqlite", (condition,), max_time=30.0)
+    study = _study(spec, tmp_path / "s.sqlite", (condition,), max_time=20.0)
     client = TestClient(create_app(study))
     token = _join(client)
     training = _session(client, study, token, "training")

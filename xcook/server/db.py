@@ -157,7 +157,8 @@ class Store:
         self.commit_seconds: list[float] = []
 
     def close(self) -> None:
-        self._db.close()
+        with self._lock:  # not under a transaction of the writer thread (closing it there can crash sqlite)
+            self._db.close()
 
     @contextmanager
     def _tx(self) -> Iterator[sqlite3.Connection]:
