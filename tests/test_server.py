@@ -109,6 +109,17 @@ def test_a_participant_goes_through_training_main_task_and_survey(study: Study, 
     assert [t["passed"] for t in training] == ["True"]
     assert main(["replay", SALAD, str(logs[0])]) == 0
     assert main(["study", "analyze", "--logs", str(out / "logs"), "--out", str(tmp_path / "analysis")]) == 0
+    # the questionnaire beside the logs is compared across the conditions too (it was left out)
+    (row,) = csv.DictReader((tmp_path / "analysis" / "results.csv").open())
+    assert row["survey_helpful"] == "6" and row["survey_understood"] == "4"
+    stats = json.loads((tmp_path / "analysis" / "stats.json").read_text())
+    assert stats["measures"]["survey_trust"]["groups"][log.header.condition]["mean"] == 5.0
+    assert "Questionnaire, \"the robot's explanations were helpful (1-7)\"" in (
+        tmp_path / "analysis" / "report.md").read_text()
+    bad = tmp_path / "bad.csv"
+    bad.write_text((out / "surveys.csv").read_text().replace(",6,", ",9,"))
+    assert main(["study", "analyze", "--logs", str(out / "logs"), "--surveys", str(bad), "--out",
+                 str(tmp_path / "a2")]) == 1
 
 
 def test_failed_training_three_times_excludes_the_participant(tmp_path: Path) -> None:
@@ -131,6 +142,8 @@ def test_conditions_are_assigned_balanced(study: Study) -> None:
         _join(client)
     assert study.store.condition_counts(study.conditions) == {"control": 3, "heuristic": 3, "mind": 3}
     assert client.post("/api/consent", json={"consent": False}).status_code == 400
+    assert client.post("/api/consent", json={"consent": "yes"}).status_code == 422  # was taken as consent
+    assert client.post("/api/consent", json={"consent": 1}).status_code == 422
 
 
 def test_tokens_isolate_sessions_and_admin_endpoints_need_the_admin_token(study: Study) -> None:
@@ -150,6 +163,8 @@ def test_tokens_isolate_sessions_and_admin_endpoints_need_the_admin_token(study:
         assert client.get(path).status_code == 401
         assert client.get(path, headers=_auth(a)).status_code == 403
         assert client.get(path, headers=_auth(ADMIN + "x")).status_code == 403
+        accented = {"Authorization": "Bearer \u00e9t\u00e9".encode()}
+        assert client.get(path, headers=accented).status_code == 403  # was 500
     progress = client.get("/api/admin/progress", headers=_auth(ADMIN)).json()
     assert progress["participants"] == 2 and progress["open_games"] == 1
     z = zipfile.ZipFile(io.BytesIO(client.get("/api/admin/export", headers=_auth(ADMIN)).content))
@@ -165,7 +180,9 @@ def test_bad_messages_are_rejected_with_a_reason_and_the_game_goes_on(study: Stu
         bad = ["not json", json.dumps({"type": "teleport"}), json.dumps({"type": "input", "seq": 1, "move": "up",
                                                                           "cheat": True}),
                json.dumps({"type": "input", "seq": -1}), json.dumps({"type": "input", "seq": 1, "move": "north"}),
-               json.dumps({"type": "input", "seq": 1, "x": "a" * 5000})]
+               json.dumps({"type": "input", "seq": 1, "x": "a" * 5000}),
+               json.dumps({"type": "input", "seq": True}),  # not coerced to 1
+               json.dumps({"type": "input", "seq": 2, "interact": "yes"})]
         for text in bad:
             ws.send_text(text)
         ws.send_bytes(b"\x00\xff binary")
@@ -239,6 +256,8 @@ def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: 
     assert "not a study database" in capsys.readouterr().err
     assert main(["export", "--db", str(tmp_path / "missing.sqlite"), "--out", str(tmp_path / "o")]) == 1
     assert "no such database" in capsys.readouterr().err
+    assert main(["serve", SALAD, "--db", str(tmp_path / "no" / "s.sqlite")]) == 1
+    assert "cannot create the database: no folder" in capsys.readouterr().err  # was: "not a study database"
     Store(tmp_path / "good.sqlite").close()
     assert main(["export", "--db", str(tmp_path / "good.sqlite"), "--out", str(bad)]) == 1
     assert "is not a folder" in capsys.readouterr().err
@@ -359,6 +378,40 @@ def test_group_commit_writes_every_tick_and_reports_a_failed_commit(tmp_path: Pa
     with pytest.raises(sqlite3.IntegrityError):  # the same tick twice: the waiting game loop hears of it
         asyncio.run(committer.commit(TickRow(sessions[0], 1, "again", [])))
     assert store.tick_count(sessions[0]) == 40
+
+
+def test_the_writer_outlives_a_game_loop_that_closed_while_its_commit_ran(tmp_path: Path) -> None:
+    import asyncio
+
+    from xcook.server.db import Committer, TickRow
+
+    store = Store(tmp_path / "s.sqlite")
+    store.add_participant("p", "tok", "mind")
+    sid = store.add_session("p", "main", "mind", 0, "{}")
+    committer = Committer(store)
+
+    async def leave() -> None:  # a participant leaves while its tick is being committed
+        task = asyncio.ensure_future(committer.commit(TickRow(sid, 1, "r1", [])))
+        await asyncio.sleep(0.05)
+        task.cancel()
+
+    with store._lock:  # the commit waits for the disk until the game's loop is gone
+        asyncio.run(leave())
+    asyncio.run(asyncio.wait_for(committer.commit(TickRow(sid, 2, "r2", [])), 5.0))  # was: hung for ever
+    assert [t for t, _ in store.ticks(sid)] == [1, 2]
+
+
+def test_closing_the_database_waits_for_the_transaction_in_flight(tmp_path: Path) -> None:
+    import threading
+
+    store = Store(tmp_path / "s.sqlite")
+    with store._lock:  # as the writer thread holds it while it commits
+        closing = threading.Thread(target=store.close)
+        closing.start()
+        closing.join(0.2)
+        assert closing.is_alive()  # was: closed under the commit (a test run crashed in sqlite)
+    closing.join(5.0)
+    assert not closing.is_alive()
 
 
 def test_agents_of_any_name_are_served_and_a_spec_without_a_human_is_refused(

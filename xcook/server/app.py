@@ -23,8 +23,10 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import io
+import json
 import secrets
 import tempfile
+import threading
 import time
 import zipfile
 from dataclasses import dataclass, field
@@ -36,6 +38,8 @@ from fastapi import FastAPI, Header, HTTPException, WebSocket, WebSocketDisconne
 from fastapi.responses import HTMLResponse, Response
 
 from xcook.compiler import ir
+from xcook.diagnostics import Kind, XcookError
+from xcook.logs.match import aog_digest
 from xcook.logs.schema import Message, Outcome, dumps
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.params import DEFAULT, Params
@@ -99,7 +103,10 @@ class Study:
     def recover(self) -> list[str]:
         """After a restart: rebuild every unfinished game by replaying its recorded inputs (the
         episode is deterministic given its seed), so its participant can reconnect and go on. A
-        game whose replay differs from its record is closed as interrupted. Returns what was done."""
+        game whose replay differs from its record (but for a replan's wall-clock solve time) is
+        closed as interrupted. Returns what was done.
+        A database whose sessions were played on another spec (another AoG) is refused first."""
+        self.check_spec()
         notes = []
         for s in self.store.sessions():
             if s.outcome is not None:
@@ -109,10 +116,10 @@ class Study:
             recorded = dict(self.store.ticks(s.id))
             same = True
             for tick, inputs in self.store.inputs(s.id):
-                game.inputs = [Input(type="input", **i) for i in inputs]
+                game.inputs = [Input.model_validate({"type": "input", **i}) for i in inputs]
                 record, _, _ = game.step()
                 game.ack = game.received = game.applied
-                if dumps(record) != recorded[tick]:
+                if not _same_tick(dumps(record), recorded[tick]):
                     same = False
                     break
             if same:
@@ -125,6 +132,17 @@ class Study:
                 self.store.end_session(s.id, dumps(outcome))
                 notes.append(f"session {s.id} ({s.participant}, {s.kind}): closed as interrupted (its replay differs)")
         return notes
+
+    def check_spec(self) -> None:
+        """The database's sessions were played on this spec (their headers' AoG hash), else an error."""
+        digest = aog_digest(self.aog)
+        for s in self.store.sessions():
+            header = json.loads(s.header)
+            if header.get("aog") not in (None, digest):
+                raise XcookError(f"{self.store.path}: its sessions were played on another spec "
+                                 f"({header.get('spec') or '?'}, AoG {str(header.get('aog'))[:19]}), not on "
+                                 f"{self.spec or self.aog.name} ({digest[:19]}): serve that spec, or give "
+                                 f"another --db", Kind.BAD_VALUE)
 
     def example(self) -> dict[str, object]:
         """The first explanation of a simulated run of the spec (a simulated human with each belief
@@ -139,11 +157,23 @@ class Study:
                 cfg = EpisodeConfig(condition=condition, params=self.params, traits=HumanTraits(error=error))
                 ep = Episode(self.aog, cfg, default_planner(seed=0), spec=self.spec)
                 while not ep.done():
-                    msgs = ep.tick()
+                    msgs = [m for m in ep.tick() if m.receiver == ep.mind.humans[0]]  # the participant's agent
                     if msgs:
                         self._example = _explanation(msgs[0], self.aog)
                         return self._example
         return self._example
+
+
+def _same_tick(replayed: str, recorded: str) -> bool:
+    """The tick records are equal but for a new plan's wall-clock solve time (``seconds``)."""
+    if replayed == recorded:
+        return True
+    a, b = json.loads(replayed), json.loads(recorded)
+    for rec in (a, b):
+        plan = rec.get("extra", {}).get("replan", {}).get("plan")
+        if isinstance(plan, dict):
+            plan.pop("seconds", None)
+    return bool(a == b)
 
 
 def _bearer(authorization: str | None) -> str:
@@ -155,6 +185,7 @@ def _bearer(authorization: str | None) -> str:
 def create_app(study: Study) -> FastAPI:
     app = FastAPI(title="xcook study", docs_url=None, redoc_url=None)
     page = resources.files("xcook.server").joinpath("static")
+    starting = threading.Lock()  # the request handlers run in a thread pool
 
     def me(authorization: str | None) -> ParticipantRow:
         row = study.store.participant_by_token(_bearer(authorization))
@@ -163,7 +194,7 @@ def create_app(study: Study) -> FastAPI:
         return row
 
     def admin(authorization: str | None) -> None:
-        if not secrets.compare_digest(_bearer(authorization), study.admin_token):
+        if not secrets.compare_digest(_bearer(authorization).encode(), study.admin_token.encode()):  # any text
             raise HTTPException(403, "not the admin token")
 
     @app.get("/", response_class=HTMLResponse)
@@ -189,7 +220,8 @@ def create_app(study: Study) -> FastAPI:
             raise HTTPException(400, "the study needs your consent; thank you for your time")
         token, pid = secrets.token_urlsafe(32), secrets.token_hex(6)
         phase = "instructions" if study.tries else "main"  # no training: the main task opens at once
-        study.store.add_participant(pid, token, study.assign(), phase)
+        with starting:  # the conditions stay balanced when participants consent at once
+            study.store.add_participant(pid, token, study.assign(), phase)
         return {"token": token, "participant": pid, "phase": phase}
 
     @app.get("/api/me")
@@ -204,7 +236,10 @@ def create_app(study: Study) -> FastAPI:
 
     @app.post("/api/game")
     def new_game(body: NewGame, authorization: str | None = Header(default=None)) -> dict[str, object]:
-        p = me(authorization)
+        with starting:  # a double click must not start two games (the second one's checks see the first)
+            return _new_game(body, me(authorization))
+
+    def _new_game(body: NewGame, p: ParticipantRow) -> dict[str, object]:
         if p.id in study.games:
             raise HTTPException(409, "a game is already running: connect to the websocket to play it")
         if body.kind == "training":
@@ -344,8 +379,9 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
         await study.committer.commit(row)  # on disk before the state acknowledges the inputs
         game.ack = game.applied
         await ws.send_json(game.state(record))
-        for m in messages:
-            await ws.send_json(_explanation(m, game.aog))
+        for m in messages:  # another human of the spec is simulated: what it is told is logged, not shown
+            if m.receiver in (None, game.human):
+                await ws.send_json(_explanation(m, game.aog))
         study.stats.add(loop.time() - deadline, period)
     outcome = game.outcome()
     study.store.end_session(sid, dumps(outcome))
@@ -372,7 +408,7 @@ def _explanation(m: Message, aog: ir.AoG) -> dict[str, object]:
         return aog.node(node).label if isinstance(node, str) and node in ids else None
 
     ids = {n.id for n in aog.nodes}
-    return {"type": "explanation", "t": m.t, "text": m.text, "level": m.level, "from": m.sender,
+    return {"type": "explanation", "t": m.t, "text": m.text, "level": m.level, "from": m.sender, "to": m.receiver,
             "robot_goal": d.get("robot_goal"), "human_goal": d.get("human_goal"),
             "robot_action": label(d.get("robot_action")), "human_action": label(d.get("human_action")),
             "before": d.get("before"), "after_add": d.get("after_add"), "after_delete": d.get("after_delete"),

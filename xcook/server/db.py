@@ -12,6 +12,7 @@ ticks into one transaction), the ticks are on disk, and only then does the serve
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import hashlib
 import json
 import sqlite3
@@ -40,6 +41,8 @@ CREATE TABLE IF NOT EXISTS explanations (
 CREATE TABLE IF NOT EXISTS surveys (
   participant TEXT PRIMARY KEY REFERENCES participants(id), answers TEXT NOT NULL, created REAL NOT NULL);
 """
+
+TABLES = frozenset({"participants", "sessions", "ticks", "explanations", "surveys"})
 
 
 def token_hash(token: str) -> str:
@@ -113,7 +116,8 @@ class Committer:
             if len(self.batches) > 100_000:
                 del self.batches[:50_000]
             for _, loop, fut in batch:
-                loop.call_soon_threadsafe(_settle, fut, error)
+                with contextlib.suppress(RuntimeError):  # its loop is closed: nobody waits (the thread must live on)
+                    loop.call_soon_threadsafe(_settle, fut, error)
 
 
 def _settle(fut: asyncio.Future[None], error: BaseException | None) -> None:
@@ -132,11 +136,20 @@ class Store:
         self.path = Path(path)
         if self.path.is_dir():
             raise XcookError(f"{path}: is a directory, not a database file", Kind.IO)
+        if not self.path.parent.is_dir():
+            raise XcookError(f"{path}: cannot create the database: no folder {self.path.parent}", Kind.IO)
         try:
             self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.execute("PRAGMA foreign_keys=ON")
+            tables = {str(r[0]) for r in self._db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
+                                                          "AND name NOT LIKE 'sqlite_%'")}
+            if tables - TABLES:  # another program's database: not ours to add tables to
+                self._db.close()
+                raise XcookError(f"{path}: not a study database (it has the table(s) "
+                                 f"{', '.join(sorted(tables - TABLES))}; a study database has "
+                                 f"{', '.join(sorted(TABLES))})", Kind.IO)
             self._db.executescript(SCHEMA)
         except sqlite3.DatabaseError as err:
             raise XcookError(f"{path}: not a study database: {err}", Kind.IO) from None
@@ -144,7 +157,8 @@ class Store:
         self.commit_seconds: list[float] = []
 
     def close(self) -> None:
-        self._db.close()
+        with self._lock:  # not under a transaction of the writer thread (closing it there can crash sqlite)
+            self._db.close()
 
     @contextmanager
     def _tx(self) -> Iterator[sqlite3.Connection]:

@@ -1,9 +1,12 @@
 """One game a participant plays: the runtime's :class:`~xcook.runtime.episode.Episode` with the
-spec's (first) human played from the keyboard (:class:`~xcook.runtime.player.Player`).
+spec's (first) human played from the keyboard (:class:`~xcook.runtime.player.Player`); any other
+human of the spec is a simulated human (default traits), as in ``xcook run``, and the participant
+sees only the explanations given to its own agent (the log has them all).
 
 ``main``: the orders with the robot under the participant's condition, until the episode ends (goal
-reached, ``params.max_time``, stuck). ``training``: alone (the robots stand still, no explanations)
-for ``training_time`` seconds; passed when the participant finished a sub-task of the spec.
+reached, ``params.max_time``, stuck). ``training``: alone (the robots and other humans stand still,
+no explanations) for ``training_time`` seconds; passed when the participant finished a sub-task of
+the spec.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from xcook.runtime.episode import Episode, EpisodeConfig, roles
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 from xcook.runtime.player import Command, Player
+from xcook.runtime.tasks import build_task_model
 from xcook.server.protocol import Input
 
 
@@ -38,11 +42,24 @@ class Game:
     ack: int = 0  # the highest seq applied on a committed tick
 
     def __post_init__(self) -> None:
+        where = self.spec or self.aog.name
+        if not self.aog.layout.rows:
+            raise XcookError(f"{where}: no kitchen to play in: the game needs a spec with a (:layout ...), its "
+                             f"(:stations ...) and (:agents ...) of :kind human and robot (an HDDL domain and "
+                             f"problem have none)", Kind.UNKNOWN_AGENT)
         humans, _ = roles(self.aog, self.spec)
         if not humans:
-            raise XcookError(f"{self.spec or self.aog.name}: no human agent for the participant to play "
+            raise XcookError(f"{where}: no human agent for the participant to play "
                              f"(give one ':kind human' in (:agents ...))", Kind.UNKNOWN_AGENT)
         self.human = humans[0]
+        if not any(self.human in t.agents for t in self.aog.terminals()):
+            raise XcookError(f"{where}: the participant's agent {self.human!r} can do none of the spec's actions "
+                             f"(each names other agents in its :agents): there is nothing to play", Kind.UNKNOWN_AGENT)
+        if self.kind == "training" and not any(self.human in s.agents for s in
+                                               build_task_model(self.aog).subtasks.values()):
+            raise XcookError(f"{where}: no sub-task can be done by {self.human!r} alone, so the training (the others "
+                             f"stand still; passed by finishing a sub-task) cannot be passed: give --tries 0",
+                             Kind.UNKNOWN_AGENT)
         params = self.params
         if self.kind == "training":
             params = params.model_copy(update={"max_time": self.training_time})
@@ -59,7 +76,7 @@ class Game:
     def header(self) -> logs.Header:
         h = self.episode.header()
         source = logs.Source(kind="study", tool="xcook serve",
-                             details={"participant": self.participant, "session": self.kind})
+                             details={"participant": self.participant, "session": self.kind, "agent": self.human})
         condition = "training" if self.kind == "training" else self.condition
         return h.model_copy(update={"source": source, "condition": condition})
 

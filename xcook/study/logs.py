@@ -7,6 +7,9 @@ recorded them), the humans' idle time from the ticks, summed over them as ``xcoo
 on which a human waits - action ``wait``, or, when the log records no action, neither moving nor
 interacting - as it did on the tick before), and replans from ``outcome.data``.
 The participant's name is ``header.source.details.participant`` when present, else the file name.
+A log of ``xcook serve`` names the agent the participant played (``source.details.agent``): it is
+the log's only human for these measures (another human of the spec was simulated), and its traits
+are unknown (``meta.traits`` are the simulated humans').
 """
 
 from __future__ import annotations
@@ -54,8 +57,13 @@ def participants_from_logs(folder: str | Path, *, strict: bool = False) -> list[
 
 
 def _humans(log: Log) -> list[str]:
-    """The people of the episode: its ``human`` agents, else every agent that is not a robot."""
+    """The people of the episode: the agent a study's participant played
+    (``source.details.agent``, as ``xcook serve`` writes; any other human of the spec was
+    simulated), else its ``human`` agents, else every agent that is not a robot."""
     names = log.header.agent_names()
+    played = log.header.played()
+    if played is not None:
+        return [played]
     humans = [a.name for a in log.header.agents if a.role == "human"]
     others = humans or [a.name for a in log.header.agents if a.role != "robot"]
     if not others:
@@ -111,11 +119,66 @@ def participant_from_log(log: Log) -> Participant:
     replans = outcome.data.get("replans") if outcome else None
     name = h.source.details.get("participant") or Path(path).stem
     traits = h.meta.get("traits")
+    if h.played() is not None:  # a person: its traits are not known (meta.traits: the simulated humans')
+        traits = None
     return Participant(
         condition=h.condition, participant=str(name), seed=h.seed,
         success=bool(outcome.success) if outcome and outcome.success is not None else bool(delivered),
         delivered=delivered, total_time=round(end, 3), idle_time=round(sum(idle_time(log, h) for h in humans), 3),
+        humans=len(humans),
         replans=replans if isinstance(replans, int) else None,
         traits=dict(traits) if isinstance(traits, dict) else {},
         explanations=tuple(explanations),
     )
+
+
+def read_surveys(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
+    """``surveys.csv`` as ``xcook export`` writes it: participant -> (condition, 7-point answers)."""
+    import csv
+
+    from xcook.server.protocol import LIKERT
+
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise XcookError(f"{path}: cannot read the surveys: {getattr(err, 'strerror', None) or err}", Kind.IO) from None
+    rows = csv.DictReader(text.splitlines())
+    if not rows.fieldnames or "participant" not in rows.fieldnames:
+        raise XcookError(Diagnostic(Kind.BAD_LOG, "not a surveys.csv: no 'participant' column (xcook export writes "
+                                    "participant, condition, " + ", ".join(LIKERT) + ", ...)", Span(str(path), 1, 1)))
+    out, errors = {}, []
+    for line, row in enumerate(rows, start=2):
+        answers = {}
+        for k in LIKERT:
+            v = (row.get(k) or "").strip()
+            if not v:
+                continue
+            if not (v.isdigit() and 1 <= int(v) <= 7):
+                errors.append(Diagnostic(Kind.BAD_LOG, f"{k}: {v!r} is not an answer from 1 to 7",
+                                         Span(str(path), line, 1)))
+                continue
+            answers[k] = float(v)
+        out[str(row["participant"])] = (str(row.get("condition") or ""), answers)
+    if errors:
+        raise XcookError(errors)
+    return out
+
+
+def with_surveys(participants: list[Participant], path: str | Path) -> list[Participant]:
+    """The participants with their questionnaire answers (matched by participant name)."""
+    from dataclasses import replace
+
+    surveys = read_surveys(path)
+    out = []
+    for p in participants:
+        condition, answers = surveys.get(p.participant, ("", {}))
+        if condition and condition != p.condition:
+            print(f"{path}: warning: participant {p.participant}: condition {condition!r} in the survey, "
+                  f"{p.condition!r} in the log (the log's is used)", file=sys.stderr)
+        out.append(replace(p, survey=answers))
+    missing = sorted(set(surveys) - {p.participant for p in participants})
+    if missing:
+        print(f"{path}: warning: {len(missing)} survey(s) of no participant of the logs: {', '.join(missing[:5])}"
+              + (" ..." if len(missing) > 5 else ""), file=sys.stderr)
+    return out
