@@ -46,7 +46,7 @@ class Population(BaseModel):
                              description="probability that a participant's belief of the plan is right")
     errors: dict[str, float] = Field(
         default={"order": 1.0, "assignment": 1.0, "precondition": 1.0},
-        description="relative weights of the belief errors of the others (order, assignment, precondition)")
+        description="relative weights of the belief errors of the others (order, assignment, precondition, fluent)")
     rationality: float = Field(default=3.0, gt=0, description="median inverse temperature of the path noise")
     rationality_spread: float = Field(default=0.3, ge=0, description="log-sd of the rationality")
     retention_a: float = Field(default=8.0, gt=0, description="Beta(a, b) of the explanation retention")
