@@ -14,11 +14,13 @@ are unknown (``meta.traits`` are the simulated humans').
 
 from __future__ import annotations
 
+import csv
 import sys
 from pathlib import Path
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.logs.schema import Log, problems_summary, read_log
+from xcook.server.protocol import LIKERT
 from xcook.study.participant import Explanation, Participant, order_of
 
 
@@ -134,10 +136,6 @@ def participant_from_log(log: Log) -> Participant:
 
 def read_surveys(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
     """``surveys.csv`` as ``xcook export`` writes it: participant -> (condition, 7-point answers)."""
-    import csv
-
-    from xcook.server.protocol import LIKERT
-
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
