@@ -95,3 +95,24 @@ def test_solo_keeps_the_robots_still() -> None:
     robot_start = tuple(ep.world.bodies["robot"].pos)
     _run(ep, 50)
     assert tuple(ep.world.bodies["robot"].pos) == robot_start and not ep.world.done
+
+
+def test_a_digit_chooses_among_the_actions_possible_at_a_station() -> None:
+    ep = _episode()
+    basket = next(s for s in ep.aog.layout.stations if s.name == "basket")
+    r, c = (int(v) for v in ep.world.bodies["human"].pos)
+    (ar, ac), = [tuple(a) for a in basket.access][:1]
+    _walk(ep, ["up"] * (r - ar) + ["down"] * (ar - r) + ["right"] * (ac - c) + ["left"] * (c - ac))
+    player = ep.humans["human"]
+    assert isinstance(player, Player)
+    options = player.options()
+    labels = [ep.world.tasks.terminal(t).label for t in options]
+    assert len(options) >= 2 and all(label.startswith("pick ") for label in labels), labels
+    assert player.startable() == options[0]  # space: the first
+    player.push(Command(action=options[1]))
+    _run(ep, 1)
+    assert ep.world.bodies["human"].activity.terminal == options[1]  # type: ignore[union-attr]
+    assert player.options() == []  # busy
+    player.push(Command(action=options[0]))  # not startable now: nothing happens, nothing is kept
+    _run(ep, 1)
+    assert ep.world.bodies["human"].activity.terminal == options[1]  # type: ignore[union-attr]

@@ -182,7 +182,8 @@ def test_bad_messages_are_rejected_with_a_reason_and_the_game_goes_on(study: Stu
                json.dumps({"type": "input", "seq": -1}), json.dumps({"type": "input", "seq": 1, "move": "north"}),
                json.dumps({"type": "input", "seq": 1, "x": "a" * 5000}),
                json.dumps({"type": "input", "seq": True}),  # not coerced to 1
-               json.dumps({"type": "input", "seq": 2, "interact": "yes"})]
+               json.dumps({"type": "input", "seq": 2, "interact": "yes"}),
+               json.dumps({"type": "input", "seq": 2, "action": 7})]  # an action is named by its id
         for text in bad:
             ws.send_text(text)
         ws.send_bytes(b"\x00\xff binary")
@@ -429,3 +430,36 @@ def test_agents_of_any_name_are_served_and_a_spec_without_a_human_is_refused(
     assert main(["serve", str(robots), "--db", str(db)]) == 1
     err = capsys.readouterr().err
     assert "no human agent" in err and "Traceback" not in err and not db.exists()
+
+
+def test_the_state_lists_the_actions_possible_here_and_an_input_picks_one() -> None:
+    from xcook.server.game import Game
+    from xcook.server.protocol import Input
+
+    aog = compile_file(SALAD).aog
+    game = Game(aog, SALAD, "main", "control", 0, DEFAULT, "p1")
+    basket = next(s for s in aog.layout.stations if s.name == "basket")
+    seq = 0
+
+    def press(**kw: object) -> tuple[dict[str, Any], Any]:
+        nonlocal seq
+        seq += 1
+        game.inputs.append(Input.model_validate({"type": "input", "seq": seq, **kw}))
+        record, _, _ = game.step()
+        return game.state(record), record
+
+    r, c = (int(v) for v in game.episode.world.bodies[game.human].pos)
+    (ar, ac), = [tuple(a) for a in basket.access][:1]
+    for move in ["up"] * (r - ar) + ["down"] * (ar - r) + ["right"] * (ac - c) + ["left"] * (c - ac):
+        state, _ = press(move=move)
+        for _ in range(12):
+            record, _, _ = game.step()
+    state = game.state(record)
+    labels = [o["label"] for o in state["options"]]
+    assert len(labels) >= 2 and all(label.startswith("pick ") for label in labels), labels
+    second = state["options"][1]
+    _, record = press(action=second["id"])
+    assert record.agents[game.human].action == second["id"]
+    assert record.extra["input"] == [{"seq": seq, "move": None, "interact": False, "action": second["id"]}]
+    _, record = press(interact=True)  # busy: nothing starts, and an input without action records none
+    assert record.extra["input"] == [{"seq": seq, "move": None, "interact": True}]

@@ -84,10 +84,10 @@ class Game:
         """Apply the inputs that arrived, advance one tick: its record, its explanations, the inputs
         applied (``applied`` becomes the highest seq among them)."""
         ep = self.episode
-        applied = [i.model_dump(exclude={"type"}) for i in self.inputs]
+        applied = [i.model_dump(exclude={"type"} if i.action is not None else {"type", "action"}) for i in self.inputs]
         self.applied = max((i.seq for i in self.inputs), default=self.applied)
         for i in self.inputs:
-            self.player.push(Command(move=i.move, interact=i.interact))
+            self.player.push(Command(move=i.move, interact=i.interact, action=i.action))
         self.inputs = []
         before, replans = set(ep.world.fluents), len(ep.mind.replans)
         messages = ep.tick()
@@ -139,4 +139,5 @@ class Game:
                 "agents": {n: {"pos": list(s.pos), "held": s.held, "action": s.action}
                            for n, s in record.agents.items()},
                 "fluents": sorted(w.fluents),
-                "orders_done": [o for o in w.tasks.order_roots() if o in self.episode.order_times]}
+                "orders_done": [o for o in w.tasks.order_roots() if o in self.episode.order_times],
+                "options": [{"id": t, "label": w.tasks.terminal(t).label} for t in self.player.options()]}

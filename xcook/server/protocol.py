@@ -2,11 +2,13 @@
 
 Browser -> server over the websocket (JSON text, at most :data:`MAX_MESSAGE` bytes, at most
 :data:`MAX_RATE` messages per second): ``{"type": "input", "seq": N, "move": "up"|..|null,
-"interact": bool}`` - one key press (``seq`` increases; the server acknowledges the highest one
-it applied, after the tick it was applied on is on disk) - and ``{"type": "ping"}``.
+"interact": bool, "action": id|null}`` - one key press (``seq`` increases; the server acknowledges
+the highest one it applied, after the tick it was applied on is on disk; ``action``: one of the
+``options`` the last ``state`` listed, started instead of space's first) - and ``{"type": "ping"}``.
 
 Server -> browser: ``start`` (the kitchen: layout, stations, agents, orders), ``state`` (one tick,
-already committed: time, agents, fluents, held objects, ``ack``), ``explanation`` (what the robot
+already committed: time, agents, fluents, held objects, ``ack``, the participant's ``options``:
+the actions it could start where it stands, ``{id, label}``, space's first), ``explanation`` (what the robot
 told the participant), ``end`` (the outcome), ``error`` (a rejected message and why; the game goes on).
 """
 
@@ -31,6 +33,7 @@ class Input(_Msg):
     seq: int = Field(ge=1, le=2**53)
     move: Move | None = None
     interact: bool = False
+    action: str | None = Field(default=None, min_length=1, max_length=200)
 
 
 class Ping(_Msg):

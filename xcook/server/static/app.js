@@ -75,10 +75,10 @@ function setup() {
   $("explanation").innerHTML = '<p class="muted">No explanation yet.</p>';
 }
 
-function send(move, interact) {
+function send(move, interact, action = null) {
   if (!ws || ws.readyState !== WebSocket.OPEN) return;
   seq += 1; sessionStorage.setItem("xcook-seq", seq);
-  ws.send(JSON.stringify({ type: "input", seq, move, interact }));
+  ws.send(JSON.stringify({ type: "input", seq, move, interact, action }));
 }
 
 const KEYS = { ArrowUp: "up", ArrowDown: "down", ArrowLeft: "left", ArrowRight: "right" };
@@ -86,6 +86,10 @@ document.addEventListener("keydown", (e) => {
   if ($("game").hidden) return;
   if (e.key in KEYS) { send(KEYS[e.key], false); e.preventDefault(); }
   else if (e.key === " ") { if (!e.repeat) send(null, true); e.preventDefault(); }
+  else if (/^[1-9]$/.test(e.key) && !e.repeat) {  // one of the actions possible here, as listed
+    const o = lastState && (lastState.options || [])[Number(e.key) - 1];
+    if (o) { send(null, false, o.id); e.preventDefault(); }
+  }
 });
 
 function parts(atom) { return atom.replace(/[()]/g, "").split(/\s+/); }
@@ -128,6 +132,9 @@ function draw() {
     `<span class="order${done.has(o.id) ? " done" : ""}">${esc(o.label)}</span>`).join("");
   const left = Math.max(0, map.time_limit - s.t);
   $("timer").textContent = `${Math.floor(left / 60)}:${String(Math.floor(left % 60)).padStart(2, "0")}`;
+  const opts = s.options || [];
+  $("options").innerHTML = opts.length > 1 ? "Here: " + opts.slice(0, 9).map((o, i) =>
+    `<span class="option"><kbd>${i + 1}</kbd> ${esc(o.label)}</span>`).join(" ") : "";
   $("fluents").innerHTML = s.fluents.filter((f) => !f.startsWith("(at ")).map((f) => `<span class="fl">${esc(f)}</span>`).join(" ");
 }
 
