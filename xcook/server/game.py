@@ -84,7 +84,8 @@ class Game:
         """Apply the inputs that arrived, advance one tick: its record, its explanations, the inputs
         applied (``applied`` becomes the highest seq among them)."""
         ep = self.episode
-        applied = [i.model_dump(exclude={"type"} if i.action is not None else {"type", "action"}) for i in self.inputs]
+        # as recorded (no "action" key when none was chosen: the records of earlier versions are unchanged)
+        applied = [i.model_dump(exclude={"type", *(() if i.action else ("action",))}) for i in self.inputs]
         self.applied = max((i.seq for i in self.inputs), default=self.applied)
         for i in self.inputs:
             self.player.push(Command(move=i.move, interact=i.interact, action=i.action))
