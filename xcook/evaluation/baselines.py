@@ -23,11 +23,11 @@ from typing import Protocol
 
 import numpy as np
 
+from xcook.logs.overcooked.source import INGREDIENTS  # what goes into a pot
 from xcook.logs.schema import Log
 
 EPS = 1e-3  # every prediction is mixed with this much of the uniform distribution
 NOT_INTERACTIONS = frozenset({"noop"})
-INGREDIENTS = frozenset({"onion", "tomato"})  # what goes into a pot
 Cell = tuple[int, int]
 BETAS = tuple(float(b) for b in np.round(np.concatenate([np.arange(0, 2, 0.1), np.arange(2, 8.5, 0.5)]), 2))
 

@@ -38,11 +38,12 @@ def validate_schedule(problem: Problem, schedule: Schedule, aog: ir.AoG | None =
         if agent not in problem.agents:
             return Violation("unknown", f"unknown agent '{agent}'")
         for s in slots:
-            if s.steps and (ticks(s.start, scale), ticks(s.end, scale)) != (
-                    ticks(s.steps[0].start, scale), ticks(max(st.ready for st in s.steps), scale)):
-                return Violation("duration", f"sub-task '{s.subtask}' spans {s.start:g}-{s.end:g} s, but its steps "
-                                 f"run from {s.steps[0].start:g} s until their effects hold at "
-                                 f"{max(st.ready for st in s.steps):g} s", s.subtask)
+            effects = max((st.ready for st in s.steps), default=s.end)  # when the steps' effects all hold
+            if s.steps and (ticks(s.start, scale), ticks(s.end, scale)) != (ticks(s.steps[0].start, scale),
+                                                                            ticks(effects, scale)):
+                return Violation("duration", f"sub-task '{s.subtask}' spans {s.start:g}-{s.end:g} s, but its "
+                                 f"steps run from {s.steps[0].start:g} s until their effects hold at {effects:g} s",
+                                 s.subtask)
             for tid, start, busy, done in s.units():
                 if tid not in problem.index or problem.task(tid).sub != s.subtask:
                     return Violation("unknown", f"'{tid}' is not an open step of sub-task '{s.subtask}'", s.subtask)

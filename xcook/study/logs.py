@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
@@ -165,8 +166,6 @@ def read_surveys(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
 
 def with_surveys(participants: list[Participant], path: str | Path) -> list[Participant]:
     """The participants with their questionnaire answers (matched by participant name)."""
-    from dataclasses import replace
-
     surveys = read_surveys(path)
     out = []
     for p in participants:
