@@ -18,8 +18,10 @@ statements, on this code's explanations (their data, which the text says):
 * ``waiting``: "I am waiting ..." while the speaking robot is acting;
 * ``nothing new`` (mind only): "your expected goal is X" to a human already pursuing X, with no next
   step or the step it was about to take anyway;
-* ``cause right``: the diagnosed cause is the human's real one (order for order and precondition
-  errors), per cause, over the explanations given while the belief misled the human;
+* ``cause right``: where the explanation names a cause (its posterior at least ``CAUSE_NAME``), it is
+  the human's real one (order for order and precondition errors), per cause, over the explanations given
+  while the belief misled the human; beside it how many named one, and how many answered the real cause
+  (named it, or, naming none, said what corrects it among the two likeliest);
 * ``costly caught``: episodes whose belief misled the human for >= 2 s that got an explanation while
   it erred; ``right-belief told``: explanations to right-belief humans.
 
@@ -141,8 +143,11 @@ def main() -> int:
 def _cell(c: Counter[str], k: str) -> str:
     if k.startswith("cause "):
         kind = k.removeprefix("cause ")
-        n, right = c[f"warranted {kind}"], c[f"cause right {kind}"]
-        return f"{right / n:.2f} ({right}/{n})" if n else "-"
+        n, named, right = c[f"warranted {kind}"], c[f"named {kind}"], c[f"cause right {kind}"]
+        if not n:
+            return "-"
+        precision = f"{right / named:.2f}" if named else "-"
+        return f"{precision} ({right}/{named}; named in {named}/{n}, answered {c[f'answered {kind}']}/{n})"
     if k == "nothing new (mind)":
         n = c["explanations mind"]
         return f"{c['nothing new']} of {n} ({c['nothing new'] / n:.0%})" if n else "-"

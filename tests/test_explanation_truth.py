@@ -45,3 +45,15 @@ def test_the_mind_explains_to_costly_errors_and_not_to_right_beliefs(audited: Au
     c = audited.counts
     assert c["costly episodes mind"] >= 10 and c["costly caught mind"] >= 0.9 * c["costly episodes mind"]
     assert c["right-belief episodes mind"] >= 8 and c["right-belief told mind"] == 0
+
+
+@pytest.mark.slow
+def test_a_cause_the_explanation_names_is_the_real_one(audited: Audit) -> None:
+    """Where the evidence singles out a cause the robot names it, and it is the human's real one (Sec. V's
+    three causes; the audit's target 85 %); where it does not, the explanation names none."""
+    c = audited.counts
+    for kind in ("order", "assignment", "fluent"):
+        assert c[f"warranted {kind}"] > 0 and c[f"named {kind}"] > 0
+        assert c[f"cause right {kind}"] >= 0.85 * c[f"named {kind}"], kind
+    assert sum(c[f"named {k}"] for k in ("order", "assignment", "fluent")) >= 0.5 * sum(
+        c[f"warranted {k}"] for k in ("order", "assignment", "fluent"))

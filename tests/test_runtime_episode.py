@@ -16,7 +16,7 @@ from xcook.compiler.pipeline import compile_file
 from xcook.logs.schema import read_log
 from xcook.phrasing import Speech
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
-from xcook.runtime.explain import Heuristic, Mind, Signals, diagnose
+from xcook.runtime.explain import LOOK, Heuristic, Mind, Signals, diagnose
 from xcook.runtime.humans import Heard, HumanTraits, sample_population
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
@@ -451,9 +451,11 @@ def test_an_explanation_naming_its_goal_ends_the_search() -> None:
 
 def test_a_human_looking_at_the_board_for_what_it_believed_is_diagnosed_fluent() -> None:
     """On ``salad_plated`` the board is one cell past the basket. A ``fluent`` human (it believes its
-    lettuce on the board) stands there looking for it; 2 s into its look the robot still reads
-    the wrong atom from the walk and the stand, not an ordering it ignores (the plating of a
-    lettuce, which also starts at the board, must wait)."""
+    lettuce on the board) stands there looking for it; 2 s into its look the walk and the stand fit
+    the wrong atom exactly as well as an ordering it ignores (the plating of a lettuce, which also
+    starts at the board, must wait): the robot names neither, and what it says answers both - the
+    lettuce is not on the board, the plating has to wait. Standing on past its look, the human is
+    no longer a fluent believer (it would have seen the truth): the fluent reading is gone."""
     aog = aog_of(PLATED)
     ep = Episode(aog, EpisodeConfig(condition="control", seed=0, traits=HumanTraits(error="fluent")),
                  default_planner())
@@ -471,7 +473,16 @@ def test_a_human_looking_at_the_board_for_what_it_believed_is_diagnosed_fluent()
     lettuce = human.intention()
     cause = diagnose(w, "human", post, ep.mind.expected("human"), ep.mind.planned("human")[0],
                      {s: ep.mind.owner(s) for s in w.tasks.subtasks})
-    assert (cause.kind, cause.inferred, cause.fluent) == ("fluent", lettuce, atom)
+    assert not cause.named
+    fluent = next(c for c in (cause, *cause.rivals) if c.kind == "fluent")
+    assert "order" in {cause.kind, *(r.kind for r in cause.rivals)}
+    assert (fluent.inferred, fluent.fluent) == (lettuce, atom)
+    owner = {s: ep.mind.owner(s) for s in w.tasks.subtasks}
+    said = ep.mind.explanation("human", post, True)
+    assert said.shown_fluents(3)[atom] is False and "has to wait" in said.text(3) and not said.claimed
+    post = replace(post, still=LOOK + 2.0)
+    later = diagnose(w, "human", post, ep.mind.expected("human"), ep.mind.planned("human")[0], owner)
+    assert "fluent" not in {later.kind, *(r.kind for r in later.rivals)}
 
 
 def test_a_precondition_human_tries_and_looks_before_it_works_out_why_alone() -> None:
@@ -516,7 +527,9 @@ def test_on_every_shipped_spec_a_fluent_error_sends_the_human_to_the_action_it_m
 def test_the_robot_tells_a_fluent_error_from_an_order_error() -> None:
     """The robot reads the cause from where the human goes: on the salad (the robot fetches the
     plate) a fluent-error human walks to the board to cut a lettuce it believes there - the robot
-    explains "fluent", naming that atom, and level 3 shows it, after which the human knows; on the
+    explains "fluent", naming that atom, and level 3 shows it (where the lettuce is; it claims no
+    belief, as any of the three lettuces on the board would send the human there), after which the
+    human knows; on the
     paper's setting (the human fetches the plate) an order-error human who takes a lettuce first is
     explained "order"."""
     aog = aog_of(SALAD)
@@ -532,10 +545,9 @@ def test_the_robot_tells_a_fluent_error_from_an_order_error() -> None:
     cause = e.data["cause"]
     assert e.human_erring and isinstance(cause, dict)
     assert {k: cause[k] for k in ("kind", "inferred", "fluent", "truth", "waits_for", "claimed")} == {
-        "kind": "fluent", "inferred": lettuce, "fluent": atom, "truth": False, "waits_for": None, "claimed": True}
+        "kind": "fluent", "inferred": lettuce, "fluent": atom, "truth": False, "waits_for": None, "claimed": False}
     say = Speech(aog, speaker="robot", listener="human")
-    assert (f"You may think {say.fluent(atom)}, but {say.fluent(atom.replace(' board)', ' basket)'))}."
-            in e.text)
+    assert f"Note that {say.fluent(atom.replace(' board)', ' basket)'))}." in e.text and "think" not in e.text
     assert e.retained and human.belief.fluents and human.reading  # it reads first
     while human.reading:
         ep.tick()

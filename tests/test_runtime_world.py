@@ -11,7 +11,7 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
 from xcook.render.diff import fluent_change_dot, parse_graph_diff_dot
-from xcook.runtime.explain import FLUENT_CLAIM, Cause, content, diagnose, human_parse_graph
+from xcook.runtime.explain import CAUSE_NAME, FLUENT_CLAIM, Cause, content, diagnose, human_parse_graph
 from xcook.runtime.humans import sample_population
 from xcook.runtime.inference import Posterior
 from xcook.runtime.params import Params, load_params
@@ -190,7 +190,7 @@ def test_the_cause_is_inferred_from_observations_only() -> None:
 
     hints = typing.get_type_hints(diagnose)
     assert hints == {"world": World, "human": str, "post": Posterior, "expected": set[str],
-                     "planned": str | None, "owner": dict[str, str | None], "return": Cause}
+                     "planned": str | None, "owner": dict[str, str | None], "then": str | None, "return": Cause}
 
 
 def test_parse_graph_diff_highlights_the_disparity() -> None:
@@ -225,3 +225,28 @@ def test_params_file_and_population(tmp_path: Path) -> None:
     assert kinds == {"none", "order", "assignment", "precondition", "fluent"}
     assert 0.3 < sum(t.error == "none" for t in pop) / 200 < 0.5
     assert sample_population(5, 9) == sample_population(5, 9)
+
+
+def test_a_cause_the_evidence_does_not_single_out_is_not_named() -> None:
+    """A human standing at the serving counter while its plate is due is as likely unaware that serving
+    must wait (order) as believing the plate the robot's and waiting for its next sub-task there
+    (assignment): the robot names neither, says what corrects each, and the human is shown both."""
+    w = World(aog_of("salad.xcook"))
+    lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
+    serve = sub(w, "serve-plate plate1")
+    owners: dict[str, str | None] = {lettuce1: "robot", plate: "human", serve: "human"}
+    at = w.kitchen.access("serve")[0]
+    w.place_agent("human", (float(at[0]), float(at[1])))
+    cause = diagnose(w, "human", _seen([at], still=2.0), {plate}, plate, owners, then=serve)
+    assert {cause.kind, *(r.kind for r in cause.rivals)} == {"order", "assignment"}
+    assert cause.p == pytest.approx(0.5) and not cause.named
+    said = content(w, "robot", None, None, "human", plate, w.tasks.subtasks[plate].terminals[0], cause, owners)
+    text = said.text(3)
+    assert "Serving the salad has to wait" in text
+    assert "Bringing the plate to the serving counter is your part of the plan." in text
+    assert said.data()["cause"]["named"] is False  # type: ignore[index]
+    # with a lettuce of its own to do instead and nothing to follow the plate in pg^r, only the order
+    # reading is left (believing the plate the robot's, it would prepare the lettuce): it is named
+    alone = diagnose(w, "human", _seen([at], still=2.0), {plate}, plate, {**owners, lettuce1: "human"})
+    assert (alone.kind, alone.inferred, alone.named) == ("order", serve, True)
+    assert all(r.p < 1 - CAUSE_NAME for r in alone.rivals)

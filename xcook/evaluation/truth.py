@@ -7,7 +7,9 @@ raw notation (an atom, a name with its number, a hyphenated spec name: agents' n
 belief claimed of a human whose error is not that belief. Statement checks (``audit_episode``): "I am
 waiting" while the speaker acts;
 "you may think F" of a human who never believed F; what tells the human nothing new (the goal it
-already pursues, no other step); the diagnosed cause against the real one.
+already pursues, no other step); the cause, where the explanation names one, against the real one; and
+whether what it says answers the real cause (the named cause, or either of the two it answers when the
+evidence singles out neither).
 """
 
 from __future__ import annotations
@@ -109,8 +111,13 @@ def _check(ep: Episode, rec: ExplanationRecord, error: str, condition: str, wron
     if condition == "mind" and goal is not None and truth == goal and data.get("human_action") in (None, its_step):
         c["nothing new"] += 1
     if rec.human_erring and error in CAUSE and isinstance(cause, dict):
-        c[f"warranted {CAUSE[error]}"] += 1
-        c[f"cause right {CAUSE[error]}"] += cause.get("kind") == CAUSE[error]
+        real = CAUSE[error]
+        c[f"warranted {real}"] += 1
+        said = [cause.get("kind")] + ([] if cause.get("named") else list(cause.get("rivals") or []))
+        c[f"answered {real}"] += real in said
+        if cause.get("named"):
+            c[f"named {real}"] += 1
+            c[f"cause right {real}"] += cause.get("kind") == real
 
 
 def audit(aogs: list[ir.AoG], population: list[HumanTraits], errors: tuple[ErrorKind, ...], level: Level = 3,

@@ -267,11 +267,10 @@ class Episode:
         hsub = mind.planned(h)[0]
         inferred = post.best()
         c = mind.explanation(h, post, disparity)
-        cause = c.cause
         level = cfg.params.level
         human = self.humans[h]
         erring = human.erring
-        must_wait = (cause.inferred,) if level >= 3 and cause is not None and cause.waits_for and cause.inferred else ()
+        must_wait = tuple(x.inferred for x in c.said_causes if x.waits_for and x.inferred) if level >= 3 else ()
         text = c.text(level)
         words = len(text.split())
         mind.explained(h, words)

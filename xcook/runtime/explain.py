@@ -156,6 +156,20 @@ class Cause:
     waits_for: str | None = None  # the inferred sub-task must wait for this one (kind 'order')
     p: float = 1.0  # the posterior probability of this kind of cause (diagnose)
     fits: bool = True  # what was observed does not contradict the hypothesis itself (it stood no longer than it would)
+    p_self: float = 1.0  # the posterior probability of this very hypothesis (this atom, this sub-task)
+    rivals: tuple[Cause, ...] = ()  # the other causes at least half as likely, each by its likeliest hypothesis
+
+    @property
+    def named(self) -> bool:
+        """Whether the evidence singles this cause out (``CAUSE_NAME``): else the explanation says what
+        answers it and what answers each of its ``rivals``, naming none."""
+        return self.p >= CAUSE_NAME
+
+
+# a cause is named only when the evidence gives it most of the weight: a human walking to a station that two
+# beliefs send it to (its own next sub-task, which must wait, and believing the current one the robot's) has
+# shown neither yet; then the explanation says what corrects each
+CAUSE_NAME = 0.6
 
 
 # a belief about a fluent is claimed ("you may think ...") only when the evidence favours it clearly over the
@@ -183,13 +197,12 @@ class Content:
     after_add: list[str] = field(default_factory=list)
     after_delete: list[str] = field(default_factory=list)
     cause: Cause | None = None
-    inferred_goal: str = ""  # words of the cause's inferred sub-task
-    waits_for_goal: str = ""
+    goals: dict[str, str] = field(default_factory=dict)  # the causes' sub-tasks -> their words
+    owners: dict[str, str] = field(default_factory=dict)  # the causes' sub-tasks pg^r gives another -> "arm2's"
     pending: list[str] = field(default_factory=list)  # the expected sub-task's effects others need, not yet true
     instead: list[str] = field(default_factory=list)  # what holds of the wrong fluent's object instead
     speaker: str = ""  # the robot that speaks
     introduce: bool = False  # several robots: the speaker says who it is
-    owner_text: str = ""  # "my", "arm2's", "your": whose part of the plan the inferred sub-task is
     human_first: str = ""  # "prepare the first lettuce": the human's own sub-task its expected one waits for
     words: dict[str, str] = field(default_factory=dict)  # atom (or "not atom") -> its sentence for the listener
 
@@ -197,7 +210,15 @@ class Content:
     def claimed(self) -> bool:
         """Whether the explanation claims a belief of the human: a fluent cause the evidence favours."""
         c = self.cause
-        return c is not None and c.kind == "fluent" and c.p >= FLUENT_CLAIM and c.fits
+        return c is not None and c.kind == "fluent" and min(c.p, c.p_self) >= FLUENT_CLAIM and c.fits
+
+    @property
+    def said_causes(self) -> list[Cause]:
+        """The causes the explanation answers: the diagnosed one, and when it is not named its rivals."""
+        c = self.cause
+        if c is None:
+            return []
+        return [c] if c.named else [c, *c.rivals]
 
     def _say(self, atom: str, value: bool = True) -> str:
         return self.words.get(atom if value else f"not {atom}", atom)
@@ -240,25 +261,27 @@ class Content:
         return list(dict.fromkeys(out))
 
     def _cause_sentences(self) -> list[str]:
-        c = self.cause
-        if c is None:
-            return []
+        return [line for c in self.said_causes for line in self._answer(c)]
+
+    def _answer(self, c: Cause) -> list[str]:
+        """What corrects the human if ``c`` is why it acts as it does."""
         out = []
         if c.kind == "fluent" and c.fluent is not None and c.truth is not None:
-            truth = join([self._say(a) for a in self.instead]) or self._say(c.fluent, c.truth)
-            if self.claimed:
-                but = join([self._say(a) for a in self.instead]) or "that is not so"
-                out.append(f"You may think {self._say(c.fluent, not c.truth)}, but {but}.")
+            instead = join([self._say(a) for a in self.instead]) if c is self.cause else ""
+            if self.claimed and c is self.cause:
+                out.append(f"You may think {self._say(c.fluent, not c.truth)}, but {instead or 'that is not so'}.")
             else:
-                out.append(f"Note that {truth}.")
-        if c.kind == "order" and c.waits_for is not None and self.inferred_goal and self.waits_for_goal:
-            out.append(f"{capitalize(self.inferred_goal)} has to wait: {self.waits_for_goal} comes first.")
+                out.append(f"Note that {instead or self._say(c.fluent, c.truth)}.")
+        if c.waits_for in self.goals and c.inferred in self.goals:
+            assert c.waits_for is not None and c.inferred is not None
+            out.append(f"{capitalize(self.goals[c.inferred])} has to wait: {self.goals[c.waits_for]} comes first.")
         if c.kind == "order" and c.inferred is not None and self.human_subtask and self.pending:
             # skipping the expected sub-task: it is not done (the human may believe its effect holds)
             out.append(f"{capitalize(self.human_goal)} is still to be done: "
                        f"{join([self._say(a, False) for a in self.pending])} yet.")
-        if c.kind == "assignment" and self.owner_text and self.inferred_goal:
-            out.append(f"{capitalize(self.inferred_goal)} is {self.owner_text} part of the plan.")
+        if c.kind == "assignment" and c.inferred in self.owners:
+            assert c.inferred is not None
+            out.append(f"{capitalize(self.goals[c.inferred])} is {self.owners[c.inferred]} part of the plan.")
         if c.kind == "assignment" and c.inferred is None and self.human_subtask:
             out.append(f"{capitalize(self.human_goal)} is your part of the plan.")
         return out
@@ -271,11 +294,13 @@ class Content:
         if level < 3:
             return {}
         out = dict.fromkeys(self.before, True)
-        if self.cause is not None and self.cause.kind == "order" and self.cause.inferred is not None:
-            out.update(dict.fromkeys(self.pending, False))
-        if self.cause is not None and self.cause.fluent is not None and self.cause.truth is not None:
-            out[self.cause.fluent] = self.cause.truth
-            out.update(dict.fromkeys(self.instead, True))
+        for c in self.said_causes:
+            if c.kind == "order" and c.inferred is not None:
+                out.update(dict.fromkeys(self.pending, False))
+            if c.fluent is not None and c.truth is not None:
+                out[c.fluent] = c.truth
+                if c is self.cause:
+                    out.update(dict.fromkeys(self.instead, True))
         return out
 
     def data(self) -> dict[str, object]:
@@ -291,7 +316,8 @@ class Content:
             "pending": self.pending, "instead": self.instead,
             "cause": None if c is None else {"kind": c.kind, "inferred": c.inferred, "fluent": c.fluent,
                                              "truth": c.truth, "waits_for": c.waits_for, "p": round(c.p, 4),
-                                             "fits": c.fits, "claimed": self.claimed},
+                                             "fits": c.fits, "claimed": self.claimed, "named": c.named,
+                                             "rivals": [r.kind for r in c.rivals]},
             "words": self.words,
         }
 
@@ -358,15 +384,16 @@ class Hypothesis:
 
 
 def hypotheses(world: World, human: str, expected: set[str], planned: str | None,
-               owner: dict[str, str | None]) -> list[Hypothesis]:
+               owner: dict[str, str | None], then: str | None = None) -> list[Hypothesis]:
     """Every belief, with one error, that could make the human act against pg^r now (from the
     world as the robot knows it and the plan; ``planned``: pg^r's sub-task for the human):
 
     * ``order`` - it pursues another sub-task of its own (or nobody's) that is ready, or one of its
       own that must wait for another (it walks there and stands, unable to start);
     * ``assignment`` - it pursues a sub-task pg^r gives another agent (or its own way of a choice
-      pg^r gives another agent: the plate the robot is to fetch), or, with nothing else of its own to
-      do, stays where it is (it believes its own sub-task someone else's);
+      pg^r gives another agent: the plate the robot is to fetch), or it believes its planned sub-task
+      someone else's: it goes on to the next one pg^r gives it (``then``) and, that one having to
+      wait, waits where it begins; with nothing else of its own to do, it stays where it is;
     * ``fluent`` - it believes an atom true (or false) that is not: pursuing its expected sub-task,
       an action of it whose one missing pre-condition (about the world, not its own hands) the
       previous step would make true (so it believes the steps before done and goes to that action),
@@ -410,12 +437,19 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
                                   tasks.terminal(pending[0]).station, stands=LOOK))
     if current:
         return out
+    # its planned sub-task believed another's: it walks ahead to its next one, which must wait, and waits
+    # there (as a plan without the planned one would have it do)
+    ahead = then if planned is not None and owner.get(planned) == human and planned in available else None
     for sid, st in tasks.subtasks.items():
         if (human in st.agents and sid not in taken and st.terminals and not tasks.ready(sid, done)
                 and not tasks.finished(sid, done) and not tasks.dead(sid, world.begun)):
             first = blocking_subtask(world, sid)
-            out.append(Hypothesis(Cause("order", sid, waits_for=first), tasks.terminal(st.terminals[0]).station,
+            station = tasks.terminal(st.terminals[0]).station
+            theirs = owner.get(sid) not in (None, human)
+            out.append(Hypothesis(Cause("assignment" if theirs else "order", sid, waits_for=first), station,
                                   stands=math.inf))
+            if sid == ahead:
+                out.append(Hypothesis(Cause("assignment", None), station, stands=math.inf))
     # idle: its sub-task believed another's, and nothing else of its own to do (else it would do that)
     own = [sid for sid in available if owner.get(sid) == human and tasks.ready(sid, done) and sid != planned]
     if not own:
@@ -472,29 +506,42 @@ def likelihood(world: World, h: Hypothesis, path: tuple[tuple[int, int], ...], s
 
 
 def diagnose(world: World, human: str, post: Posterior, expected: set[str], planned: str | None,
-             owner: dict[str, str | None]) -> Cause:
-    """Which cause explains the disparity: inference over :func:`hypotheses` - each weighted by
-    its cause's ``CAUSE_PRIOR`` (shared evenly by the cause's hypotheses) and the likelihood of
-    what the robot observed since the human's last action (``post.path``, ``post.still``); the cause whose
-    hypotheses carry the most posterior mass (an exact tie - a human standing where its last action
-    left it may be idle or unable to start - goes to the first of order, assignment, fluent), with
-    its most likely hypothesis. ``owner``: sub-task -> the agent pg^r gives it."""
-    hyps = hypotheses(world, human, expected, planned, owner)
+             owner: dict[str, str | None], then: str | None = None) -> Cause:
+    """Which cause explains the disparity: inference over :func:`hypotheses`. Each cause is weighed by its
+    ``CAUSE_PRIOR`` times the likelihood of what the robot observed since the human's last action
+    (``post.path``, ``post.still``) under the cause's likeliest hypothesis: two causes that send the human
+    to the same place weigh the same, however many ways each has of doing so, so the evidence and not the
+    count of hypotheses decides. The heaviest cause (an exact tie - a human standing where its last action
+    left it may be idle or unable to start - goes to the first of order, assignment, fluent), with that
+    hypothesis, its posterior ``p``, the hypothesis' share of its cause's likelihood (``p_self``) and the
+    other causes at least half as heavy as its ``rivals``. ``owner``: sub-task -> the agent pg^r gives
+    it; ``then``: pg^r's sub-task for the human after ``planned``."""
+    hyps = hypotheses(world, human, expected, planned, owner, then)
     if not hyps:
         inferred = post.best()
         return Cause("order", inferred if inferred in world.tasks.subtasks else None)
-    count = {k: sum(1 for h in hyps if h.cause.kind == k) for k in CAUSE_PRIOR}
-    scores = [math.log(CAUSE_PRIOR[h.cause.kind] / count[h.cause.kind]) + likelihood(world, h, post.path, post.still)
-              for h in hyps]
-    top = max(scores)
-    mass = {k: 0.0 for k in CAUSE_PRIOR}
+    scores = [likelihood(world, h, post.path, post.still) for h in hyps]
+    best: dict[str, tuple[float, int]] = {}  # cause -> (its likeliest hypothesis' score, index)
+    within: dict[str, float] = {}  # cause -> the sum of its hypotheses' likelihoods (relative to its likeliest)
+    for i, (h, sc) in enumerate(zip(hyps, scores, strict=True)):
+        k = h.cause.kind
+        if k not in best or sc > best[k][0]:
+            best[k] = (sc, i)
     for h, sc in zip(hyps, scores, strict=True):
-        mass[h.cause.kind] += math.exp(sc - top)
-    kind = max(CAUSE_PRIOR, key=lambda k: mass[k])
-    best = max((sc, -i, h) for i, (h, sc) in enumerate(zip(hyps, scores, strict=True)) if h.cause.kind == kind)[2]
-    # relative weights pick among the causes; a hypothesis is contradicted outright by standing still well past
-    # the time it allows (a fluent believer looks LOOK s, then knows): a human simply waiting fits no cause
-    return replace(best.cause, p=mass[kind] / sum(mass.values()), fits=post.still <= best.stands + 1.0)
+        within[h.cause.kind] = within.get(h.cause.kind, 0.0) + math.exp(sc - best[h.cause.kind][0])
+    top = max(sc for sc, _ in best.values())
+    weight = {k: CAUSE_PRIOR[k] * math.exp(best[k][0] - top) for k in CAUSE_PRIOR if k in best}
+    total = sum(weight.values())
+    ranked = sorted(weight, key=lambda k: (-weight[k], list(CAUSE_PRIOR).index(k)))
+
+    def cause(k: str) -> Cause:
+        h = hyps[best[k][1]]
+        # a hypothesis is contradicted outright by standing still well past the time it allows (a fluent
+        # believer looks LOOK s, then knows): a human simply waiting fits no cause
+        return replace(h.cause, p=weight[k] / total, p_self=1.0 / within[k], fits=post.still <= h.stands + 1.0)
+
+    rivals = tuple(cause(k) for k in ranked[1:] if weight[k] >= 0.5 * weight[ranked[0]])
+    return replace(cause(ranked[0]), rivals=rivals)
 
 
 def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | None, human: str,
@@ -533,14 +580,14 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
         delete = sorted(ir.bind_agent(a, human) for a in term.delete)
     robot_goal = say.subtask(aog, robot_sub, robot) if robot_sub else ""
     human_goal = say.subtask(aog, human_sub, human) if human_sub else ""
-    inferred = cause.inferred if cause is not None else None
-    inferred_goal = say.subtask(aog, inferred, human) if inferred is not None and inferred in tasks.subtasks else ""
-    waits_goal = say.subtask(aog, cause.waits_for, human) if cause is not None and cause.waits_for else ""
+    causes = [] if cause is None else [cause, *cause.rivals]
+    named = {x for c in causes for x in (c.inferred, c.waits_for) if x is not None and x in tasks.subtasks}
+    goals = {sid: say.subtask(aog, sid, human) for sid in sorted(named)}
+    owners = {sid: say.agent(who, "possessive") for sid in sorted(named)
+              if (who := owner.get(sid)) is not None and who != human}
     pending = sorted(world.pending_effects(human_sub, human)) if human_sub is not None else []
     instead = _instead(world, cause.fluent) if cause is not None and cause.fluent and not cause.truth else []
-    who = owner.get(inferred) if inferred is not None else None
-    owner_text = say.agent(who, "possessive") if who is not None and who != human else ""
-    wrong = [cause.fluent] if cause is not None and cause.fluent else []
+    wrong = [c.fluent for c in causes if c.fluent]
     atoms = {*before, *add, *delete, *pending, *instead, *wrong}
     words = {a: say.fluent(a) for a in sorted(atoms)}
     words.update({f"not {a}": say.fluent(a, False) for a in sorted(atoms)})
@@ -553,8 +600,8 @@ def content(world: World, robot: str, robot_sub: str | None, robot_tid: str | No
         human_action_text=say.action(tasks.terminal(human_tid), human, "base") if human_tid else "",
         robot_waiting="" if robot_act else robot_wait, human_waiting=human_wait,
         before=before, after_add=add, after_delete=delete, cause=cause,
-        inferred_goal=inferred_goal, waits_for_goal=waits_goal, pending=pending, instead=instead,
-        speaker=robot, introduce=len(robots) > 1, owner_text=owner_text, words=words, human_first=human_first,
+        goals=goals, owners=owners, pending=pending, instead=instead,
+        speaker=robot, introduce=len(robots) > 1, words=words, human_first=human_first,
     )
 
 

@@ -16,9 +16,10 @@ believed truth). It is built from the robot's first plan and may be wrong in one
   needs and an earlier action of the same sub-task would make true (the lettuce is already on the
   board), in its first sub-task that has one whose action is at another station than the
   sub-task's first; so it believes the steps up to that earlier action done and goes straight to
-  the action that needs the atom (to the board, to cut). Without such an atom: an effect of its
-  first sub-task that another sub-task needs (the plate is already at the serving counter), so it
-  believes that sub-task done, skips it, and later goes to the action that needs the atom.
+  the action that needs the atom (to the board, to cut). Without such an atom: an effect of the
+  last action of its first sub-task that has one which another sub-task needs (the plate is already
+  at the serving counter), so it believes that sub-task done, skips it, and later goes to the action
+  that needs the atom.
 
 Each tick the human pursues its current sub-task: it walks a Boltzmann-noisy path to its work cell
 (the access cell the plan's travel leads to) at the station of the next action *it believes* it
@@ -176,13 +177,22 @@ def make_belief(world: World, own: list[str], robot_own: list[str], traits: Huma
             belief.unaware.add(victim)
     elif traits.error == "fluent" and belief.queue:
         options = next((o for o in (skip_atoms(world, sid, agent) for sid in belief.queue) if o), [])
-        if not options:  # an effect of a sub-task that an action outside it needs (its first such one)
-            options = next((o for o in (sorted(a for a in world.pending_effects(sid, agent)
-                                               if agent not in ir.atom_parts(a)[1:]) for sid in belief.queue)
-                            if o), [])
+        if not options:  # an effect of a sub-task's last action that an action outside it needs (its first such
+            # one): believing it, it believes the sub-task done
+            options = next((o for o in (done_atoms(world, sid, agent) for sid in belief.queue) if o), [])
         if options:
             belief.fluents[options[int(rng.integers(len(options)))]] = True
     return belief
+
+
+def done_atoms(world: World, sid: str, agent: str) -> list[str]:
+    """Atoms a person may wrongly believe true that make ``sid`` look done: effects of its last action
+    that an action outside it needs, false now, about the world (the plate already at the counter)."""
+    terms = world.tasks.subtasks[sid].terminals
+    if not terms:
+        return []
+    last = world.bound(terms[-1], agent).add
+    return sorted(a for a in world.pending_effects(sid, agent) & last if agent not in ir.atom_parts(a)[1:])
 
 
 def skip_atoms(world: World, sid: str, agent: str) -> list[str]:

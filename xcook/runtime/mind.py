@@ -41,6 +41,7 @@ and, when it explains, :meth:`RobotMind.explained`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -102,6 +103,7 @@ class RobotMind:
         self.history: list[Schedule] = [self.schedule]
         self.replans: list[Replan] = []
         self.disparities: dict[str, Disparity | None] = dict.fromkeys(self.humans)
+        self.read_until: dict[str, float] = {}  # human -> when a slow reader has read its last explanation
         self._walking_to: dict[str, str | None] = dict.fromkeys(self.robots)
 
     # -- the plan as the robot reads it -------------------------------------------------------
@@ -220,16 +222,17 @@ class RobotMind:
         """An explanation of ``words`` words was just given to the human: the robot takes it to persist
         only ``replan_patience`` after a slow reader could have read it and reacted (``read_wpm``,
         ``react_time``)."""
+        reading = 60.0 * words / self.params.read_wpm + self.params.react_time if words else 0.0
+        self.read_until[human] = self.world.t + reading
         d = self.disparities.get(human)
         if d is not None:
-            d.explained = self.world.t
-            d.reading = 60.0 * words / self.params.read_wpm + self.params.react_time if words else 0.0
+            d.explained, d.reading = self.world.t, reading
 
     def reading(self, human: str) -> bool:
         """Whether the human may still be reading the last explanation (a slow reader, and its reaction):
-        no new one until it could have read that one - it would repeat what the human is taking in."""
-        d = self.disparities.get(human)
-        return d is not None and d.explained is not None and self.world.t < d.explained + d.reading - 1e-9
+        no new one until it could have read that one - it would repeat or contradict what the human is
+        taking in - also when a replan since has opened a new disparity (a reader stands still: not idle)."""
+        return self.world.t < self.read_until.get(human, -math.inf) - 1e-9
 
     def speaker(self, post: Posterior) -> str:
         """The robot that explains: the one pg^r gives the sub-task the human is inferred to pursue
@@ -247,7 +250,8 @@ class RobotMind:
         hsub, htid = self.planned(human)
         owner = {sid: self.owner(sid) for sid in w.tasks.subtasks}
         evident = disparity and self.evident(human)  # a cause only on evidence against pg^r's expectation
-        cause = diagnose(w, human, post, self.expected(human), hsub, owner) if evident else None
+        then = next((slot.subtask for slot in self.remaining(human)[1:2]), None)
+        cause = diagnose(w, human, post, self.expected(human), hsub, owner, then) if evident else None
         return content(w, speaker, rsub, rtid, human, hsub, htid, cause, owner)
 
     def step(self, posts: dict[str, Posterior | None]) -> None:
