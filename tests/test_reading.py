@@ -106,3 +106,23 @@ def test_reading_traits_are_drawn_from_the_documented_distributions() -> None:
     assert (one.reading_wpm, one.reaction) == (300.0, 0.3)
     assert replace(one, reading_wpm=0.0, reaction=0.0) == replace(Population().sample(np.random.default_rng(1)),
                                                                    reading_wpm=0.0, reaction=0.0)
+
+
+def test_no_new_explanation_before_a_slow_reader_has_read_the_last_one_even_after_a_replan() -> None:
+    """A replan opens a new disparity, but the human may still be reading: standing still, it looks idle
+    to the inference, and a second explanation would name the goal it was just told. The mind speaks
+    again only once a slow reader (175 wpm, 0.7 s) could have read the last one, across replans."""
+    aog = compile_file(SPECS / "salad_plated.xcook").aog
+    traits = HumanTraits(error="order", retention=0.0)
+    ep = Episode(aog, EpisodeConfig(condition="mind", seed=0, traits=traits), default_planner())
+    while not ep.explanations and ep.world.t < 60:
+        ep.tick()
+    first = ep.explanations[0]
+    until = first.time + 60 * len(first.text.split()) / DEFAULT.read_wpm + DEFAULT.react_time
+    ep.mind.disparities = dict.fromkeys(ep.mind.humans)  # what a replan does
+    assert ep.mind.reading("human")
+    while ep.world.t < until - 1e-9:
+        assert ep.mind.reading("human")
+        ep.tick()
+    assert not ep.mind.reading("human")
+    assert all(e.time >= until - 1e-9 for e in ep.explanations[1:])
