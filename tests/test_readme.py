@@ -51,3 +51,11 @@ def test_readme_diagnostic_is_what_xcook_prints(tmp_path: Path, monkeypatch: pyt
     monkeypatch.chdir(tmp_path)
     assert main(["check", "salad.xcook"]) == 1
     assert capsys.readouterr().err.strip() == shown.group(1).strip()
+
+
+def test_no_merge_conflict_is_left_in_the_documentation() -> None:
+    """A merge's conflict markers left in README.md or docs/ (it happened once, in the command table)."""
+    root = Path(__file__).resolve().parent.parent
+    for path in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+            assert not line.startswith(("<<<<<<< ", ">>>>>>> ")) and line != "=======", f"{path.name}:{n}"
