@@ -6,12 +6,12 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+from xcook.compiler.compiled import Compiled, read_text
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.check import DomainCheck, Symbols, check_domain, check_domain_part, check_problem
 from xcook.compiler.pddl.ground import Grounding, ground
 from xcook.compiler.pddl.lower import lower
 from xcook.compiler.pddl.parse import parse_pddl
-from xcook.compiler.pipeline import Compiled, read_text
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 
