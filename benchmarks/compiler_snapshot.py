@@ -3,15 +3,14 @@
     .venv/bin/python benchmarks/compiler_snapshot.py OUT [--full]
     diff -r OUT_BEFORE OUT_AFTER
 
-For every spec under specs/ and tests/ (``.xcook``, ``.yaml``, ``.yml``): ``xcook check``, ``xcook compile
---with-spans`` (the emitted IR JSON) and ``xcook plan --solver dp --json``. For every PDDL/HDDL domain under
-tests/ with each problem beside it: ``xcook check DOMAIN PROBLEM``; for HDDL problems also ``xcook compile
---with-spans`` (problems up to SMALL bytes, all with ``--full``) and ``xcook plan`` (up to PLAN bytes). Each
-run writes its exit code, stdout and stderr to one file; the commands run in this process (``xcook.cli.main``),
-so a run over everything takes minutes, not the hour that one process per command would. Times in the
-output (``"seconds"``, ``in 2.3 s``) are replaced by ``<t>``, and the search nodes of a search that ran out
-of time by ``<n>``: they differ between any two runs.
-"""
+``xcook schema``; for every spec under specs/ and tests/ (``.xcook``, ``.yaml``, ``.yml``): ``xcook check``,
+``xcook compile --with-spans`` (the emitted IR JSON), ``xcook plan --solver dp --json`` and ``xcook fmt``. For
+every PDDL/HDDL domain under tests/ with each problem beside it: ``xcook check DOMAIN PROBLEM``; for HDDL
+problems also ``xcook compile --with-spans`` (problems up to SMALL bytes, all with ``--full``) and ``xcook
+plan`` (up to PLAN bytes). Each run writes its exit code, stdout and stderr to one file; the commands run in
+this process (``xcook.cli.main``), so a run over everything takes minutes, not the hour that one process per
+command would. Times in the output (``"seconds"``, ``in 2.3 s``) are replaced by ``<t>``, and the search nodes
+of a search that ran out of time by ``<n>``: they differ between any two runs. """
 
 from __future__ import annotations
 
@@ -83,10 +82,10 @@ def main() -> int:
     ap.add_argument("out", type=Path)
     ap.add_argument("--full", action="store_true", help="compile every HDDL problem (slow), not only small ones")
     args = ap.parse_args()
-    jobs: list[list[str]] = []
+    jobs: list[list[str]] = [["schema"]]
     for spec in specs():
         s = str(spec.relative_to(ROOT))
-        jobs += [["check", s], ["compile", "--with-spans", s], ["plan", "--solver", "dp", "--json", s]]
+        jobs += [["check", s], ["compile", "--with-spans", s], ["plan", "--solver", "dp", "--json", s], ["fmt", s]]
     for domain, problem in pddl_pairs():
         d = str(domain.relative_to(ROOT))
         if problem is None:

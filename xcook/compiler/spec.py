@@ -10,7 +10,16 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, StrictBool, WithJsonSchema, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    StrictBool,
+    ValidationInfo,
+    WithJsonSchema,
+    model_validator,
+)
 from pydantic.json_schema import SkipJsonSchema
 
 from xcook.diagnostics import Span
@@ -29,26 +38,17 @@ class Node(BaseModel):
         return self.spans.get(key, self.span)
 
 
-class FragmentError(ValueError):
-    """A syntax error inside a YAML string, with its exact position (see yaml_front.py)."""
-
-    def __init__(self, diagnostics: list[Any]) -> None:
-        super().__init__("; ".join(d.message for d in diagnostics))
-        self.diagnostics = diagnostics
-
-
 def _from_text(rule: str) -> Any:
-    """A before-validator that parses an s-expression string (YAML) with the text grammar."""
+    """A before-validator for a literal or task call written as an s-expression string (YAML): the front
+    end that validates the data passes its reader in the validation context (``{"fragment": read}``,
+    ``read(text, rule, span)``), so that these models do not depend on a parser."""
 
-    def parse(value: Any) -> Any:
+    def parse(value: Any, info: ValidationInfo) -> Any:
         if isinstance(value, str):
-            from xcook.compiler.parse import parse_fragment
-            from xcook.diagnostics import XcookError
-
-            try:
-                return parse_fragment(value, rule, getattr(value, "span", None))
-            except XcookError as err:
-                raise FragmentError(err.diagnostics) from None
+            read = (info.context or {}).get("fragment")
+            if read is None:
+                raise ValueError(f"a {rule} written as text needs a front end to read it")
+            return read(value, rule, getattr(value, "span", None))
         return value
 
     return BeforeValidator(parse)

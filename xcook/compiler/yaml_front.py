@@ -15,7 +15,24 @@ import yaml
 from pydantic import ValidationError
 
 from xcook.compiler import spec as S
+from xcook.compiler.parse import parse_fragment
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
+
+
+class FragmentError(ValueError):
+    """A syntax error inside a YAML string, with its exact position."""
+
+    def __init__(self, diagnostics: list[Diagnostic]) -> None:
+        super().__init__("; ".join(d.message for d in diagnostics))
+        self.diagnostics = diagnostics
+
+
+def _read_fragment(text: str, rule: str, span: Span | None) -> Any:
+    """A literal or task call written as a string, read with the text grammar (see ``spec._from_text``)."""
+    try:
+        return parse_fragment(text, rule, span)
+    except XcookError as err:
+        raise FragmentError(err.diagnostics) from None
 
 
 class SpannedStr(str):
@@ -226,12 +243,12 @@ def parse_yaml(text: str, path: str = "<string>") -> S.Spec:
         raise XcookError([Diagnostic(Kind.SCHEMA, "a YAML spec is a mapping with 'domain' and 'problem'",
                                      Span(path, 1, 1))])
     try:
-        return S.Spec.model_validate(data)
+        return S.Spec.model_validate(data, context={"fragment": _read_fragment})
     except ValidationError as exc:
         diags = Diagnostics()
         for err in exc.errors():
             cause = (err.get("ctx") or {}).get("error")
-            if isinstance(cause, S.FragmentError):
+            if isinstance(cause, FragmentError):
                 diags.extend(cause.diagnostics)
                 continue
             loc = tuple(p for p in err["loc"] if not str(p).startswith("function-"))
