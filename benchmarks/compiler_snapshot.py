@@ -8,9 +8,11 @@
 every PDDL/HDDL domain under tests/ with each problem beside it: ``xcook check DOMAIN PROBLEM``; for HDDL
 problems also ``xcook compile --with-spans`` (problems up to SMALL bytes, all with ``--full``) and ``xcook
 plan`` (up to PLAN bytes). Each run writes its exit code, stdout and stderr to one file; the commands run in
-this process (``xcook.cli.main``), so a run over everything takes minutes, not the hour that one process per
-command would. Times in the output (``"seconds"``, ``in 2.3 s``) are replaced by ``<t>``, and the search nodes
-of a search that ran out of time by ``<n>``: they differ between any two runs. """
+this process (``xcook.cli.main``), so a run over everything takes about a minute, not the quarter of an hour
+that one process per command would. Times in the output (``"seconds"``, ``in 2.3 s``) are replaced by ``<t>``,
+and the search nodes of a search that ran out of time by ``<n>``: they differ between any two runs (and so
+does whether ``compile`` reports a grounding slower than 2 s: that line is left out).
+"""
 
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ SMALL = 8000
 PLAN = 3000
 _DEFINE = re.compile(r"\(\s*define\s*\(\s*(domain|problem)\b", re.I)
 _COMMENT = re.compile(r";[^\n]*")
+_SLOW = re.compile(r"^.*: grounded \d+ task and \d+ method instances .* in <t> s\n", re.M)  # only past 2 s
 _TIMES = [(re.compile(r'"seconds": [0-9.e-]+'), '"seconds": <t>'), (re.compile(r"\b\d+\.\d+ s\b"), "<t> s"),
           (re.compile(r"in \d+(\.\d+)?s\b"), "in <t>s"), (re.compile(r"\(\d+ search nodes\)"), "(<n> search nodes)")]
 
@@ -44,7 +47,7 @@ def run(argv: list[str]) -> str:
     text = f"$ xcook {' '.join(argv)}\nexit {code}\n--- stdout\n{out.getvalue()}--- stderr\n{err.getvalue()}"
     for pattern, repl in _TIMES:
         text = pattern.sub(repl, text)
-    return text
+    return _SLOW.sub("", text)
 
 
 def kind(path: Path) -> str:

@@ -1,4 +1,7 @@
-"""The LALR parsers of xcook's grammars (package data): built once per process, their tables cached on disk.
+"""The LALR parsers of xcook's grammars (package data), and what their front ends share: spans of tokens,
+keyword properties, syntax errors in the user's words.
+
+The parsers are built once per process, their tables cached on disk.
 
 Building a grammar's LALR tables takes about 0.1 s, more than the rest of ``xcook check`` on a small spec.
 lark keeps them in a cache file whose first line is a hash of the grammar text, the options and lark's
@@ -12,12 +15,16 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterable
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
 import lark
-from lark import Lark
+from lark import Lark, Token
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from xcook.diagnostics import Kind, Span, split_lines
 
 
 def cache_dir() -> Path:
@@ -36,3 +43,138 @@ def load_parser(package: str, name: str, **options: Any) -> Lark:
     py = f"{sys.version_info[0]}.{sys.version_info[1]}"
     cache = folder / f"{Path(name).stem}-lark{lark.__version__}-py{py}.cache"
     return Lark(grammar, parser="lalr", cache=str(cache), **options)
+
+
+# What a terminal means, in words, for "expected ..." messages.
+TERMINAL_WORDS = {
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "NAME": "a name",
+    "VARIABLE": "a ?variable",
+    "NUMBER": "a number",
+    "STRING": 'a layout row in double quotes ("...")',
+    "REQ": "a requirement such as :typing",
+    "_DASH": "'-' and a type",
+    "_DEFINE": "'define'",
+    "_DOMAIN": "'domain'",
+    "_PROBLEM": "'problem'",
+    "_AND": "'and'",
+    "_NOT": "'not'",
+    "_EQ": "'='",
+    "_LT": "'<'",
+    "_OR": "'or'",
+    "_IMPLY": "'imply'",
+    "_EXISTS": "'exists'",
+    "_FORALL": "'forall'",
+    "_WHEN": "'when'",
+    "_SORTOF": "'sortof'",
+    "_EITHER": "'either'",
+    "_DOMAIN_KW": "':domain'",
+    "_SUBTASK_FLAG": "':subtask'",
+    "KEYWORD": "a :keyword",
+    "COMPARE": "a comparison (<, <=, =, >=, >)",
+    "ANY": "a name or number",
+    "$END": "the end of the file",
+}
+
+
+def _keyword_words(name: str) -> str:
+    """A grammar terminal in the user's words (a section keyword ``_TYPES`` is ``:types``); never a token name."""
+    if name.startswith("_") and name[1:].replace("_", "").isalpha() and name[1:].isupper():
+        return ":" + name[1:].lower().replace("_", "-")
+    return "something else"
+
+
+def describe_expected(expected: Iterable[str]) -> str:
+    words = sorted({TERMINAL_WORDS.get(t, _keyword_words(t)) for t in expected})
+    if not words:
+        return "something else"
+    if len(words) > 6:
+        words = words[:6] + ["..."]
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def token_span(path: str, tok: Token) -> Span:
+    return Span(path, tok.line or 0, tok.column or 0, tok.end_line or 0, tok.end_column or 0)
+
+
+def meta_span(path: str, meta: Any) -> Span | None:
+    if getattr(meta, "empty", True):
+        return None
+    return Span(path, meta.line, meta.column, meta.end_line, meta.end_column)
+
+
+class Prop:
+    """A section or keyword property (``:duration ...``) with its value and span: what the transformers'
+    rules (and the fast HDDL reader) return for their owner to assemble."""
+
+    __slots__ = ("key", "value", "span", "parts")
+
+    def __init__(self, key: str, value: Any, span: Span | None, parts: dict[str, Span] | None = None) -> None:
+        self.key, self.value, self.span = key, value, span
+        self.parts = parts or {}  # spans of the property's pieces, e.g. "duration.human"
+
+
+def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind, str, Span]:
+    line, col = err.line or 0, err.column or 0
+    if isinstance(err, UnexpectedToken):
+        tok = err.token
+        if tok.type == "$END":
+            found = "end of the file"
+            line, col = end_position(text)
+        else:
+            found = f"'{tok}'"
+        message = f"unexpected {found}; expected {describe_expected(err.accepts or err.expected)}"
+        expected = set(err.accepts or err.expected)
+        closed = _closed_early(text, tok) if tok.type != "$END" and expected == {"_DEFINE"} else None
+        if closed is not None:  # an extra ')' closed a define: point at that ')' and name what follows
+            message = (f"this ')' closes the '(define' of line {closed[2]}, but '({tok}' follows at line {line}: "
+                       "is there an extra ')' here or just before?")
+            line, col = closed[0], closed[1]
+    elif isinstance(err, UnexpectedCharacters):
+        pos = err.pos_in_stream or 0
+        ch = text[pos] if pos < len(text) else "?"
+        message = f"unexpected character {ch!r}"
+        if err.allowed:
+            message += f"; expected {describe_expected(err.allowed)}"
+    elif isinstance(err, UnexpectedEOF):
+        line, col = end_position(text)
+        message = f"unexpected end of the file; expected {describe_expected([str(t) for t in err.expected])}"
+    else:  # pragma: no cover - lark has no other kinds
+        message = str(err)
+    return Kind.SYNTAX, message, Span(path, max(line, 1), max(col, 1))
+
+
+def _closed_early(text: str, tok: Token) -> tuple[int, int, int] | None:
+    """When ``tok`` (not 'define') follows a '(' at the top level, after a define was closed: the (line, col)
+    of the ')' that closed that define, and the define's line; else None."""
+    depth, line, col = 0, 1, 0
+    opened = closed = None
+    i, end = 0, tok.start_pos or 0
+    while i < end:
+        ch = text[i]
+        col += 1
+        if ch == "\n":
+            line, col = line + 1, 0
+        elif ch == ";":
+            while i + 1 < end and text[i + 1] != "\n":
+                i += 1
+        elif ch == '"':
+            while i + 1 < end and text[i + 1] not in '"\n':
+                i, col = i + 1, col + 1
+            i, col = i + 1, col + 1
+        elif ch == "(":
+            if depth == 0:
+                opened = line
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+            if depth == 0 and opened is not None:
+                closed = (line, col, opened)
+        i += 1
+    return closed if depth == 1 else None
+
+
+def end_position(text: str) -> tuple[int, int]:
+    lines = split_lines(text.rstrip()) or [""]
+    return len(lines), len(lines[-1]) + 1

@@ -6,88 +6,21 @@ The LALR parser is built once from ``xcook.lark`` (package data; :mod:`xcook.com
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from functools import cache
 from typing import Any
 
 from lark import Lark, Token, Transformer, Tree, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+from lark.exceptions import UnexpectedInput, VisitError
 
 from xcook.compiler import spec as S
-from xcook.compiler.grammar import load_parser
-from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError, split_lines
-
-# What a terminal means, in words, for "expected ..." messages.
-TERMINAL_WORDS = {
-    "LPAR": "'('",
-    "RPAR": "')'",
-    "NAME": "a name",
-    "VARIABLE": "a ?variable",
-    "NUMBER": "a number",
-    "STRING": 'a layout row in double quotes ("...")',
-    "REQ": "a requirement such as :typing",
-    "_DASH": "'-' and a type",
-    "_DEFINE": "'define'",
-    "_DOMAIN": "'domain'",
-    "_PROBLEM": "'problem'",
-    "_AND": "'and'",
-    "_NOT": "'not'",
-    "_EQ": "'='",
-    "_LT": "'<'",
-    "_OR": "'or'",
-    "_IMPLY": "'imply'",
-    "_EXISTS": "'exists'",
-    "_FORALL": "'forall'",
-    "_WHEN": "'when'",
-    "_SORTOF": "'sortof'",
-    "_EITHER": "'either'",
-    "_DOMAIN_KW": "':domain'",
-    "_SUBTASK_FLAG": "':subtask'",
-    "KEYWORD": "a :keyword",
-    "COMPARE": "a comparison (<, <=, =, >=, >)",
-    "ANY": "a name or number",
-    "$END": "the end of the file",
-}
-
-
-def _keyword_words(name: str) -> str:
-    """A grammar terminal in the user's words (a section keyword ``_TYPES`` is ``:types``); never a token name."""
-    if name.startswith("_") and name[1:].replace("_", "").isalpha() and name[1:].isupper():
-        return ":" + name[1:].lower().replace("_", "-")
-    return "something else"
-
-
-def describe_expected(expected: Iterable[str]) -> str:
-    words = sorted({TERMINAL_WORDS.get(t, _keyword_words(t)) for t in expected})
-    if not words:
-        return "something else"
-    if len(words) > 6:
-        words = words[:6] + ["..."]
-    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+from xcook.compiler.grammar import Prop, end_position, load_parser, meta_span, syntax_diagnostic, token_span
+from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 
 @cache
 def _parser() -> Lark:
     return load_parser("xcook.compiler", "xcook.lark", start=["file", "literal", "call"], propagate_positions=True,
                        maybe_placeholders=False)
-
-
-def token_span(path: str, tok: Token) -> Span:
-    return Span(path, tok.line or 0, tok.column or 0, tok.end_line or 0, tok.end_column or 0)
-
-
-def meta_span(path: str, meta: Any) -> Span | None:
-    if getattr(meta, "empty", True):
-        return None
-    return Span(path, meta.line, meta.column, meta.end_line, meta.end_column)
-
-
-class _Prop:
-    """A keyword property of an action, method, agent, ... (``:duration ...``)."""
-
-    def __init__(self, key: str, value: Any, span: Span | None, parts: dict[str, Span] | None = None) -> None:
-        self.key, self.value, self.span = key, value, span
-        self.parts = parts or {}  # spans of the property's pieces, e.g. "duration.human"
 
 
 @v_args(meta=True)
@@ -180,7 +113,7 @@ class _ToSpec(Transformer[Token, Any]):
         return out
 
     # -- properties -------------------------------------------------------------------------------
-    def _props(self, owner: str, props: list[_Prop], allowed: set[str]) -> tuple[dict[str, Any], dict[str, Span]]:
+    def _props(self, owner: str, props: list[Prop], allowed: set[str]) -> tuple[dict[str, Any], dict[str, Span]]:
         values: dict[str, Any] = {}
         spans: dict[str, Span] = {}
         for p in props:
@@ -196,23 +129,23 @@ class _ToSpec(Transformer[Token, Any]):
             spans.update(p.parts)
         return values, spans
 
-    def parameters(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("parameters", c[0], self._span(meta))
+    def parameters(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("parameters", c[0], self._span(meta))
 
-    def agent_param(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("agent", str(c[0]), self._span(meta))
+    def agent_param(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("agent", str(c[0]), self._span(meta))
 
-    def agents(self, meta: Any, c: list[S.Term]) -> _Prop:
+    def agents(self, meta: Any, c: list[S.Term]) -> Prop:
         parts = {f"agents.{t.name}": t.span for t in c if t.span}
-        return _Prop("agents", [t.name for t in c], self._span(meta), parts)
+        return Prop("agents", [t.name for t in c], self._span(meta), parts)
 
-    def duration_all(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("duration", {"*": self._number(c[0])}, self._span(meta))
+    def duration_all(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("duration", {"*": self._number(c[0])}, self._span(meta))
 
     def agent_duration(self, meta: Any, c: list[Any]) -> tuple[str, float, Span | None]:
         return (c[0].name, self._number(c[1]), self._span(meta))
 
-    def duration(self, meta: Any, c: list[tuple[str, float, Span | None]]) -> _Prop:
+    def duration(self, meta: Any, c: list[tuple[str, float, Span | None]]) -> Prop:
         durations: dict[str, float] = {}
         parts: dict[str, Span] = {}
         for agent, seconds, span in c:
@@ -221,42 +154,42 @@ class _ToSpec(Transformer[Token, Any]):
             durations[agent] = seconds
             if span:
                 parts[f"duration.{agent}"] = span
-        return _Prop("duration", durations, self._span(meta), parts)
+        return Prop("duration", durations, self._span(meta), parts)
 
-    def location(self, meta: Any, c: list[S.Term]) -> _Prop:
-        return _Prop("location", c[0], self._span(meta))
+    def location(self, meta: Any, c: list[S.Term]) -> Prop:
+        return Prop("location", c[0], self._span(meta))
 
-    def passive(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("passive", True, self._span(meta))
+    def passive(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("passive", True, self._span(meta))
 
-    def phrase(self, meta: Any, c: list[Token]) -> _Prop:
+    def phrase(self, meta: Any, c: list[Token]) -> Prop:
         """``:phrase "..."``; its span is where the text starts (after the quote), for errors inside it."""
         tok = self._tok(c[0])
-        return _Prop("phrase", str(c[0])[1:-1], Span(tok.path, tok.line, tok.col + 1))
+        return Prop("phrase", str(c[0])[1:-1], Span(tok.path, tok.line, tok.col + 1))
 
-    def precondition(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("precondition", c[0], self._span(meta))
+    def precondition(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("precondition", c[0], self._span(meta))
 
-    def effect(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("effect", c[0], self._span(meta))
+    def effect(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("effect", c[0], self._span(meta))
 
-    def method_task(self, meta: Any, c: list[S.Call]) -> _Prop:
-        return _Prop("task", c[0], self._span(meta))
+    def method_task(self, meta: Any, c: list[S.Call]) -> Prop:
+        return Prop("task", c[0], self._span(meta))
 
-    def probability(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("probability", self._number(c[0]), self._span(meta))
+    def probability(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("probability", self._number(c[0]), self._span(meta))
 
-    def subtasks(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("subtasks", c[0], self._span(meta))
+    def subtasks(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("subtasks", c[0], self._span(meta))
 
-    def ordered_subtasks(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("ordered-subtasks", c[0], self._span(meta))
+    def ordered_subtasks(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("ordered-subtasks", c[0], self._span(meta))
 
-    def ordering(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("ordering", c[0], self._span(meta))
+    def ordering(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("ordering", c[0], self._span(meta))
 
-    def subtask_flag(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("subtask", True, self._span(meta))
+    def subtask_flag(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("subtask", True, self._span(meta))
 
     def tasklist(self, meta: Any, c: list[S.Subtask]) -> list[S.Subtask]:
         return list(c)
@@ -275,14 +208,14 @@ class _ToSpec(Transformer[Token, Any]):
                           spans={"before": c[0].span, "after": c[1].span})
 
     # -- domain -----------------------------------------------------------------------------------
-    def requirements(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("requirements", [str(t) for t in c], self._span(meta))
+    def requirements(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("requirements", [str(t) for t in c], self._span(meta))
 
-    def types(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("types", c[0], self._span(meta))
+    def types(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("types", c[0], self._span(meta))
 
-    def constants(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("constants", c[0], self._span(meta))
+    def constants(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("constants", c[0], self._span(meta))
 
     def predicate(self, meta: Any, c: list[Any]) -> S.Predicate:
         phrase = c[2] if len(c) > 2 else None
@@ -290,8 +223,8 @@ class _ToSpec(Transformer[Token, Any]):
                            phrase=phrase.value if phrase else None,
                            spans={"phrase": phrase.span} if phrase and phrase.span else {})
 
-    def predicates(self, meta: Any, c: list[S.Predicate]) -> _Prop:
-        return _Prop("predicates", list(c), self._span(meta))
+    def predicates(self, meta: Any, c: list[S.Predicate]) -> Prop:
+        return Prop("predicates", list(c), self._span(meta))
 
     def action(self, meta: Any, c: list[Any]) -> S.Action:
         name, *props = c
@@ -332,7 +265,7 @@ class _ToSpec(Transformer[Token, Any]):
         fields: dict[str, list[Any]] = {"actions": [], "tasks": [], "methods": []}
         spans: dict[str, Span] = {}
         for item in items:
-            if isinstance(item, _Prop):
+            if isinstance(item, Prop):
                 if item.key in fields:
                     self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
                     continue
@@ -348,17 +281,17 @@ class _ToSpec(Transformer[Token, Any]):
         return S.Domain(name=name.name, span=self._span(meta), spans=spans, **fields)
 
     # -- problem ----------------------------------------------------------------------------------
-    def problem_domain(self, meta: Any, c: list[S.Term]) -> _Prop:
-        return _Prop("domain", c[0].name, self._span(meta))
+    def problem_domain(self, meta: Any, c: list[S.Term]) -> Prop:
+        return Prop("domain", c[0].name, self._span(meta))
 
-    def objects(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("objects", c[0], self._span(meta))
+    def objects(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("objects", c[0], self._span(meta))
 
     def object_name(self, meta: Any, c: list[Any]) -> tuple[S.Term, str, Span]:
         tok = self._tok(c[1])
         return c[0], str(c[1])[1:-1], Span(tok.path, tok.line, tok.col + 1)
 
-    def names(self, meta: Any, c: list[tuple[S.Term, str, Span]]) -> _Prop:
+    def names(self, meta: Any, c: list[tuple[S.Term, str, Span]]) -> Prop:
         names: dict[str, str] = {}
         parts: dict[str, Span] = {}
         for obj, text, span in c:
@@ -369,28 +302,28 @@ class _ToSpec(Transformer[Token, Any]):
             parts[f"names.{obj.name}"] = span
             if obj.span:
                 parts[f"names.{obj.name}.key"] = obj.span
-        return _Prop("names", names, self._span(meta), parts)
+        return Prop("names", names, self._span(meta), parts)
 
-    def start(self, meta: Any, c: list[S.Term]) -> _Prop:
-        return _Prop("start", c[0].name, self._span(meta))
+    def start(self, meta: Any, c: list[S.Term]) -> Prop:
+        return Prop("start", c[0].name, self._span(meta))
 
-    def speed(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("speed", self._number(c[0]), self._span(meta))
+    def speed(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("speed", self._number(c[0]), self._span(meta))
 
-    def agent_kind(self, meta: Any, c: list[S.Term]) -> _Prop:
-        return _Prop("kind", c[0].name, self._span(meta))
+    def agent_kind(self, meta: Any, c: list[S.Term]) -> Prop:
+        return Prop("kind", c[0].name, self._span(meta))
 
     def agent_decl(self, meta: Any, c: list[Any]) -> S.AgentDecl:
         name, *props = c
         values, spans = self._props(f"agent '{name.name}'", props, {"start", "speed", "kind"})
         return S.AgentDecl(name=name.name, span=name.span, spans=spans, **values)
 
-    def agents_decl(self, meta: Any, c: list[S.AgentDecl]) -> _Prop:
-        return _Prop("agents", list(c), self._span(meta))
+    def agents_decl(self, meta: Any, c: list[S.AgentDecl]) -> Prop:
+        return Prop("agents", list(c), self._span(meta))
 
-    def layout(self, meta: Any, c: list[Token]) -> _Prop:
+    def layout(self, meta: Any, c: list[Token]) -> Prop:
         rows = [str(t)[1:-1] for t in c]
-        return _Prop("layout", rows, self._span(meta), {f"layout.{i}": self._tok(t) for i, t in enumerate(c)})
+        return Prop("layout", rows, self._span(meta), {f"layout.{i}": self._tok(t) for i, t in enumerate(c)})
 
     def station(self, meta: Any, c: list[Any]) -> S.StationDecl:
         spans = {"symbol": c[0].span, "name": c[1].span}
@@ -402,19 +335,19 @@ class _ToSpec(Transformer[Token, Any]):
     def station_capacity(self, meta: Any, c: list[Token]) -> tuple[float, Span | None]:
         return self._number(c[0]), self._tok(c[0])
 
-    def stations(self, meta: Any, c: list[S.StationDecl]) -> _Prop:
-        return _Prop("stations", list(c), self._span(meta))
+    def stations(self, meta: Any, c: list[S.StationDecl]) -> Prop:
+        return Prop("stations", list(c), self._span(meta))
 
-    def init(self, meta: Any, c: list[S.Literal]) -> _Prop:
-        return _Prop("init", list(c), self._span(meta))
+    def init(self, meta: Any, c: list[S.Literal]) -> Prop:
+        return Prop("init", list(c), self._span(meta))
 
-    def goal(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("goal", c[0], self._span(meta))
+    def goal(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("goal", c[0], self._span(meta))
 
-    def htn(self, meta: Any, c: list[_Prop]) -> _Prop:
+    def htn(self, meta: Any, c: list[Prop]) -> Prop:
         values, spans = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering"})
         self._network(values, spans, ":htn")
-        return _Prop("htn", S.TaskNetwork(span=self._span(meta), spans=spans, **values), self._span(meta))
+        return Prop("htn", S.TaskNetwork(span=self._span(meta), spans=spans, **values), self._span(meta))
 
     def problem(self, meta: Any, c: list[Any]) -> S.Problem:
         name, *items = c
@@ -437,71 +370,6 @@ class _ToSpec(Transformer[Token, Any]):
         return list(c)
 
 
-def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind, str, Span]:
-    line, col = err.line or 0, err.column or 0
-    if isinstance(err, UnexpectedToken):
-        tok = err.token
-        if tok.type == "$END":
-            found = "end of the file"
-            line, col = _end_position(text)
-        else:
-            found = f"'{tok}'"
-        message = f"unexpected {found}; expected {describe_expected(err.accepts or err.expected)}"
-        expected = set(err.accepts or err.expected)
-        closed = _closed_early(text, tok) if tok.type != "$END" and expected == {"_DEFINE"} else None
-        if closed is not None:  # an extra ')' closed a define: point at that ')' and name what follows
-            message = (f"this ')' closes the '(define' of line {closed[2]}, but '({tok}' follows at line {line}: "
-                       "is there an extra ')' here or just before?")
-            line, col = closed[0], closed[1]
-    elif isinstance(err, UnexpectedCharacters):
-        pos = err.pos_in_stream or 0
-        ch = text[pos] if pos < len(text) else "?"
-        message = f"unexpected character {ch!r}"
-        if err.allowed:
-            message += f"; expected {describe_expected(err.allowed)}"
-    elif isinstance(err, UnexpectedEOF):
-        line, col = _end_position(text)
-        message = f"unexpected end of the file; expected {describe_expected([str(t) for t in err.expected])}"
-    else:  # pragma: no cover - lark has no other kinds
-        message = str(err)
-    return Kind.SYNTAX, message, Span(path, max(line, 1), max(col, 1))
-
-
-def _closed_early(text: str, tok: Token) -> tuple[int, int, int] | None:
-    """When ``tok`` (not 'define') follows a '(' at the top level, after a define was closed: the (line, col)
-    of the ')' that closed that define, and the define's line; else None."""
-    depth, line, col = 0, 1, 0
-    opened = closed = None
-    i, end = 0, tok.start_pos or 0
-    while i < end:
-        ch = text[i]
-        col += 1
-        if ch == "\n":
-            line, col = line + 1, 0
-        elif ch == ";":
-            while i + 1 < end and text[i + 1] != "\n":
-                i += 1
-        elif ch == '"':
-            while i + 1 < end and text[i + 1] not in '"\n':
-                i, col = i + 1, col + 1
-            i, col = i + 1, col + 1
-        elif ch == "(":
-            if depth == 0:
-                opened = line
-            depth += 1
-        elif ch == ")":
-            depth -= 1
-            if depth == 0 and opened is not None:
-                closed = (line, col, opened)
-        i += 1
-    return closed if depth == 1 else None
-
-
-def _end_position(text: str) -> tuple[int, int]:
-    lines = split_lines(text.rstrip()) or [""]
-    return len(lines), len(lines[-1]) + 1
-
-
 def parse_tree(text: str, path: str, start: str = "file") -> Tree[Token]:
     try:
         return _parser().parse(text, start=start)
@@ -520,7 +388,7 @@ def parse_spec(text: str, path: str = "<string>") -> S.Spec:
         raise XcookError(f"{path}: error: {err.orig_exc}") from None
     domains = [i for i in items if isinstance(i, S.Domain)]
     problems = [i for i in items if isinstance(i, S.Problem)]
-    end = Span(path, *_end_position(text))
+    end = Span(path, *end_position(text))
     for kind, found in (("domain", domains), ("problem", problems)):
         if not found:
             diags.error(Kind.MISSING_SECTION, f"the spec has no '(define ({kind} ...))'", end)

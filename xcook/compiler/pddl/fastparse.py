@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 
 from lark import Token
 
+from xcook.compiler.grammar import Prop
 from xcook.compiler.pddl import model as M
 from xcook.diagnostics import Span
 
@@ -42,15 +43,6 @@ _KEYWORD = re.compile(r":[a-z][a-z0-9_\-]*\Z", re.I)
 _NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?\Z")
 _COMPARE = {"<=", ">=", "<", ">", "="}
 _INIT, _GOAL, _PUNCT = 1, 2, 3
-
-
-class Prop:
-    """A section or property with its value and span (what the transformer's rules return)."""
-
-    __slots__ = ("key", "value", "span")
-
-    def __init__(self, key: str, value: Any, span: Span) -> None:
-        self.key, self.value, self.span = key, value, span
 
 
 class _Meta:

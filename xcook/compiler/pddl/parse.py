@@ -15,10 +15,9 @@ from typing import Any
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
-from xcook.compiler.grammar import load_parser
-from xcook.compiler.parse import syntax_diagnostic
+from xcook.compiler.grammar import Prop, load_parser, syntax_diagnostic, token_span
 from xcook.compiler.pddl import model as M
-from xcook.compiler.pddl.fastparse import Bail, Prop, read_fast
+from xcook.compiler.pddl.fastparse import Bail, read_fast
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 
@@ -38,8 +37,6 @@ _GOAL_ATOM = re.compile(r"\s++|;[^\n]*+|\(\s*+([^\s();]++)((?:\s++[^\s();]++)*+)
 _NAME = re.compile(r"[a-z][a-z0-9_\-]*\Z", re.I)
 
 
-_Prop = Prop
-
 
 @v_args(meta=True)
 class _ToModel(Transformer[Token, Any]):
@@ -55,8 +52,7 @@ class _ToModel(Transformer[Token, Any]):
         return Span(self.path, meta.line, meta.column, meta.end_line, meta.end_column)
 
     def _name(self, tok: Token) -> M.Name:
-        return M.Name(str(tok), Span(self.path, tok.line or 0, tok.column or 0, tok.end_line or 0,
-                                     tok.end_column or 0))
+        return M.Name(str(tok), token_span(self.path, tok))
 
     def _at(self, offset: int, length: int = 0) -> Span:
         return M.span_at(self.path, self.text, self.starts, offset, length)
@@ -140,8 +136,8 @@ class _ToModel(Transformer[Token, Any]):
         return tuple(str(x) if isinstance(x, Token) else x for x in c)
 
     # -- properties ---------------------------------------------------------------------------------
-    def unknown_prop(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("?", M.Unsupported(str(c[0]), self._name(c[0]).span), self._span(meta))
+    def unknown_prop(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("?", M.Unsupported(str(c[0]), self._name(c[0]).span), self._span(meta))
 
     def unknown_section(self, meta: Any, c: list[Any]) -> M.Unsupported:
         return M.Unsupported(str(c[0]), self._name(c[0]).span)
@@ -149,32 +145,32 @@ class _ToModel(Transformer[Token, Any]):
     def sexpr(self, meta: Any, c: list[Any]) -> None:
         return None
 
-    def parameters(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("parameters", c[0], self._span(meta))
+    def parameters(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("parameters", c[0], self._span(meta))
 
-    def precondition(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("precondition", c[0], self._span(meta))
+    def precondition(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("precondition", c[0], self._span(meta))
 
-    def effect(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("effect", c[0], self._span(meta))
+    def effect(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("effect", c[0], self._span(meta))
 
-    def method_task(self, meta: Any, c: list[M.Call]) -> _Prop:
-        return _Prop("task", c[0], self._span(meta))
+    def method_task(self, meta: Any, c: list[M.Call]) -> Prop:
+        return Prop("task", c[0], self._span(meta))
 
-    def subtasks(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("subtasks", c[0], self._span(meta))
+    def subtasks(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("subtasks", c[0], self._span(meta))
 
-    def ordered_subtasks(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("ordered-subtasks", c[0], self._span(meta))
+    def ordered_subtasks(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("ordered-subtasks", c[0], self._span(meta))
 
-    def ordering(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("ordering", c[0], self._span(meta))
+    def ordering(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("ordering", c[0], self._span(meta))
 
-    def constraints(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("constraints", c[0], self._span(meta))
+    def constraints(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("constraints", c[0], self._span(meta))
 
-    def probability(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("probability", (float(c[0]), self._name(c[0]).span), self._span(meta))
+    def probability(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("probability", (float(c[0]), self._name(c[0]).span), self._span(meta))
 
     def tasklist_empty(self, meta: Any, c: list[Any]) -> tuple[M.Subtask, ...]:
         return ()
@@ -200,7 +196,7 @@ class _ToModel(Transformer[Token, Any]):
     def order(self, meta: Any, c: list[Token]) -> M.Order:
         return M.Order(self._name(c[0]), self._name(c[1]), self._span(meta))
 
-    def _props(self, owner: str, props: list[_Prop], allowed: set[str]) -> tuple[dict[str, Any],
+    def _props(self, owner: str, props: list[Prop], allowed: set[str]) -> tuple[dict[str, Any],
                                                                                  list[M.Unsupported]]:
         values: dict[str, Any] = {}
         unsupported: list[M.Unsupported] = []
@@ -224,14 +220,14 @@ class _ToModel(Transformer[Token, Any]):
                          ordering=values.get("ordering", ()), constraints=values.get("constraints"), span=span)
 
     # -- domain -------------------------------------------------------------------------------------
-    def requirements(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("requirements", tuple(self._name(t) for t in c), self._span(meta))
+    def requirements(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("requirements", tuple(self._name(t) for t in c), self._span(meta))
 
-    def types(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("types", c[0], self._span(meta))
+    def types(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("types", c[0], self._span(meta))
 
-    def constants(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("constants", c[0], self._span(meta))
+    def constants(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("constants", c[0], self._span(meta))
 
     def predicate(self, meta: Any, c: list[Any]) -> M.Predicate:
         return M.Predicate(self._name(c[0]), c[1])
@@ -239,11 +235,11 @@ class _ToModel(Transformer[Token, Any]):
     def function_decl(self, meta: Any, c: list[Any]) -> M.Predicate:
         return M.Predicate(self._name(c[0]), c[1])
 
-    def predicates(self, meta: Any, c: list[M.Predicate]) -> _Prop:
-        return _Prop("predicates", tuple(c), self._span(meta))
+    def predicates(self, meta: Any, c: list[M.Predicate]) -> Prop:
+        return Prop("predicates", tuple(c), self._span(meta))
 
-    def functions(self, meta: Any, c: list[M.Predicate]) -> _Prop:
-        return _Prop("functions", tuple(c), self._span(meta))
+    def functions(self, meta: Any, c: list[M.Predicate]) -> Prop:
+        return Prop("functions", tuple(c), self._span(meta))
 
     def action(self, meta: Any, c: list[Any]) -> M.Action:
         name, *props = c
@@ -278,12 +274,13 @@ class _ToModel(Transformer[Token, Any]):
         sections: dict[str, Span] = {}
         kinds = {M.Action: "actions", M.Task: "tasks", M.Method: "methods", M.Unsupported: "unsupported"}
         for item in items:
-            if isinstance(item, _Prop):
+            if isinstance(item, Prop):
                 if item.key in fields:
                     self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
                     continue
                 fields[item.key] = item.value
-                sections[item.key] = item.span
+                if item.span is not None:
+                    sections[item.key] = item.span
             else:
                 fields[kinds[type(item)]].append(item)
         for k in ("actions", "tasks", "methods", "unsupported"):
@@ -291,27 +288,27 @@ class _ToModel(Transformer[Token, Any]):
         return M.Domain(name=self._name(name), path=self.path, sections=sections, **fields)
 
     # -- problem ------------------------------------------------------------------------------------
-    def problem_domain(self, meta: Any, c: list[Token]) -> _Prop:
-        return _Prop("domain_name", self._name(c[0]), self._span(meta))
+    def problem_domain(self, meta: Any, c: list[Token]) -> Prop:
+        return Prop("domain_name", self._name(c[0]), self._span(meta))
 
-    def objects(self, meta: Any, c: list[Any]) -> _Prop:
-        return _Prop("objects", c[0], self._span(meta))
+    def objects(self, meta: Any, c: list[Any]) -> Prop:
+        return Prop("objects", c[0], self._span(meta))
 
-    def htn(self, meta: Any, c: list[_Prop]) -> _Prop:
+    def htn(self, meta: Any, c: list[Prop]) -> Prop:
         span = self._span(meta)
         values, unsupported = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering",
                                                       "constraints"})
         for u in unsupported:
             self.diags.error(Kind.UNSUPPORTED, f"'{u.keyword}' is not supported in :htn", u.span)
-        return _Prop("htn", self._network(values, ":htn", span), span)
+        return Prop("htn", self._network(values, ":htn", span), span)
 
-    def init(self, meta: Any, c: list[M.Formula]) -> _Prop:
+    def init(self, meta: Any, c: list[M.Formula]) -> Prop:
         facts: list[M.Fact] = []
         for f in c:
             fact = self._fact(f)
             if fact is not None:
                 facts.append(fact)
-        return _Prop("init", tuple(facts), self._span(meta))
+        return Prop("init", tuple(facts), self._span(meta))
 
     def _fact(self, f: M.Formula) -> M.Fact | None:
         offset = self._offset(f.span)
@@ -331,7 +328,7 @@ class _ToModel(Transformer[Token, Any]):
             self.starts.extend(M.line_starts(self.text))
         return self.starts[span.line - 1] + span.col - 1 if span.line else 0
 
-    def init_fast(self, meta: Any, c: list[Token]) -> _Prop:
+    def init_fast(self, meta: Any, c: list[Token]) -> Prop:
         tok = c[0]
         text = str(tok)
         base = tok.start_pos or 0
@@ -357,12 +354,12 @@ class _ToModel(Transformer[Token, Any]):
             else:
                 self.diags.error(Kind.UNSUPPORTED, "only atoms such as (pred a b) and (= (f a) 3) are supported "
                                  "in :init", self._at(base + m.start()))
-        return _Prop("init", tuple(facts), self._at(base))
+        return Prop("init", tuple(facts), self._at(base))
 
-    def goal(self, meta: Any, c: list[M.Formula]) -> _Prop:
-        return _Prop("goal", c[0], self._span(meta))
+    def goal(self, meta: Any, c: list[M.Formula]) -> Prop:
+        return Prop("goal", c[0], self._span(meta))
 
-    def goal_fast(self, meta: Any, c: list[Token]) -> _Prop:
+    def goal_fast(self, meta: Any, c: list[Token]) -> Prop:
         tok = c[0]
         text = str(tok)
         base = tok.start_pos or 0
@@ -383,11 +380,11 @@ class _ToModel(Transformer[Token, Any]):
             if pred.text == "=":
                 pred = M.Name("=", pred.span)
             parts.append(M.Atom(pred, tuple(args), self._at(off, m.end() - m.start())))
-        return _Prop("goal", M.Compound("and", tuple(parts), self._at(base)), self._at(base))
+        return Prop("goal", M.Compound("and", tuple(parts), self._at(base)), self._at(base))
 
-    def metric(self, meta: Any, c: list[Any]) -> _Prop:
+    def metric(self, meta: Any, c: list[Any]) -> Prop:
         span = self._span(meta)
-        return _Prop("metric", M.Numeric(str(c[0]).lower(), str(c[0]), tuple(c[1:]), span), span)
+        return Prop("metric", M.Numeric(str(c[0]).lower(), str(c[0]), tuple(c[1:]), span), span)
 
     def problem(self, meta: Any, c: list[Any]) -> M.Problem:
         name, *items = c
