@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 
 from xcook.compiler import spec as S
 from xcook.compiler.ir import AGENT, atom
+from xcook.compiler.probability import spec_shares
 from xcook.compiler.resolve import Symbols, key
-from xcook.compiler.validate import PHRASE_VARIABLE, PROBABILITY_TOLERANCE, acting_param
+from xcook.compiler.validate import PHRASE_VARIABLE, acting_param
 from xcook.diagnostics import Diagnostics, Kind, Span
 
 MAX_NODES = 200_000
@@ -156,7 +157,8 @@ class _Grounder:
         for b in branches:
             b[0].phrase = b[0].phrase or phrase
         return GOr(label=label, task=name, children=[b[0] for b in branches],
-                   probabilities=_probabilities(branches), span=call.span, instance=instance, phrase=phrase)
+                   probabilities=spec_shares([(m.name, p) for _, p, m in branches]), span=call.span,
+                   instance=instance, phrase=phrase)
 
     def method_bindings(self, m: S.Method, args: tuple[str, ...]) -> list[dict[str, str]]:
         env: dict[str, str] = {}
@@ -237,25 +239,6 @@ def _order(ordered: bool, n: int, pairs: list[tuple[str, str]], index: dict[str,
     if ordered:
         return [(i, i + 1) for i in range(n - 1)]
     return [(index[a], index[b]) for a, b in pairs if a in index and b in index]
-
-
-def _probabilities(branches: list[tuple[GAnd, float | None, S.Method]]) -> list[float]:
-    """Per method: its probability (or a uniform share of what is left), split over its bindings."""
-    methods: dict[str, tuple[float | None, int]] = {}
-    for _, p, m in branches:
-        prob, count = methods.get(m.name, (p, 0))
-        methods[m.name] = (prob, count + 1)
-    given = sum(p for p, _ in methods.values() if p is not None)
-    unspecified = [name for name, (p, _) in methods.items() if p is None]
-    rest = max(0.0, 1.0 - given) / len(unspecified) if unspecified else 0.0
-    raw = []
-    for _, _, m in branches:
-        p, count = methods[m.name]
-        raw.append((rest if p is None else p) / count)
-    total = sum(raw)
-    if total <= PROBABILITY_TOLERANCE:
-        return [1.0 / len(raw)] * len(raw)
-    return [round(r / total, 12) for r in raw]
 
 
 def ground(spec: S.Spec, sym: Symbols, diags: Diagnostics) -> Grounding:

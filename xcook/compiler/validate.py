@@ -8,11 +8,11 @@ import re
 from xcook.compiler import spec as S
 from xcook.compiler.graphs import find_cycle, on_cycles
 from xcook.compiler.layout import COUNTER, FLOOR, reachable_floor, read_grid
+from xcook.compiler.probability import in_range, wrong_sum
 from xcook.compiler.resolve import Symbols, an, key
 from xcook.diagnostics import Diagnostics, Kind, Span
 from xcook.inputs import MAX_SECONDS, MAX_SPEED, MIN_SPEED, TICK_SECONDS
 
-PROBABILITY_TOLERANCE = 1e-6
 REQUIREMENTS = frozenset({":strips", ":typing", ":negative-preconditions", ":equality", ":hierarchy",
                           ":method-preconditions", ":xcook"})
 
@@ -208,7 +208,7 @@ def _method(m: S.Method, sym: Symbols, diags: Diagnostics) -> None:
     task = sym.tasks.get(key(m.task.name))
     if task is not None:
         check_args(f"task '{m.task.name}'", task.parameters, m.task.args, m.task.span, scope, sym, diags)
-    if m.probability is not None and not (0.0 <= m.probability <= 1.0):
+    if m.probability is not None and not in_range(m.probability):
         diags.error(Kind.PROBABILITY_RANGE, f"probability {m.probability:g} of method '{m.name}' is outside [0, 1]",
                     m.at("probability"))
     for lit in m.precondition:
@@ -283,12 +283,10 @@ def network(owner: str, subtasks: list[S.Subtask], ordering: list[S.Ordering], s
 def _probabilities(sym: Symbols, diags: Diagnostics) -> None:
     for methods in sym.methods.values():
         given = [m.probability for m in methods if m.probability is not None]
-        if not given or any(not (0.0 <= p <= 1.0) for p in given):
+        if not given or not all(in_range(p) for p in given):
             continue
-        total = sum(given)
-        all_given = len(given) == len(methods)
-        too_much = total > 1.0 + PROBABILITY_TOLERANCE
-        if (all_given and abs(total - 1.0) > PROBABILITY_TOLERANCE) or (not all_given and too_much):
+        total = wrong_sum(given, len(methods))
+        if total is not None:
             task = methods[0].task.name
             first = next(m for m in methods if m.probability is not None)
             diags.error(Kind.PROBABILITY_SUM,

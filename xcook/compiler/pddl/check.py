@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from xcook.compiler.pddl import model as M
+from xcook.compiler.probability import in_range, wrong_sum
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span
 
 SUPPORTED = {":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
@@ -264,14 +265,14 @@ class _Checker:
         method has one, to at most 1 otherwise (the others share the rest)."""
         for methods in self.sym.methods.values():
             given = [m for m in methods if m.probability is not None]
-            bad = [m for m in given if not 0.0 <= (m.probability or 0.0) <= 1.0]
+            bad = [m for m in given if not in_range(m.probability or 0.0)]
             for m in bad:
                 self.diags.error(Kind.PROBABILITY_RANGE, f"probability {m.probability:g} of method '{m.name.text}' "
                                  "is outside [0, 1]", m.probability_span)
             if not given or bad:
                 continue
-            total = sum(m.probability or 0.0 for m in given)
-            if (len(given) == len(methods) and abs(total - 1.0) > 1e-6) or total > 1.0 + 1e-6:
+            total = wrong_sum([m.probability or 0.0 for m in given], len(methods))
+            if total is not None:
                 task = methods[0].task.name.text if methods[0].task is not None else "?"
                 self.diags.error(Kind.PROBABILITY_SUM, f"the probabilities of the methods of '{task}' sum to "
                                  f"{total:g}, not 1", given[0].probability_span)

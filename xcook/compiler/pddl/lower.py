@@ -21,6 +21,7 @@ from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.check import Symbols
 from xcook.compiler.pddl.ground import Grounding, Key, MethodInstance
 from xcook.compiler.pddl.semantics import effect_literals, literals
+from xcook.compiler.probability import hddl_shares
 from xcook.diagnostics import Diagnostics, Kind
 
 _M = TypeVar("_M", bound=BaseModel)
@@ -188,7 +189,9 @@ class _Lowerer:
                 self.nodes[kslot] = self.method(kid, mi)
                 kids.append(kid)
             self.nodes[slot] = _construct(ir.OrNode, id=node_id, label=_label(key), task=key[0], children=kids,
-                                          probabilities=_probabilities(insts, self.sym.methods[key[0]]))
+                                          probabilities=hddl_shares(
+                                              [(mi.method.name.key, mi.method.probability) for mi in insts],
+                                              [m.probability for m in self.sym.methods[key[0]]]))
         del self.active[key]
         self.done[key] = node_id
         return node_id
@@ -276,23 +279,6 @@ def _reach(after: dict[int, set[int]], i: int) -> set[int]:
             seen.add(j)
             todo.extend(after[j])
     return seen
-
-
-def _probabilities(insts: list[MethodInstance], methods: list[M.Method]) -> list[float]:
-    """A method's share: its `:probability` (xcook's extension) or, without one, an equal part of what the
-    task's given ones leave (HDDL has none: uniform). Renormalised over the methods that have an instance
-    here, each share split evenly over its bindings."""
-    given = [m.probability for m in methods if m.probability is not None]
-    rest = (1.0 - sum(given)) / (len(methods) - len(given)) if len(given) < len(methods) else 0.0
-    counts: dict[str, int] = {}
-    for mi in insts:
-        counts[mi.method.name.key] = counts.get(mi.method.name.key, 0) + 1
-    raw = [(rest if mi.method.probability is None else mi.method.probability) / counts[mi.method.name.key]
-           for mi in insts]
-    total = sum(raw)
-    if total <= 0.0:  # only methods given probability 0 apply here: uniform over them
-        raw, total = [1.0 / counts[mi.method.name.key] for mi in insts], float(len(counts))
-    return [r / total for r in raw]
 
 
 def lower(sym: Symbols, problem: M.Problem, g: Grounding, init: list[str], diags: Diagnostics) -> ir.AoG:
