@@ -13,10 +13,10 @@ import itertools
 from dataclasses import dataclass, field
 
 from xcook.compiler import spec as S
+from xcook.compiler.extensions import PHRASE_VARIABLE, acting_param
 from xcook.compiler.ir import AGENT, atom
 from xcook.compiler.probability import spec_shares
 from xcook.compiler.resolve import Symbols, key
-from xcook.compiler.validate import PHRASE_VARIABLE, acting_param
 from xcook.diagnostics import Diagnostics, Kind, Span
 
 MAX_NODES = 200_000

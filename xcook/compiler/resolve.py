@@ -52,6 +52,30 @@ class Symbols:
         return sorted(o for o, t in self.objects.items() if self.is_subtype(t, typ))
 
 
+class Scope:
+    """Variables in scope (a parameter list) with their types."""
+
+    def __init__(self, params: list[S.TypedName]) -> None:
+        self.types = {key(p.name): key(p.type) for p in params}
+
+
+def term_type(term: S.Term, scope: Scope, sym: Symbols, diags: Diagnostics, station: bool = False) -> str | None:
+    """The type of a term; None (reported) when it is unknown. ``station``: a station is expected here."""
+    k = key(term.name)
+    if term.is_variable:
+        if k not in scope.types:
+            diags.error(Kind.UNKNOWN_VARIABLE, f"unknown variable '{term.name}'", term.span)
+            return None
+        return scope.types[k]
+    if k not in sym.objects:
+        if station and sym.duplicate_stations:  # a consequence: reported with the duplicate station
+            sym.unresolved_stations[term.name] = sym.unresolved_stations.get(term.name, 0) + 1
+        else:
+            diags.error(Kind.UNKNOWN_OBJECT, f"unknown object '{term.name}'", term.span)
+        return None
+    return sym.objects[k]
+
+
 def resolve(spec: S.Spec, diags: Diagnostics) -> Symbols:
     sym = Symbols()
     d, p = spec.domain, spec.problem
