@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
 import lark
-from lark import Lark, Token
+from lark import Lark, Token, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from xcook.diagnostics import Kind, Span, split_lines
@@ -113,6 +113,52 @@ class Prop:
     def __init__(self, key: str, value: Any, span: Span | None, parts: dict[str, Span] | None = None) -> None:
         self.key, self.value, self.span = key, value, span
         self.parts = parts or {}  # spans of the property's pieces, e.g. "duration.human"
+
+
+class KeywordRules:
+    """The transformer rules both grammars share: a section or property that holds one value (a list, a
+    formula, a task network), returned as a :class:`Prop` at the rule's span (``_span``: the transformer's)."""
+
+    _span: Callable[[Any], Span | None]  # the transformer's: the span of a rule's meta
+
+    def _one(self, key: str, meta: Any, c: list[Any]) -> Prop:
+        return Prop(key, c[0], self._span(meta))
+
+    @v_args(meta=True)
+    def parameters(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("parameters", meta, c)
+
+    @v_args(meta=True)
+    def precondition(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("precondition", meta, c)
+
+    @v_args(meta=True)
+    def effect(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("effect", meta, c)
+
+    @v_args(meta=True)
+    def method_task(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("task", meta, c)
+
+    @v_args(meta=True)
+    def subtasks(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("subtasks", meta, c)
+
+    @v_args(meta=True)
+    def ordered_subtasks(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("ordered-subtasks", meta, c)
+
+    @v_args(meta=True)
+    def ordering(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("ordering", meta, c)
+
+    @v_args(meta=True)
+    def types(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("types", meta, c)
+
+    @v_args(meta=True)
+    def constants(self, meta: Any, c: list[Any]) -> Prop:
+        return self._one("constants", meta, c)
 
 
 def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind, str, Span]:

@@ -13,7 +13,15 @@ from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
 from xcook.compiler import spec as S
-from xcook.compiler.grammar import Prop, end_position, load_parser, meta_span, syntax_diagnostic, token_span
+from xcook.compiler.grammar import (
+    KeywordRules,
+    Prop,
+    end_position,
+    load_parser,
+    meta_span,
+    syntax_diagnostic,
+    token_span,
+)
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
 
 
@@ -24,7 +32,7 @@ def _parser() -> Lark:
 
 
 @v_args(meta=True)
-class _ToSpec(Transformer[Token, Any]):
+class _ToSpec(KeywordRules, Transformer[Token, Any]):
     def __init__(self, path: str, diags: Diagnostics, line_offset: int = 0, col_offset: int = 0) -> None:
         super().__init__()
         self.path, self.diags = path, diags
@@ -129,9 +137,6 @@ class _ToSpec(Transformer[Token, Any]):
             spans.update(p.parts)
         return values, spans
 
-    def parameters(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("parameters", c[0], self._span(meta))
-
     def agent_param(self, meta: Any, c: list[Token]) -> Prop:
         return Prop("agent", str(c[0]), self._span(meta))
 
@@ -167,26 +172,8 @@ class _ToSpec(Transformer[Token, Any]):
         tok = self._tok(c[0])
         return Prop("phrase", str(c[0])[1:-1], Span(tok.path, tok.line, tok.col + 1))
 
-    def precondition(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("precondition", c[0], self._span(meta))
-
-    def effect(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("effect", c[0], self._span(meta))
-
-    def method_task(self, meta: Any, c: list[S.Call]) -> Prop:
-        return Prop("task", c[0], self._span(meta))
-
     def probability(self, meta: Any, c: list[Token]) -> Prop:
         return Prop("probability", self._number(c[0]), self._span(meta))
-
-    def subtasks(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("subtasks", c[0], self._span(meta))
-
-    def ordered_subtasks(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("ordered-subtasks", c[0], self._span(meta))
-
-    def ordering(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("ordering", c[0], self._span(meta))
 
     def subtask_flag(self, meta: Any, c: list[Any]) -> Prop:
         return Prop("subtask", True, self._span(meta))
@@ -210,12 +197,6 @@ class _ToSpec(Transformer[Token, Any]):
     # -- domain -----------------------------------------------------------------------------------
     def requirements(self, meta: Any, c: list[Token]) -> Prop:
         return Prop("requirements", [str(t) for t in c], self._span(meta))
-
-    def types(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("types", c[0], self._span(meta))
-
-    def constants(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("constants", c[0], self._span(meta))
 
     def predicate(self, meta: Any, c: list[Any]) -> S.Predicate:
         phrase = c[2] if len(c) > 2 else None

@@ -15,7 +15,7 @@ from typing import Any
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
-from xcook.compiler.grammar import Prop, load_parser, syntax_diagnostic, token_span
+from xcook.compiler.grammar import KeywordRules, Prop, load_parser, syntax_diagnostic, token_span
 from xcook.compiler.pddl import model as M
 from xcook.compiler.pddl.fastparse import Bail, read_fast
 from xcook.diagnostics import Diagnostic, Diagnostics, Kind, Span, XcookError
@@ -39,7 +39,7 @@ _NAME = re.compile(r"[a-z][a-z0-9_\-]*\Z", re.I)
 
 
 @v_args(meta=True)
-class _ToModel(Transformer[Token, Any]):
+class _ToModel(KeywordRules, Transformer[Token, Any]):
     def __init__(self, path: str, text: str, diags: Diagnostics) -> None:
         super().__init__()
         self.path, self.text, self.diags = path, text, diags
@@ -145,27 +145,6 @@ class _ToModel(Transformer[Token, Any]):
     def sexpr(self, meta: Any, c: list[Any]) -> None:
         return None
 
-    def parameters(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("parameters", c[0], self._span(meta))
-
-    def precondition(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("precondition", c[0], self._span(meta))
-
-    def effect(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("effect", c[0], self._span(meta))
-
-    def method_task(self, meta: Any, c: list[M.Call]) -> Prop:
-        return Prop("task", c[0], self._span(meta))
-
-    def subtasks(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("subtasks", c[0], self._span(meta))
-
-    def ordered_subtasks(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("ordered-subtasks", c[0], self._span(meta))
-
-    def ordering(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("ordering", c[0], self._span(meta))
-
     def constraints(self, meta: Any, c: list[Any]) -> Prop:
         return Prop("constraints", c[0], self._span(meta))
 
@@ -222,12 +201,6 @@ class _ToModel(Transformer[Token, Any]):
     # -- domain -------------------------------------------------------------------------------------
     def requirements(self, meta: Any, c: list[Token]) -> Prop:
         return Prop("requirements", tuple(self._name(t) for t in c), self._span(meta))
-
-    def types(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("types", c[0], self._span(meta))
-
-    def constants(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("constants", c[0], self._span(meta))
 
     def predicate(self, meta: Any, c: list[Any]) -> M.Predicate:
         return M.Predicate(self._name(c[0]), c[1])
