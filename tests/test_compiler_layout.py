@@ -89,6 +89,14 @@ def test_no_import_circle_in_the_compiler() -> None:
     assert _circles(_import_graph()) == []
 
 
+def test_the_compiler_imports_no_later_stage() -> None:
+    later = ("runtime", "solvers", "server", "study", "evaluation", "logs", "render", "commands")
+    everything = {f"xcook.{stage}" for stage in later} | {
+        _module(p) for stage in later for p in (ROOT / "xcook" / stage).rglob("*.py")}
+    found = {m: sorted(_imports(p, everything)) for p in COMPILER.rglob("*.py") if (m := _module(p))}
+    assert {m: got for m, got in found.items() if got} == {}
+
+
 def test_the_spec_models_import_no_front_end() -> None:
     graph = _import_graph()
     assert graph["xcook.compiler.spec"] == set()
