@@ -24,7 +24,7 @@ import lark
 from lark import Lark, Token, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from xcook.diagnostics import Kind, Span, split_lines
+from xcook.diagnostics import Diagnostics, Kind, Span, split_lines
 
 
 def cache_dir() -> Path:
@@ -115,50 +115,50 @@ class Prop:
         self.parts = parts or {}  # spans of the property's pieces, e.g. "duration.human"
 
 
-class KeywordRules:
-    """The transformer rules both grammars share: a section or property that holds one value (a list, a
-    formula, a task network), returned as a :class:`Prop` at the rule's span (``_span``: the transformer's)."""
+def _keyword(key: str) -> Any:
+    """A transformer rule that returns its one child as the value of the keyword ``key``."""
 
-    _span: Callable[[Any], Span | None]  # the transformer's: the span of a rule's meta
-
-    def _one(self, key: str, meta: Any, c: list[Any]) -> Prop:
+    @v_args(meta=True)
+    def rule(self: KeywordRules, meta: Any, c: list[Any]) -> Prop:
         return Prop(key, c[0], self._span(meta))
 
-    @v_args(meta=True)
-    def parameters(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("parameters", meta, c)
+    return rule
 
-    @v_args(meta=True)
-    def precondition(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("precondition", meta, c)
 
-    @v_args(meta=True)
-    def effect(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("effect", meta, c)
+class KeywordRules:
+    """The transformer rules both grammars share: a section or property that holds one value (a list, a
+    formula, a task network), returned as a :class:`Prop` at the rule's span; and the assembly of a
+    domain's sections and declarations."""
 
-    @v_args(meta=True)
-    def method_task(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("task", meta, c)
+    _span: Callable[[Any], Span | None]  # the transformer's: the span of a rule's meta
+    diags: Diagnostics
 
-    @v_args(meta=True)
-    def subtasks(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("subtasks", meta, c)
+    parameters = _keyword("parameters")
+    precondition = _keyword("precondition")
+    effect = _keyword("effect")
+    method_task = _keyword("task")
+    subtasks = _keyword("subtasks")
+    ordered_subtasks = _keyword("ordered-subtasks")
+    ordering = _keyword("ordering")
+    types = _keyword("types")
+    constants = _keyword("constants")
+    objects = _keyword("objects")
+    goal = _keyword("goal")
 
-    @v_args(meta=True)
-    def ordered_subtasks(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("ordered-subtasks", meta, c)
-
-    @v_args(meta=True)
-    def ordering(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("ordering", meta, c)
-
-    @v_args(meta=True)
-    def types(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("types", meta, c)
-
-    @v_args(meta=True)
-    def constants(self, meta: Any, c: list[Any]) -> Prop:
-        return self._one("constants", meta, c)
+    def _sections(self, items: list[Any], fields: dict[str, Any], spans: dict[str, Span],
+                  kinds: dict[type, str]) -> None:
+        """Sections (a :class:`Prop` each, once) into ``fields`` and their ``spans``; declarations appended
+        to the list of their kind."""
+        for item in items:
+            if isinstance(item, Prop):
+                if item.key in fields:
+                    self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
+                    continue
+                fields[item.key] = item.value
+                if item.span is not None:
+                    spans[item.key] = item.span
+            else:
+                fields[kinds[type(item)]].append(item)
 
 
 def syntax_diagnostic(path: str, text: str, err: UnexpectedInput) -> tuple[Kind, str, Span]:

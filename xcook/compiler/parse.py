@@ -245,28 +245,12 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
         name, *items = c
         fields: dict[str, list[Any]] = {"actions": [], "tasks": [], "methods": []}
         spans: dict[str, Span] = {}
-        for item in items:
-            if isinstance(item, Prop):
-                if item.key in fields:
-                    self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
-                    continue
-                fields[item.key] = item.value
-                if item.span:
-                    spans[item.key] = item.span
-            elif isinstance(item, S.Action):
-                fields["actions"].append(item)
-            elif isinstance(item, S.Task):
-                fields["tasks"].append(item)
-            else:
-                fields["methods"].append(item)
+        self._sections(items, fields, spans, {S.Action: "actions", S.Task: "tasks", S.Method: "methods"})
         return S.Domain(name=name.name, span=self._span(meta), spans=spans, **fields)
 
     # -- problem ----------------------------------------------------------------------------------
     def problem_domain(self, meta: Any, c: list[S.Term]) -> Prop:
         return Prop("domain", c[0].name, self._span(meta))
-
-    def objects(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("objects", c[0], self._span(meta))
 
     def object_name(self, meta: Any, c: list[Any]) -> tuple[S.Term, str, Span]:
         tok = self._tok(c[1])
@@ -321,9 +305,6 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
 
     def init(self, meta: Any, c: list[S.Literal]) -> Prop:
         return Prop("init", list(c), self._span(meta))
-
-    def goal(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("goal", c[0], self._span(meta))
 
     def htn(self, meta: Any, c: list[Prop]) -> Prop:
         values, spans = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering"})

@@ -246,16 +246,7 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
         fields: dict[str, Any] = {"actions": [], "tasks": [], "methods": [], "unsupported": []}
         sections: dict[str, Span] = {}
         kinds = {M.Action: "actions", M.Task: "tasks", M.Method: "methods", M.Unsupported: "unsupported"}
-        for item in items:
-            if isinstance(item, Prop):
-                if item.key in fields:
-                    self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
-                    continue
-                fields[item.key] = item.value
-                if item.span is not None:
-                    sections[item.key] = item.span
-            else:
-                fields[kinds[type(item)]].append(item)
+        self._sections(items, fields, sections, kinds)
         for k in ("actions", "tasks", "methods", "unsupported"):
             fields[k] = tuple(fields[k])
         return M.Domain(name=self._name(name), path=self.path, sections=sections, **fields)
@@ -263,9 +254,6 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
     # -- problem ------------------------------------------------------------------------------------
     def problem_domain(self, meta: Any, c: list[Token]) -> Prop:
         return Prop("domain_name", self._name(c[0]), self._span(meta))
-
-    def objects(self, meta: Any, c: list[Any]) -> Prop:
-        return Prop("objects", c[0], self._span(meta))
 
     def htn(self, meta: Any, c: list[Prop]) -> Prop:
         span = self._span(meta)
@@ -328,9 +316,6 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
                 self.diags.error(Kind.UNSUPPORTED, "only atoms such as (pred a b) and (= (f a) 3) are supported "
                                  "in :init", self._at(base + m.start()))
         return Prop("init", tuple(facts), self._at(base))
-
-    def goal(self, meta: Any, c: list[M.Formula]) -> Prop:
-        return Prop("goal", c[0], self._span(meta))
 
     def goal_fast(self, meta: Any, c: list[Token]) -> Prop:
         tok = c[0]
