@@ -128,7 +128,7 @@ def _keyword(key: str) -> Any:
 class KeywordRules:
     """The transformer rules both grammars share: a section or property that holds one value (a list, a
     formula, a task network), returned as a :class:`Prop` at the rule's span; and the assembly of a
-    domain's sections and declarations."""
+    declaration's properties and of a domain's sections and declarations."""
 
     _span: Callable[[Any], Span | None]  # the transformer's: the span of a rule's meta
     diags: Diagnostics
@@ -144,6 +144,27 @@ class KeywordRules:
     constants = _keyword("constants")
     objects = _keyword("objects")
     goal = _keyword("goal")
+
+    def _props(self, owner: str, props: list[Prop], allowed: set[str]) -> tuple[dict[str, Any], dict[str, Span],
+                                                                                 list[Any]]:
+        """A declaration's properties: each allowed one once (else an error at it) with its span and its
+        parts' spans, and the values of the unknown ones the grammar kept (key ``?``: HDDL's unsupported)."""
+        values: dict[str, Any] = {}
+        spans: dict[str, Span] = {}
+        unknown: list[Any] = []
+        for p in props:
+            if p.key == "?":
+                unknown.append(p.value)
+            elif p.key not in allowed:
+                self.diags.error(Kind.SYNTAX, f"':{p.key}' is not allowed in {owner}", p.span)
+            elif p.key in values:
+                self.diags.error(Kind.DUPLICATE, f"':{p.key}' given twice in {owner}", p.span)
+            else:
+                values[p.key] = p.value
+                if p.span is not None:
+                    spans[p.key] = p.span
+                spans.update(p.parts)
+        return values, spans, unknown
 
     def _sections(self, items: list[Any], fields: dict[str, Any], spans: dict[str, Span],
                   kinds: dict[type, str]) -> None:

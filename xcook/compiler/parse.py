@@ -121,22 +121,6 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
         return out
 
     # -- properties -------------------------------------------------------------------------------
-    def _props(self, owner: str, props: list[Prop], allowed: set[str]) -> tuple[dict[str, Any], dict[str, Span]]:
-        values: dict[str, Any] = {}
-        spans: dict[str, Span] = {}
-        for p in props:
-            if p.key not in allowed:
-                self.diags.error(Kind.SYNTAX, f"':{p.key}' is not allowed in {owner}", p.span)
-                continue
-            if p.key in values:
-                self.diags.error(Kind.DUPLICATE, f"':{p.key}' given twice in {owner}", p.span)
-                continue
-            values[p.key] = p.value
-            if p.span:
-                spans[p.key] = p.span
-            spans.update(p.parts)
-        return values, spans
-
     def agent_param(self, meta: Any, c: list[Token]) -> Prop:
         return Prop("agent", str(c[0]), self._span(meta))
 
@@ -211,12 +195,12 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
         name, *props = c
         allowed = {"parameters", "agent", "agents", "duration", "location", "precondition", "effect", "passive",
                    "phrase"}
-        values, spans = self._props(f"action '{name.name}'", props, allowed)
+        values, spans, _ = self._props(f"action '{name.name}'", props, allowed)
         return S.Action(name=name.name, span=name.span, spans=spans, **values)
 
     def task(self, meta: Any, c: list[Any]) -> S.Task:
         name, *props = c
-        values, spans = self._props(f"task '{name.name}'", props, {"parameters", "phrase"})
+        values, spans, _ = self._props(f"task '{name.name}'", props, {"parameters", "phrase"})
         return S.Task(name=name.name, span=name.span, spans=spans, **values)
 
     def _network(self, values: dict[str, Any], spans: dict[str, Span], owner: str) -> None:
@@ -234,7 +218,7 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
         owner = f"method '{name.name}'"
         allowed = {"parameters", "task", "probability", "precondition", "subtasks", "ordered-subtasks",
                    "ordering", "subtask", "phrase"}
-        values, spans = self._props(owner, props, allowed)
+        values, spans, _ = self._props(owner, props, allowed)
         self._network(values, spans, owner)
         if "task" not in values:
             self.diags.error(Kind.MISSING_SECTION, f"{owner} has no ':task'", name.span)
@@ -280,7 +264,7 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
 
     def agent_decl(self, meta: Any, c: list[Any]) -> S.AgentDecl:
         name, *props = c
-        values, spans = self._props(f"agent '{name.name}'", props, {"start", "speed", "kind"})
+        values, spans, _ = self._props(f"agent '{name.name}'", props, {"start", "speed", "kind"})
         return S.AgentDecl(name=name.name, span=name.span, spans=spans, **values)
 
     def agents_decl(self, meta: Any, c: list[S.AgentDecl]) -> Prop:
@@ -307,7 +291,7 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
         return Prop("init", list(c), self._span(meta))
 
     def htn(self, meta: Any, c: list[Prop]) -> Prop:
-        values, spans = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering"})
+        values, spans, _ = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering"})
         self._network(values, spans, ":htn")
         return Prop("htn", S.TaskNetwork(span=self._span(meta), spans=spans, **values), self._span(meta))
 

@@ -175,21 +175,6 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
     def order(self, meta: Any, c: list[Token]) -> M.Order:
         return M.Order(self._name(c[0]), self._name(c[1]), self._span(meta))
 
-    def _props(self, owner: str, props: list[Prop], allowed: set[str]) -> tuple[dict[str, Any],
-                                                                                 list[M.Unsupported]]:
-        values: dict[str, Any] = {}
-        unsupported: list[M.Unsupported] = []
-        for p in props:
-            if p.key == "?":
-                unsupported.append(p.value)
-            elif p.key not in allowed:
-                self.diags.error(Kind.SYNTAX, f"':{p.key}' is not allowed in {owner}", p.span)
-            elif p.key in values:
-                self.diags.error(Kind.DUPLICATE, f"':{p.key}' given twice in {owner}", p.span)
-            else:
-                values[p.key] = p.value
-        return values, unsupported
-
     def _network(self, values: dict[str, Any], owner: str, span: Span) -> M.Network:
         ordered = "ordered-subtasks" in values
         if ordered and "subtasks" in values:
@@ -216,13 +201,13 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
 
     def action(self, meta: Any, c: list[Any]) -> M.Action:
         name, *props = c
-        values, unsupported = self._props(f"action '{name}'", props, {"parameters", "precondition", "effect"})
+        values, _, unsupported = self._props(f"action '{name}'", props, {"parameters", "precondition", "effect"})
         return M.Action(self._name(name), values.get("parameters", ()), values.get("precondition"),
                         values.get("effect"), self._span(meta), tuple(unsupported))
 
     def task(self, meta: Any, c: list[Any]) -> M.Task:
         name, *props = c
-        values, unsupported = self._props(f"task '{name}'", props, {"parameters"})
+        values, _, unsupported = self._props(f"task '{name}'", props, {"parameters"})
         for u in unsupported:
             self.diags.error(Kind.UNSUPPORTED, f"'{u.keyword}' is not supported in a task", u.span)
         return M.Task(self._name(name), values.get("parameters", ()), self._span(meta))
@@ -232,7 +217,7 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
         owner = f"method '{name}'"
         allowed = {"parameters", "task", "precondition", "subtasks", "ordered-subtasks", "ordering", "constraints",
                    "probability"}
-        values, unsupported = self._props(owner, props, allowed)
+        values, _, unsupported = self._props(owner, props, allowed)
         span = self._span(meta)
         if "task" not in values:
             self.diags.error(Kind.MISSING_SECTION, f"{owner} has no ':task'", self._name(name).span)
@@ -257,7 +242,7 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
 
     def htn(self, meta: Any, c: list[Prop]) -> Prop:
         span = self._span(meta)
-        values, unsupported = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering",
+        values, _, unsupported = self._props(":htn", c, {"parameters", "subtasks", "ordered-subtasks", "ordering",
                                                       "constraints"})
         for u in unsupported:
             self.diags.error(Kind.UNSUPPORTED, f"'{u.keyword}' is not supported in :htn", u.span)
