@@ -100,7 +100,7 @@ def main() -> int:
         if problem.suffix == ".hddl" and (args.full or size <= SMALL):
             jobs.append(["compile", "--with-spans", d, p])
         if problem.suffix == ".hddl" and size <= PLAN:
-            jobs.append(["plan", "--time-limit", "5", d, p])
+            jobs.append(["plan", "--time-limit", "20", d, p])
     args.out.mkdir(parents=True, exist_ok=True)
     for i, argv in enumerate(jobs):
         name = f"{i:04d}-{argv[0]}-" + re.sub(r"[^A-Za-z0-9_.-]+", "_", argv[-1])

@@ -128,7 +128,7 @@ def _keyword(key: str) -> Any:
 class KeywordRules:
     """The transformer rules both grammars share: a section or property that holds one value (a list, a
     formula, a task network), returned as a :class:`Prop` at the rule's span; and the assembly of a
-    declaration's properties and of a domain's sections and declarations."""
+    declaration's properties and of a domain's or problem's sections."""
 
     _span: Callable[[Any], Span | None]  # the transformer's: the span of a rule's meta
     diags: Diagnostics
@@ -168,8 +168,8 @@ class KeywordRules:
 
     def _sections(self, items: list[Any], fields: dict[str, Any], spans: dict[str, Span],
                   kinds: dict[type, str]) -> None:
-        """Sections (a :class:`Prop` each, once) into ``fields`` and their ``spans``; declarations appended
-        to the list of their kind."""
+        """Sections (a :class:`Prop` each, once) into ``fields`` and their (and their parts') ``spans``;
+        declarations appended to the list of their kind."""
         for item in items:
             if isinstance(item, Prop):
                 if item.key in fields:
@@ -178,6 +178,7 @@ class KeywordRules:
                 fields[item.key] = item.value
                 if item.span is not None:
                     spans[item.key] = item.span
+                spans.update(item.parts)
             else:
                 fields[kinds[type(item)]].append(item)
 

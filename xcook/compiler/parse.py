@@ -299,14 +299,7 @@ class _ToSpec(KeywordRules, Transformer[Token, Any]):
         name, *items = c
         fields: dict[str, Any] = {}
         spans: dict[str, Span] = {}
-        for item in items:
-            if item.key in fields:
-                self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
-                continue
-            fields[item.key] = item.value
-            if item.span:
-                spans[item.key] = item.span
-            spans.update(item.parts)
+        self._sections(items, fields, spans, {})
         if "domain" not in fields:
             self.diags.error(Kind.MISSING_SECTION, f"problem '{name.name}' has no '(:domain ...)'", name.span)
             fields["domain"] = "?"

@@ -333,15 +333,7 @@ class _ToModel(KeywordRules, Transformer[Token, Any]):
         name, *items = c
         fields: dict[str, Any] = {"unsupported": []}
         sections: dict[str, Span] = {}
-        for item in items:
-            if isinstance(item, M.Unsupported):
-                fields["unsupported"].append(item)
-                continue
-            if item.key in fields:
-                self.diags.error(Kind.DUPLICATE, f"section ':{item.key}' given twice", item.span)
-                continue
-            fields[item.key] = item.value
-            sections[item.key] = item.span
+        self._sections(items, fields, sections, {M.Unsupported: "unsupported"})
         fields["unsupported"] = tuple(fields["unsupported"])
         return M.Problem(name=self._name(name), path=self.path, text=self.text, sections=sections,
                          line_starts=self.starts, **fields)
