@@ -270,7 +270,7 @@ class Content:
             instead = join([self._say(a) for a in self.instead]) if c is self.cause else ""
             if self.claimed and c is self.cause:
                 out.append(f"You may think {self._say(c.fluent, not c.truth)}, but {instead or 'that is not so'}.")
-            else:
+            elif instead or not self._says_pending(c.fluent, c.truth):
                 out.append(f"Note that {instead or self._say(c.fluent, c.truth)}.")
         if c.waits_for in self.goals and c.inferred in self.goals:
             assert c.waits_for is not None and c.inferred is not None
@@ -285,6 +285,11 @@ class Content:
         if c.kind == "assignment" and c.inferred is None and self.human_subtask:
             out.append(f"{capitalize(self.human_goal)} is your part of the plan.")
         return out
+
+    def _says_pending(self, atom: str, value: bool) -> bool:
+        """An answered order cause already says the atom does not hold yet ("... is still to be done: ...")."""
+        return (not value and atom in self.pending and bool(self.human_subtask)
+                and any(c.kind == "order" and c.inferred is not None for c in self.said_causes))
 
     def text(self, level: int) -> str:
         return " ".join(self.sentences(level))
