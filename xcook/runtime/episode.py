@@ -276,7 +276,8 @@ class Episode:
         words = len(text.split())
         mind.explained(h, words)
         heard = Heard(goal=c.human_subtask, others_goals=(c.robot_subtask,) if c.robot_subtask else (),
-                      must_wait=must_wait, fluents=c.shown_fluents(level), text=text)
+                      must_wait=must_wait, fluents=c.shown_fluents(level), text=text,
+                      step=c.human_action if c.human_subtask and c.human_action else None)
         retained = human.receive(heard)
         if c.human_subtask is not None:
             self.inference[h].explain(c.human_subtask)

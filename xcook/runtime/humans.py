@@ -89,6 +89,13 @@ class HumanTraits:
     reaction: float = 0.5  # seconds from having read an explanation to acting on it (a choice reaction)
     hint: float = 1.0  # probability that being told another goal than a sub-task it pursues unaware that it
     # must wait teaches it that this one waits (the paper's premise: the expected sub-goal corrects it)
+    step_hint: float = 1.0  # probability that being told its next step teaches it that the step is not done
+    # (a fluent error: the apple it believed on the board is not)
+    recur: float = 0.0  # probability that its error, knowledge of the recipe, recurs in each later order
+    transfer: float = 1.0  # probability that what it learned of its error in one order carries into the later ones
+    resumption: float = 0.0  # seconds it takes to resume its own goal after an explanation that did not change it
+    pause: float = 0.0  # median seconds it stands after finishing an action before it moves on
+    pause_spread: float = 0.0  # log-sd of those pauses (each pause drawn log-normal)
 
 
 def sample_population(n: int, seed: int, *, error_rates: dict[str, float] | None = None) -> list[HumanTraits]:
@@ -146,9 +153,14 @@ class Belief:
     unaware: set[str] = field(default_factory=set)  # believed possible although not ready
     fluents: dict[str, bool] = field(default_factory=dict)  # atoms it is wrong about -> believed truth
     told: set[str] = field(default_factory=set)  # sub-tasks an explanation named as its goal
+    # its error where it recurs in the later orders: the sub-task (or atom) of the first order it concerns
+    # -> what it believes wrongly of its counterparts (``Lesson``), undone when it learns the first one
+    lessons: dict[str, Lesson] = field(default_factory=dict)
+    plan: list[str] = field(default_factory=list)  # its sub-tasks as the plan had them (where a lesson puts one back)
 
     def copy(self) -> Belief:
-        return Belief(list(self.queue), set(self.robot), set(self.unaware), dict(self.fluents), set(self.told))
+        return Belief(list(self.queue), set(self.robot), set(self.unaware), dict(self.fluents), set(self.told),
+                      dict(self.lessons), list(self.plan))
 
     def believed(self, world_fluents: set[str]) -> set[str]:
         """f^h: the world's fluents as this belief sees them."""
@@ -157,32 +169,100 @@ class Belief:
         return (world_fluents - wrong_false) | wrong_true
 
 
+@dataclass(frozen=True)
+class Lesson:
+    """An error of recipe knowledge in the later orders: ``kind`` (the error) and, per later order,
+    what it believes wrongly there - a swapped pair of sub-tasks (``order``), a sub-task (``assignment``,
+    ``precondition``) or an atom (``fluent``)."""
+
+    kind: ErrorKind
+    later: tuple[tuple[str, ...], ...]
+
+
+def counterparts(world: World, sid: str) -> list[str]:
+    """The sub-tasks that play ``sid``'s part in the later orders: of the same method, at the same rank
+    among that method's sub-tasks of their order (the third apple of the second juice)."""
+    tasks = world.tasks
+    roots = tasks.order_roots()
+    node = world.aog.node(sid)
+    method = node.method if isinstance(node, ir.AndNode) else None
+    home = next((i for i, r in enumerate(roots) if sid in tasks.subtasks_under(r)), None)
+    if method is None or home is None:
+        return []
+
+    def alike(root: str) -> list[str]:
+        return [s for s in tasks.subtasks_under(root)
+                if isinstance(n := world.aog.node(s), ir.AndNode) and n.method == method]
+
+    rank = alike(roots[home]).index(sid)
+    return [same[rank] for same in map(alike, roots[home + 1:]) if rank < len(same)]
+
+
 def make_belief(world: World, own: list[str], robot_own: list[str], traits: HumanTraits,
                 rng: np.random.Generator, agent: str = "human") -> Belief:
-    """The belief ``traits.error`` gives, from the plan's sub-tasks for the human and the others."""
-    belief = Belief(list(own), set(robot_own))
-    if traits.error == "order" and len(belief.queue) >= 2:
-        belief.queue[0], belief.queue[1] = belief.queue[1], belief.queue[0]
-    elif traits.error == "assignment" and belief.queue:
-        victim = belief.queue[int(rng.integers(len(belief.queue)))]
-        belief.queue.remove(victim)
-        belief.robot.add(victim)
+    """The belief ``traits.error`` gives, from the plan's sub-tasks for the human and the others. The
+    error is knowledge of the recipe: where it first shows, it recurs, with probability ``recur``
+    each, at its counterparts in the later orders (``counterparts``, ``Belief.lessons``)."""
+    belief = Belief(list(own), set(robot_own), plan=list(own))
+    first = list(belief.queue)
+    mine = set(belief.queue)
+
+    def later(sid: str) -> list[str]:
+        return [c for c in counterparts(world, sid) if c in mine and _draw(rng, traits.recur)]
+
+    if traits.error == "order" and len(first) >= 2:
+        pairs = [(first[0], first[1])]
+        pairs += [p for p in zip(later(first[0]), later(first[1]), strict=False)]
+        for a, b in pairs:
+            i, j = belief.queue.index(a), belief.queue.index(b)
+            belief.queue[i], belief.queue[j] = b, a
+        belief.lessons[first[0]] = Lesson("order", tuple(pairs[1:]))
+    elif traits.error == "assignment" and first:
+        victim = first[int(rng.integers(len(first)))]
+        again = later(victim)
+        for sid in (victim, *again):
+            belief.queue.remove(sid)
+            belief.robot.add(sid)
+        belief.lessons[victim] = Lesson("assignment", tuple((c,) for c in again))
     elif traits.error == "precondition":
-        blocked = [s for s in belief.queue if not world.tasks.ready(s, frozenset())]
+        blocked = [s for s in first if not world.tasks.ready(s, frozenset())]
         if blocked:
             victim = blocked[int(rng.integers(len(blocked)))]
-            belief.queue.remove(victim)
-            belief.queue.insert(0, victim)
-            belief.unaware.add(victim)
-    elif traits.error == "fluent" and belief.queue:
-        options = next((o for o in (skip_atoms(world, sid, agent) for sid in belief.queue) if o), [])
-        if not options:  # an effect of a sub-task that an action outside it needs (its first such one)
-            options = next((o for o in (sorted(a for a in world.pending_effects(sid, agent)
-                                               if agent not in ir.atom_parts(a)[1:]) for sid in belief.queue)
-                            if o), [])
+            again = later(victim)
+            for sid in (victim, *again):  # tried first (its counterparts: first in their order)
+                start = 0 if sid == victim else next(i for i, s in enumerate(belief.queue)
+                                                     if _same_order(world, s, sid))
+                belief.queue.remove(sid)
+                belief.queue.insert(start, sid)
+                belief.unaware.add(sid)
+            belief.lessons[victim] = Lesson("precondition", tuple((c,) for c in again))
+    elif traits.error == "fluent" and first:
+        # an atom that sends it past the first steps of a sub-task, else an effect of a sub-task that an
+        # action outside it needs (in its first sub-task that has one)
+        found = skip_atoms if any(skip_atoms(world, s, agent) for s in first) else _needed_effects
+        options, sid = next(((o, s) for s in first if (o := found(world, s, agent))), ([], ""))
         if options:
-            belief.fluents[options[int(rng.integers(len(options)))]] = True
+            k = int(rng.integers(len(options)))
+            belief.fluents[options[k]] = True
+            again = [o[k] for c in later(sid) if len(o := found(world, c, agent)) > k]
+            for atom in again:
+                belief.fluents[atom] = True
+            belief.lessons[options[k]] = Lesson("fluent", tuple((a,) for a in again))
     return belief
+
+
+def _draw(rng: np.random.Generator, p: float) -> bool:
+    """A draw with probability ``p`` (none for 0 and 1: the random stream stays as it was)."""
+    return p >= 1 or (p > 0 and bool(rng.random() < p))
+
+
+def _same_order(world: World, a: str, b: str) -> bool:
+    return any(a in (under := world.tasks.subtasks_under(r)) and b in under for r in world.tasks.order_roots())
+
+
+def _needed_effects(world: World, sid: str, agent: str) -> list[str]:
+    """The effects of ``sid`` that an action outside it needs and that do not hold, not about the agent."""
+    return sorted(a for a in world.pending_effects(sid, agent) if agent not in ir.atom_parts(a)[1:])
 
 
 def skip_atoms(world: World, sid: str, agent: str) -> list[str]:
@@ -224,6 +304,8 @@ class SimulatedHuman:
         self._stuck: tuple[str, float] | None = None  # an action it stands at that cannot start, since when
         self._reading: tuple[float, Heard | None] | None = None  # reads an explanation until then; what it keeps
         self._read_texts: set[str] = set()  # the explanations' texts it has read
+        self._last_action = 0.0  # when the last action it saw of its own started or finished
+        self._pause_until = 0.0  # it stands after finishing an action until then
         world.bodies[name].speed *= traits.speed
 
     # -- what it believes -------------------------------------------------------------------
@@ -382,15 +464,52 @@ class SimulatedHuman:
 
     def _accept(self) -> None:
         for atom in self._seen:
-            self.belief.fluents.pop(atom, None)
+            if self.belief.fluents.pop(atom, None) is not None:
+                self._learn(atom, "fluent")
         self._seen.clear()
+
+    def _learn(self, key: str, kind: ErrorKind) -> None:
+        """It found out that its ``kind`` error about ``key`` (a first-order sub-task or atom) was wrong;
+        with probability ``transfer`` it knows better at the counterparts in the later orders too."""
+        b = self.belief
+        lesson = b.lessons.get(key)
+        if lesson is None or lesson.kind != kind:
+            return
+        del b.lessons[key]
+        if not self._learns(self.traits.transfer):
+            return
+        for item in lesson.later:
+            if kind == "order" and all(sid in b.queue for sid in item):
+                i, j = b.queue.index(item[0]), b.queue.index(item[1])
+                b.queue[i], b.queue[j] = b.queue[j], b.queue[i]
+            elif kind == "assignment" and item[0] in b.robot:
+                b.robot.discard(item[0])
+                rank = {sid: i for i, sid in enumerate(b.plan)}
+                b.queue.insert(sum(1 for sid in b.queue if rank.get(sid, -1) < rank[item[0]]), item[0])
+            elif kind == "precondition":
+                b.unaware.discard(item[0])
+            elif kind == "fluent":
+                b.fluents.pop(item[0], None)
+
+    def _pausing(self) -> bool:
+        """It stands a moment after finishing an action before it moves on (``pause``: log-normal with
+        median ``pause`` and log-sd ``pause_spread``; none when ``pause`` is 0)."""
+        body = self.world.bodies[self.name]
+        if self.traits.pause <= 0:
+            return False
+        if body.last_action_time != self._last_action:
+            self._last_action = body.last_action_time
+            if not body.busy:  # it finished one
+                pause = self.traits.pause * float(np.exp(self.rng.normal(0.0, self.traits.pause_spread)))
+                self._pause_until = self.world.t + pause
+        return not body.busy and self.world.t < self._pause_until - 1e-9
 
     def act(self) -> None:
         """Decide this tick's command (call before ``World.step``)."""
         w = self.world
         body = w.bodies[self.name]
         self._perceive()
-        if self._read():
+        if self._read() or self._pausing():
             return
         if body.busy or self._searching():
             return
@@ -414,7 +533,9 @@ class SimulatedHuman:
                     self.current = self._nearest_available()  # works it out alone
                     if self.current is not None:
                         self.belief.queue.insert(0, self.current)
-                        self.belief.robot.discard(self.current)
+                        if self.current in self.belief.robot:
+                            self.belief.robot.discard(self.current)
+                            self._learn(self.current, "assignment")
                 if self.current is None:
                     if not self.confused:
                         self._walk_ahead()
@@ -441,6 +562,7 @@ class SimulatedHuman:
             looked = w.t - self._stuck[1] >= self.traits.search - 1e-9  # it tries and looks first
             if self.rng.random() < w.tick / self.traits.patience and looked:  # then works out why, alone
                 self.belief.unaware.discard(self.current)
+                self._learn(self.current, "precondition")
                 self.current = None
 
     def _ahead(self, b: Belief) -> str | None:
@@ -498,9 +620,21 @@ class SimulatedHuman:
         words = 0 if heard.text in self._read_texts else heard.words
         self._read_texts.add(heard.text)
         until = self.world.t + reading_time(words, self.traits.reading_wpm) + self.traits.reaction
+        if self._interrupted(heard):
+            until += self.traits.resumption
         self._reading = (until, heard if retained else None)
         self._read()
         return retained
+
+    def _interrupted(self, heard: Heard) -> bool:
+        """The explanation interrupts what it is doing without changing it (it names no goal, or the one
+        it pursues and the step it believes next): it then needs ``resumption`` seconds to take up its
+        own goal again (Altmann & Trafton 2004)."""
+        body = self.world.bodies[self.name]
+        mine = self.intention()
+        if not (body.busy or body.moving) or mine is None or heard.goal not in (None, mine):
+            return False
+        return heard.goal is None or heard.step in (None, self.next_action(mine, self.belief))
 
     def _read(self) -> bool:
         """Whether it is still reading an explanation (it stands: stopped now if it walked); once it
@@ -534,6 +668,16 @@ class SimulatedHuman:
         if (heard.goal is not None and pursued is not None and pursued != heard.goal
                 and pursued in self.belief.unaware and self._learns(self.traits.hint)):
             self.belief.unaware.discard(pursued)
+            self._learn(pursued, "precondition")
+        if heard.goal is not None:
+            if heard.goal in self.belief.robot:
+                self._learn(heard.goal, "assignment")  # told its own what it believed another's
+            self._learn(heard.goal, "order")
+            if heard.step is not None and self._learns(self.traits.step_hint):
+                self._told_step(heard.goal, heard.step)
+        for sid in heard.must_wait:
+            if sid in self.belief.unaware:
+                self._learn(sid, "precondition")
         for b in (self.belief, self.truth):
             for sid in heard.others_goals:
                 b.robot.add(sid)
@@ -550,6 +694,7 @@ class SimulatedHuman:
             if atom in self.belief.fluents and self.belief.fluents[atom] != value:
                 del self.belief.fluents[atom]
                 self._seen.discard(atom)
+                self._learn(atom, "fluent")
         if heard.goal is not None:
             self._accept()  # told what to do, it stops looking and takes what it saw as so
         if self.current in heard.must_wait and not self._committed():
@@ -557,9 +702,25 @@ class SimulatedHuman:
         if heard.goal is not None and self.current != heard.goal and not self._committed():
             self._drop_current()
 
+    def _told_step(self, sid: str, step: str) -> None:
+        """Told that its next step in ``sid`` is ``step``, it takes that step as not done yet: it no
+        longer believes true what the steps from ``step`` to the one it believed next make true (it
+        believed the apple on the board; told to pick it up at the box, it knows it is not)."""
+        w = self.world
+        pending = [t for t in w.tasks.subtasks[sid].terminals if t not in w.done]
+        believed = self.next_action(sid, self.belief)
+        if step not in pending:
+            return
+        end = pending.index(believed) if believed in pending else len(pending)
+        made = {a for t in pending[pending.index(step):end] for a in w.bound(t, self.name).add}
+        for atom in sorted(made & {a for a, v in self.belief.fluents.items() if v}):
+            del self.belief.fluents[atom]
+            self._seen.discard(atom)
+            self._learn(atom, "fluent")
+
     def _learns(self, p: float) -> bool:
         """A draw with probability ``p`` (none for 0 and 1: the random stream stays as it was)."""
-        return p >= 1 or (p > 0 and bool(self.rng.random() < p))
+        return _draw(self.rng, p)
 
     def _drop_current(self) -> None:
         self.current = None
@@ -577,6 +738,7 @@ class Heard:
     must_wait: tuple[str, ...] = ()
     fluents: dict[str, bool] = field(default_factory=dict)
     text: str = ""  # the text shown: what the human has to read
+    step: str | None = None  # the action it named as the human's next step (level 1 on)
 
     @property
     def words(self) -> int:

@@ -54,7 +54,8 @@ class Population(BaseModel):
     retention_b: float = Field(default=2.0, gt=0, le=1000, description="Beta(a, b) of the explanation retention")
     patience_min: float = Field(default=10.0, gt=0, le=3600, description="seconds; lower bound of the patience")
     patience_max: float = Field(default=30.0, gt=0, le=3600, description="seconds; upper bound of the patience")
-    speed_sd: float = Field(default=0.08, ge=0, le=1, description="sd of the walking-speed factor")
+    speed_sd: float = Field(default=0.30, ge=0, le=1, description="sd of the walking-speed factor (fitted: "
+                            "xcook.study.habits, the Overcooked trials)")
     reading_wpm: float = Field(default=238.0, ge=20, le=2000, description="mean silent reading rate, words per "
                                "minute (Brysbaert 2019)")
     reading_sd: float = Field(default=32.0, ge=0, le=500,
@@ -64,6 +65,17 @@ class Population(BaseModel):
     reaction_sd: float = Field(default=0.1, ge=0, le=10, description="sd of the reaction time")
     hint: float = Field(default=1.0, ge=0, le=1, description="probability that being told another goal than a "
                         "sub-task it pursues unaware that it must wait teaches it that this one waits")
+    step_hint: float = Field(default=1.0, ge=0, le=1, description="probability that being told its next step "
+                             "teaches it that the step is not done yet (corrects a fluent error it contradicts)")
+    recur: float = Field(default=1.0, ge=0, le=1, description="probability that the error, knowledge of the "
+                         "recipe, recurs in each later order")
+    transfer: float = Field(default=0.8, ge=0, le=1, description="probability that what a participant learned "
+                            "of its error in one order carries into the later ones")
+    resumption: float = Field(default=1.9, ge=0, le=60, description="seconds to resume its own goal after an "
+                              "explanation that interrupted it without changing it")
+    pause: float = Field(default=0.30, ge=0, le=30, description="median seconds it stands after an action before "
+                         "it moves on (fitted: xcook.study.habits)")
+    pause_spread: float = Field(default=0.53, ge=0, le=3, description="log-sd of those pauses (fitted)")
 
     @model_validator(mode="after")
     def _check(self) -> Population:
@@ -100,7 +112,9 @@ class Population(BaseModel):
         reading = reading_rate(rng, self.reading_wpm, self.reading_sd)  # drawn last: the others are as before
         reaction = reaction_time(rng, self.reaction, self.reaction_sd)
         return HumanTraits(error=error, rationality=rationality, retention=retention,  # type: ignore[arg-type]
-                           patience=patience, speed=speed, reading_wpm=reading, reaction=reaction, hint=self.hint)
+                           patience=patience, speed=speed, reading_wpm=reading, reaction=reaction, hint=self.hint,
+                           step_hint=self.step_hint, recur=self.recur, transfer=self.transfer,
+                           resumption=self.resumption, pause=self.pause, pause_spread=self.pause_spread)
 
 
 DEFAULT_POPULATION = Population()
