@@ -274,10 +274,13 @@ class Episode:
         must_wait = (cause.inferred,) if level >= 3 and cause is not None and cause.waits_for and cause.inferred else ()
         text = c.text(level)
         words = len(text.split())
+        said = c.sentences(level)
+        lead = next((len(" ".join(said[:i + 1]).split()) for i, x in enumerate(said)
+                     if c.human_subtask and c.human_goal in x), 0)
         mind.explained(h, words)
         heard = Heard(goal=c.human_subtask, others_goals=(c.robot_subtask,) if c.robot_subtask else (),
                       must_wait=must_wait, fluents=c.shown_fluents(level), text=text,
-                      step=c.human_action if c.human_subtask and c.human_action else None)
+                      step=c.human_action if c.human_subtask and c.human_action else None, lead=lead)
         retained = human.receive(heard)
         if c.human_subtask is not None:
             self.inference[h].explain(c.human_subtask)

@@ -94,6 +94,8 @@ class HumanTraits:
     recur: float = 0.0  # probability that its error, knowledge of the recipe, recurs in each later order
     transfer: float = 1.0  # probability that what it learned of its error in one order carries into the later ones
     resumption: float = 0.0  # seconds it takes to resume its own goal after an explanation that did not change it
+    skim: float = 0.0  # probability that it reads an explanation to do (Sticht et al. 1977): it stops at the
+    # sentence that names its goal and acts on it, leaving the rest unread
     pause: float = 0.0  # median seconds it stands after finishing an action before it moves on
     pause_spread: float = 0.0  # log-sd of those pauses (each pause drawn log-normal)
 
@@ -618,6 +620,8 @@ class SimulatedHuman:
             self._take_in(self._reading[1])
         # a text it has read before it recognises at a glance: only the reaction
         words = 0 if heard.text in self._read_texts else heard.words
+        if 0 < heard.lead < words and self._learns(self.traits.skim):
+            words = heard.lead
         self._read_texts.add(heard.text)
         until = self.world.t + reading_time(words, self.traits.reading_wpm) + self.traits.reaction
         if self._interrupted(heard):
@@ -739,6 +743,7 @@ class Heard:
     fluents: dict[str, bool] = field(default_factory=dict)
     text: str = ""  # the text shown: what the human has to read
     step: str | None = None  # the action it named as the human's next step (level 1 on)
+    lead: int = 0  # the words up to the end of the sentence that names the human's goal (0: none does)
 
     @property
     def words(self) -> int:

@@ -46,7 +46,7 @@ class Population(BaseModel):
     knowledge: float = Field(default=0.4, ge=0, le=1,
                              description="probability that a participant's belief of the plan is right")
     errors: dict[str, Annotated[float, Field(ge=0, le=1e6)]] = Field(
-        default={"order": 1.0, "assignment": 1.0, "precondition": 1.0},
+        default={"order": 1.0, "assignment": 1.0, "precondition": 1.0, "fluent": 1.0},
         description="relative weights of the belief errors of the others (order, assignment, precondition, fluent)")
     rationality: float = Field(default=3.0, ge=1e-3, le=100, description="median inverse temperature of the path noise")
     rationality_spread: float = Field(default=0.3, ge=0, le=3, description="log-sd of the rationality")
@@ -73,6 +73,8 @@ class Population(BaseModel):
                             "of its error in one order carries into the later ones")
     resumption: float = Field(default=1.9, ge=0, le=60, description="seconds to resume its own goal after an "
                               "explanation that interrupted it without changing it")
+    skim: float = Field(default=1.0, ge=0, le=1, description="probability that it reads an explanation to do "
+                        "(Sticht et al. 1977): up to the sentence that names its goal, and acts on it")
     pause: float = Field(default=0.30, ge=0, le=30, description="median seconds it stands after an action before "
                          "it moves on (fitted: xcook.study.habits)")
     pause_spread: float = Field(default=0.53, ge=0, le=3, description="log-sd of those pauses (fitted)")
@@ -114,7 +116,7 @@ class Population(BaseModel):
         return HumanTraits(error=error, rationality=rationality, retention=retention,  # type: ignore[arg-type]
                            patience=patience, speed=speed, reading_wpm=reading, reaction=reaction, hint=self.hint,
                            step_hint=self.step_hint, recur=self.recur, transfer=self.transfer,
-                           resumption=self.resumption, pause=self.pause, pause_spread=self.pause_spread)
+                           resumption=self.resumption, skim=self.skim, pause=self.pause, pause_spread=self.pause_spread)
 
 
 DEFAULT_POPULATION = Population()
