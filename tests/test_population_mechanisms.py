@@ -1,4 +1,6 @@
-"""Mechanisms of the simulated population (issue 25, point 2): what an explanation can correct. The
+"""Mechanisms of the simulated population (issue 25, point 2): what an explanation can correct and
+what it costs, errors of recipe knowledge that recur in the later orders and what is learned of
+them, pauses; each a population field that ``study sweep`` varies. The
 paper's premise is that telling a novice the expected sub-goal corrects the missing precondition it
 did not know: a ``precondition`` participant told another goal than the sub-task it pursues learns
 that this one must wait (``hint``, the probability; a population field, so ``study sweep`` varies it)."""
@@ -14,7 +16,10 @@ from xcook.compiler.pipeline import compile_file
 from xcook.runtime.episode import Episode, EpisodeConfig
 from xcook.runtime.humans import Heard, HumanTraits
 from xcook.runtime.mind import default_planner
+from xcook.runtime.params import DEFAULT
 from xcook.study.population import Population
+from xcook.study.study import Design
+from xcook.study.sweep import parse_vary
 
 JUICE = Path(__file__).resolve().parent.parent / "specs" / "apple_juice.xcook"
 
@@ -195,3 +200,11 @@ def test_the_mechanisms_are_population_fields_that_reach_the_traits() -> None:
               "pause_spread": 0.2}
     traits = Population(**values).sample(np.random.default_rng(0))
     assert {k: getattr(traits, k) for k in values} == values
+
+
+@pytest.mark.parametrize("name", ["step_hint", "recur", "transfer", "resumption", "skim", "pause", "pause_spread"])
+def test_study_sweep_varies_each_mechanism(name: str) -> None:
+    base = Design(spec="x", conditions={"control": 1}, seed=0, population=Population(), params=DEFAULT)
+    points = parse_vary(f"population.{name}=0,0.5", base)
+    assert [getattr(p.population, name) for p in points] == [0.0, 0.5]
+    assert all(getattr(p.population.sample(np.random.default_rng(0)), name) == p.value for p in points)

@@ -1,15 +1,19 @@
 """The population simulated participants are drawn from, and how it maps onto the runtime's
-:class:`~xcook.runtime.humans.HumanTraits`.
+:class:`~xcook.runtime.humans.HumanTraits`. Each mechanism's source is in docs/runtime.md
+(Simulated humans) and docs/studies.md (The population).
 
 =====================================  =========================================================
 population (what a study varies)       runtime trait (``HumanTraits``)
 =====================================  =========================================================
 prior knowledge of the recipe          ``error``: with probability ``knowledge`` the participant's
                                        belief of the plan is right (``none``); otherwise one belief
-                                       error, drawn with the weights ``errors`` (``order``: its first
-                                       two sub-tasks swapped; ``assignment``: one of its sub-tasks
-                                       believed to be the robot's; ``precondition``: one sub-task
-                                       believed possible before its predecessors)
+                                       error, drawn with the weights ``errors`` (``order``,
+                                       ``assignment``, ``precondition``, ``fluent``), which
+                                       recurs in the later orders (``recur``)
+learning between the orders            ``transfer``: what it found out of its error carries over
+what an explanation corrects           ``hint`` (precondition), ``step_hint`` (fluent)
+what an explanation costs              reading (``reading_wpm``, ``reading_sd``, ``skim``),
+                                       ``reaction`` / ``reaction_sd``, ``resumption``
 movement noise                         ``rationality``: log-normal, median ``rationality``,
                                        log-sd ``rationality_spread`` (higher = straighter paths)
 explanation retention                  ``retention``: Beta(``retention_a``, ``retention_b``)
@@ -17,13 +21,12 @@ tendency to idle when confused         ``patience``: uniform in [``patience_min`
                                        mean seconds a confused participant stands before it works
                                        out what to do alone
 walking speed                          ``speed``: normal(1, ``speed_sd``) clipped to [0.7, 1.3]
+pauses after an action                 ``pause`` / ``pause_spread`` (log-normal)
 =====================================  =========================================================
 
-The defaults are those of :func:`xcook.runtime.humans.sample_population` (40% correct beliefs,
-20% of each error, rationality around 3, retention Beta(8, 2), patience 10-30 s, speed sd 0.08).
-Not modelled by the runtime (so not by a population either): learning between the two orders
-beyond what the belief error covers (an error concerns the first plan's sub-tasks, so it is
-usually over by the second order), forgetting, fatigue, and a participant asking for help.
+``speed_sd``, ``pause`` and ``pause_spread`` are fitted on the Overcooked-AI human trials
+(:mod:`xcook.study.habits`). Not modelled: forgetting within an order, fatigue, practice making a
+second order faster for everyone, and a participant asking for help.
 """
 
 from __future__ import annotations
