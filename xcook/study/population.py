@@ -32,13 +32,18 @@ second order faster for everyone, and a participant asking for help.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from xcook.inputs import read_json_object, validation_error
 from xcook.runtime.humans import ERRORS, HumanTraits, reaction_time, reading_rate
+
+
+def _probability(default: float, what: str) -> Any:
+    """A population field that is a probability in [0, 1]."""
+    return Field(default=default, ge=0, le=1, description=f"probability {what}")
 
 
 class Population(BaseModel):
@@ -66,18 +71,17 @@ class Population(BaseModel):
     reaction: float = Field(default=0.5, gt=0, le=30,
                             description="mean seconds from having read an explanation to acting")
     reaction_sd: float = Field(default=0.1, ge=0, le=10, description="sd of the reaction time")
-    hint: float = Field(default=1.0, ge=0, le=1, description="probability that being told another goal than a "
-                        "sub-task it pursues unaware that it must wait teaches it that this one waits")
-    step_hint: float = Field(default=1.0, ge=0, le=1, description="probability that being told its next step "
-                             "teaches it that the step is not done yet (corrects a fluent error it contradicts)")
-    recur: float = Field(default=1.0, ge=0, le=1, description="probability that the error, knowledge of the "
-                         "recipe, recurs in each later order")
-    transfer: float = Field(default=0.8, ge=0, le=1, description="probability that what a participant learned "
-                            "of its error in one order carries into the later ones")
+    hint: float = _probability(1.0, "that being told another goal than a sub-task it pursues unaware that it "
+                               "must wait teaches it that this one waits")
+    step_hint: float = _probability(1.0, "that being told its next step teaches it that the step is not done yet "
+                                    "(corrects a fluent error it contradicts)")
+    recur: float = _probability(1.0, "that the error, knowledge of the recipe, recurs in each later order")
+    transfer: float = _probability(0.8, "that what a participant learned of its error in one order carries into "
+                                   "the later ones")
     resumption: float = Field(default=1.9, ge=0, le=60, description="seconds to resume its own goal after an "
                               "explanation that interrupted it without changing it")
-    skim: float = Field(default=1.0, ge=0, le=1, description="probability that it reads an explanation to do "
-                        "(Sticht et al. 1977): up to the sentence that names its goal, and acts on it")
+    skim: float = _probability(1.0, "that it reads an explanation to do (Sticht et al. 1977): up to the sentence "
+                               "that names its goal, and acts on it")
     pause: float = Field(default=0.30, ge=0, le=30, description="median seconds it stands after an action before "
                          "it moves on (fitted: xcook.study.habits)")
     pause_spread: float = Field(default=0.53, ge=0, le=3, description="log-sd of those pauses (fitted)")
