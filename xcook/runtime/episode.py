@@ -273,9 +273,13 @@ class Episode:
         must_wait = tuple(x.inferred for x in c.said_causes if x.waits_for and x.inferred) if level >= 3 else ()
         text = c.text(level)
         words = len(text.split())
+        said = c.sentences(level)
+        lead = next((len(" ".join(said[:i + 1]).split()) for i, x in enumerate(said)
+                     if c.human_subtask and c.human_goal in x), 0)
         mind.explained(h, words)
         heard = Heard(goal=c.human_subtask, others_goals=(c.robot_subtask,) if c.robot_subtask else (),
-                      must_wait=must_wait, fluents=c.shown_fluents(level), text=text)
+                      must_wait=must_wait, fluents=c.shown_fluents(level), text=text,
+                      step=c.human_action if c.human_subtask and c.human_action else None, lead=lead)
         retained = human.receive(heard)
         if c.human_subtask is not None:
             self.inference[h].explain(c.human_subtask)

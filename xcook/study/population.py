@@ -1,15 +1,19 @@
 """The population simulated participants are drawn from, and how it maps onto the runtime's
-:class:`~xcook.runtime.humans.HumanTraits`.
+:class:`~xcook.runtime.humans.HumanTraits`. Each mechanism's source is in docs/runtime.md
+(Simulated humans) and docs/studies.md (The population).
 
 =====================================  =========================================================
 population (what a study varies)       runtime trait (``HumanTraits``)
 =====================================  =========================================================
 prior knowledge of the recipe          ``error``: with probability ``knowledge`` the participant's
                                        belief of the plan is right (``none``); otherwise one belief
-                                       error, drawn with the weights ``errors`` (``order``: its first
-                                       two sub-tasks swapped; ``assignment``: one of its sub-tasks
-                                       believed to be the robot's; ``precondition``: one sub-task
-                                       believed possible before its predecessors)
+                                       error, drawn with the weights ``errors`` (``order``,
+                                       ``assignment``, ``precondition``, ``fluent``), which
+                                       recurs in the later orders (``recur``)
+learning between the orders            ``transfer``: what it found out of its error carries over
+what an explanation corrects           ``hint`` (precondition), ``step_hint`` (fluent)
+what an explanation costs              reading (``reading_wpm``, ``reading_sd``, ``skim``),
+                                       ``reaction`` / ``reaction_sd``, ``resumption``
 movement noise                         ``rationality``: log-normal, median ``rationality``,
                                        log-sd ``rationality_spread`` (higher = straighter paths)
 explanation retention                  ``retention``: Beta(``retention_a``, ``retention_b``)
@@ -17,25 +21,29 @@ tendency to idle when confused         ``patience``: uniform in [``patience_min`
                                        mean seconds a confused participant stands before it works
                                        out what to do alone
 walking speed                          ``speed``: normal(1, ``speed_sd``) clipped to [0.7, 1.3]
+pauses after an action                 ``pause`` / ``pause_spread`` (log-normal)
 =====================================  =========================================================
 
-The defaults are those of :func:`xcook.runtime.humans.sample_population` (40% correct beliefs,
-20% of each error, rationality around 3, retention Beta(8, 2), patience 10-30 s, speed sd 0.08).
-Not modelled by the runtime (so not by a population either): learning between the two orders
-beyond what the belief error covers (an error concerns the first plan's sub-tasks, so it is
-usually over by the second order), forgetting, fatigue, and a participant asking for help.
+``speed_sd``, ``pause`` and ``pause_spread`` are fitted on the Overcooked-AI human trials
+(:mod:`xcook.study.habits`). Not modelled: forgetting within an order, fatigue, practice making a
+second order faster for everyone, and a participant asking for help.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from xcook.inputs import read_json_object, validation_error
 from xcook.runtime.humans import ERRORS, HumanTraits, reaction_time, reading_rate
+
+
+def _probability(default: float, what: str) -> Any:
+    """A population field that is a probability in [0, 1]."""
+    return Field(default=default, ge=0, le=1, description=f"probability {what}")
 
 
 class Population(BaseModel):
@@ -46,7 +54,7 @@ class Population(BaseModel):
     knowledge: float = Field(default=0.4, ge=0, le=1,
                              description="probability that a participant's belief of the plan is right")
     errors: dict[str, Annotated[float, Field(ge=0, le=1e6)]] = Field(
-        default={"order": 1.0, "assignment": 1.0, "precondition": 1.0},
+        default={"order": 1.0, "assignment": 1.0, "precondition": 1.0, "fluent": 1.0},
         description="relative weights of the belief errors of the others (order, assignment, precondition, fluent)")
     rationality: float = Field(default=3.0, ge=1e-3, le=100, description="median inverse temperature of the path noise")
     rationality_spread: float = Field(default=0.3, ge=0, le=3, description="log-sd of the rationality")
@@ -54,7 +62,8 @@ class Population(BaseModel):
     retention_b: float = Field(default=2.0, gt=0, le=1000, description="Beta(a, b) of the explanation retention")
     patience_min: float = Field(default=10.0, gt=0, le=3600, description="seconds; lower bound of the patience")
     patience_max: float = Field(default=30.0, gt=0, le=3600, description="seconds; upper bound of the patience")
-    speed_sd: float = Field(default=0.08, ge=0, le=1, description="sd of the walking-speed factor")
+    speed_sd: float = Field(default=0.30, ge=0, le=1, description="sd of the walking-speed factor (fitted: "
+                            "xcook.study.habits, the Overcooked trials)")
     reading_wpm: float = Field(default=238.0, ge=20, le=2000, description="mean silent reading rate, words per "
                                "minute (Brysbaert 2019)")
     reading_sd: float = Field(default=32.0, ge=0, le=500,
@@ -62,8 +71,20 @@ class Population(BaseModel):
     reaction: float = Field(default=0.5, gt=0, le=30,
                             description="mean seconds from having read an explanation to acting")
     reaction_sd: float = Field(default=0.1, ge=0, le=10, description="sd of the reaction time")
-    hint: float = Field(default=1.0, ge=0, le=1, description="probability that being told another goal than a "
-                        "sub-task it pursues unaware that it must wait teaches it that this one waits")
+    hint: float = _probability(1.0, "that being told another goal than a sub-task it pursues unaware that it "
+                               "must wait teaches it that this one waits")
+    step_hint: float = _probability(1.0, "that being told its next step teaches it that the step is not done yet "
+                                    "(corrects a fluent error it contradicts)")
+    recur: float = _probability(1.0, "that the error, knowledge of the recipe, recurs in each later order")
+    transfer: float = _probability(0.8, "that what a participant learned of its error in one order carries into "
+                                   "the later ones")
+    resumption: float = Field(default=1.9, ge=0, le=60, description="seconds to resume its own goal after an "
+                              "explanation that interrupted it without changing it")
+    skim: float = _probability(1.0, "that it reads an explanation to do (Sticht et al. 1977): up to the sentence "
+                               "that names its goal, and acts on it")
+    pause: float = Field(default=0.30, ge=0, le=30, description="median seconds it stands after an action before "
+                         "it moves on (fitted: xcook.study.habits)")
+    pause_spread: float = Field(default=0.53, ge=0, le=3, description="log-sd of those pauses (fitted)")
 
     @model_validator(mode="after")
     def _check(self) -> Population:
@@ -100,7 +121,9 @@ class Population(BaseModel):
         reading = reading_rate(rng, self.reading_wpm, self.reading_sd)  # drawn last: the others are as before
         reaction = reaction_time(rng, self.reaction, self.reaction_sd)
         return HumanTraits(error=error, rationality=rationality, retention=retention,  # type: ignore[arg-type]
-                           patience=patience, speed=speed, reading_wpm=reading, reaction=reaction, hint=self.hint)
+                           patience=patience, speed=speed, reading_wpm=reading, reaction=reaction, hint=self.hint,
+                           step_hint=self.step_hint, recur=self.recur, transfer=self.transfer,
+                           resumption=self.resumption, skim=self.skim, pause=self.pause, pause_spread=self.pause_spread)
 
 
 DEFAULT_POPULATION = Population()
