@@ -215,7 +215,7 @@ def test_a_disconnect_pauses_and_a_reconnect_resumes(study: Study) -> None:
 
     game = next(g for s_, g in study.games.values() if s_ == sid)
     # wait for states, not for seconds: the server has seen the disconnect and stored every tick it played
-    while study.connected or study.store.tick_count(sid) < round(game.episode.world.t / game.episode.world.tick):
+    while study.connected or study.store.tick_count(sid) < round(game.t / game.tick):
         time.sleep(0.01)
     paused = study.store.tick_count(sid)
     time.sleep(0.3)  # a game that went on ticking would tick in here (a busy machine cannot make this fail)
@@ -251,7 +251,7 @@ def test_reopening_the_database_loses_no_acknowledged_tick(tmp_path: Path) -> No
     notes = again.recover()
     assert len(notes) == 1 and "resumed" in notes[0]
     sid, game = again.games[next(iter(again.games))]
-    assert game.episode.world.step_index == store.tick_count(sid)
+    assert game.ticks == store.tick_count(sid)
 
 
 def test_bad_database_and_export_paths_are_clear_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

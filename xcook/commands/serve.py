@@ -1,5 +1,5 @@
-"""``xcook serve SPEC --port P --db study.sqlite [--admin-token T] [--model M]``: the online user study
-(the collaborative cooking game in the browser); see docs/server.md."""
+"""``xcook serve SPEC --port P --db study.sqlite [--admin-token T] [--model M] [--workers K]``: the online
+user study (the collaborative cooking game in the browser); see docs/server.md."""
 
 from __future__ import annotations
 
@@ -31,6 +31,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=_speed, default=1.0, metavar="X",
                    help=f"game seconds per wall second, in [{MIN_SPEED:g}, {MAX_SPEED:g}] (default 1: real time; "
                    "faster for tests and demos)")
+    p.add_argument("--workers", type=A.integer(0, 64), default=0, metavar="K",
+                   help="processes computing the games' ticks (default 0: threads of the server's process; "
+                   "K: K worker processes, to use K cores; the database stays in the server's process)")
 
 
 MIN_SPEED, MAX_SPEED = 0.1, 100.0
@@ -90,14 +93,18 @@ def run(args: argparse.Namespace) -> int:
         try:
             study = Study(compiled.aog, args.spec[0], store, args.admin_token or secrets.token_urlsafe(24),
                           params=params, conditions=conditions, tries=args.tries, training_time=args.training_time,
-                          speed=args.speed)
-            for note in study.recover():
-                print(note, file=sys.stderr)
-            if not args.admin_token:
-                print(f"admin token: {study.admin_token}", file=sys.stderr)
-            print(f"serving {args.spec[0]} on http://{args.host}:{args.port}/ (database {args.db})", file=sys.stderr)
-            config = uvicorn.Config(create_app(study), log_level="warning", ws_max_size=4096)
-            uvicorn.Server(config).run(sockets=[sock])
+                          speed=args.speed, workers=args.workers)
+            try:
+                for note in study.recover():
+                    print(note, file=sys.stderr)
+                if not args.admin_token:
+                    print(f"admin token: {study.admin_token}", file=sys.stderr)
+                print(f"serving {args.spec[0]} on http://{args.host}:{args.port}/ (database {args.db}"
+                      f"{f', {args.workers} worker processes' if args.workers else ''})", file=sys.stderr)
+                config = uvicorn.Config(create_app(study), log_level="warning", ws_max_size=4096)
+                uvicorn.Server(config).run(sockets=[sock])
+            finally:
+                study.runner.close()
         finally:
             store.close()
     finally:

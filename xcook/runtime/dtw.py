@@ -6,9 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 try:
-    from dtaidistance import dtw_ndim
+    from dtaidistance import dtw_cc, innerdistance
+    from dtaidistance.dtw import DTWSettings
+
+    # what dtw_ndim.distance_fast hands its C function, computed once (the settings are the same on
+    # every call; building them each time cost ten times the distance itself)
+    _C_KWARGS = DTWSettings(use_pruning=False, use_ndim=True, inner_dist=innerdistance.default).c_kwargs()
 except ImportError:  # pragma: no cover - dtaidistance is a dependency
-    dtw_ndim = None
+    dtw_cc = None
 
 
 def dtw_numpy(a: np.ndarray, b: np.ndarray) -> float:
@@ -28,9 +33,10 @@ def dtw_numpy(a: np.ndarray, b: np.ndarray) -> float:
 
 def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
     """DTW distance of two (n, 2) float arrays (same definition as :func:`dtw_numpy`)."""
-    if dtw_ndim is not None:
+    if dtw_cc is not None:
         try:
-            return float(dtw_ndim.distance_fast(a, b))
+            return float(dtw_cc.distance_ndim(np.ascontiguousarray(a, dtype=float),
+                                              np.ascontiguousarray(b, dtype=float), **_C_KWARGS))
         except Exception:  # noqa: BLE001 - the C library is missing on this platform
             return dtw_numpy(a, b)
     return dtw_numpy(a, b)

@@ -57,6 +57,7 @@ IDLE = "idle"
 OTHER = "other"  # pursuing something that is none of the candidates
 Cell = tuple[int, int]
 PATH_CELLS = 60  # at most this many cells of the walk since the last action are kept
+SAME_WINDOWS = 64  # trajectory likelihoods remembered by their exact inputs (forgotten all at once beyond)
 
 
 @dataclass(frozen=True, slots=True)
@@ -219,6 +220,7 @@ class Inference:
         self.logp: dict[str, float] = {}
         self.cands: dict[str, Candidate] = {}
         self.cache = cache
+        self._same: dict[tuple[str, float, bytes], tuple[np.ndarray, float]] = {}  # see _trajectory
         self.distances: dict[str, dict[Cell, int]] = {}
         self._pending: list[str] = []
         self._prev: Observation | None = None
@@ -399,13 +401,21 @@ class Inference:
         if key in memo:
             return memo[key]
         hit = self.cache.get((self.t, key)) if self.cache is not None else None
+        step = self.speed * self.tick
+        # the same window, speed and target as on an earlier tick (standing still, acting): the same energies
+        same = (key, step, window.tobytes())
+        if hit is None and same in self._same:
+            hit = self._same[same][0]
+            if self.cache is not None:
+                self.cache[(self.t, key)] = hit
+            memo[key] = self._same[same][1]
+            return memo[key]
         if hit is None:
             start = window[0]
             if c.station is None or self.sampler is None:
                 samples = [(np.repeat(start[None, :], len(window), axis=0), 1.0)]
             else:
                 cell = self.kitchen.nearest_floor(start)
-                step = self.speed * self.tick
                 raw = self.sampler.paths(cell, c.station)
                 pairs = [item if isinstance(item, tuple) else (item, 1.0 / len(raw)) for item in raw]
                 samples = [(timed(path, start, step, len(window)), float(w)) for path, w in pairs]
@@ -416,6 +426,9 @@ class Inference:
         scaled = -hit[:, 0] / temperature
         m = float(scaled.max())
         memo[key] = m + math.log(float(np.sum(hit[:, 1] * np.exp(scaled - m))))
+        if len(self._same) >= SAME_WINDOWS:
+            self._same.clear()
+        self._same[same] = (hit, memo[key])
         return memo[key]
 
     def _faced(self, obs: Observation) -> str | None:

@@ -53,6 +53,7 @@ from xcook.solvers.schedule import Schedule, Slot
 from xcook.solvers.state import Commitment, WorldState
 
 Planner = Callable[[ir.AoG, WorldState | None, Sequence[Commitment]], Schedule]
+EXPECTED_MEMO = 256  # RobotMind.expected's answers remembered per plan (forgotten all at once beyond)
 
 
 def default_planner(solver: str = "dp", time_limit: float = 5.0, seed: int = 0) -> Planner:
@@ -103,6 +104,8 @@ class RobotMind:
         self.replans: list[Replan] = []
         self.disparities: dict[str, Disparity | None] = dict.fromkeys(self.humans)
         self._walking_to: dict[str, str | None] = dict.fromkeys(self.robots)
+        self._expected_plan: Schedule | None = None  # the plan self._expected was computed for
+        self._expected: dict[tuple[object, ...], set[str]] = {}
 
     # -- the plan as the robot reads it -------------------------------------------------------
 
@@ -123,7 +126,18 @@ class RobotMind:
 
     def expected(self, human: str) -> set[str]:
         """pg^r's sub-task for the human now, with its equivalents (same method and target) when it
-        is ready, ``idle`` when it must wait; ``idle`` when the plan has nothing for the human."""
+        is ready, ``idle`` when it must wait; ``idle`` when the plan has nothing for the human.
+        Asked several times a tick: remembered for this plan by what it reads of the world."""
+        w = self.world
+        if self._expected_plan is not self.schedule or len(self._expected) >= EXPECTED_MEMO:
+            self._expected_plan, self._expected = self.schedule, {}
+        key = (human, frozenset(w.done), frozenset(w.begun), frozenset(w.processes), frozenset(w.performer.items()))
+        hit = self._expected.get(key)
+        if hit is None:
+            hit = self._expected[key] = self._expect(human)
+        return set(hit)
+
+    def _expect(self, human: str) -> set[str]:
         w = self.world
         slots = self.remaining(human)
         if not slots:

@@ -17,11 +17,17 @@ polyline into a trajectory of one point per tick at the agent's speed.
 from __future__ import annotations
 
 import atexit
+import functools
 import os
 import zlib
 from typing import Any, Protocol
 
 import numpy as np
+
+try:
+    from numpy._core.multiarray import interp as _interp  # what np.interp calls, for float arrays
+except ImportError:  # pragma: no cover - another numpy layout
+    _interp = np.interp
 
 from xcook.compiler.layout import Cell
 from xcook.extras import need
@@ -99,12 +105,28 @@ def noisy_path(
 
 def timed(polyline: np.ndarray, start: np.ndarray, step: float, n: int) -> np.ndarray:
     """``n`` points along ``start -> polyline``, ``step`` apart (speed * tick), holding at the end."""
-    pts = np.vstack([start[None, :], polyline])
-    seg = np.diff(pts, axis=0)
-    lengths = np.hypot(seg[:, 0], seg[:, 1])
-    cum = np.concatenate([[0.0], np.cumsum(lengths)])
-    s = np.minimum(np.arange(n) * step, cum[-1])
-    return np.column_stack([np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])])
+    # this runs for every sample on every tick: numpy's ufuncs and compiled interp called directly
+    # (the same arithmetic as vstack / diff / cumsum / np.interp, without their Python wrappers)
+    pts = np.empty((len(polyline) + 1, 2))
+    pts[0] = start
+    pts[1:] = polyline
+    seg = pts[1:] - pts[:-1]
+    cum = np.empty(len(pts))
+    cum[0] = 0.0
+    np.add.accumulate(np.hypot(seg[:, 0], seg[:, 1]), out=cum[1:])
+    s = np.minimum(_distances(n, step), cum[-1])
+    out = np.empty((n, 2))
+    out[:, 0] = _interp(s, cum, pts[:, 0])
+    out[:, 1] = _interp(s, cum, pts[:, 1])
+    return out
+
+
+@functools.lru_cache(maxsize=256)
+def _distances(n: int, step: float) -> np.ndarray:
+    """``arange(n) * step`` (read-only: shared by the samples of a tick)."""
+    out = np.arange(n) * step
+    out.flags.writeable = False
+    return out
 
 
 # -- RRT* (OMPL) ------------------------------------------------------------------------------

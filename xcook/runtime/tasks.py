@@ -18,6 +18,8 @@ import networkx as nx
 
 from xcook.compiler import ir
 
+AVAILABLE_MEMO = 1024  # answers of TaskModel.available remembered (forgotten all at once beyond)
+
 
 @dataclass(frozen=True)
 class SubTask:
@@ -37,6 +39,8 @@ class TaskModel:
     parent: dict[str, str] = field(default_factory=dict)
     before: dict[str, list[str]] = field(default_factory=dict)  # node -> siblings that precede it
     subtask_of: dict[str, str] = field(default_factory=dict)  # terminal -> sub-task
+    _available: dict[tuple[str, frozenset[str], frozenset[str], frozenset[str] | None], list[str]] = field(
+        default_factory=dict, repr=False, compare=False)  # see available()
 
     @cached_property
     def agents(self) -> list[str]:
@@ -98,17 +102,25 @@ class TaskModel:
     def available(self, agent: str, done: set[str] | frozenset[str], busy: set[str] | None = None,
                   begun: set[str] | frozenset[str] | None = None) -> list[str]:
         """Sub-tasks the agent could take up now: not finished, not dead, ready, not taken by another.
-        ``begun``: the actions started so far (done or running; default ``done``)."""
-        busy = busy or set()
-        return [
-            sid
-            for sid, st in self.subtasks.items()
-            if agent in st.agents
-            and sid not in busy
-            and not self.finished(sid, done)
-            and not self.dead(sid, begun if begun is not None else done)
-            and self.ready(sid, done)
-        ]
+        ``begun``: the actions started so far (done or running; default ``done``). Asked several times
+        a tick with the same sets: the answers are remembered by the sets' contents."""
+        key = (agent, frozenset(done), frozenset(busy or ()), None if begun is None else frozenset(begun))
+        hit = self._available.get(key)
+        if hit is None:
+            busy = busy or set()
+            hit = [
+                sid
+                for sid, st in self.subtasks.items()
+                if agent in st.agents
+                and sid not in busy
+                and not self.finished(sid, done)
+                and not self.dead(sid, begun if begun is not None else done)
+                and self.ready(sid, done)
+            ]
+            if len(self._available) >= AVAILABLE_MEMO:
+                self._available.clear()
+            self._available[key] = hit
+        return list(hit)
 
     def remaining(self, done: set[str] | frozenset[str]) -> list[str]:
         return [s for s in self.subtasks if not self.finished(s, done) and not self.dead(s, done)]

@@ -56,6 +56,7 @@ from xcook.server.db import Committer, ParticipantRow, Store, TickRow
 from xcook.server.export import export
 from xcook.server.game import Game
 from xcook.server.protocol import MAX_BODY, MAX_RATE, Consent, Input, NewGame, Survey, parse_client
+from xcook.server.workers import Handle, Runner, Setup
 
 
 @dataclass
@@ -94,15 +95,22 @@ class Study:
     tries: int = 3  # training tries; 0: no training
     training_time: float = 60.0
     speed: float = 1.0  # game seconds per wall second (tests run faster than real time)
-    games: dict[str, tuple[int, Game]] = field(default_factory=dict)  # participant -> (session, game)
+    workers: int = 0  # processes computing the games' ticks (0: threads of this process; see workers.py)
+    games: dict[str, tuple[int, Handle]] = field(default_factory=dict)  # participant -> (session, game)
     connected: set[str] = field(default_factory=set)
     stats: Stats = field(default_factory=Stats)
     rng: secrets.SystemRandom = field(default_factory=secrets.SystemRandom)
     committer: Committer = field(init=False)
+    runner: Runner = field(init=False)
     _example: dict[str, object] | None = None
 
     def __post_init__(self) -> None:
         self.committer = Committer(self.store)
+        self.runner = Runner(Setup(self.aog, self.spec, self.params, self.training_time), self.workers)
+
+    def open_game(self, kind: str, condition: str, seed: int, participant: str) -> Handle:
+        """A new game (in this process or a worker process: :mod:`xcook.server.workers`)."""
+        return self.runner.open(kind, condition, seed, participant)
 
     def assign(self) -> str:
         counts = self.store.condition_counts(self.conditions)
@@ -120,23 +128,19 @@ class Study:
         for s in self.store.sessions():
             if s.outcome is not None:
                 continue
-            game = Game(self.aog, self.spec, s.kind, s.condition, s.seed, self.params, s.participant,
-                        training_time=self.training_time)
+            game = self.open_game(s.kind, s.condition, s.seed, s.participant)
             recorded = dict(self.store.ticks(s.id))
-            same = True
-            for tick, inputs in self.store.inputs(s.id):
-                game.inputs = [Input.model_validate({"type": "input", **i}) for i in inputs]
-                record, _, _ = game.step()
-                game.ack = game.received = game.applied
-                if not _same_tick(dumps(record), recorded[tick]):
-                    same = False
-                    break
+            played = self.store.inputs(s.id)
+            replayed = game.replay([[Input.model_validate({"type": "input", **i}) for i in inputs]
+                                    for _, inputs in played])
+            same = all(_same_tick(r, recorded[tick]) for r, (tick, _) in zip(replayed, played, strict=True))
             if same:
                 self.games[s.participant] = (s.id, game)
-                notes.append(f"session {s.id} ({s.participant}, {s.kind}): resumed at t = {game.episode.world.t:g} s")
+                notes.append(f"session {s.id} ({s.participant}, {s.kind}): resumed at t = {game.t:g} s")
             else:
+                game.close()
                 last = max(recorded, default=0)
-                outcome = Outcome(tick=last, t=round(last * game.episode.world.tick, 9), success=False,
+                outcome = Outcome(tick=last, t=round(last * game.tick, 9), success=False,
                                   reason="interrupted: the server stopped", data={"outcome": "interrupted"})
                 self.store.end_session(s.id, dumps(outcome))
                 notes.append(f"session {s.id} ({s.participant}, {s.kind}): closed as interrupted (its replay differs)")
@@ -300,8 +304,7 @@ def create_app(study: Study) -> FastAPI:
         elif p.phase != "main":
             raise HTTPException(409, f"the main task is not open (phase {p.phase})")
         seed = study.rng.randrange(2**31)
-        game = Game(study.aog, study.spec, body.kind, p.condition, seed, study.params, p.id,
-                    training_time=study.training_time)
+        game = study.open_game(body.kind, p.condition, seed, p.id)
         sid = study.store.add_session(p.id, body.kind, p.condition, seed, dumps(game.header()))
         study.games[p.id] = (sid, game)
         return {"session": sid, "kind": body.kind, "time_limit": game.kitchen()["time_limit"]}
@@ -365,7 +368,7 @@ def create_app(study: Study) -> FastAPI:
 async def _play(study: Study, ws: WebSocket, pid: str) -> None:
     sid, game = study.games[pid]
     await ws.send_json({"type": "start", "session": sid, **game.kitchen(),
-                        "resumed_at": game.episode.world.t})
+                        "resumed_at": game.t})
     reader = asyncio.create_task(_read(ws, game, study.speed))
     ticker = asyncio.create_task(_tick(study, ws, pid, sid, game))
     done, pending = await asyncio.wait({reader, ticker}, return_when=asyncio.FIRST_COMPLETED)
@@ -382,7 +385,7 @@ async def _play(study: Study, ws: WebSocket, pid: str) -> None:
             await ws.close()
 
 
-async def _read(ws: WebSocket, game: Game, speed: float) -> None:
+async def _read(ws: WebSocket, game: Handle, speed: float) -> None:
     """Validate every message; inputs wait for the next tick. Bad ones get an ``error`` reply.
     The rate limit is per second of game time (``speed`` game seconds pass per wall second)."""
     window: list[float] = []
@@ -411,9 +414,9 @@ async def _read(ws: WebSocket, game: Game, speed: float) -> None:
             await ws.send_json({"type": "pong"})
 
 
-async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> None:
+async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Handle) -> None:
     loop = asyncio.get_running_loop()
-    period = game.episode.world.tick / study.speed
+    period = game.tick / study.speed
     deadline = loop.time()
     while not game.done():
         deadline += period
@@ -423,18 +426,19 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
         elif delay < -5 * period:  # far behind (the machine stalled): start afresh, count the gap
             study.stats.late += int(-delay / period)
             deadline = loop.time()
-        record, messages, applied = game.step()
-        row = TickRow(sid, record.tick, dumps(record), applied, tuple(dumps(m) for m in messages))
+        step = await game.step()  # computed off the event loop (a thread, or a worker process)
+        row = TickRow(sid, step.tick, step.record, step.applied, tuple(dumps(m) for m in step.messages))
         await study.committer.commit(row)  # on disk before the state acknowledges the inputs
         game.ack = game.applied
-        await ws.send_json(game.state(record))
-        for m in messages:  # another human of the spec is simulated: what it is told is logged, not shown
+        await ws.send_json({**step.state, "ack": game.ack})
+        for m in step.messages:  # another human of the spec is simulated: what it is told is logged, not shown
             if m.receiver in (None, game.human):
                 await ws.send_json(_explanation(m, game.aog))
         study.stats.add(loop.time() - deadline, period)
     outcome = game.outcome()
     study.store.end_session(sid, dumps(outcome))
     del study.games[pid]
+    game.close()
     p = study.store.participant(pid)
     if game.kind == "training":
         if outcome.success:
