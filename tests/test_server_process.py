@@ -1,5 +1,6 @@
-"""``xcook serve`` as a real process: a websocket client plays, the server is killed with SIGKILL
-mid-session, and the export still has every tick the server had acknowledged."""
+"""``xcook serve`` as a real process (its games in its own process or in ``--workers 2`` processes): a
+websocket client plays, the server is killed with SIGKILL mid-session, and the export still has every
+tick the server had acknowledged; a restart on the database resumes the game."""
 
 from __future__ import annotations
 
@@ -30,9 +31,10 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _serve(db: Path, port: int) -> subprocess.Popen[bytes]:
+def _serve(db: Path, port: int, workers: int) -> subprocess.Popen[bytes]:
     proc = subprocess.Popen([sys.executable, "-m", "xcook", "serve", SALAD, "--port", str(port), "--db", str(db),
-                             "--admin-token", "T", "--tries", "0"], stderr=subprocess.DEVNULL)
+                             "--admin-token", "T", "--tries", "0", "--workers", str(workers)],
+                            stderr=subprocess.DEVNULL)
     for _ in range(200):
         try:
             httpx.get(f"http://127.0.0.1:{port}/api/kitchen", timeout=1.0)
@@ -43,14 +45,15 @@ def _serve(db: Path, port: int) -> subprocess.Popen[bytes]:
     raise AssertionError("the server did not start")
 
 
-def test_sigkill_mid_session_loses_no_acknowledged_tick(tmp_path: Path) -> None:
+@pytest.mark.parametrize("workers", [0, 2])  # the games in the server's process, or in 2 worker processes
+def test_sigkill_mid_session_loses_no_acknowledged_tick(tmp_path: Path, workers: int) -> None:
     db, port = tmp_path / "study.sqlite", _free_port()
-    proc = _serve(db, port)
+    proc = _serve(db, port, workers)
     try:
         base = f"http://127.0.0.1:{port}"
-        token = httpx.post(f"{base}/api/consent", json={"consent": True}).json()["token"]
+        token = httpx.post(f"{base}/api/consent", json={"consent": True}, timeout=60).json()["token"]
         auth = {"Authorization": f"Bearer {token}"}
-        assert httpx.post(f"{base}/api/game", json={"kind": "main"}, headers=auth).status_code == 200
+        assert httpx.post(f"{base}/api/game", json={"kind": "main"}, headers=auth, timeout=60).status_code == 200
         acked_tick, acked_seq, seq = 0, 0, 0
         with connect(f"ws://127.0.0.1:{port}/api/ws?token={token}") as ws:
             assert json.loads(ws.recv())["type"] == "start"
@@ -77,9 +80,9 @@ def test_sigkill_mid_session_loses_no_acknowledged_tick(tmp_path: Path) -> None:
     assert acked_seq in seqs and log.outcome is None  # unfinished: the server died
     # the server restarts on the same database: the game is rebuilt from its inputs and goes on
     stored = len(log.ticks)
-    proc = _serve(db, port)
+    proc = _serve(db, port, workers)
     try:
-        r = httpx.get(f"http://127.0.0.1:{port}/api/admin/progress", headers={"Authorization": "Bearer T"})
+        r = httpx.get(f"http://127.0.0.1:{port}/api/admin/progress", headers={"Authorization": "Bearer T"}, timeout=60)
         assert r.json()["participants"] == 1 and r.json()["open_games"] == 1
         with connect(f"ws://127.0.0.1:{port}/api/ws?token={token}") as ws:
             start = json.loads(ws.recv())

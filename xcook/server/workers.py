@@ -26,6 +26,7 @@ from typing import Any
 from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
+from xcook.phrasing import gerund
 from xcook.runtime.params import Params
 from xcook.server.game import Game
 from xcook.server.protocol import Input
@@ -193,6 +194,12 @@ class Runner:
         self.setup = setup
         self.pool = cf.ThreadPoolExecutor(THREADS, thread_name_prefix="xcook-tick") if workers == 0 else None
         self.workers = [Worker(setup, i) for i in range(workers)]
+        for w in self.workers:  # started together, each warming up (the first game's imports and tables)
+            try:
+                w.ready.result()
+            except RuntimeError as err:
+                self.close()
+                raise XcookError(f"worker process {w.index} did not start: {err}", Kind.IO) from None
 
     def open(self, kind: str, condition: str, seed: int, participant: str) -> Handle:
         s = self.setup
@@ -226,7 +233,8 @@ class Worker:
         self.process.start()
         child.close()
         self._calls = itertools.count(1)
-        self._waiting: dict[int, cf.Future[Any]] = {}
+        self.ready: cf.Future[Any] = cf.Future()  # answered (call 0) once the process has warmed up
+        self._waiting: dict[int, cf.Future[Any]] = {0: self.ready}
         self._lock = threading.Lock()
         self._reader = threading.Thread(target=self._read, name=f"xcook-worker-{index}-reader", daemon=True)
         self._reader.start()
@@ -270,8 +278,18 @@ class Worker:
 
 
 def _work(conn: multiprocessing.connection.Connection, setup: Setup) -> None:
-    """A worker process: its games, one call at a time, until the server closes the pipe."""
+    """A worker process: its games, one call at a time, until the server closes the pipe. First it plays
+    a tick of a game and words an action, so that the first participant's game does not wait for the
+    imports and the dictionaries loaded on first use."""
     games: dict[int, Game] = {}
+    try:
+        warm = Game(setup.aog, setup.spec, "main", "control", 0, setup.params, "-", training_time=setup.training_time)
+        advance(warm, [])
+        gerund("cut")
+        conn.send((0, True, None))
+    except Exception as err:  # noqa: BLE001 - the server is told (the spec was checked before: unlikely)
+        conn.send((0, False, RuntimeError(f"{type(err).__name__}: {err}")))
+        return
     while True:
         try:
             rid, op, gid, arg = conn.recv()
