@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures as cf
+import contextlib
 import itertools
 import multiprocessing
 import multiprocessing.connection
@@ -264,17 +265,21 @@ class Worker:
                     fut.set_result(value)
                 else:
                     fut.set_exception(value)
-        with self._lock:  # the process died: nobody gets an answer
+        self.conn.close()
+        with self._lock:  # the process ended: nobody gets an answer
             waiting, self._waiting = self._waiting, {}
         for fut in waiting.values():
             fut.set_exception(XcookError(f"worker process {self.index} stopped", Kind.IO))
 
     def stop(self) -> None:
-        self.conn.close()
+        """Ask the process to end (its end of the pipe closes: the reader thread stops), then wait."""
+        with self._lock, contextlib.suppress(OSError):
+            self.conn.send((0, "stop", 0, None))
         self.process.join(5)
         if self.process.is_alive():
             self.process.kill()
             self.process.join(5)
+        self._reader.join(5)
 
 
 def _work(conn: multiprocessing.connection.Connection, setup: Setup) -> None:
@@ -294,6 +299,8 @@ def _work(conn: multiprocessing.connection.Connection, setup: Setup) -> None:
         try:
             rid, op, gid, arg = conn.recv()
         except (EOFError, OSError):
+            return
+        if op == "stop":
             return
         try:
             value: object = None
