@@ -73,7 +73,7 @@ def _log_with(tmp: Path, name: str, **header: object) -> Path:
 
 
 def test_no_csv_any_command_writes_holds_a_formula(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """export (surveys.csv, training.csv), study analyze (results.csv, explanations.csv), a simulated
+    """export (surveys.csv, training.csv, quiz.csv, participants.csv), study analyze (results.csv, explanations.csv), a simulated
     study and a sweep: participants' text and ids, and conditions from log headers, arrive as text."""
     db = make_db(tmp_path / "study.sqlite", {
         "@SUM(A1)": {"survey": {**SURVEY, "comments": "=cmd|' /C calc'!A0\x00\x1b"}},
@@ -98,7 +98,7 @@ def test_no_csv_any_command_writes_holds_a_formula(tmp_path: Path, capsys: pytes
                  "--out", str(tmp_path / "sweep"), "--quiet", "--max-time", "20"]) == 0
     capsys.readouterr()
     written = sorted(tmp_path.rglob("*.csv"))
-    assert len(written) == 8, written
+    assert len(written) == 10, written  # export: surveys, training, quiz, participants
     for path in written:
         assert formula_cells(path) == [], path
     sweep = list(csv.DictReader((tmp_path / "sweep" / "sweep.csv").open(newline="")))

@@ -78,7 +78,8 @@ def test_the_admin_zip_holds_only_plain_relative_names(tmp_path: Path) -> None:
     r = TestClient(create_app(study)).get("/api/admin/export", headers={"Authorization": f"Bearer {ADMIN}"})
     assert r.status_code == 200
     names = zipfile.ZipFile(io.BytesIO(r.content)).namelist()
-    assert sorted(names) == ["logs/abs-EVIL-2.jsonl", "logs/x-EVIL-1.jsonl", "surveys.csv", "training.csv"]
+    assert sorted(names) == ["logs/abs-EVIL-2.jsonl", "logs/x-EVIL-1.jsonl", "participants.csv", "quiz.csv",
+                            "surveys.csv", "training.csv"]
 
 
 def test_export_never_writes_into_its_database(base_db: Path, tmp_path: Path,

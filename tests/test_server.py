@@ -142,7 +142,9 @@ def test_conditions_are_assigned_balanced(study: Study) -> None:
     for _ in range(9):
         _join(client)
     assert study.store.condition_counts(study.conditions) == {"control": 3, "heuristic": 3, "mind": 3}
-    assert client.post("/api/consent", json={"consent": False}).status_code == 400
+    declined = client.post("/api/consent", json={"consent": False})  # nothing stored, no slot taken
+    assert declined.status_code == 200 and declined.json()["phase"] == "declined"
+    assert len(study.store.details()) == 9
     assert client.post("/api/consent", json={"consent": "yes"}).status_code == 422  # was taken as consent
     assert client.post("/api/consent", json={"consent": 1}).status_code == 422
 

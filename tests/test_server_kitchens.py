@@ -111,7 +111,8 @@ def test_a_complete_session_on_an_unfamiliar_kitchen(spec: Path, condition: str,
     you, robots = end["start"]["you"], [a.name for a in study.aog.agents if a.kind == "robot"]
     assert all(states[0]["agents"][r]["pos"] != states[-1]["agents"][r]["pos"] or
                any(s["agents"][r]["action"] not in ("wait", "move") for s in states) for r in robots)
-    assert client.post("/api/survey", json=SURVEY, headers=_auth(token)).status_code == 200
+    asked = {k: v for k, v in SURVEY.items() if k != "helpful" or condition != "control"}  # control: no explanations
+    assert client.post("/api/survey", json=asked, headers=_auth(token)).status_code == 200
     (path,) = _replays_the_served_explanations(study, tmp_path / "out")
     log = read_log(path)
     assert log.header.condition == condition and log.header.source.details["agent"] == you

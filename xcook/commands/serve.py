@@ -1,5 +1,5 @@
-"""``xcook serve SPEC --port P --db study.sqlite [--admin-token T] [--model M]``: the online user study
-(the collaborative cooking game in the browser); see docs/server.md."""
+"""``xcook serve SPEC --port P --db study.sqlite [--study study.yaml] [--admin-token T] [--model M]``: the
+online user study (the collaborative cooking game in the browser); see docs/server.md."""
 
 from __future__ import annotations
 
@@ -20,14 +20,18 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1; 0.0.0.0: all)")
     p.add_argument("--db", required=True, metavar="FILE", help="the study database (SQLite; created if missing)")
     p.add_argument("--admin-token", metavar="T", help="the admin token (default: a random one, printed)")
+    p.add_argument("--study", metavar="FILE", help="the study file (YAML: consent, conditions, quiz, survey, checks, "
+                   "platform codes; see studies/example.yaml); default: the built-in protocol")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--model", metavar="M", help="a mind model (xcook-model/1, from xcook fit)")
     src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
-    p.add_argument("--conditions", type=_conditions, default=CONDITIONS,
-                   help=f"conditions to assign, comma-separated (default {','.join(CONDITIONS)})")
-    p.add_argument("--tries", type=A.integer(0, 100), default=3,
-                   help="training tries (default 3; 0: no training, the main task follows the instructions)")
-    p.add_argument("--training-time", type=A.seconds, default=60.0, help="seconds per training try (default 60)")
+    p.add_argument("--conditions", type=_conditions,
+                   help=f"conditions to assign, comma-separated (default: the study file's, else {','.join(CONDITIONS)})")
+    p.add_argument("--tries", type=A.integer(0, 100),
+                   help="training tries (default: the study file's, else 3; 0: no training, the main task follows "
+                   "the instructions)")
+    p.add_argument("--training-time", type=A.seconds,
+                   help="seconds per training try (default: the study file's, else 60)")
     p.add_argument("--speed", type=_speed, default=1.0, metavar="X",
                    help=f"game seconds per wall second, in [{MIN_SPEED:g}, {MAX_SPEED:g}] (default 1: real time; "
                    "faster for tests and demos)")
@@ -80,17 +84,24 @@ def run(args: argparse.Namespace) -> int:
         print(w.render(), file=sys.stderr)
     from xcook.evaluation.model import runtime_params
 
+    from xcook.server.studyfile import DEFAULT_STUDY, read_study
+
+    file = read_study(args.study) if args.study else DEFAULT_STUDY
     params = runtime_params(args.model, args.params, compiled.aog.name)
-    conditions: tuple[str, ...] = args.conditions
-    for kind in ("main", "training") if args.tries else ("main",):  # the spec can be played
-        Game(compiled.aog, args.spec[0], kind, conditions[0], 0, params, "-", training_time=args.training_time)
+    if file.time_limit is not None:
+        params = params.model_copy(update={"max_time": file.time_limit})
+    conditions: tuple[str, ...] = args.conditions or tuple(file.conditions)
+    tries: int = file.tries if args.tries is None else args.tries
+    training_time: float = file.training_time if args.training_time is None else args.training_time
+    for kind in ("main", "training") if tries else ("main",):  # the spec can be played
+        Game(compiled.aog, args.spec[0], kind, conditions[0], 0, params, "-", training_time=training_time)
     sock = _listen(args.host, args.port)
     try:
         store = Store(args.db)
         try:
             study = Study(compiled.aog, args.spec[0], store, args.admin_token or secrets.token_urlsafe(24),
-                          params=params, conditions=conditions, tries=args.tries, training_time=args.training_time,
-                          speed=args.speed)
+                          params=params, conditions=conditions, tries=tries, training_time=training_time,
+                          speed=args.speed, file=file)
             for note in study.recover():
                 print(note, file=sys.stderr)
             if not args.admin_token:

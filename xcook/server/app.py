@@ -44,6 +44,7 @@ from fastapi import FastAPI, Header, HTTPException, Request, WebSocket, WebSocke
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
 from fastapi.routing import APIRoute
+from pydantic import ValidationError
 
 from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
@@ -52,10 +53,15 @@ from xcook.logs.match import aog_digest
 from xcook.logs.schema import Message, Outcome, dumps
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.params import DEFAULT, Params
+from xcook.server import dashboard
 from xcook.server.db import Committer, ParticipantRow, Store, TickRow
 from xcook.server.export import export
 from xcook.server.game import Game
-from xcook.server.protocol import MAX_BODY, MAX_RATE, Consent, Input, NewGame, Survey, parse_client
+from xcook.server.protocol import MAX_BODY, MAX_RATE, Consent, Input, NewGame, Ping, QuizAnswers, parse_client
+from xcook.server.recruit import ending, recruit, with_recruit
+from xcook.server.studyfile import DEFAULT_STUDY, StudyFile
+
+ACTIVE = ("instructions", "training", "main", "survey")  # phases a participant may leave the study in
 
 
 @dataclass
@@ -94,8 +100,10 @@ class Study:
     tries: int = 3  # training tries; 0: no training
     training_time: float = 60.0
     speed: float = 1.0  # game seconds per wall second (tests run faster than real time)
+    file: StudyFile = DEFAULT_STUDY  # the study file (consent, quiz, survey, checks, platform, timeout)
     games: dict[str, tuple[int, Game]] = field(default_factory=dict)  # participant -> (session, game)
     connected: set[str] = field(default_factory=set)
+    latency: dict[str, list[float]] = field(default_factory=dict)  # participant -> round trips (ms) not yet stored
     stats: Stats = field(default_factory=Stats)
     rng: secrets.SystemRandom = field(default_factory=secrets.SystemRandom)
     committer: Committer = field(init=False)
@@ -103,11 +111,48 @@ class Study:
 
     def __post_init__(self) -> None:
         self.committer = Committer(self.store)
+        config = self.file.model_dump_json()
+        stored = self.store.get_meta("study")
+        if stored not in (None, config) and self.store.details():
+            raise XcookError(f"{self.store.path}: its participants took part under another study file (its "
+                             f"consent, survey, checks or codes differ): serve it with that file, or give another "
+                             f"--db", Kind.BAD_VALUE)
+        self.store.set_meta("study", config)
 
     def assign(self) -> str:
+        """A condition among those furthest below their share of the participants who finished or may
+        still finish (a dropout's slot goes to the next participant)."""
         counts = self.store.condition_counts(self.conditions)
-        low = min(counts.values())
-        return self.rng.choice([c for c in self.conditions if counts[c] == low])
+        share = {c: counts[c] / self.file.conditions.get(c, 1) for c in self.conditions}
+        low = min(share.values())
+        return self.rng.choice([c for c in self.conditions if share[c] == low])
+
+    def close_inactive(self, now: float | None = None) -> list[str]:
+        """Close the study of every participant not connected and with no request for the inactivity
+        timeout (its game ends as abandoned, its phase becomes ``dropped``, the stage it left at is
+        kept). Returns the participants closed."""
+        timeout = self.file.inactivity_timeout
+        closed = []
+        for p in self.store.inactive((now or time.time()) - timeout, ACTIVE):
+            if p.id in self.connected:
+                continue
+            sid = None
+            if p.id in self.games:
+                sid, game = self.games.pop(p.id)
+                w = game.episode.world
+                self.store.end_session(sid, dumps(Outcome(tick=w.step_index, t=w.t, success=False,
+                                                          reason=f"abandoned: inactive for {timeout:g} s",
+                                                          data={"outcome": "abandoned"})))
+            self.store.event(p.id, sid, "timeout")
+            self.store.end_participant(p.id, "dropped", f"inactive for more than {timeout:g} s", stage=p.phase)
+            closed.append(p.id)
+        return closed
+
+    def store_latency(self, pid: str, session: int | None) -> None:
+        """The round trips measured since the last call, as one ``rtt`` event (a JSON list of ms)."""
+        samples = self.latency.pop(pid, [])
+        if samples:
+            self.store.event(pid, session, "rtt", json.dumps([round(x, 1) for x in samples[-500:]]))
 
     def recover(self) -> list[str]:
         """After a restart: rebuild every unfinished game by replaying its recorded inputs (the
@@ -230,7 +275,18 @@ def _validation_error(request: Request, exc: Exception) -> JSONResponse:
 
 
 def create_app(study: Study) -> FastAPI:
-    app = FastAPI(title="xcook study", docs_url=None, redoc_url=None, max_body_size=MAX_BODY)
+    @contextlib.asynccontextmanager
+    async def lifespan(_: FastAPI) -> Any:
+        async def sweep() -> None:  # the inactivity timeout, checked a few times per timeout
+            while True:
+                await asyncio.sleep(min(30.0, study.file.inactivity_timeout / 4))
+                await asyncio.to_thread(study.close_inactive)
+
+        task = asyncio.create_task(sweep())
+        yield
+        task.cancel()
+
+    app = FastAPI(title="xcook study", docs_url=None, redoc_url=None, max_body_size=MAX_BODY, lifespan=lifespan)
     app.router.route_class = StrictJSONRoute
     app.add_exception_handler(RequestValidationError, _validation_error)
     page = resources.files("xcook.server").joinpath("static")
@@ -240,6 +296,7 @@ def create_app(study: Study) -> FastAPI:
         row = study.store.participant_by_token(_bearer(authorization))
         if row is None:
             raise HTTPException(403, "unknown session token")
+        study.store.seen(row.id)
         return row
 
     def admin(authorization: str | None) -> None:
@@ -250,9 +307,13 @@ def create_app(study: Study) -> FastAPI:
     def index() -> str:
         return page.joinpath("index.html").read_text(encoding="utf-8")
 
+    @app.get("/dashboard", response_class=HTMLResponse)
+    def dashboard_page() -> str:
+        return page.joinpath("dashboard.html").read_text(encoding="utf-8")
+
     @app.get("/static/{name}")
     def static(name: str) -> Response:
-        kinds = {".js": "text/javascript", ".css": "text/css"}
+        kinds = {".js": "text/javascript", ".css": "text/css", ".svg": "image/svg+xml"}
         suffix = Path(name).suffix
         f = page.joinpath(name)
         if suffix not in kinds or "/" in name or not f.is_file():
@@ -263,21 +324,63 @@ def create_app(study: Study) -> FastAPI:
     def kitchen() -> dict[str, object]:
         return Game(study.aog, study.spec, "training", study.conditions[0], 0, study.params, "-").kitchen()
 
+    @app.get("/api/study")
+    def about() -> dict[str, object]:
+        """What the page shows before the consent (and the quiz's questions, without their answers)."""
+        f = study.file
+        quiz = [{"id": q.id, "text": q.text, "options": q.options} for q in f.quiz.questions] if f.quiz else []
+        return {"title": f.title, "consent": f.consent.model_dump(), "keyboard_required": f.keyboard_required,
+                "platform": f.platform.name, "quiz": quiz, "tries": study.tries, "training_time": study.training_time}
+
     @app.post("/api/consent")
     def consent(body: Consent) -> dict[str, object]:
-        if not body.consent:
-            raise HTTPException(400, "the study needs your consent; thank you for your time")
-        token, pid = secrets.token_urlsafe(32), secrets.token_hex(6)
-        phase = "instructions" if study.tries else "main"  # no training: the main task opens at once
+        platform = study.file.platform
+        if not body.consent:  # nothing is stored; the platform's "no consent" code, where it has one
+            code = platform.no_consent_code
+            return {"phase": "declined", "code": code, "redirect": platform.url(code)}
+        r = recruit(body.recruitment)
+        token = secrets.token_urlsafe(32)
         with starting:  # the conditions stay balanced when participants consent at once
-            study.store.add_participant(pid, token, study.assign(), phase)
-        return {"token": token, "participant": pid, "phase": phase}
+            back = study.store.by_platform_id(r.platform, r.platform_id) if r.platform else None
+            if back is not None:  # the same platform id again: its own session, not a second enrolment
+                study.store.new_token(back.id, token, body.viewport)
+                return {"token": token, "participant": back.id, "phase": back.phase, "resumed": True}
+            pid = secrets.token_hex(6)
+            phase = "instructions" if study.tries or study.file.quiz else "main"  # no training, no quiz: the task
+            study.store.add_participant(pid, token, study.assign(), phase, r, body.viewport)
+        return {"token": token, "participant": pid, "phase": phase, "resumed": False}
 
     @app.get("/api/me")
     def whoami(authorization: str | None = Header(default=None)) -> dict[str, object]:
         p = me(authorization)
+        f = study.file
+        items = [i.model_dump(exclude={"conditions"}) for i in f.items(p.condition)]
+        manipulation = f.manipulation if f.manipulation and p.condition in f.manipulation.expected else None
         return {"participant": p.id, "phase": p.phase, "tries_left": study.tries - p.training_tries,
-                "training_passed": p.training_passed, "playing": p.id in study.games}
+                "training_passed": p.training_passed, "playing": p.id in study.games,
+                "quiz_needed": f.quiz is not None and not p.quiz_passed,
+                "quiz_attempts_left": f.quiz.attempts - p.quiz_attempts if f.quiz else 0,
+                "survey": items, "attention": f.attention.text if f.attention else None,
+                "manipulation": manipulation.model_dump(include={"text", "options"}) if manipulation else None,
+                **ending(f.platform, p)}
+
+    @app.post("/api/quiz")
+    def quiz(body: QuizAnswers, authorization: str | None = Header(default=None)) -> dict[str, object]:
+        p = me(authorization)
+        q = study.file.quiz
+        if q is None or p.quiz_passed or p.phase != "instructions":
+            raise HTTPException(409, f"no quiz to answer (phase {p.phase})")
+        unknown = set(body.answers) - {x.id for x in q.questions}
+        if unknown:
+            return _refused(f"no question {sorted(unknown)[0][:40]!r} in the quiz", ["body", "answers"])
+        wrong = sum(body.answers.get(x.id) != x.answer for x in q.questions)
+        attempts = study.store.add_quiz(p.id, body.answers, wrong == 0)
+        if wrong == 0 and not study.tries:
+            study.store.set_phase(p.id, "main")  # no training: the task opens
+        elif wrong and attempts >= q.attempts:
+            study.store.end_participant(p.id, "excluded", f"the quiz failed {attempts} times", stage="quiz")
+        phase = study.store.participant(p.id).phase
+        return {"passed": wrong == 0, "wrong": wrong, "attempts_left": max(0, q.attempts - attempts), "phase": phase}
 
     @app.get("/api/example")
     def example() -> dict[str, object]:
@@ -291,6 +394,8 @@ def create_app(study: Study) -> FastAPI:
     def _new_game(body: NewGame, p: ParticipantRow) -> dict[str, object]:
         if p.id in study.games:
             raise HTTPException(409, "a game is already running: connect to the websocket to play it")
+        if study.file.quiz is not None and not p.quiz_passed:
+            raise HTTPException(409, "answer the quiz on the instructions first")
         if body.kind == "training":
             if p.phase not in ("instructions", "training") or p.training_passed:
                 raise HTTPException(409, f"training is over (phase {p.phase})")
@@ -302,17 +407,29 @@ def create_app(study: Study) -> FastAPI:
         seed = study.rng.randrange(2**31)
         game = Game(study.aog, study.spec, body.kind, p.condition, seed, study.params, p.id,
                     training_time=study.training_time)
-        sid = study.store.add_session(p.id, body.kind, p.condition, seed, dumps(game.header()))
+        header = with_recruit(game.header(), study.store.recruit(p.id))
+        sid = study.store.add_session(p.id, body.kind, p.condition, seed, dumps(header))
         study.games[p.id] = (sid, game)
         return {"session": sid, "kind": body.kind, "time_limit": game.kitchen()["time_limit"]}
 
     @app.post("/api/survey")
-    def survey(body: Survey, authorization: str | None = Header(default=None)) -> dict[str, object]:
+    def survey(body: dict[str, Any], authorization: str | None = Header(default=None)) -> dict[str, object]:
         p = me(authorization)
         if p.phase != "survey":
             raise HTTPException(409, f"the survey is not open (phase {p.phase})")
-        study.store.add_survey(p.id, body.model_dump())
-        return {"phase": "done"}
+        try:  # the items asked under the participant's condition, and the checks
+            answers = study.file.survey_model(p.condition).model_validate(body).model_dump()
+        except ValidationError as err:
+            raise RequestValidationError(err.errors()) from None
+        study.store.add_survey(p.id, answers, study.file.checks(p.condition, answers))
+        return {"phase": "done", **ending(study.file.platform, study.store.participant(p.id))}
+
+    @app.get("/api/admin/participants")
+    def participants(authorization: str | None = Header(default=None)) -> dict[str, object]:
+        admin(authorization)
+        rows = dashboard.rows(study.store)
+        return {"participants": rows, "conditions": dashboard.totals(rows, study.conditions),
+                "open_games": len(study.games), "playing": len(study.connected)}
 
     @app.get("/api/admin/progress")
     def progress(authorization: str | None = Header(default=None)) -> dict[str, object]:
@@ -354,10 +471,15 @@ def create_app(study: Study) -> FastAPI:
             await ws.close(code=4409)
             return
         study.connected.add(p.id)
+        sid = study.games[p.id][0]
+        study.store.event(p.id, sid, "connect")
         try:
             await _play(study, ws, p.id)
         finally:
             study.connected.discard(p.id)
+            study.store_latency(p.id, sid)
+            study.store.event(p.id, sid, "disconnect")
+            study.store.seen(p.id)
 
     return app
 
@@ -366,7 +488,7 @@ async def _play(study: Study, ws: WebSocket, pid: str) -> None:
     sid, game = study.games[pid]
     await ws.send_json({"type": "start", "session": sid, **game.kitchen(),
                         "resumed_at": game.episode.world.t})
-    reader = asyncio.create_task(_read(ws, game, study.speed))
+    reader = asyncio.create_task(_read(ws, game, study.speed, study.latency.setdefault(pid, [])))
     ticker = asyncio.create_task(_tick(study, ws, pid, sid, game))
     done, pending = await asyncio.wait({reader, ticker}, return_when=asyncio.FIRST_COMPLETED)
     for t in pending:
@@ -382,9 +504,10 @@ async def _play(study: Study, ws: WebSocket, pid: str) -> None:
             await ws.close()
 
 
-async def _read(ws: WebSocket, game: Game, speed: float) -> None:
+async def _read(ws: WebSocket, game: Game, speed: float, latency: list[float]) -> None:
     """Validate every message; inputs wait for the next tick. Bad ones get an ``error`` reply.
-    The rate limit is per second of game time (``speed`` game seconds pass per wall second)."""
+    The rate limit is per second of game time (``speed`` game seconds pass per wall second). A
+    ping's measured round trip goes to ``latency``."""
     window: list[float] = []
     while True:
         frame = await ws.receive()
@@ -407,7 +530,9 @@ async def _read(ws: WebSocket, game: Game, speed: float) -> None:
                 continue
             game.received = msg.seq
             game.inputs.append(msg)
-        else:
+        elif isinstance(msg, Ping):
+            if msg.rtt is not None:
+                latency.append(msg.rtt)
             await ws.send_json({"type": "pong"})
 
 
@@ -440,7 +565,7 @@ async def _tick(study: Study, ws: WebSocket, pid: str, sid: int, game: Game) -> 
         if outcome.success:
             study.store.set_phase(pid, "main", passed=True)
         elif p.training_tries >= study.tries:
-            study.store.set_phase(pid, "excluded")
+            study.store.end_participant(pid, "excluded", f"the training failed {p.training_tries} times", "training")
     else:
         study.store.set_phase(pid, "survey")
     phase = study.store.participant(pid).phase

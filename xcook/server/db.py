@@ -32,10 +32,18 @@ from pathlib import Path
 
 from xcook.diagnostics import Kind, XcookError
 
+# participants' columns added after the first version (a database without them gains them when serve opens it)
+ADDED = (("platform", "TEXT NOT NULL DEFAULT ''"), ("platform_id", "TEXT NOT NULL DEFAULT ''"),
+         ("study_id", "TEXT NOT NULL DEFAULT ''"), ("platform_session", "TEXT NOT NULL DEFAULT ''"),
+         ("last_seen", "REAL"), ("ended", "REAL"), ("end_reason", "TEXT NOT NULL DEFAULT ''"),
+         ("dropout_stage", "TEXT NOT NULL DEFAULT ''"), ("quiz_attempts", "INTEGER NOT NULL DEFAULT 0"),
+         ("quiz_passed", "INTEGER"), ("attention_ok", "INTEGER"), ("manipulation_ok", "INTEGER"),
+         ("viewport", "TEXT NOT NULL DEFAULT ''"))
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS participants (
   id TEXT PRIMARY KEY, token_hash TEXT UNIQUE NOT NULL, condition TEXT NOT NULL, created REAL NOT NULL,
-  phase TEXT NOT NULL, training_tries INTEGER NOT NULL DEFAULT 0, training_passed INTEGER NOT NULL DEFAULT 0);
+  phase TEXT NOT NULL, training_tries INTEGER NOT NULL DEFAULT 0, training_passed INTEGER NOT NULL DEFAULT 0,
+  {added});
 CREATE TABLE IF NOT EXISTS sessions (
   id INTEGER PRIMARY KEY AUTOINCREMENT, participant TEXT NOT NULL REFERENCES participants(id),
   kind TEXT NOT NULL, condition TEXT NOT NULL, seed INTEGER NOT NULL, header TEXT NOT NULL,
@@ -47,9 +55,16 @@ CREATE TABLE IF NOT EXISTS explanations (
   session INTEGER NOT NULL REFERENCES sessions(id), tick INTEGER NOT NULL, record TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS surveys (
   participant TEXT PRIMARY KEY REFERENCES participants(id), answers TEXT NOT NULL, created REAL NOT NULL);
-"""
+CREATE TABLE IF NOT EXISTS quiz (
+  participant TEXT NOT NULL REFERENCES participants(id), attempt INTEGER NOT NULL, answers TEXT NOT NULL,
+  passed INTEGER NOT NULL, created REAL NOT NULL, PRIMARY KEY (participant, attempt));
+CREATE TABLE IF NOT EXISTS events (
+  participant TEXT NOT NULL REFERENCES participants(id), session INTEGER, kind TEXT NOT NULL, wall REAL NOT NULL,
+  value TEXT NOT NULL DEFAULT '');
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+""".replace("{added}", ", ".join(f"{name} {kind}" for name, kind in ADDED))
 
-TABLES = frozenset({"participants", "sessions", "ticks", "explanations", "surveys"})
+TABLES = frozenset({"participants", "sessions", "ticks", "explanations", "surveys", "quiz", "events", "meta"})
 
 
 def _columns(db: sqlite3.Connection, table: str) -> tuple[str, ...]:
@@ -89,6 +104,20 @@ class ParticipantRow:
     phase: str
     training_tries: int
     training_passed: bool
+    quiz_attempts: int = 0
+    quiz_passed: bool = False
+    platform: str = ""
+    platform_id: str = ""
+
+
+@dataclass(frozen=True)
+class Recruit:
+    """Who recruited a participant, from the URL it arrived with (empty: nobody)."""
+
+    platform: str = ""  # prolific | mturk
+    platform_id: str = ""  # PROLIFIC_PID | workerId
+    study_id: str = ""  # STUDY_ID | hitId
+    session_id: str = ""  # SESSION_ID | assignmentId
 
 
 @dataclass(frozen=True)
@@ -179,6 +208,10 @@ class Store:
                 raise XcookError(f"{path}: not a study database (it has the table(s) "
                                  f"{', '.join(sorted(tables - TABLES))}; a study database has "
                                  f"{', '.join(sorted(TABLES))})", Kind.IO)
+            had = _columns(self._db, "participants")
+            if had and "platform" not in had:  # written by an earlier version: gains the new columns
+                for name, kind in ADDED:
+                    self._db.execute(f"ALTER TABLE participants ADD COLUMN {name} {kind}")
             self._db.executescript(SCHEMA)
         except (sqlite3.DatabaseError, UnicodeDecodeError) as err:  # a damaged schema: names not UTF-8
             raise XcookError(f"{path}: not a study database: {err}", Kind.IO) from None
@@ -254,10 +287,97 @@ class Store:
 
     # -- participants -------------------------------------------------------------------------
 
-    def add_participant(self, pid: str, token: str, condition: str, phase: str = "instructions") -> None:
+    def add_participant(self, pid: str, token: str, condition: str, phase: str = "instructions",
+                        recruit: Recruit | None = None, viewport: str = "") -> None:
+        r = recruit or Recruit()
+        now = time.time()
         with self._tx() as db:
-            db.execute("INSERT INTO participants (id, token_hash, condition, created, phase) VALUES (?,?,?,?,?)",
-                       (pid, token_hash(token), condition, time.time(), phase))
+            db.execute("INSERT INTO participants (id, token_hash, condition, created, phase, platform, platform_id, "
+                       "study_id, platform_session, last_seen, viewport) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+                       (pid, token_hash(token), condition, now, phase, r.platform, r.platform_id, r.study_id,
+                        r.session_id, now, viewport))
+
+    def by_platform_id(self, platform: str, platform_id: str) -> ParticipantRow | None:
+        """The participant a recruitment platform's id enrolled (the first one, if several)."""
+        row = self._one("SELECT id FROM participants WHERE platform = ? AND platform_id = ? ORDER BY created",
+                        (platform, platform_id))
+        return None if row is None else self.participant(str(row[0]))
+
+    def recruit(self, pid: str) -> Recruit:
+        row = self._one("SELECT platform, platform_id, study_id, platform_session FROM participants WHERE id = ?",
+                        (pid,))
+        return Recruit() if row is None else Recruit(*(str(x) for x in row))
+
+    def new_token(self, pid: str, token: str, viewport: str) -> None:
+        """A returning participant's new session token (the old one no longer opens the session)."""
+        with self._tx() as db:
+            db.execute("UPDATE participants SET token_hash = ?, viewport = ?, last_seen = ? WHERE id = ?",
+                       (token_hash(token), viewport, time.time(), pid))
+
+    def seen(self, pid: str) -> None:
+        with self._tx() as db:
+            db.execute("UPDATE participants SET last_seen = ? WHERE id = ?", (time.time(), pid))
+
+    def inactive(self, before: float, phases: Sequence[str]) -> list[ParticipantRow]:
+        """The participants in one of ``phases`` with no sign of life since ``before`` (wall seconds)."""
+        marks = ",".join("?" * len(phases))
+        rows = self._all(f"SELECT id FROM participants WHERE phase IN ({marks}) AND COALESCE(last_seen, created) < ?",
+                         (*phases, before))
+        return [self.participant(str(r[0])) for r in rows]
+
+    def end_participant(self, pid: str, phase: str, reason: str, stage: str = "") -> None:
+        """The participant's study is over (done, excluded, dropped): when, why, at which stage it left."""
+        with self._tx() as db:
+            db.execute("UPDATE participants SET phase = ?, ended = ?, end_reason = ?, dropout_stage = ? WHERE id = ?",
+                       (phase, time.time(), reason, stage, pid))
+
+    def add_quiz(self, pid: str, answers: dict[str, str], passed: bool) -> int:
+        """One attempt at the comprehension quiz; returns the attempts so far."""
+        with self._tx() as db:
+            n = int(db.execute("SELECT quiz_attempts FROM participants WHERE id = ?", (pid,)).fetchone()[0]) + 1
+            db.execute("INSERT INTO quiz (participant, attempt, answers, passed, created) VALUES (?,?,?,?,?)",
+                       (pid, n, json.dumps(answers), int(passed), time.time()))
+            db.execute("UPDATE participants SET quiz_attempts = ?, quiz_passed = ? WHERE id = ?", (n, int(passed), pid))
+        return n
+
+    def quiz(self) -> list[tuple[str, int, str, bool]]:
+        """(participant, attempt, answers as JSON text, passed) of every quiz attempt."""
+        rows = self._all("SELECT participant, attempt, answers, passed FROM quiz ORDER BY participant, attempt")
+        with self.reading("quiz"):
+            return [(str(r[0]), int(r[1]), str(r[2]), bool(r[3])) for r in rows]  # type: ignore[call-overload]
+
+    def event(self, pid: str, session: int | None, kind: str, value: str = "") -> None:
+        """Something the export reports: ``connect``, ``disconnect``, ``rtt`` (ms), ``timeout``."""
+        with self._tx() as db:
+            db.execute("INSERT INTO events (participant, session, kind, wall, value) VALUES (?,?,?,?,?)",
+                       (pid, session, kind, time.time(), value))
+
+    def events(self) -> list[tuple[str, int | None, str, float, str]]:
+        rows = self._all("SELECT participant, session, kind, wall, value FROM events ORDER BY rowid")
+        with self.reading("events"):
+            return [(str(r[0]), None if r[1] is None else int(r[1]), str(r[2]), float(r[3]), str(r[4]))  # type: ignore[call-overload, arg-type]
+                    for r in rows]
+
+    def details(self) -> list[dict[str, object]]:
+        """Every participant's row (but the token's hash), in the order they came."""
+        names = [c for c in COLUMNS["participants"] if c != "token_hash"]
+        rows = self._all(f"SELECT {', '.join(names)} FROM participants ORDER BY created")
+        return [dict(zip(names, r, strict=True)) for r in rows]
+
+    def session_times(self) -> list[tuple[str, str, float, float | None]]:
+        """(participant, kind, started, ended) of every session, wall-clock seconds."""
+        rows = self._all("SELECT participant, kind, started, ended FROM sessions ORDER BY id")
+        with self.reading("sessions"):
+            return [(str(r[0]), str(r[1]), float(r[2]), None if r[3] is None else float(r[3]))  # type: ignore[arg-type]
+                    for r in rows]
+
+    def get_meta(self, key: str) -> str | None:
+        row = self._one("SELECT value FROM meta WHERE key = ?", (key,))
+        return None if row is None else str(row[0])
+
+    def set_meta(self, key: str, value: str) -> None:
+        with self._tx() as db:
+            db.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?,?)", (key, value))
 
     def participant_by_token(self, token: str) -> ParticipantRow | None:
         return self._participant("token_hash", token_hash(token))
@@ -268,14 +388,18 @@ class Store:
         return row
 
     def _participant(self, column: str, value: str) -> ParticipantRow | None:
-        row = self._one("SELECT id, condition, phase, training_tries, training_passed FROM participants "
-                        f"WHERE {column} = ?", (value,))
+        row = self._one("SELECT id, condition, phase, training_tries, training_passed, quiz_attempts, quiz_passed, "
+                        f"platform, platform_id FROM participants WHERE {column} = ?", (value,))
         return None if row is None else ParticipantRow(str(row[0]), str(row[1]), str(row[2]), int(row[3]),  # type: ignore[call-overload]
-                                                       bool(row[4]))
+                                                       bool(row[4]), int(row[5]), bool(row[6]), str(row[7]),  # type: ignore[call-overload]
+                                                       str(row[8]))
 
     def condition_counts(self, conditions: Sequence[str]) -> dict[str, int]:
+        """Participants per condition who finished or may still finish (a dropout or an exclusion
+        frees its slot)."""
         counts = dict.fromkeys(conditions, 0)
-        for cond, n in self._all("SELECT condition, COUNT(*) FROM participants GROUP BY condition"):
+        for cond, n in self._all("SELECT condition, COUNT(*) FROM participants WHERE phase NOT IN "
+                                 "('excluded', 'dropped') GROUP BY condition"):
             if cond in counts:
                 counts[str(cond)] = int(n)  # type: ignore[call-overload]
         return counts
@@ -342,11 +466,16 @@ class Store:
 
     # -- surveys ------------------------------------------------------------------------------
 
-    def add_survey(self, pid: str, answers: dict[str, object]) -> None:
+    def add_survey(self, pid: str, answers: dict[str, object], checks: dict[str, bool | None] | None = None) -> None:
+        """The answers; the participant is done (``checks``: whether it passed the attention and the
+        manipulation check, None where not asked)."""
+        c = checks or {}
+        ok = [None if c.get(k) is None else int(bool(c.get(k))) for k in ("attention_ok", "manipulation_ok")]
         with self._tx() as db:
             db.execute("INSERT OR REPLACE INTO surveys (participant, answers, created) VALUES (?,?,?)",
                        (pid, json.dumps(answers), time.time()))
-            db.execute("UPDATE participants SET phase = 'done' WHERE id = ?", (pid,))
+            db.execute("UPDATE participants SET phase = 'done', ended = ?, attention_ok = ?, manipulation_ok = ? "
+                       "WHERE id = ?", (time.time(), *ok, pid))
 
     def surveys(self) -> list[tuple[str, str, str]]:
         """(participant, condition, answers as the JSON text stored) for every survey."""

@@ -1,7 +1,10 @@
 """``xcook export``: the study database as files - one xcook-log per main session (what ``xcook
-replay``, ``evaluate``, ``fit`` and ``study analyze`` read; the condition and the participant in
-the header), ``surveys.csv`` (one row per participant who answered) and ``training.csv`` (every
-training try).
+replay``, ``evaluate``, ``fit`` and ``study analyze`` read; the condition, the participant and its
+recruitment platform's ids in the header), ``surveys.csv`` (one row per participant who answered,
+with its checks), ``training.csv`` (every training try), ``quiz.csv`` (every quiz attempt) and
+``participants.csv`` (everyone who consented: phase, wall-clock times, durations, dropout stage and
+reason, checks, reconnects and pauses, latency, viewport; :mod:`xcook.server.dashboard`). Every CSV
+carries the platform ids (``platform``, ``platform_id``, ``study_id``, ``platform_session``).
 
 Everything is checked before anything is written: each session's log is parsed (a record that is
 not one is an error naming the session and the tick), each survey is validated as the server
@@ -24,8 +27,11 @@ from xcook.diagnostics import Kind, XcookError
 from xcook.fileio import inside, safe_name, write_atomic
 from xcook.inputs import load_json
 from xcook.logs.schema import Log, parse_log
+from xcook.server import dashboard
 from xcook.server.db import SessionRow, Store
-from xcook.server.protocol import SURVEY_FIELDS, Survey
+from xcook.server.studyfile import LEGACY_STUDY, StudyFile
+
+RECRUIT = ["platform", "platform_id", "study_id", "platform_session"]
 
 
 @dataclass(frozen=True)
@@ -82,12 +88,25 @@ def gaps(store: Store, s: SessionRow, log: Log) -> list[str]:
     return out
 
 
-def _survey(store: Store, pid: str, text: str) -> dict[str, object]:
+def study_file(store: Store) -> StudyFile:
+    """The study file the database's participants took part under (before study files: the fixed survey
+    of that version)."""
+    text = store.get_meta("study")
+    if text is None:
+        return LEGACY_STUDY
+    try:
+        return StudyFile.model_validate_json(text, strict=False)
+    except ValidationError as err:
+        raise XcookError(f"{store.path}: its study file (table meta) cannot be read: {err.errors()[0]['msg']}",
+                         Kind.BAD_LOG) from None
+
+
+def _survey(store: Store, study: StudyFile, pid: str, condition: str, text: str) -> dict[str, object]:
     """The answers stored for ``pid``, validated as the server validates a survey."""
     where = f"{store.path}: the survey of participant {pid[:60]!r}"
     try:
         data = load_json(text, where)
-        return Survey.model_validate(data).model_dump()
+        return study.survey_model(condition).model_validate(data).model_dump()
     except XcookError as err:
         raise XcookError(f"{where}: {err.diagnostics[0].message}", Kind.BAD_LOG) from None
     except ValidationError as err:
@@ -116,8 +135,15 @@ def export(store: Store, out: str | Path) -> Exported:
         warnings += gaps(store, s, log)
         ticks += len(log.ticks)
         unfinished += s.outcome is None
-    surveys = [(p, c, _survey(store, p, text)) for p, c, text in store.surveys()]
-    training = [[s.participant, s.id, store.tick_count(s.id), _passed(store, s)] for s in store.sessions("training")]
+    study = study_file(store)
+    surveys = [(p, c, _survey(store, study, p, c, text)) for p, c, text in store.surveys()]
+    people = {str(r["participant"]): r for r in dashboard.rows(store)}
+
+    def ids(pid: str) -> list[object]:
+        return [people.get(pid, {}).get(k, "") for k in RECRUIT]
+
+    training = [[s.participant, *ids(s.participant), s.id, store.tick_count(s.id), _passed(store, s)]
+                for s in store.sessions("training")]
     try:
         (root / "logs").mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -128,7 +154,15 @@ def export(store: Store, out: str | Path) -> Exported:
         path = inside(root / "logs", f"{safe_name(s.participant)}-{s.id}.jsonl")
         write_atomic(path, "\n".join(lines) + "\n")
         paths.append(path)
-    write_atomic(root / "surveys.csv", csv_text(["participant", "condition", *SURVEY_FIELDS],
-                                                [[p, c, *(a.get(f) for f in SURVEY_FIELDS)] for p, c, a in surveys]))
-    write_atomic(root / "training.csv", csv_text(["participant", "session", "ticks", "passed"], training))
+    checks = ["attention_ok", "manipulation_ok", "checks_passed"]
+    columns = study.columns()
+    write_atomic(root / "surveys.csv", csv_text(
+        ["participant", "condition", *RECRUIT, *columns, *checks],
+        [[p, c, *ids(p), *(a.get(f) for f in columns), *(people.get(p, {}).get(k) for k in checks)]
+         for p, c, a in surveys]))
+    write_atomic(root / "training.csv", csv_text(["participant", *RECRUIT, "session", "ticks", "passed"], training))
+    write_atomic(root / "quiz.csv", csv_text(["participant", *RECRUIT, "attempt", "answers", "passed"],
+                                             [[p, *ids(p), n, answers, ok] for p, n, answers, ok in store.quiz()]))
+    write_atomic(root / "participants.csv", csv_text(dashboard.COLUMNS,
+                                                     [[r[k] for k in dashboard.COLUMNS] for r in people.values()]))
     return Exported(paths, ticks, len(surveys), unfinished, warnings)

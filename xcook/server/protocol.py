@@ -40,6 +40,7 @@ class Input(_Msg):
 
 class Ping(_Msg):
     type: Literal["ping"]
+    rtt: float | None = Field(default=None, ge=0, le=60_000)  # the last ping's round trip, ms (the page measures it)
 
 
 ClientMessage = Annotated[Input | Ping, Field(discriminator="type")]
@@ -59,30 +60,34 @@ def parse_client(text: str) -> Input | Ping | str:
         return f"invalid message: {where}: {first['msg']}"
 
 
+PlatformId = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,100}$")]
+
+
+class Recruitment(_Msg):
+    """The recruitment platform's URL parameters the page arrived with (Prolific, MTurk)."""
+
+    PROLIFIC_PID: PlatformId | None = None
+    STUDY_ID: PlatformId | None = None
+    SESSION_ID: PlatformId | None = None
+    workerId: PlatformId | None = None
+    assignmentId: PlatformId | None = None
+    hitId: PlatformId | None = None
+
+
 class Consent(_Msg):
     consent: bool
+    recruitment: Recruitment = Recruitment()
+    viewport: str = Field(default="", pattern=r"^(\d{1,5}x\d{1,5})?$")  # the page's width x height, CSS pixels
+
+
+class QuizAnswers(_Msg):
+    answers: dict[Annotated[str, Field(max_length=40)], Annotated[str, Field(max_length=200)]] = Field(max_length=20)
 
 
 class NewGame(_Msg):
     kind: Literal["training", "main"]
 
 
-Likert = Annotated[int, Field(ge=1, le=7)]
-
-
-class Survey(_Msg):
-    """The post-survey: 7-point Likert items and background questions."""
-
-    helpful: Likert = Field(description="the robot's explanations were helpful")
-    efficient: Likert = Field(description="we worked together efficiently")
-    understood: Likert = Field(description="I understood what the robot was doing")
-    trust: Likert = Field(description="I would work with this robot again")
-    age: int | None = Field(default=None, ge=18, le=120)
-    gender: Literal["female", "male", "other", "prefer not to say"] | None = None
-    games: Literal["never", "sometimes", "often"] | None = Field(default=None, description="plays video games")
-    robots: Literal["never", "sometimes", "often"] | None = Field(default=None, description="works with robots")
-    comments: str = Field(default="", max_length=2000)
-
-
-SURVEY_FIELDS = list(Survey.model_fields)
-LIKERT = ("helpful", "efficient", "understood", "trust")  # the 7-point items (``study analyze`` compares them)
+# the 7-point items ``study analyze`` compares (when the survey asks them), in words
+LIKERT = {"helpful": "the robot's explanations were helpful", "efficient": "we worked together efficiently",
+          "understood": "I understood what the robot was doing", "trust": "I would work with this robot again"}

@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from xcook.csvfile import csv_text
-from xcook.server.protocol import LIKERT, Survey
+from xcook.server.protocol import LIKERT
 from xcook.study.participant import Participant
 
 CONDITION_ORDER = ("control", "heuristic", "mind")
@@ -106,7 +106,7 @@ def measures(orders: int, items: Sequence[str] = ()) -> list[Measure]:
         Measure("efficiency_proxy", "share of the episode the human was busy", "", _efficiency,
                 proxy_of="perceived efficiency"),
     ]
-    out += [Measure(f"survey_{k}", f"{Survey.model_fields[k].description} (1-7)", "", _answer(k), questionnaire=True)
+    out += [Measure(f"survey_{k}", f"{LIKERT[k]} (1-7)", "", _answer(k), questionnaire=True)
             for k in items]
     return out
 

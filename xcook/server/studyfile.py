@@ -1,0 +1,251 @@
+"""The study file of ``xcook serve SPEC --study study.yaml``: what a researcher configures about the
+protocol (title, consent, conditions and their balance, training, time limits, the inactivity
+timeout, the comprehension quiz, the survey's items per condition, the attention and manipulation
+checks, the recruitment platform's codes). A strict pydantic model: an unknown key, a wrong type or
+a bad value is a ``path:line:col: error:`` diagnostic pointing into the YAML file. Without a file,
+:data:`DEFAULT_STUDY` is today's protocol. The shipped, commented example: ``studies/example.yaml``.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+
+from xcook.compiler.yaml_front import _locate, _schema_message, load_yaml
+from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
+from xcook.inputs import read_input
+from xcook.runtime.explain import CONDITIONS
+
+Ident = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]{0,39}$")]
+Text = Annotated[str, Field(min_length=1, max_length=4000)]
+Short = Annotated[str, Field(min_length=1, max_length=200)]
+Code = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,64}$")]
+RESERVED = ("attention", "manipulation")  # the checks' answers in a survey body
+
+
+class _M(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+class ConsentText(_M):
+    """What the consent page says; each part is a paragraph of its own."""
+
+    text: Text = ("In this study you cook in a small virtual kitchen together with a robot. It takes about "
+                  "15 minutes: instructions, a short training alone, the task with the robot, and a questionnaire. "
+                  "We record your key presses, the game's state and your answers, with no name or address.")
+    researcher: str = Field(default="", max_length=400)  # who runs the study, and how to reach them
+    ethics: str = Field(default="", max_length=400)  # the ethics board's reference
+    withdrawal: str = Field(default="You can stop at any time by closing the page.", max_length=1000)
+    retention: str = Field(default="", max_length=1000)  # how long the data is kept, and where
+
+
+class Question(_M):
+    """A comprehension question: one right answer among the options."""
+
+    id: Ident
+    text: Text
+    options: list[Short] = Field(min_length=2, max_length=8)
+    answer: Short
+
+    @model_validator(mode="after")
+    def _answer_is_an_option(self) -> Question:
+        if self.answer not in self.options:
+            raise ValueError(f"the answer {self.answer!r} is not one of the options")
+        return self
+
+
+class Quiz(_M):
+    """Asked after the instructions, before the training; all answers right passes; failing it
+    ``attempts`` times excludes the participant (as failing the training does)."""
+
+    attempts: int = Field(default=2, ge=1, le=10)
+    questions: list[Question] = Field(min_length=1, max_length=20)
+
+
+class Item(_M):
+    """A survey item, asked under ``conditions`` (default: every condition)."""
+
+    id: Ident
+    text: Text
+    kind: Literal["likert", "choice", "number", "text"] = "likert"  # likert: 1-7
+    options: list[Short] = Field(default_factory=list, max_length=12)  # kind choice
+    low: int = 0  # kind number
+    high: int = 1000
+    required: bool = True
+    conditions: list[str] | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Item:
+        if self.id in RESERVED:
+            raise ValueError(f"the id {self.id!r} is the {self.id} check's (give it under '{self.id}:')")
+        if (self.kind == "choice") != bool(self.options):
+            raise ValueError("options go with kind 'choice', and a choice needs them")
+        if self.low > self.high:
+            raise ValueError(f"low ({self.low}) is above high ({self.high})")
+        return self
+
+    def asked(self, condition: str) -> bool:
+        return self.conditions is None or condition in self.conditions
+
+
+class Attention(_M):
+    """An instructed-response item among the Likert items: ``text`` tells which answer to give."""
+
+    text: Text = "To show that you read this, please choose 2."
+    answer: int = Field(default=2, ge=1, le=7)
+
+
+class Manipulation(_M):
+    """A manipulation check: the answer each condition should give (a condition not listed is not asked)."""
+
+    text: Text = "During the task, did the robot explain to you what it expected you to do?"
+    options: list[Short] = Field(default_factory=lambda: ["yes", "no", "I don't remember"], min_length=2)
+    expected: dict[str, Short] = Field(default_factory=lambda: {"mind": "yes", "heuristic": "yes", "control": "no"})
+
+    @model_validator(mode="after")
+    def _expected_are_options(self) -> Manipulation:
+        bad = [v for v in self.expected.values() if v not in self.options]
+        if bad:
+            raise ValueError(f"expected answer {bad[0]!r} is not one of the options")
+        return self
+
+
+class Platform(_M):
+    """The recruitment platform: its codes, and where the last page sends the participant
+    (``redirect``: an https URL; ``{code}`` in it is replaced by the code)."""
+
+    name: Literal["none", "prolific", "mturk"] = "none"
+    completion_code: Code | None = None
+    no_consent_code: Code | None = None
+    excluded_code: Code | None = None  # a participant screened out by the quiz or the training
+    redirect: str | None = Field(default=None, pattern=r"^https://[^\s\"'<>]{1,500}$")
+
+    def url(self, code: str | None) -> str | None:
+        if self.redirect is None or code is None:
+            return None
+        return self.redirect.replace("{code}", code)
+
+
+DEFAULT_ITEMS = (
+    Item(id="helpful", text="The robot's explanations were helpful.", conditions=["mind", "heuristic"]),
+    Item(id="efficient", text="The robot and I worked together efficiently."),
+    Item(id="understood", text="I understood what the robot was doing."),
+    Item(id="trust", text="I would work with this robot again."),
+    Item(id="age", text="Age", kind="number", low=18, high=120, required=False),
+    Item(id="gender", text="Gender", kind="choice", options=["female", "male", "other", "prefer not to say"],
+         required=False),
+    Item(id="games", text="How often do you play video games?", kind="choice",
+         options=["never", "sometimes", "often"], required=False),
+    Item(id="robots", text="How often do you work with robots?", kind="choice",
+         options=["never", "sometimes", "often"], required=False),
+    Item(id="comments", text="Comments", kind="text", required=False),
+)
+
+
+class StudyFile(_M):
+    """``xcook serve --study FILE``; every key is optional (its default is today's protocol)."""
+
+    title: Short = "Cooking together with a robot"
+    consent: ConsentText = ConsentText()
+    conditions: dict[str, int] = Field(default_factory=lambda: dict.fromkeys(CONDITIONS, 1))  # name -> share
+    tries: int = Field(default=3, ge=0, le=100)
+    training_time: float = Field(default=60.0, gt=0, le=3600)
+    time_limit: float | None = Field(default=None, gt=0, le=7200)  # the main task's seconds (default: the spec's)
+    inactivity_timeout: float = Field(default=900.0, gt=0, le=86400)  # wall seconds without a sign of life
+    keyboard_required: bool = False  # true: phones and tablets are told before the consent
+    quiz: Quiz | None = None
+    survey: list[Item] = Field(default_factory=lambda: list(DEFAULT_ITEMS), max_length=60)
+    attention: Attention | None = None
+    manipulation: Manipulation | None = None
+    platform: Platform = Platform()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> StudyFile:
+        unknown = [c for c in self.conditions if c not in CONDITIONS]
+        if unknown or not self.conditions:
+            raise ValueError(f"conditions: expected names among {', '.join(CONDITIONS)}, not {unknown or 'none'}")
+        if any(n < 1 or n > 100 for n in self.conditions.values()):
+            raise ValueError("conditions: each share is a whole number from 1 to 100")
+        ids = [i.id for i in self.survey]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"survey: the id {next(i for i in ids if ids.count(i) > 1)!r} is given twice")
+        for i in self.survey:
+            bad = [c for c in i.conditions or () if c not in self.conditions]
+            if bad:
+                raise ValueError(f"survey: item {i.id!r} names the condition {bad[0]!r}, not one of the study's")
+        if self.manipulation:
+            bad = [c for c in self.manipulation.expected if c not in self.conditions]
+            if bad:
+                raise ValueError(f"manipulation: the condition {bad[0]!r} is not one of the study's")
+        return self
+
+    def items(self, condition: str) -> list[Item]:
+        return [i for i in self.survey if i.asked(condition)]
+
+    def survey_model(self, condition: str) -> type[BaseModel]:
+        """The survey body a participant under ``condition`` sends: its items, the checks (strict)."""
+        fields: dict[str, Any] = {}
+        for i in self.items(condition):
+            kind: Any = {"likert": Annotated[int, Field(ge=1, le=7)],
+                         "number": Annotated[int, Field(ge=i.low, le=i.high)],
+                         "choice": Literal[tuple(i.options)],
+                         "text": Annotated[str, Field(max_length=2000)]}[i.kind]
+            fields[i.id] = (kind, ...) if i.required else (kind | None, None)
+        if self.attention:
+            fields["attention"] = (Annotated[int, Field(ge=1, le=7)], ...)
+        if self.manipulation and condition in self.manipulation.expected:
+            fields["manipulation"] = (Literal[tuple(self.manipulation.options)], ...)
+        model: type[BaseModel] = create_model("Survey", __config__=_M.model_config, **fields)
+        return model
+
+    def checks(self, condition: str, answers: dict[str, object]) -> dict[str, bool | None]:
+        """Whether the attention and the manipulation check were passed (None: not asked)."""
+        expected = self.manipulation.expected.get(condition) if self.manipulation else None
+        return {"attention_ok": None if self.attention is None else answers.get("attention") == self.attention.answer,
+                "manipulation_ok": None if expected is None else answers.get("manipulation") == expected}
+
+    def likert(self) -> list[str]:
+        return [i.id for i in self.survey if i.kind == "likert"]
+
+    def columns(self) -> list[str]:
+        """The survey's columns in ``surveys.csv``: every item, then the checks' answers."""
+        return [i.id for i in self.survey] + [k for k in RESERVED if getattr(self, k) is not None]
+
+
+DEFAULT_STUDY = StudyFile()
+# a database written before study files: every item of that version's survey was asked under every condition
+LEGACY_STUDY = StudyFile(survey=[i.model_copy(update={"conditions": None}) for i in DEFAULT_ITEMS])
+
+
+def _plain(data: Any) -> Any:
+    """The YAML data without its spans (what the model validates)."""
+    if isinstance(data, dict):
+        return {str(k): _plain(v) for k, v in data.items() if k not in ("__span__", "__spans__")}
+    if isinstance(data, list):
+        return [_plain(v) for v in data]
+    return str(data) if isinstance(data, str) else data
+
+
+def parse_study(text: str, path: str) -> StudyFile:
+    data = load_yaml(text, path)
+    if data is None:
+        return DEFAULT_STUDY
+    if not isinstance(data, dict):
+        raise XcookError([Diagnostic(Kind.SCHEMA, "a study file is a mapping (title:, consent:, survey:, ...)",
+                                     Span(path, 1, 1))])
+    try:
+        return StudyFile.model_validate(_plain(data))
+    except ValidationError as exc:
+        diags = []
+        for err in exc.errors():
+            loc = tuple(p for p in err["loc"] if not re.match(r"function-|[a-z]+\[", str(p)))
+            message = _schema_message({**err, "loc": loc}) if loc else str(err["msg"]).removeprefix("Value error, ")
+            diags.append(Diagnostic(Kind.SCHEMA, message, _locate(data, loc, path)))
+        raise XcookError(diags) from None
+
+
+def read_study(path: str | Path) -> StudyFile:
+    return parse_study(read_input(path, "params"), str(path))
