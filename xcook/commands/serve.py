@@ -26,7 +26,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     src.add_argument("--model", metavar="M", help="a mind model (xcook-model/1, from xcook fit)")
     src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
     p.add_argument("--conditions", type=_conditions,
-                   help=f"conditions to assign, comma-separated (default: the study file's, else {','.join(CONDITIONS)})")
+                   help="conditions to assign, comma-separated (default: the study file's, else "
+                   f"{','.join(CONDITIONS)})")
     p.add_argument("--tries", type=A.integer(0, 100),
                    help="training tries (default: the study file's, else 3; 0: no training, the main task follows "
                    "the instructions)")
@@ -83,7 +84,6 @@ def run(args: argparse.Namespace) -> int:
     for w in compiled.warnings:
         print(w.render(), file=sys.stderr)
     from xcook.evaluation.model import runtime_params
-
     from xcook.server.studyfile import DEFAULT_STUDY, read_study
 
     file = read_study(args.study) if args.study else DEFAULT_STUDY

@@ -329,8 +329,10 @@ def create_app(study: Study) -> FastAPI:
         """What the page shows before the consent (and the quiz's questions, without their answers)."""
         f = study.file
         quiz = [{"id": q.id, "text": q.text, "options": q.options} for q in f.quiz.questions] if f.quiz else []
+        icons = sorted(n.name[len("icon-"):-len(".svg")] for n in page.iterdir() if n.name.startswith("icon-"))
         return {"title": f.title, "consent": f.consent.model_dump(), "keyboard_required": f.keyboard_required,
-                "platform": f.platform.name, "quiz": quiz, "tries": study.tries, "training_time": study.training_time}
+                "platform": f.platform.name, "quiz": quiz, "tries": study.tries, "training_time": study.training_time,
+                "agents": [{"name": a.name, "kind": a.kind} for a in study.aog.agents], "icons": icons}
 
     @app.post("/api/consent")
     def consent(body: Consent) -> dict[str, object]:
@@ -372,7 +374,7 @@ def create_app(study: Study) -> FastAPI:
             raise HTTPException(409, f"no quiz to answer (phase {p.phase})")
         unknown = set(body.answers) - {x.id for x in q.questions}
         if unknown:
-            return _refused(f"no question {sorted(unknown)[0][:40]!r} in the quiz", ["body", "answers"])
+            raise HTTPException(422, f"no question {sorted(unknown)[0][:40]!r} in the quiz")
         wrong = sum(body.answers.get(x.id) != x.answer for x in q.questions)
         attempts = study.store.add_quiz(p.id, body.answers, wrong == 0)
         if wrong == 0 and not study.tries:

@@ -65,7 +65,8 @@ def rows(store: Store) -> list[dict[str, object]]:
             "started": _iso(created), "ended": _iso(ended),
             "minutes": round((float(ended) - float(created)) / 60, 2)  # type: ignore[arg-type]
             if isinstance(ended, int | float) else None,
-            "training_s": round(played.get((pid, "training"), 0.0), 1), "main_s": round(played.get((pid, "main"), 0.0), 1),
+            "training_s": round(played.get((pid, "training"), 0.0), 1),
+            "main_s": round(played.get((pid, "main"), 0.0), 1),
             "dropout_stage": d["dropout_stage"], "end_reason": d["end_reason"], "quiz_attempts": d["quiz_attempts"],
             "quiz_passed": _flag(d["quiz_passed"]), "training_tries": d["training_tries"],
             "training_passed": bool(d["training_passed"]), "attention_ok": att, "manipulation_ok": man,

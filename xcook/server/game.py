@@ -22,6 +22,7 @@ from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 from xcook.runtime.player import Command, Player
 from xcook.runtime.tasks import build_task_model
+from xcook.runtime.world import Activity
 from xcook.server.protocol import Input
 
 
@@ -135,6 +136,7 @@ class Game:
             "time_limit": self.training_time if self.kind == "training" else self.episode.config.params.max_time,
             "orders": [{"id": o, "label": capitalize(say.subtask(aog, o, form="base"))} for o in w.tasks.order_roots()],
             "words": {f: say.fluent(f) for f in aog.fluents},  # each fluent as a sentence, for the page
+            "objects": {o: t for o, t in aog.objects.items() if t not in ("agent", "station")},  # name -> type
         }
 
     def state(self, record: logs.Tick) -> dict[str, object]:
@@ -146,4 +148,20 @@ class Game:
                 "fluents": sorted(w.fluents),
                 "orders_done": [o for o in w.tasks.order_roots() if o in self.episode.order_times],
                 "options": [{"id": t, "label": capitalize(self.say.action(w.tasks.terminal(t), self.human, "base"))}
-                            for t in self.player.options()]}
+                            for t in self.player.options()],
+                "waiting": self.waiting()}
+
+    def waiting(self) -> list[dict[str, object]]:
+        """What the participant waits for: each action running now (another agent's, or a process on its
+        own) whose effects an action the participant can still do needs; its words and seconds left."""
+        w = self.episode.world
+        running: list[tuple[str, Activity, str | None]] = [(tid, a, None) for tid, a in w.processes.items()]
+        running += [(b.activity.terminal, b.activity, n) for n, b in w.bodies.items() if n != self.human and b.activity]
+        if not running:
+            return []
+        needs = {p for t in w.aog.terminals() if self.human in t.agents and t.id not in w.done
+                 for p in w.bound(t.id, self.human).pre}
+        robots = [a.name for a in self.aog.agents if a.kind == "robot"]
+        return [{"who": None if who is None else ("the robot" if who in robots and len(robots) == 1 else who),
+                 "label": self.say.action(w.tasks.terminal(tid), who, "ing"), "left": round(a.end - w.t, 1)}
+                for tid, a, who in running if w.bound(tid, who or self.human).add & needs]

@@ -150,7 +150,7 @@ class StudyFile(_M):
 
     title: Short = "Cooking together with a robot"
     consent: ConsentText = ConsentText()
-    conditions: dict[str, int] = Field(default_factory=lambda: dict.fromkeys(CONDITIONS, 1))  # name -> share
+    conditions: dict[str, int] = Field(default_factory=lambda: {str(c): 1 for c in CONDITIONS})  # name -> share
     tries: int = Field(default=3, ge=0, le=100)
     training_time: float = Field(default=60.0, gt=0, le=3600)
     time_limit: float | None = Field(default=None, gt=0, le=7200)  # the main task's seconds (default: the spec's)

@@ -3,15 +3,22 @@
 const $ = (id) => document.getElementById(id);
 let token = sessionStorage.getItem("xcook-token");
 let seq = Number(sessionStorage.getItem("xcook-seq") || 0);
-let ws = null, map = null, lastState = null, kind = null;
+let ws = null, map = null, lastState = null, kind = null, study = null, me = null;
 let history = [];  // the last few explanations, newest first
 const CELL = 48;
 const COLORS = { human: "#2563eb", robot: "#ea7a0c" };
+const PLATFORM_KEYS = ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID", "workerId", "assignmentId", "hitId"];
+const TOUCH = matchMedia("(pointer: coarse)").matches;
+const icons = {};  // object type -> its loaded picture
 
 function show(id) {
   for (const s of document.querySelectorAll(".screen")) s.hidden = s.id !== id;
+  $("error").textContent = "";
+  window.scrollTo(0, 0);
 }
 function fail(msg) { $("error").textContent = msg; }
+function note(id, text) { $(id).textContent = text; $(id).hidden = !text; }
+function esc(t) { return String(t ?? "").replace(/[&<>"]/g, (ch) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[ch]); }
 
 async function api(method, path, body) {
   const headers = { "Content-Type": "application/json" };
@@ -22,34 +29,75 @@ async function api(method, path, body) {
   return data;
 }
 
-async function robotsNamed() {  // "the robot is orange", or, with several, which ones are
-  try {
-    const k = await api("GET", "/api/kitchen");
-    const robots = k.agents.filter((a) => a.kind === "robot").map((a) => a.name);
-    if (robots.length > 1) $("robots").innerHTML = `the robots (${robots.map(esc).join(", ")}) are <b class="robot">orange</b>; each says its name when it explains`;
-  } catch (e) { /* the default sentence stays */ }
+function recruitment() {  // the platform's ids in the study's URL
+  const q = new URLSearchParams(location.search), out = {};
+  for (const k of PLATFORM_KEYS) if (q.get(k)) out[k] = q.get(k);
+  return out;
+}
+function viewport() { return `${Math.round(innerWidth)}x${Math.round(innerHeight)}`; }
+
+function ending(section, info) {  // the platform's code, and where to go with it
+  const el = document.querySelector(`#${section} .ending`);
+  if (!el) return;
+  el.innerHTML = info.code ? `<p>Your code: <b class="code">${esc(info.code)}</b></p>` : "";
+  if (info.redirect) {
+    el.innerHTML += `<p><a class="return" href="${esc(info.redirect)}">Return to ${esc(study.platform === "mturk" ? "MTurk" : "Prolific")}</a>
+      <span class="muted">(you are taken there in a few seconds)</span></p>`;
+    setTimeout(() => { location.href = info.redirect; }, 4000);
+  }
+}
+
+async function loadStudy() {
+  study = await api("GET", "/api/study");
+  document.title = study.title;
+  for (const h of document.querySelectorAll(".title")) h.textContent = study.title;
+  const c = study.consent;
+  $("consent-text").innerHTML = [c.text, c.withdrawal, c.retention, c.researcher, c.ethics]
+    .filter((t) => t).map((t) => `<p>${esc(t)}</p>`).join("");
+  $("train-time").textContent = study.training_time;
+  document.body.classList.toggle("touch", TOUCH);
+  await Promise.all(study.icons.map((t) => new Promise((done) => {
+    const img = new Image();
+    img.onload = () => { icons[t] = img; done(); };
+    img.onerror = done;
+    img.src = `/static/icon-${t}.svg`;
+  })));
+  const robots = study.agents.filter((a) => a.kind === "robot").map((a) => a.name);
+  if (robots.length > 1) $("robots").innerHTML = `the robots (${robots.map(esc).join(", ")}) are <b class="robot">orange</b>; each says its name when it explains`;
 }
 
 async function route() {
-  robotsNamed();
-  if (!token) return show("consent");
-  const me = await api("GET", "/api/me");
+  if (!study) await loadStudy();
+  if (!token) return show(study.keyboard_required && TOUCH ? "keyboard" : "consent");
+  me = await api("GET", "/api/me");
   $("tries").textContent = me.tries_left;
+  $("training-text").hidden = study.tries === 0;
   if (me.playing) return connect();
   if (me.phase === "instructions" || me.phase === "training") return show("instructions");
   if (me.phase === "main") { await example(); return show("intro"); }
-  show(me.phase);  // survey, done, excluded
+  if (me.phase === "survey") { survey(); return show("survey"); }
+  if (me.phase === "excluded" && me.quiz_needed) $("excluded-why").textContent = "The questions about the instructions were not answered right, so the study ends here. Thank you for your time.";
+  show(me.phase);  // done, excluded, dropped
+  ending(me.phase, me);
 }
 
-$("consent-go").onclick = async () => {
-  if (!$("agree").checked) return fail("Please tick the box to agree first.");
+async function consent(yes) {
+  if (yes && !$("agree").checked) return fail("Please tick the box to agree first.");
   try {
-    const r = await api("POST", "/api/consent", { consent: true });
+    const r = await api("POST", "/api/consent", { consent: yes, recruitment: recruitment(), viewport: viewport() });
+    if (!yes) { show("declined"); return ending("declined", r); }
     token = r.token; sessionStorage.setItem("xcook-token", token);
-    fail(""); await route();
+    await route();
+    if (r.resumed) note("note", "Welcome back: you continue where you left off.");
   } catch (e) { fail(e.message); }
+}
+$("consent-go").onclick = () => consent(true);
+$("consent-no").onclick = () => consent(false);
+$("train-go").onclick = async () => {
+  if (me && me.quiz_needed) { quiz(); return show("quiz"); }
+  if (study.tries === 0) { await example(); return show("intro"); }
+  start("training");
 };
-$("train-go").onclick = () => start("training");
 $("main-go").onclick = () => start("main");
 
 async function start(k) {
@@ -61,6 +109,42 @@ async function example() {
   if (ex.text) panel($("example"), ex, false); else $("example").textContent = "(no example for this kitchen)";
 }
 
+// -- the comprehension quiz ------------------------------------------------------------------
+
+function choices(name, options, type = "radio") {
+  return options.map((o) => `<label class="choice"><input type="${type}" name="${esc(name)}" value="${esc(o)}" required> ${esc(o)}</label>`).join("");
+}
+
+function quiz() {
+  $("quiz-left").textContent = me.quiz_attempts_left > 1 ? `You have ${me.quiz_attempts_left} tries.` : "This is your last try.";
+  $("quiz-questions").innerHTML = study.quiz.map((q, i) =>
+    `<fieldset class="question"><legend>${i + 1}. ${esc(q.text)}</legend>${choices("q-" + q.id, q.options)}</fieldset>`).join("");
+}
+
+$("quiz-form").onsubmit = async (e) => {
+  e.preventDefault();
+  const answers = {};
+  for (const q of study.quiz) {
+    const picked = document.querySelector(`input[name="q-${q.id}"]:checked`);
+    if (picked) answers[q.id] = picked.value;
+  }
+  try {
+    const r = await api("POST", "/api/quiz", { answers });
+    if (r.phase === "excluded") return route();
+    me = await api("GET", "/api/me");
+    if (r.passed) {
+      note("note", "All answers are right. Now the training.");
+      if (study.tries === 0) { await example(); return show("intro"); }
+      return start("training");
+    }
+    note("note", `${r.wrong} of your answers ${r.wrong === 1 ? "is" : "are"} not right. Please read the instructions again; then answer once more (${r.attempts_left} ${r.attempts_left === 1 ? "try" : "tries"} left).`);
+    show("instructions");
+  } catch (err) { fail(err.message); }
+};
+
+// -- the game ----------------------------------------------------------------------------------
+
+let pinged = 0, rtt = null;
 function connect() {
   const proto = location.protocol === "https:" ? "wss" : "ws";
   ws = new WebSocket(`${proto}://${location.host}/api/ws?token=${encodeURIComponent(token)}`);
@@ -69,11 +153,19 @@ function connect() {
     if (m.type === "start") { map = m; kind = m.kind; setup(); }
     else if (m.type === "state") { lastState = m; draw(); }
     else if (m.type === "explanation") { history.unshift(m); history.length = Math.min(history.length, 3); shown(); }
+    else if (m.type === "pong") rtt = performance.now() - pinged;
     else if (m.type === "error") fail(m.reason);
     else if (m.type === "end") finished(m);
   };
   ws.onclose = () => { if (lastState && !$("game").hidden) $("status").textContent = "Disconnected - reload the page to resume."; };
 }
+setInterval(() => {  // the round trip, measured for the researcher (the next ping carries the last one)
+  if (!ws || ws.readyState !== WebSocket.OPEN) return;
+  const body = { type: "ping" };
+  if (rtt !== null) body.rtt = Math.round(rtt * 10) / 10;
+  pinged = performance.now();
+  ws.send(JSON.stringify(body));
+}, 2000);
 
 function setup() {
   show("game");
@@ -81,9 +173,12 @@ function setup() {
   c.width = Math.max(...map.rows.map((r) => r.length)) * CELL;
   c.height = map.rows.length * CELL;
   c.focus();
+  $("pad").hidden = !(TOUCH || innerWidth < 700);
   $("status").textContent = kind === "training" ? "Training: finish one step of the recipe alone." : "";
   history = [];
+  $("explanation").hidden = kind === "training";
   $("explanation").innerHTML = '<p class="muted">No explanation yet.</p>';
+  legend();
 }
 
 function send(move, interact, action = null) {
@@ -103,7 +198,102 @@ document.addEventListener("keydown", (e) => {
   }
 });
 
+// the touch pad: a press moves one step; holding an arrow walks on (as a held key repeats)
+let held = null;
+for (const b of document.querySelectorAll("#pad button")) {
+  b.addEventListener("pointerdown", (e) => {
+    e.preventDefault();
+    if (b.dataset.act) return send(null, true);
+    send(b.dataset.move, false);
+    clearInterval(held);
+    held = setInterval(() => send(b.dataset.move, false), 150);
+  });
+  for (const ev of ["pointerup", "pointerleave", "pointercancel"]) b.addEventListener(ev, () => clearInterval(held));
+}
+$("options").addEventListener("click", (e) => {
+  const b = e.target.closest("button[data-action]");
+  if (b) send(null, false, b.dataset.action);
+});
+
 function parts(atom) { return atom.replace(/[()]/g, "").split(/\s+/); }
+
+// An object's state, drawn on its picture, from the predicate's name (any spec's words).
+function category(pred) {
+  if (/^(has-|fill|full)/.test(pred)) return "filled";
+  if (/slice|chop|cut|dice|grate/.test(pred)) return "sliced";
+  if (/cook|grill|fry|bake|boil|roast|simmer|toast/.test(pred)) return "cooked";
+  if (/serve|deliver/.test(pred)) return "served";
+  return null;
+}
+const MARKS = { sliced: "sliced / chopped", cooked: "cooked", filled: "filled", served: "served" };
+
+function looks(fluents) {  // object -> {at, states: Set}; objects inside another are drawn in it
+  const out = {}, stations = new Set(map.stations.map((s) => s.name));
+  const of = (o) => (out[o] = out[o] || { at: null, states: new Set(), inside: false });
+  for (const f of fluents) {
+    const p = parts(f), pred = p[0];
+    if (pred === "at" && p.length === 3 && p[1] in map.objects) of(p[1]).at = p[2];
+    else if (p.length === 2 && p[1] in map.objects) {
+      const m = pred.match(/^(?:in|on)-(.+)$/);
+      if (m && stations.has(m[1])) { of(p[1]).at = m[1]; of(p[1]).states.add("inside"); }
+      const c = category(pred);
+      if (c) of(p[1]).states.add(c);
+    } else if (p.length === 3 && p[1] in map.objects && p[2] in map.objects && !/^holding/.test(pred)) {
+      const [container, content] = /^(has|fill)/.test(pred) ? [p[1], p[2]] : [p[2], p[1]];
+      of(container).states.add("filled"); of(content).inside = true;
+    }
+  }
+  return out;
+}
+
+function drawIcon(g, type, states, x, y, size) {
+  const img = icons[type] || icons.thing;
+  g.save();
+  if (states.has("cooked")) g.filter = "sepia(0.9) saturate(1.6) brightness(0.75)";
+  if (img) g.drawImage(img, x, y, size, size);
+  g.filter = "none";
+  if (!icons[type]) {  // no picture of its own: its type's first letter
+    g.fillStyle = "#111"; g.font = `bold ${Math.round(size * 0.5)}px sans-serif`; g.textAlign = "center";
+    g.fillText((type || "?")[0].toUpperCase(), x + size / 2, y + size * 0.68);
+  }
+  if (states.has("sliced")) {  // cut lines
+    g.strokeStyle = "#fff"; g.lineWidth = Math.max(1.5, size / 12);
+    for (const k of [0.35, 0.6]) { g.beginPath(); g.moveTo(x + size * k, y + size * 0.2); g.lineTo(x + size * (k - 0.15), y + size * 0.85); g.stroke(); }
+  }
+  if (states.has("filled")) {  // a full mark: a green drop at the top right
+    g.fillStyle = "#16a34a"; g.beginPath(); g.arc(x + size * 0.8, y + size * 0.22, size * 0.17, 0, 2 * Math.PI); g.fill();
+  }
+  if (states.has("served")) {
+    g.strokeStyle = "#15803d"; g.lineWidth = Math.max(2, size / 9);
+    g.beginPath(); g.moveTo(x + size * 0.2, y + size * 0.55); g.lineTo(x + size * 0.42, y + size * 0.78); g.lineTo(x + size * 0.85, y + size * 0.25); g.stroke();
+  }
+  g.restore();
+}
+
+function legend() {
+  const types = [...new Set(Object.values(map.objects))].sort();
+  const preds = new Set(Object.keys(map.words || {}).map((f) => category(parts(f)[0])).filter((c) => c));
+  const item = (label, paint) => {
+    const c = document.createElement("canvas");
+    c.width = c.height = 28;
+    paint(c.getContext("2d"));
+    const span = document.createElement("span");
+    span.className = "item";
+    span.append(c, document.createTextNode(label));
+    return span;
+  };
+  const el = $("legend");
+  el.innerHTML = "";
+  el.append(item("you", (g) => body(g, 14, 14, 11, COLORS.human)));
+  if (kind !== "training") el.append(item(map.agents.filter((a) => a.kind === "robot").length > 1 ? "robots" : "the robot", (g) => body(g, 14, 14, 11, COLORS.robot)));
+  for (const t of types) el.append(item(t, (g) => drawIcon(g, t, new Set(), 2, 2, 24)));
+  const sample = types[0];
+  for (const c of Object.keys(MARKS)) if (preds.has(c)) el.append(item(MARKS[c], (g) => drawIcon(g, sample, new Set([c]), 2, 2, 24)));
+}
+
+function body(g, x, y, r, color) {
+  g.fillStyle = color; g.beginPath(); g.arc(x, y, r, 0, 2 * Math.PI); g.fill();
+}
 
 function draw() {
   const c = $("kitchen"), g = c.getContext("2d"), s = lastState;
@@ -114,29 +304,34 @@ function draw() {
     g.fillStyle = st ? "#fde68a" : ("X#".includes(ch) ? "#9ca3af" : "#f9fafb");
     g.fillRect(col * CELL, r * CELL, CELL, CELL);
     g.strokeStyle = "#e5e7eb"; g.strokeRect(col * CELL, r * CELL, CELL, CELL);
-    if (st) { g.fillStyle = "#78350f"; g.font = "10px sans-serif"; g.fillText(st.name, col * CELL + 2, r * CELL + 11); }
   }));
-  // objects at stations: (at OBJ STATION)
+  const look = looks(s.fluents);
   const byStation = {};
-  for (const f of s.fluents) {
-    const p = parts(f);
-    if (p[0] === "at" && p.length === 3) (byStation[p[2]] = byStation[p[2]] || []).push(p[1]);
-  }
-  for (const st of map.stations) {
-    const objs = byStation[st.name] || [];
-    const [r, col] = st.cells[0];
-    g.fillStyle = "#111"; g.font = "9px sans-serif";
-    objs.slice(0, 3).forEach((o, i) => g.fillText(o, col * CELL + 2, r * CELL + 23 + i * 10));
+  for (const [o, l] of Object.entries(look)) if (l.at && !l.inside) (byStation[l.at] = byStation[l.at] || []).push(o);
+  for (const st of map.stations) {  // every object at a station, spread over its cells; "+N" beyond room
+    const objs = (byStation[st.name] || []).sort();
+    const per = 4, room = st.cells.length * per;
+    st.cells.forEach(([r, col], i) => {
+      const here = objs.slice(i * per, (i + 1) * per);
+      const extra = i === st.cells.length - 1 && objs.length > room ? objs.length - room + 1 : 0;
+      here.slice(0, extra ? per - 1 : per).forEach((o, k) =>
+        drawIcon(g, map.objects[o], look[o].states, col * CELL + 3 + (k % 2) * 21, r * CELL + 5 + Math.floor(k / 2) * 21, 20));
+      if (extra) { g.fillStyle = "#111"; g.font = "bold 12px sans-serif"; g.fillText(`+${extra}`, col * CELL + 25, r * CELL + 40); }
+    });
+    const [r0, c0] = st.cells[0];
+    g.fillStyle = "#78350f"; g.font = "9px sans-serif"; g.fillText(st.name, c0 * CELL + 2, r0 * CELL + CELL - 2);
   }
   const here = {};  // agents may share a cell: each one after the first there is drawn a little lower right
   for (const [name, a] of Object.entries(s.agents)) {
+    const agent = map.agents.find((x) => x.name === name), mine = name === map.you;
+    if (kind === "training" && !mine) continue;  // alone in the training: the others are not drawn
     const cell = a.pos.map(Math.round).join(","), k = (here[cell] = (here[cell] || 0) + 1) - 1;
-    const r = a.pos[0] + k * 0.22, col = a.pos[1] + k * 0.22, agent = map.agents.find((x) => x.name === name);
-    g.fillStyle = COLORS[agent && agent.kind] || "#444";
-    g.beginPath(); g.arc(col * CELL + CELL / 2, r * CELL + CELL / 2, CELL * 0.35, 0, 2 * Math.PI); g.fill();
-    g.fillStyle = "#fff"; g.font = "bold 10px sans-serif";
-    g.fillText(name === map.you ? "you" : name, col * CELL + 12, r * CELL + 27);
-    if (a.held) { g.fillStyle = "#111"; g.font = "9px sans-serif"; g.fillText(a.held, col * CELL + 2, r * CELL + CELL - 2); }
+    const r = a.pos[0] + k * 0.22, col = a.pos[1] + k * 0.22, x = col * CELL + CELL / 2, y = r * CELL + CELL / 2;
+    body(g, x, y, CELL * 0.36, COLORS[agent && agent.kind] || "#444");
+    g.fillStyle = "#fff"; g.font = "bold 10px sans-serif"; g.textAlign = "center";
+    g.fillText(mine ? "you" : name, x, y - 4);
+    g.textAlign = "start";
+    if (a.held) drawIcon(g, map.objects[a.held], (look[a.held] || { states: new Set() }).states, x - 11, y - 2, 22);  // in its hands
   }
   const done = new Set(s.orders_done);
   $("orders").innerHTML = "Orders: " + map.orders.map((o) =>
@@ -145,12 +340,14 @@ function draw() {
   $("timer").textContent = `${Math.floor(left / 60)}:${String(Math.floor(left % 60)).padStart(2, "0")}`;
   const opts = s.options || [];
   $("options").innerHTML = opts.length > 1 ? "Here: " + opts.slice(0, 9).map((o, i) =>
-    `<span class="option"><kbd>${i + 1}</kbd> ${esc(o.label)}</span>`).join(" ") : "";
+    `<button class="option" data-action="${esc(o.id)}"><kbd>${i + 1}</kbd> ${esc(o.label)}</button>`).join(" ") : "";
+  const waits = s.waiting || [];
+  $("waiting").hidden = !waits.length;
+  $("waiting").textContent = waits.length ? "Waiting for " + waits.map((w) =>
+    `${w.who ? w.who + ": " : ""}${w.label} (${Math.ceil(w.left)} s left)`).join("; ") : "";
   const words = map.words || {};  // what holds, in words (where things are is on the map)
   $("fluents").innerHTML = s.fluents.filter((f) => !f.startsWith("(at ")).map((f) => `<span class="fl">${esc(words[f] || f)}</span>`).join(" ");
 }
-
-function esc(t) { return String(t ?? "").replace(/[&<>"]/g, (ch) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[ch]); }
 
 // The explanation panel (Fig. 5b): who said it and when, the text, both agents' goals and next actions,
 // what the human's expected action needs and changes - all in words. The last few stay, the newest on top.
@@ -184,32 +381,46 @@ function shown() {
 
 async function finished(m) {
   ws.close(); ws = null;
+  me = await api("GET", "/api/me");
   if (m.kind === "training") {
-    if (m.success) { alert("Training done!"); await example(); return show("intro"); }
-    if (m.phase === "excluded") return show("excluded");
-    const me = await api("GET", "/api/me");
+    if (m.success) { await example(); note("intro-note", "Training done! Well played."); return show("intro"); }
+    if (m.phase === "excluded") return route();
     $("tries").textContent = me.tries_left;
-    alert(`Not yet: ${m.reason}. Tries left: ${me.tries_left}.`);
-    return show("instructions");
+    show("instructions");
+    return note("note", `Not yet: ${m.reason}. Tries left: ${me.tries_left}. Read the instructions again and try once more.`);
   }
+  survey();
   show("survey");
 }
 
-for (const div of document.querySelectorAll(".likert")) {
-  const name = div.dataset.name;
-  const opts = [1, 2, 3, 4, 5, 6, 7].map((v) => `<label><input type="radio" name="${name}" value="${v}" required> ${v}</label>`);
-  div.innerHTML = `<p>${div.textContent}</p>` + opts.join("");
+// -- the survey: the items asked under the participant's condition, the checks among them ----
+
+function survey() {
+  const items = me.survey.slice(), out = [];
+  const likert = (name, text) => `<fieldset class="likert" data-name="${esc(name)}"><legend>${esc(text)}</legend>${
+    [1, 2, 3, 4, 5, 6, 7].map((v) => `<label><input type="radio" name="${esc(name)}" value="${v}" required> ${v}</label>`).join("")}</fieldset>`;
+  const lik = items.filter((i) => i.kind === "likert");
+  if (me.attention) lik.splice(Math.min(2, lik.length), 0, { id: "attention", text: me.attention, kind: "likert" });
+  for (const i of lik) out.push(likert(i.id, i.text));
+  if (me.manipulation) out.push(`<fieldset class="question" data-name="manipulation"><legend>${esc(me.manipulation.text)}</legend>${choices("manipulation", me.manipulation.options)}</fieldset>`);
+  for (const i of items.filter((x) => x.kind !== "likert")) {
+    const req = i.required ? " required" : "";
+    if (i.kind === "number") out.push(`<p><label>${esc(i.text)} <input type="number" name="${esc(i.id)}" min="${i.low}" max="${i.high}"${req}></label></p>`);
+    else if (i.kind === "choice") out.push(`<p><label>${esc(i.text)} <select name="${esc(i.id)}"${req}><option value=""></option>${i.options.map((o) => `<option>${esc(o)}</option>`).join("")}</select></label></p>`);
+    else out.push(`<p><label>${esc(i.text)}<br><textarea name="${esc(i.id)}" maxlength="2000" rows="3"${req}></textarea></label></p>`);
+  }
+  $("survey-items").innerHTML = out.join("");
 }
 
 $("survey-form").onsubmit = async (e) => {
   e.preventDefault();
-  const data = Object.fromEntries(new FormData(e.target).entries());
+  const numbers = new Set([...me.survey.filter((i) => i.kind === "likert" || i.kind === "number").map((i) => i.id), "attention"]);
   const body = {};
-  for (const [k, v] of Object.entries(data)) {
-    if (v === "") continue;
-    body[k] = ["helpful", "efficient", "understood", "trust", "age"].includes(k) ? Number(v) : v;
-  }
-  try { await api("POST", "/api/survey", body); show("done"); } catch (err) { fail(err.message); }
+  for (const [k, v] of new FormData(e.target).entries()) if (v !== "") body[k] = numbers.has(k) ? Number(v) : v;
+  try {
+    const r = await api("POST", "/api/survey", body);
+    show("done"); ending("done", r);
+  } catch (err) { fail(err.message); }
 };
 
 route().catch((e) => fail(e.message));
