@@ -12,7 +12,7 @@ import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
 
 from xcook.compiler.yaml_front import _locate, _schema_message, load_yaml
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
@@ -79,6 +79,9 @@ class Item(_M):
 
     @model_validator(mode="after")
     def _consistent(self) -> Item:
+        bad = [c for c in self.conditions or () if c not in CONDITIONS]
+        if bad:
+            raise ValueError(f"conditions: {bad[0]!r} is not a condition (one of {', '.join(CONDITIONS)})")
         if self.id in RESERVED:
             raise ValueError(f"the id {self.id!r} is the {self.id} check's (give it under '{self.id}:')")
         if (self.kind == "choice") != bool(self.options):
@@ -110,6 +113,9 @@ class Manipulation(_M):
         bad = [v for v in self.expected.values() if v not in self.options]
         if bad:
             raise ValueError(f"expected answer {bad[0]!r} is not one of the options")
+        unknown = [c for c in self.expected if c not in CONDITIONS]
+        if unknown:
+            raise ValueError(f"expected: {unknown[0]!r} is not a condition (one of {', '.join(CONDITIONS)})")
         return self
 
 
@@ -162,25 +168,24 @@ class StudyFile(_M):
     manipulation: Manipulation | None = None
     platform: Platform = Platform()
 
-    @model_validator(mode="after")
-    def _consistent(self) -> StudyFile:
-        unknown = [c for c in self.conditions if c not in CONDITIONS]
-        if unknown or not self.conditions:
-            raise ValueError(f"conditions: expected names among {', '.join(CONDITIONS)}, not {unknown or 'none'}")
-        if any(n < 1 or n > 100 for n in self.conditions.values()):
-            raise ValueError("conditions: each share is a whole number from 1 to 100")
-        ids = [i.id for i in self.survey]
-        if len(set(ids)) != len(ids):
-            raise ValueError(f"survey: the id {next(i for i in ids if ids.count(i) > 1)!r} is given twice")
-        for i in self.survey:
-            bad = [c for c in i.conditions or () if c not in self.conditions]
-            if bad:
-                raise ValueError(f"survey: item {i.id!r} names the condition {bad[0]!r}, not one of the study's")
-        if self.manipulation:
-            bad = [c for c in self.manipulation.expected if c not in self.conditions]
-            if bad:
-                raise ValueError(f"manipulation: the condition {bad[0]!r} is not one of the study's")
-        return self
+    @field_validator("conditions")
+    @classmethod
+    def _known_conditions(cls, v: dict[str, int]) -> dict[str, int]:
+        unknown = [c for c in v if c not in CONDITIONS]
+        if unknown or not v:
+            raise ValueError(f"expected names among {', '.join(CONDITIONS)}, not {unknown[0] if unknown else 'none'!r}")
+        if any(n < 1 or n > 100 for n in v.values()):
+            raise ValueError("each share is a whole number from 1 to 100")
+        return v
+
+    @field_validator("survey")
+    @classmethod
+    def _distinct_ids(cls, v: list[Item]) -> list[Item]:
+        ids = [i.id for i in v]
+        twice = [i for i in ids if ids.count(i) > 1]
+        if twice:
+            raise ValueError(f"the id {twice[0]!r} is given twice")
+        return v
 
     def items(self, condition: str) -> list[Item]:
         return [i for i in self.survey if i.asked(condition)]

@@ -5,7 +5,7 @@ let token = sessionStorage.getItem("xcook-token");
 let seq = Number(sessionStorage.getItem("xcook-seq") || 0);
 let ws = null, map = null, lastState = null, kind = null, study = null, me = null;
 let history = [];  // the last few explanations, newest first
-const CELL = 48;
+const CELL = 64;  // canvas pixels per cell (CSS scales the canvas down to a small screen)
 const COLORS = { human: "#2563eb", robot: "#ea7a0c" };
 const PLATFORM_KEYS = ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID", "workerId", "assignmentId", "hitId"];
 const TOUCH = matchMedia("(pointer: coarse)").matches;
@@ -272,7 +272,11 @@ function drawIcon(g, type, states, x, y, size) {
 
 function legend() {
   const types = [...new Set(Object.values(map.objects))].sort();
-  const preds = new Set(Object.keys(map.words || {}).map((f) => category(parts(f)[0])).filter((c) => c));
+  const sample = {};  // each state drawn on a type that takes it in this kitchen
+  for (const f of Object.keys(map.words || {})) {
+    const p = parts(f), c = category(p[0]);
+    if (c && p[1] in map.objects && !(c in sample)) sample[c] = map.objects[p[1]];
+  }
   const item = (label, paint) => {
     const c = document.createElement("canvas");
     c.width = c.height = 28;
@@ -287,8 +291,7 @@ function legend() {
   el.append(item("you", (g) => body(g, 14, 14, 11, COLORS.human)));
   if (kind !== "training") el.append(item(map.agents.filter((a) => a.kind === "robot").length > 1 ? "robots" : "the robot", (g) => body(g, 14, 14, 11, COLORS.robot)));
   for (const t of types) el.append(item(t, (g) => drawIcon(g, t, new Set(), 2, 2, 24)));
-  const sample = types[0];
-  for (const c of Object.keys(MARKS)) if (preds.has(c)) el.append(item(MARKS[c], (g) => drawIcon(g, sample, new Set([c]), 2, 2, 24)));
+  for (const c of Object.keys(MARKS)) if (c in sample) el.append(item(MARKS[c], (g) => drawIcon(g, sample[c], new Set([c]), 2, 2, 24)));
 }
 
 function body(g, x, y, r, color) {
@@ -314,12 +317,13 @@ function draw() {
     st.cells.forEach(([r, col], i) => {
       const here = objs.slice(i * per, (i + 1) * per);
       const extra = i === st.cells.length - 1 && objs.length > room ? objs.length - room + 1 : 0;
+      const size = CELL * 0.42, gap = CELL * 0.46;
       here.slice(0, extra ? per - 1 : per).forEach((o, k) =>
-        drawIcon(g, map.objects[o], look[o].states, col * CELL + 3 + (k % 2) * 21, r * CELL + 5 + Math.floor(k / 2) * 21, 20));
-      if (extra) { g.fillStyle = "#111"; g.font = "bold 12px sans-serif"; g.fillText(`+${extra}`, col * CELL + 25, r * CELL + 40); }
+        drawIcon(g, map.objects[o], look[o].states, col * CELL + 4 + (k % 2) * gap, r * CELL + 3 + Math.floor(k / 2) * gap, size));
+      if (extra) { g.fillStyle = "#111"; g.font = "bold 16px sans-serif"; g.fillText(`+${extra}`, col * CELL + 4 + gap, r * CELL + 3 + gap + size * 0.75); }
     });
     const [r0, c0] = st.cells[0];
-    g.fillStyle = "#78350f"; g.font = "9px sans-serif"; g.fillText(st.name, c0 * CELL + 2, r0 * CELL + CELL - 2);
+    g.fillStyle = "#78350f"; g.font = "11px sans-serif"; g.fillText(st.name, c0 * CELL + 2, r0 * CELL + CELL - 3);
   }
   const here = {};  // agents may share a cell: each one after the first there is drawn a little lower right
   for (const [name, a] of Object.entries(s.agents)) {
@@ -328,10 +332,11 @@ function draw() {
     const cell = a.pos.map(Math.round).join(","), k = (here[cell] = (here[cell] || 0) + 1) - 1;
     const r = a.pos[0] + k * 0.22, col = a.pos[1] + k * 0.22, x = col * CELL + CELL / 2, y = r * CELL + CELL / 2;
     body(g, x, y, CELL * 0.36, COLORS[agent && agent.kind] || "#444");
-    g.fillStyle = "#fff"; g.font = "bold 10px sans-serif"; g.textAlign = "center";
-    g.fillText(mine ? "you" : name, x, y - 4);
+    g.fillStyle = "#fff"; g.font = "bold 12px sans-serif"; g.textAlign = "center";
+    g.fillText(mine ? "you" : name, x, y - CELL * 0.12);
     g.textAlign = "start";
-    if (a.held) drawIcon(g, map.objects[a.held], (look[a.held] || { states: new Set() }).states, x - 11, y - 2, 22);  // in its hands
+    const hold = CELL * 0.46;  // the held object, in its hands (in front of its body)
+    if (a.held) drawIcon(g, map.objects[a.held], (look[a.held] || { states: new Set() }).states, x - hold / 2, y - hold * 0.1, hold);
   }
   const done = new Set(s.orders_done);
   $("orders").innerHTML = "Orders: " + map.orders.map((o) =>
