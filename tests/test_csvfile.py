@@ -73,8 +73,9 @@ def _log_with(tmp: Path, name: str, **header: object) -> Path:
 
 
 def test_no_csv_any_command_writes_holds_a_formula(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """export (surveys.csv, training.csv, quiz.csv, participants.csv), study analyze (results.csv, explanations.csv), a simulated
-    study and a sweep: participants' text and ids, and conditions from log headers, arrive as text."""
+    """export (surveys.csv, training.csv, quiz.csv, participants.csv), study analyze (results.csv,
+    explanations.csv), a simulated study and a sweep: participants' text and ids, and conditions from
+    log headers, arrive as text."""
     db = make_db(tmp_path / "study.sqlite", {
         "@SUM(A1)": {"survey": {**SURVEY, "comments": "=cmd|' /C calc'!A0\x00\x1b"}},
         "+p2": {"survey": {**SURVEY, "comments": "\t=1+1"}, "condition": "control", "seconds": 2.0},

@@ -390,5 +390,5 @@ def test_fuzz_surveys_csv(rows: list[list[str]], head: str, raw: bytes | None) -
             assert all(d.span is not None and d.span.path == str(path) and d.span.line >= 1
                        for d in err.diagnostics), err
             return
-        for _condition, answers in got.values():
-            assert all(1 <= v <= 7 for v in answers.values())
+        for row in got.values():
+            assert all(1 <= v <= 7 for v in row.answers.values())

@@ -50,7 +50,10 @@ keyboard_required: %(keyboard)s
 quiz:
   attempts: 2
   questions:
-    - {id: act, text: "How do you work at a station?", options: [Click it, Face it and press space], answer: Face it and press space}
+    - id: act
+      text: How do you work at a station?
+      options: [Click it, Face it and press space]
+      answer: Face it and press space
 survey:
   - {id: helpful, text: The explanations were helpful., conditions: [heuristic]}
   - {id: efficient, text: We worked together efficiently.}

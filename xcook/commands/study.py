@@ -67,6 +67,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     ana.add_argument("--strict", action="store_true", help="a bad log line is an error (default: skipped)")
     ana.add_argument("--surveys", metavar="CSV", help="the post-survey answers (xcook export's surveys.csv; "
                      "default: surveys.csv in or beside the --logs folder, if there is one)")
+    ana.add_argument("--exclude-failed-checks", action=argparse.BooleanOptionalAction, default=True,
+                     help="leave out the participants whose survey failed the attention or manipulation check "
+                     "(surveys.csv's checks_passed is false; default: yes, and the report says how many)")
     ana.add_argument("--spec", action="append", metavar="SPEC",
                      help="the spec the logs ran on (matched by AoG hash; default: the one each header names, if "
                      "it is there): a log with more order times than it has orders is refused; repeatable")
@@ -274,8 +277,13 @@ def _analyze(args: argparse.Namespace) -> int:
     if surveys is not None:  # the questionnaire xcook export wrote beside the logs
         if not args.quiet:
             print(f"the questionnaire: {surveys}", file=sys.stderr)
-        participants = with_surveys(participants, surveys, allow_duplicates=args.allow_duplicates)
+        participants, failed = with_surveys(participants, surveys, allow_duplicates=args.allow_duplicates,
+                                            exclude_failed_checks=args.exclude_failed_checks)
         design["surveys"] = surveys
+        design["failed_checks"] = {"excluded": args.exclude_failed_checks, "participants": failed}
+        if failed and not args.quiet:
+            print(f"left out {len(failed)} participant(s) who failed the survey's attention or manipulation check "
+                  "(--no-exclude-failed-checks keeps them)", file=sys.stderr)
     stats = write_outputs(args.out, participants, design)
     return _finish(args, stats)
 

@@ -27,7 +27,7 @@ import csv
 import hashlib
 import sys
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from xcook.csvfile import plain
@@ -255,9 +255,16 @@ def participant_from_log(log: Log, name: str | None = None) -> Participant:
     )
 
 
-def read_surveys(path: str | Path, *, allow_duplicates: bool = False) -> dict[str, tuple[str, dict[str, float]]]:
-    """``surveys.csv`` as ``xcook export`` writes it: participant -> (condition, 7-point answers). A
-    second row of one participant is an error (``allow_duplicates``: a warning, the first row kept)."""
+@dataclass(frozen=True)
+class SurveyRow:
+    condition: str
+    answers: dict[str, float]  # the 7-point items
+    checks_passed: bool | None  # the attention and manipulation checks (None: none asked, or no such column)
+
+
+def read_surveys(path: str | Path, *, allow_duplicates: bool = False) -> dict[str, SurveyRow]:
+    """``surveys.csv`` as ``xcook export`` writes it: participant -> its row. A second row of one
+    participant is an error (``allow_duplicates``: a warning, the first row kept)."""
     p = Path(path)
     try:
         data = p.read_bytes()
@@ -278,7 +285,7 @@ def read_surveys(path: str | Path, *, allow_duplicates: bool = False) -> dict[st
     if not head or "participant" not in head:
         raise XcookError(Diagnostic(Kind.BAD_LOG, "not a surveys.csv: no 'participant' column (xcook export writes "
                                     "participant, condition, " + ", ".join(LIKERT) + ", ...)", Span(str(path), 1, 1)))
-    out: dict[str, tuple[str, dict[str, float]]] = {}
+    out: dict[str, SurveyRow] = {}
     first: dict[str, int] = {}
     errors, duplicates = [], []
     while True:
@@ -313,26 +320,36 @@ def read_surveys(path: str | Path, *, allow_duplicates: bool = False) -> dict[st
                                          f"is line {first[pid]})", Span(str(path), line, 1)))
             continue
         first[pid] = line
-        out[pid] = (plain(row.get("condition") or ""), answers)
+        checks = plain(row.get("checks_passed") or "").strip().lower()
+        if checks not in ("", "true", "false"):
+            errors.append(Diagnostic(Kind.BAD_LOG, f"checks_passed: {checks[:40]!r} is not true, false or empty",
+                                     Span(str(path), line, 1)))
+            continue
+        out[pid] = SurveyRow(plain(row.get("condition") or ""), answers, None if not checks else checks == "true")
     errors += _duplicates(duplicates, allow_duplicates, "the first row is used")
     if errors:
         raise XcookError(sorted_diagnostics(errors))
     return out
 
 
-def with_surveys(participants: list[Participant], path: str | Path, *,
-                 allow_duplicates: bool = False) -> list[Participant]:
-    """The participants with their questionnaire answers (matched by participant name)."""
+def with_surveys(participants: list[Participant], path: str | Path, *, allow_duplicates: bool = False,
+                 exclude_failed_checks: bool = True) -> tuple[list[Participant], list[str]]:
+    """The participants with their questionnaire answers (matched by participant name), and the
+    participants left out because their survey failed the attention or manipulation check (with
+    ``exclude_failed_checks``; else they stay and the list is empty)."""
     surveys = read_surveys(path, allow_duplicates=allow_duplicates)
-    out = []
+    out, failed = [], []
     for p in participants:
-        condition, answers = surveys.get(p.participant, ("", {}))
-        if condition and condition != p.condition:
-            print(f"{path}: warning: participant {p.participant}: condition {condition!r} in the survey, "
+        row = surveys.get(p.participant, SurveyRow("", {}, None))
+        if row.condition and row.condition != p.condition:
+            print(f"{path}: warning: participant {p.participant}: condition {row.condition!r} in the survey, "
                   f"{p.condition!r} in the log (the log's is used)", file=sys.stderr)
-        out.append(replace(p, survey=answers))
+        if exclude_failed_checks and row.checks_passed is False:
+            failed.append(p.participant)
+            continue
+        out.append(replace(p, survey=row.answers))
     missing = sorted(set(surveys) - {p.participant for p in participants})
     if missing:
         print(f"{path}: warning: {len(missing)} survey(s) of no participant of the logs: {', '.join(missing[:5])}"
               + (" ..." if len(missing) > 5 else ""), file=sys.stderr)
-    return out
+    return out, failed

@@ -232,6 +232,19 @@ def _by_error(stats: dict[str, Any]) -> list[str]:
     return rows
 
 
+def _checks(checks: Any) -> list[str]:
+    """What became of the participants who failed the survey's attention or manipulation check."""
+    if not isinstance(checks, dict):
+        return []
+    n = len(checks["participants"])
+    if checks["excluded"]:
+        return [f"Excluded: {n} participant(s) whose survey failed the attention or manipulation check "
+                f"(`study analyze --exclude-failed-checks`, the default){': ' if n else '.'}"
+                + ", ".join(checks["participants"][:20]) + ("." if n else ""), ""]
+    return ["Participants whose survey failed the attention or manipulation check are kept "
+            "(`--no-exclude-failed-checks`).", ""]
+
+
 def render(stats: dict[str, Any], figures: dict[str, str]) -> str:
     """The report; ``figures`` maps a figure's role to its file stem."""
     conds = stats["conditions"]
@@ -242,6 +255,7 @@ def render(stats: dict[str, Any], figures: dict[str, str]) -> str:
     lines += [f"{sum(stats['participants'].values())} {source}: {n}." + (
         f" Study seed {d['seed']}." if d.get("seed") is not None else "")
         + (f" Design: {DESIGN_TEXT[d['assignment']]}." if d.get("assignment") in DESIGN_TEXT else ""), ""]
+    lines += _checks(d.get("failed_checks"))
     lines += ["## Results", ""]
     small = _smallest(stats)
     if small is not None:
