@@ -30,9 +30,9 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _serve(db: Path, port: int) -> subprocess.Popen[bytes]:
+def _serve(db: Path, port: int, *extra: str) -> subprocess.Popen[bytes]:
     proc = subprocess.Popen([sys.executable, "-m", "xcook", "serve", SALAD, "--port", str(port), "--db", str(db),
-                             "--admin-token", "T", "--tries", "0"], stderr=subprocess.DEVNULL)
+                             "--admin-token", "T", "--tries", "0", *extra], stderr=subprocess.DEVNULL)
     for _ in range(200):
         try:
             httpx.get(f"http://127.0.0.1:{port}/api/kitchen", timeout=1.0)
@@ -86,6 +86,32 @@ def test_sigkill_mid_session_loses_no_acknowledged_tick(tmp_path: Path) -> None:
             assert abs(start["resumed_at"] - stored * 0.1) < 1e-6
             nxt = json.loads(ws.recv())
             assert nxt["tick"] == stored + 1 and nxt["ack"] == seqs[-1]
+    finally:
+        proc.terminate()
+        proc.wait(10)
+
+
+def test_the_server_closes_a_dropout_after_the_timeout_and_gives_its_slot_to_the_next(tmp_path: Path) -> None:
+    study = tmp_path / "study.yaml"
+    study.write_text("conditions: {mind: 1, control: 1}\ninactivity_timeout: 2\n")
+    port = _free_port()
+    proc = _serve(tmp_path / "study.sqlite", port, "--study", str(study))
+    base, admin = f"http://127.0.0.1:{port}", {"Authorization": "Bearer T"}
+    try:
+        a, b = (httpx.post(f"{base}/api/consent", json={"consent": True}).json() for _ in range(2))
+        phases: dict[str, str] = {}
+        for _ in range(600):  # a leaves (no more requests); b goes on working (a request every 0.05 s)
+            assert httpx.get(f"{base}/api/me", headers={"Authorization": f"Bearer {b['token']}"}).status_code == 200
+            rows = httpx.get(f"{base}/api/admin/participants", headers=admin).json()["participants"]
+            phases = {r["participant"]: r["phase"] for r in rows}
+            if phases[a["participant"]] == "dropped":
+                break
+            time.sleep(0.05)
+        assert phases == {a["participant"]: "dropped", b["participant"]: "main"}  # closed by the server itself
+        conditions = {r["participant"]: r["condition"] for r in rows}
+        c = httpx.post(f"{base}/api/consent", json={"consent": True}).json()
+        rows = httpx.get(f"{base}/api/admin/participants", headers=admin).json()["participants"]
+        assert {r["participant"]: r["condition"] for r in rows}[c["participant"]] == conditions[a["participant"]]
     finally:
         proc.terminate()
         proc.wait(10)

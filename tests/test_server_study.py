@@ -19,6 +19,7 @@ from fastapi.testclient import TestClient
 from tests.test_server import SALAD, _auth, _play, _study
 from xcook.cli import main
 from xcook.diagnostics import XcookError
+from xcook.runtime.params import DEFAULT
 from xcook.server.app import Study, create_app
 from xcook.server.studyfile import DEFAULT_STUDY, StudyFile, parse_study, read_study
 
@@ -146,7 +147,8 @@ def _to_survey(study: Study, client: TestClient, token: str) -> None:
 
 @pytest.mark.slow
 def test_the_survey_asks_per_condition_and_records_its_checks_for_study_analyze(tmp_path: Path) -> None:
-    study, client = _with(tmp_path, SURVEY, tries=0, speed=50.0)  # no quiz, no training
+    short = DEFAULT.model_copy(update={"max_time": 4.0})
+    study, client = _with(tmp_path, SURVEY, tries=0, speed=50.0, params=short)  # no quiz, no training
     people = {}
     for _ in range(4):
         c = _consent(client)
