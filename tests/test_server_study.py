@@ -103,7 +103,8 @@ def test_the_same_platform_id_resumes_its_session_instead_of_enrolling_again(tmp
     assert client.get("/api/me", headers=_auth(first["token"])).status_code == 403  # the old token is replaced
     other = _consent(client, workerId="W1", assignmentId="A1", hitId="H1")  # an MTurk worker
     (p1, p2) = study.store.details()
-    assert (p1["platform"], p1["platform_id"], p1["study_id"], p1["platform_session"]) == ("prolific", "pp1", "st1", "se1")
+    assert (p1["platform"], p1["platform_id"], p1["study_id"], p1["platform_session"]) == \
+        ("prolific", "pp1", "st1", "se1")
     assert (p2["id"], p2["platform"], p2["platform_id"], p2["study_id"]) == (other["participant"], "mturk", "W1", "H1")
     assert p1["viewport"] == "1280x800"
     bad = client.post("/api/consent", json={"consent": True, "recruitment": {"PROLIFIC_PID": "a b"}})
@@ -155,7 +156,7 @@ def test_the_survey_asks_per_condition_and_records_its_checks_for_study_analyze(
         people[c["participant"]] = c["token"]
     conditions = {pid: study.store.participant(pid).condition for pid in people}
     assert sorted(conditions.values()) == ["control", "control", "mind", "mind"]
-    for pid, token in people.items():
+    for token in people.values():
         _to_survey(study, client, token)
     mind = [p for p, c in conditions.items() if c == "mind"]
     control = [p for p, c in conditions.items() if c == "control"]
@@ -210,7 +211,8 @@ def test_an_abandoned_session_is_closed_after_the_timeout_and_frees_its_slot(tmp
     me = client.get("/api/me", headers=_auth(a["token"])).json()
     assert me["phase"] == "dropped" and not me["playing"]
     c = _consent(client)  # the dropout's slot goes to the next participant
-    assert study.store.participant(c["participant"]).condition == left != study.store.participant(b["participant"]).condition
+    stayed = study.store.participant(b["participant"]).condition
+    assert study.store.participant(c["participant"]).condition == left != stayed
     people = {r["participant"]: r for r in _export(study, tmp_path, "participants.csv")}
     gone = people[a["participant"]]
     assert (gone["phase"], gone["dropout_stage"], gone["end_reason"]) == ("dropped", "training",

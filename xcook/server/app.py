@@ -2,14 +2,23 @@
 
 HTTP (JSON; a participant sends ``Authorization: Bearer TOKEN``, the admin ``Bearer ADMIN_TOKEN``):
 
-- ``GET /`` the page; ``GET /api/kitchen`` the spec's map (for the instructions);
-- ``POST /api/consent {"consent": true}`` -> a new participant: ``{"token", "phase"}``; the
-  condition is drawn at random among those with the fewest participants so far (balanced);
-- ``GET /api/me`` the participant's phase (instructions, training, main, survey, done, excluded),
-  training tries left; ``GET /api/example`` an example explanation (from a simulated run of the spec);
+- ``GET /`` the page; ``GET /dashboard`` the researcher's page; ``GET /api/kitchen`` the spec's map;
+  ``GET /api/study`` what the page shows before the consent (the study file's title, consent, quiz);
+- ``POST /api/consent {"consent": true, "recruitment": {...}, "viewport": "WxH"}`` -> a new
+  participant: ``{"token", "phase"}`` (the same recruitment platform id again: its own session, a new
+  token); the condition is drawn at random among those furthest below their share of the
+  participants who may still finish (balanced); ``false``: nothing stored, the no-consent code;
+- ``GET /api/me`` the participant's phase (instructions, training, main, survey, done, excluded,
+  dropped), training tries left, the quiz, the survey's items, the completion code;
+  ``GET /api/example`` an example explanation (from a simulated run of the spec);
+- ``POST /api/quiz {"answers": {...}}`` the comprehension quiz;
 - ``POST /api/game {"kind": "training"|"main"}`` starts a game (training: at most ``tries`` tries;
   main: after a passed training, once); ``POST /api/survey {...}`` the post-survey;
-- ``GET /api/admin/progress``, ``GET /api/admin/export`` (a zip of what ``xcook export`` writes).
+- ``GET /api/admin/progress``, ``GET /api/admin/participants`` (the dashboard's rows),
+  ``GET /api/admin/export`` (a zip of what ``xcook export`` writes).
+
+A participant with no request and no connected game for the study file's inactivity timeout is
+closed (:meth:`Study.close_inactive`, run a few times per timeout).
 
 Request bodies are strict JSON (:class:`StrictJSONRoute`: NaN, Infinity and a key given twice are
 refused with 422), at most :data:`~xcook.server.protocol.MAX_BODY` bytes (413 beyond), and a 422
@@ -275,12 +284,15 @@ def _validation_error(request: Request, exc: Exception) -> JSONResponse:
 
 
 def create_app(study: Study) -> FastAPI:
+    starting = threading.Lock()  # the request handlers run in a thread pool
+
     @contextlib.asynccontextmanager
     async def lifespan(_: FastAPI) -> Any:
         async def sweep() -> None:  # the inactivity timeout, checked a few times per timeout
             while True:
                 await asyncio.sleep(min(30.0, study.file.inactivity_timeout / 4))
-                await asyncio.to_thread(study.close_inactive)
+                with starting:  # on the loop: no websocket handler runs meanwhile; no game starts
+                    study.close_inactive()
 
         task = asyncio.create_task(sweep())
         yield
@@ -290,7 +302,6 @@ def create_app(study: Study) -> FastAPI:
     app.router.route_class = StrictJSONRoute
     app.add_exception_handler(RequestValidationError, _validation_error)
     page = resources.files("xcook.server").joinpath("static")
-    starting = threading.Lock()  # the request handlers run in a thread pool
 
     def me(authorization: str | None) -> ParticipantRow:
         row = study.store.participant_by_token(_bearer(authorization))

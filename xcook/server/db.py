@@ -1,10 +1,12 @@
 """The study database: SQLite in WAL mode (stdlib ``sqlite3``), one file.
 
 Tables: ``participants`` (an id, the sha256 of its session token - never the token -, the assigned
-condition, the protocol's progress), ``sessions`` (one per game played: a training try or the main
+condition, the protocol's progress, its recruitment platform's ids, when it was last seen and why
+and where it left), ``sessions`` (one per game played: a training try or the main
 task; its log header and outcome), ``ticks`` (every tick's state as an xcook-log tick record and the
 participant's inputs applied on it), ``explanations`` (every explanation shown, as an xcook-log
-message record) and ``surveys``. Every write is its own transaction with ``synchronous=FULL``:
+message record), ``surveys``, ``quiz`` (every attempt), ``events`` (connects, disconnects, measured
+round trips, timeouts) and ``meta`` (the study file). Every write is its own transaction with ``synchronous=FULL``:
 when :meth:`Store.ticks_many` returns (or :meth:`Committer.commit`, which groups the game loops'
 ticks into one transaction), the ticks are on disk, and only then does the server acknowledge them.
 

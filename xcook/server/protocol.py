@@ -5,11 +5,13 @@ Browser -> server over the websocket (JSON in text frames - a binary frame is re
 :data:`MAX_RATE` messages per second): ``{"type": "input", "seq": N, "move": "up"|..|null,
 "interact": bool, "action": id|null}`` - one key press (``seq`` increases; the server acknowledges
 the highest one it applied, after the tick it was applied on is on disk; ``action``: one of the
-``options`` the last ``state`` listed, started instead of space's first) - and ``{"type": "ping"}``.
+``options`` the last ``state`` listed, started instead of space's first) - and ``{"type": "ping",
+"rtt": ms}`` (``rtt``: the last round trip the page measured).
 
 Server -> browser: ``start`` (the kitchen: layout, stations, agents, orders), ``state`` (one tick,
 already committed: time, agents, fluents, held objects, ``ack``, the participant's ``options``:
-the actions it could start where it stands, ``{id, label}``, space's first), ``explanation`` (what the robot
+the actions it could start where it stands, ``{id, label}``, space's first; ``waiting``: the running
+actions it waits for), ``explanation`` (what the robot
 told the participant), ``end`` (the outcome), ``error`` (a rejected message and why; the game goes on).
 """
 
