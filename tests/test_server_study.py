@@ -130,7 +130,9 @@ def test_failing_the_quiz_its_attempts_excludes_and_passing_it_opens_the_trainin
     rows = {r["participant"]: r for r in _export(study, tmp_path, "participants.csv")}
     excluded = next(r for r in rows.values() if r["phase"] == "excluded")
     assert (excluded["dropout_stage"], excluded["quiz_attempts"], excluded["quiz_passed"]) == ("quiz", "2", "false")
-    assert [q["passed"] for q in _export(study, tmp_path, "quiz.csv")] == ["false", "false", "true"]
+    attempts = {(q["participant"], q["attempt"]): q["passed"] for q in _export(study, tmp_path, "quiz.csv")}
+    assert attempts == {(excluded["participant"], "1"): "false", (excluded["participant"], "2"): "false",
+                        (next(p for p in rows if p != excluded["participant"]), "1"): "true"}
 
 
 def _export(study: Study, tmp_path: Path, name: str) -> list[dict[str, str]]:

@@ -351,7 +351,8 @@ function draw() {
   $("waiting").textContent = waits.length ? "Waiting for " + waits.map((w) =>
     `${w.who ? w.who + ": " : ""}${w.label} (${Math.ceil(w.left)} s left)`).join("; ") : "";
   const words = map.words || {};  // what holds, in words (where things are is on the map)
-  $("fluents").innerHTML = s.fluents.filter((f) => !f.startsWith("(at ")).map((f) => `<span class="fl">${esc(words[f] || f)}</span>`).join(" ");
+  const away = new Set(kind === "training" ? map.agents.map((a) => a.name).filter((n) => n !== map.you) : []);
+  $("fluents").innerHTML = s.fluents.filter((f) => !f.startsWith("(at ") && !parts(f).some((x) => away.has(x))).map((f) => `<span class="fl">${esc(words[f] || f)}</span>`).join(" ");
 }
 
 // The explanation panel (Fig. 5b): who said it and when, the text, both agents' goals and next actions,
