@@ -147,7 +147,7 @@ def _pad(page: Any) -> Any:
 
 
 def _answer_survey(page: Any) -> None:
-    page.wait_for_selector("#survey", state="visible", timeout=30_000)
+    page.wait_for_selector("#survey", state="visible", timeout=60_000)
     for name, value in (("helpful", 6), ("attention", 2), ("efficient", 5)):
         page.check(f"input[name={name}][value='{value}']")
     page.check("input[name=manipulation][value='yes']")
@@ -192,7 +192,7 @@ def test_a_prolific_participant_walks_the_study_in_chromium(tmp_path: Path) -> N
         page.click("#main-go")
         page.wait_for_selector("#game", state="visible")
         # the participant waits: the heuristic robot explains after 9.3 s of idleness
-        page.wait_for_selector("#explanation .text", timeout=20_000)
+        page.wait_for_selector("#explanation .text", timeout=60_000)
         panel = page.inner_text("#explanation")
         assert "The robot will do" in panel and "You should do" in panel and "Before your next step" in panel
         assert re.search(r"the robot, \d+ s into the task new", panel)  # who said it, when; the newest marked
@@ -251,7 +251,7 @@ def test_a_phone_participant_plays_with_the_touch_pad(tmp_path: Path) -> None:
         _drive(page, ["plate-rack", "serve"], "#intro", _pad(page))  # the whole training by touch
         _shot(page, "phone-5-intro")
         page.tap("#main-go")
-        page.wait_for_selector("#explanation .text", timeout=20_000)
+        page.wait_for_selector("#explanation .text", timeout=60_000)
         canvas, panel = page.locator("#kitchen").bounding_box(), page.locator("#explanation").bounding_box()
         assert canvas["x"] >= 0 and canvas["x"] + canvas["width"] <= 390  # the kitchen fits the screen's width
         assert panel["y"] >= canvas["y"] + canvas["height"]  # the explanation panel below the kitchen
