@@ -93,7 +93,7 @@ def test_sigkill_mid_session_loses_no_acknowledged_tick(tmp_path: Path) -> None:
 
 def test_the_server_closes_a_dropout_after_the_timeout_and_gives_its_slot_to_the_next(tmp_path: Path) -> None:
     study = tmp_path / "study.yaml"
-    study.write_text("conditions: {mind: 1, control: 1}\ninactivity_timeout: 2\n")
+    study.write_text("conditions: {mind: 1, control: 1}\ninactivity_timeout: 4\n")
     port = _free_port()
     proc = _serve(tmp_path / "study.sqlite", port, "--study", str(study))
     base, admin = f"http://127.0.0.1:{port}", {"Authorization": "Bearer T"}
