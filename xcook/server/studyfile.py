@@ -212,9 +212,6 @@ class StudyFile(_M):
         return {"attention_ok": None if self.attention is None else answers.get("attention") == self.attention.answer,
                 "manipulation_ok": None if expected is None else answers.get("manipulation") == expected}
 
-    def likert(self) -> list[str]:
-        return [i.id for i in self.survey if i.kind == "likert"]
-
     def columns(self) -> list[str]:
         """The survey's columns in ``surveys.csv``: every item, then the checks' answers."""
         return [i.id for i in self.survey] + [k for k in RESERVED if getattr(self, k) is not None]
