@@ -307,6 +307,8 @@ def test_every_shipped_spec_can_be_served(spec: Path, tmp_path: Path) -> None:
     client = TestClient(create_app(study))
     kitchen = client.get("/api/kitchen").json()
     assert kitchen["you"] in {a["name"] for a in kitchen["agents"] if a["kind"] == "human"}
+    for st in kitchen["stations"]:  # the map names stations in words ("plate rack", not "plate-rack")
+        assert st["label"] and "-" not in st["label"] and not st["label"].startswith("the "), st
     token = _join(client)
     assert client.post("/api/game", json={"kind": "training"}, headers=_auth(token)).status_code == 200
     with client.websocket_connect(f"/api/ws?token={token}") as ws:

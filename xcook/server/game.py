@@ -128,8 +128,8 @@ class Game:
         aog, w, say = self.aog, self.episode.world, self.say
         return {
             "rows": list(aog.layout.rows),
-            "stations": [{"name": s.name, "symbol": s.symbol, "cells": [list(c) for c in s.cells],
-                          "access": [list(c) for c in s.access]}
+            "stations": [{"name": s.name, "label": say.obj(s.name).removeprefix("the "), "symbol": s.symbol,
+                          "cells": [list(c) for c in s.cells], "access": [list(c) for c in s.access]}
                          for s in aog.layout.stations],
             "agents": [{"name": a.name, "kind": a.kind} for a in aog.agents],
             "you": self.human, "tick": w.tick, "kind": self.kind,

@@ -323,7 +323,7 @@ function draw() {
       if (extra) { g.fillStyle = "#111"; g.font = "bold 16px sans-serif"; g.fillText(`+${extra}`, col * CELL + 4 + gap, r * CELL + 3 + gap + size * 0.75); }
     });
     const [r0, c0] = st.cells[0];
-    g.fillStyle = "#78350f"; g.font = "11px sans-serif"; g.fillText(st.name, c0 * CELL + 2, r0 * CELL + CELL - 3);
+    g.fillStyle = "#78350f"; g.font = "11px sans-serif"; g.fillText(st.label || st.name, c0 * CELL + 2, r0 * CELL + CELL - 3);
   }
   const here = {};  // agents may share a cell: each one after the first there is drawn a little lower right
   for (const [name, a] of Object.entries(s.agents)) {
@@ -342,7 +342,7 @@ function draw() {
   $("orders").innerHTML = "Orders: " + map.orders.map((o) =>
     `<span class="order${done.has(o.id) ? " done" : ""}">${esc(o.label)}</span>`).join("");
   const left = Math.max(0, map.time_limit - s.t);
-  $("timer").textContent = `${Math.floor(left / 60)}:${String(Math.floor(left % 60)).padStart(2, "0")}`;
+  $("timer").textContent = `time left ${Math.floor(left / 60)}:${String(Math.floor(left % 60)).padStart(2, "0")}`;
   const opts = s.options || [];
   $("options").innerHTML = opts.length > 1 ? "Here: " + opts.slice(0, 9).map((o, i) =>
     `<button class="option" data-action="${esc(o.id)}"><kbd>${i + 1}</kbd> ${esc(o.label)}</button>`).join(" ") : "";
