@@ -153,7 +153,7 @@ class Cause:
     inferred: str | None  # the sub-task the human is inferred to pursue (None: idle or none of them)
     fluent: str | None = None  # the atom the human is wrong about (kind 'fluent')
     truth: bool | None = None  # the atom's real value
-    waits_for: str | None = None  # the inferred sub-task must wait for this one (kind 'order')
+    waits_for: str | None = None  # the inferred sub-task must wait for this one
     p: float = 1.0  # the posterior probability of this kind of cause (diagnose)
     fits: bool = True  # what was observed does not contradict the hypothesis itself (it stood no longer than it would)
     p_self: float = 1.0  # the posterior probability of this very hypothesis (this atom, this sub-task)
