@@ -70,7 +70,9 @@ def _play(ws: WebSocketTestSession, plan: list[str], *, limit: int = 100_000) ->
 
 
 @pytest.mark.slow
-def test_a_participant_goes_through_training_main_task_and_survey(study: Study, tmp_path: Path) -> None:
+def test_a_participant_goes_through_training_main_task_and_survey(tmp_path: Path) -> None:
+    # under mind (the condition drawn would otherwise decide whether "helpful" is asked: not under control)
+    study = _study(tmp_path / "study.sqlite", conditions=("mind",))
     client = TestClient(create_app(study))
     token = _join(client)
     assert client.get("/api/me", headers=_auth(token)).json()["phase"] == "instructions"

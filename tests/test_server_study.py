@@ -141,11 +141,13 @@ def _export(study: Study, tmp_path: Path, name: str) -> list[dict[str, str]]:
     return list(csv.DictReader((out / name).open(newline="")))
 
 
-def _to_survey(study: Study, client: TestClient, token: str) -> None:
-    """Play the participant's main task (no training in these studies) through to the survey."""
+def _to_survey(study: Study, client: TestClient, token: str, plan: list[str] | None = None) -> None:
+    """Play the participant's main task (no training in these studies) through to the survey, walking to
+    the stations of ``plan`` (participants who do the same thing play the same episode, which study
+    analyze refuses as a copy)."""
     assert client.post("/api/game", json={"kind": "main"}, headers=_auth(token)).status_code == 200
     with client.websocket_connect(f"/api/ws?token={token}") as ws:
-        assert _play(ws, [])["phase"] == "survey"
+        assert _play(ws, plan or [])["phase"] == "survey"
 
 
 @pytest.mark.slow
@@ -158,8 +160,8 @@ def test_the_survey_asks_per_condition_and_records_its_checks_for_study_analyze(
         people[c["participant"]] = c["token"]
     conditions = {pid: study.store.participant(pid).condition for pid in people}
     assert sorted(conditions.values()) == ["control", "control", "mind", "mind"]
-    for token in people.values():
-        _to_survey(study, client, token)
+    for token, plan in zip(people.values(), ([], ["basket"], ["plate-rack"], ["board"]), strict=True):
+        _to_survey(study, client, token, plan)
     mind = [p for p, c in conditions.items() if c == "mind"]
     control = [p for p, c in conditions.items() if c == "control"]
     me = client.get("/api/me", headers=_auth(people[control[0]])).json()
