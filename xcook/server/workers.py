@@ -21,6 +21,7 @@ import itertools
 import multiprocessing
 import multiprocessing.connection
 import threading
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -74,8 +75,9 @@ def _opened(game: Game) -> Opened:
 
 
 @dataclass
-class Handle:
-    """A running game as the server sees it (see the module docstring)."""
+class Handle(ABC):
+    """A running game as the server sees it (see the module docstring); where its ticks are computed
+    is the subclass's: :class:`LocalGame` (a thread) or :class:`RemoteGame` (a worker process)."""
 
     aog: ir.AoG
     kind: str  # "training" | "main"
@@ -135,12 +137,15 @@ class Handle:
         self.ticks += 1
         return s
 
+    @abstractmethod
     def _start(self, inputs: list[Input]) -> cf.Future[Step]:
-        raise NotImplementedError
+        """Begin computing the next tick with these inputs."""
 
+    @abstractmethod
     def _replay(self, ticks: list[list[Input]]) -> list[Step]:
-        raise NotImplementedError
+        """Play recorded ticks again, at once."""
 
+    @abstractmethod
     def close(self) -> None:
         """The game is over or abandoned: free what holds it."""
 
@@ -157,6 +162,9 @@ class LocalGame(Handle):
 
     def _replay(self, ticks: list[list[Input]]) -> list[Step]:
         return [advance(self.game, inputs) for inputs in ticks]
+
+    def close(self) -> None:
+        return None  # the game lives in this process: nothing else holds it
 
 
 class RemoteGame(Handle):
