@@ -40,7 +40,7 @@ def test_a_game_in_a_worker_process_plays_what_it_plays_here() -> None:
         assert a.kitchen() == b.kitchen() and a.human == b.human
         assert a.header().model_copy(update={"meta": {}}) == b.header().model_copy(update={"meta": {}})  # plan time
         ticks = _inputs(60)
-        ra, rb = a.replay(ticks[:40]), b.replay(ticks[:40])
+        ra, rb = a.replay(ticks[:40], {}), b.replay(ticks[:40], {})
         assert all(_same_tick(x, y) for x, y in zip(ra, rb, strict=True)) and len(ra) == 40
         assert a.ticks == b.ticks == 40 and a.ack == b.ack == 8
 

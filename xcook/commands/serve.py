@@ -12,6 +12,7 @@ from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.runtime.explain import CONDITIONS
+from xcook.runtime.replanning import BUDGET
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -36,6 +37,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=_speed, default=1.0, metavar="X",
                    help=f"game seconds per wall second, in [{MIN_SPEED:g}, {MAX_SPEED:g}] (default 1: real time; "
                    "faster for tests and demos)")
+    p.add_argument("--replan-budget", type=_budget, default=BUDGET, metavar="S",
+                   help=f"seconds a replan may take during a game (default {BUDGET:g}: the best plan found by then, "
+                   "improved in the background; 0: exact replans, which may hold a game up)")
     p.add_argument("--workers", type=A.integer(0, 64), default=0, metavar="K",
                    help="processes computing the games' ticks (default 0: threads of the server's process; "
                    "K: K worker processes, to use K cores; the database stays in the server's process)")
@@ -52,6 +56,13 @@ def _speed(text: str) -> float:
     if not MIN_SPEED <= value <= MAX_SPEED:  # NaN too
         raise argparse.ArgumentTypeError(f"must be in [{MIN_SPEED:g}, {MAX_SPEED:g}], not {text[:40]}")
     return value
+
+
+def _budget(text: str) -> float | None:
+    """A replan budget in seconds; 0 for none (exact replans)."""
+    if text.strip() in ("0", "0.0"):
+        return None
+    return A.seconds(text)
 
 
 def _conditions(text: str) -> tuple[str, ...]:
@@ -104,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             study = Study(compiled.aog, args.spec[0], store, args.admin_token or secrets.token_urlsafe(24),
                           params=params, conditions=conditions, tries=tries, training_time=training_time,
-                          speed=args.speed, file=file, workers=args.workers)
+                          speed=args.speed, file=file, workers=args.workers, replan_budget=args.replan_budget)
             try:
                 for note in study.recover():
                     print(note, file=sys.stderr)

@@ -49,6 +49,7 @@ from xcook.compiler import ir
 from xcook.runtime.explain import Content, content, diagnose
 from xcook.runtime.inference import IDLE, OTHER, Posterior
 from xcook.runtime.params import Params
+from xcook.runtime.replanning import IMPROVED, Anytime, solver_call
 from xcook.runtime.world import World
 from xcook.solvers.schedule import Schedule, Slot
 from xcook.solvers.state import Commitment, WorldState
@@ -59,13 +60,14 @@ EXPECTED_MEMO = 256  # RobotMind.expected's answers remembered per plan (forgott
 
 def default_planner(solver: str = "dp", time_limit: float = 5.0, seed: int = 0) -> Planner:
     """The project's planner (:func:`xcook.solvers.plan`) with these options."""
-    from xcook.solvers import SOLVERS, plan
+    from xcook.solvers import SOLVERS
 
     if solver not in SOLVERS:
         raise KeyError(solver)
+    solve = solver_call(solver, seed)
 
     def call(aog: ir.AoG, state: WorldState | None, commitments: Sequence[Commitment]) -> Schedule:
-        return plan(aog, solver=solver, state=state, commitments=commitments, time_limit=time_limit, seed=seed)
+        return solve(aog, state, commitments, time_limit)
 
     return call
 
@@ -269,10 +271,13 @@ class RobotMind:
         return content(w, speaker, rsub, rtid, human, hsub, htid, cause, owner)
 
     def step(self, posts: dict[str, Posterior | None]) -> None:
-        """Algorithm 1's planning half for this tick: replan if needed, then every robot acts."""
-        reason, commit = self._replan_needed(posts)
-        if reason is not None:
-            self.replan(reason, commit)
+        """Algorithm 1's planning half for this tick: adopt a better plan that an anytime planner
+        found in the background (:mod:`xcook.runtime.replanning`), else replan if needed; then every
+        robot acts."""
+        if not self._improve():
+            reason, commit = self._replan_needed(posts)
+            if reason is not None:
+                self.replan(reason, commit)
         for robot in self.robots:
             self._act(robot)
 
@@ -376,15 +381,38 @@ class RobotMind:
             except Exception as err:  # noqa: BLE001 - keep the old plan; the log says why
                 error = err
                 continue
-            self.schedule = schedule
-            self.history.append(schedule)
-            self.replans.append(Replan(w.t, reason, pairs, True, schedule.makespan))
-            self._walking_to = dict.fromkeys(self.robots)
-            self.disparities = dict.fromkeys(self.humans)
+            self._adopt(schedule, reason, pairs)
             return True
         self.replans.append(Replan(w.t, f"{reason} (planner failed: {error})", pairs, False, None))
         self.disparities = dict.fromkeys(self.humans)
         return False
+
+    def _adopt(self, schedule: Schedule, reason: str, pairs: tuple[tuple[str, str], ...]) -> None:
+        self.schedule = schedule
+        self.history.append(schedule)
+        self.replans.append(Replan(self.world.t, reason, pairs, True, schedule.makespan))
+        self._walking_to = dict.fromkeys(self.robots)
+        self.disparities = dict.fromkeys(self.humans)
+
+    def _improve(self) -> bool:
+        """Adopt the anytime planner's better plan for the last replan's problem, if it has one and
+        it still fits the world: every sub-task begun is in it (but those finished before the replan,
+        which neither plan has), with the agent that began it."""
+        if not isinstance(self.planner, Anytime) or not self.replans:
+            return False
+        better = self.planner.improved()
+        if better is None:
+            return False
+        w, last = self.world, self.replans[-1]
+        for sid in w.tasks.subtasks:
+            owner = w.subtask_owner(sid) if w.subtask_start(sid) is not None else None
+            if owner is not None and not w.tasks.dead(sid, w.begun):
+                found = better.slot(sid)
+                if (found[0] if found is not None else None) != (owner if self.schedule.slot(sid) else None):
+                    return False
+        self._adopt(better, f"{IMPROVED}: makespan {better.makespan:g} s instead of {self.schedule.makespan:g} s, "
+                            f"found in the background after the replan at {last.t:g} s", last.commitments)
+        return True
 
     def _act(self, robot: str) -> None:
         w = self.world

@@ -62,6 +62,7 @@ from xcook.logs.match import aog_digest
 from xcook.logs.schema import Message, Outcome, dumps
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.params import DEFAULT, Params
+from xcook.runtime.replanning import BUDGET, recorded_plans
 from xcook.server import dashboard
 from xcook.server.db import Committer, ParticipantRow, Store, TickRow
 from xcook.server.export import export
@@ -111,6 +112,7 @@ class Study:
     training_time: float = 60.0
     speed: float = 1.0  # game seconds per wall second (tests run faster than real time)
     workers: int = 0  # processes computing the games' ticks (0: threads of this process; see workers.py)
+    replan_budget: float | None = BUDGET  # seconds a replan may take (None: exact; xcook.runtime.replanning)
     file: StudyFile = DEFAULT_STUDY  # the study file (consent, quiz, survey, checks, platform, timeout)
     games: dict[str, tuple[int, Handle]] = field(default_factory=dict)  # participant -> (session, game)
     connected: set[str] = field(default_factory=set)
@@ -130,7 +132,8 @@ class Study:
                              f"consent, survey, checks or codes differ): serve it with that file, or give another "
                              f"--db", Kind.BAD_VALUE)
         self.store.set_meta("study", config)
-        self.runner = Runner(Setup(self.aog, self.spec, self.params, self.training_time), self.workers)
+        self.runner = Runner(Setup(self.aog, self.spec, self.params, self.training_time, self.replan_budget),
+                             self.workers)
 
     def open_game(self, kind: str, condition: str, seed: int, participant: str) -> Handle:
         """A new game (in this process or a worker process: :mod:`xcook.server.workers`)."""
@@ -186,7 +189,7 @@ class Study:
             recorded = dict(self.store.ticks(s.id))
             played = self.store.inputs(s.id)
             replayed = game.replay([[Input.model_validate({"type": "input", **i}) for i in inputs]
-                                    for _, inputs in played])
+                                    for _, inputs in played], recorded_plans(recorded))
             same = all(_same_tick(r, recorded[tick]) for r, (tick, _) in zip(replayed, played, strict=True))
             if same:
                 self.games[s.participant] = (s.id, game)

@@ -11,6 +11,8 @@ the spec.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from xcook.compiler import ir
@@ -21,9 +23,11 @@ from xcook.runtime.episode import Episode, EpisodeConfig, roles
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 from xcook.runtime.player import Command, Player
+from xcook.runtime.replanning import BUDGET, Budgeted, Recorded, solver_call
 from xcook.runtime.tasks import build_task_model
 from xcook.runtime.world import Activity
 from xcook.server.protocol import Input
+from xcook.solvers import Schedule
 
 
 @dataclass
@@ -36,6 +40,7 @@ class Game:
     params: Params
     participant: str
     training_time: float = 60.0
+    replan_budget: float | None = BUDGET  # seconds a replan may take (None: exact, as in a simulation)
     episode: Episode = field(init=False)
     human: str = field(init=False)
     say: Speech = field(init=False)  # how the page words things for the participant
@@ -69,7 +74,9 @@ class Game:
             params = params.model_copy(update={"max_time": self.training_time})
         cfg = EpisodeConfig(condition="control" if self.kind == "training" else self.condition, seed=self.seed,
                             params=params, players=(self.human,), solo=self.kind == "training")
-        self.episode = Episode(self.aog, cfg, default_planner(seed=self.seed), spec=self.spec)
+        planner = (default_planner(seed=self.seed) if self.replan_budget is None
+                   else Budgeted(budget=self.replan_budget, solve=solver_call(seed=self.seed)))
+        self.episode = Episode(self.aog, cfg, planner, spec=self.spec)
 
     @property
     def player(self) -> Player:
@@ -100,6 +107,18 @@ class Game:
         if applied:
             record = record.model_copy(update={"extra": {**record.extra, "input": applied}})
         return record, messages, applied
+
+    @contextmanager
+    def replaying(self, plans: Mapping[int, tuple[str, Schedule | None]]) -> Iterator[Recorded]:
+        """While replaying recorded ticks: the robots adopt the recorded plans on the recorded ticks
+        instead of planning (:class:`~xcook.runtime.replanning.Recorded`; the caller sets its tick)."""
+        mind = self.episode.mind
+        live, recorded = mind.planner, Recorded(plans)
+        mind.planner = recorded
+        try:
+            yield recorded
+        finally:
+            mind.planner = live
 
     def done(self) -> bool:
         if self.kind == "training":

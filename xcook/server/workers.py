@@ -22,6 +22,7 @@ import multiprocessing
 import multiprocessing.connection
 import threading
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -30,9 +31,12 @@ from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
 from xcook.phrasing import gerund
 from xcook.runtime.params import Params
+from xcook.runtime.replanning import BUDGET
 from xcook.server.game import Game
 from xcook.server.protocol import Input
+from xcook.solvers import Schedule
 
+Plans = Mapping[int, tuple[str, Schedule | None]]  # a game's recorded plans (xcook.runtime.replanning)
 THREADS = 8  # --workers 0: ticks computed at once (a replan in one thread leaves the others to go on)
 
 
@@ -57,6 +61,16 @@ def advance(game: Game, inputs: list[Input]) -> Step:
     done = game.done()
     return Step(record.tick, logs.dumps(record), tuple(messages), applied, game.state(record), game.episode.world.t,
                 done, game.outcome() if done else None)
+
+
+def replay(game: Game, ticks: list[list[Input]], plans: Plans) -> list[Step]:
+    """Play recorded ticks again, the robots adopting the recorded plans on their ticks."""
+    steps = []
+    with game.replaying(plans) as recorded:
+        for inputs in ticks:
+            recorded.tick = game.episode.world.step_index + 1  # the record this tick writes
+            steps.append(advance(game, inputs))
+    return steps
 
 
 @dataclass(frozen=True)
@@ -124,10 +138,10 @@ class Handle(ABC):
         self.pending = None
         return self._took(step)
 
-    def replay(self, ticks: list[list[Input]]) -> list[str]:
-        """Play recorded ticks again (a restart rebuilds the game): their records. Afterwards every
-        input is acknowledged."""
-        records = [self._took(s).record for s in self._replay(ticks)]
+    def replay(self, ticks: list[list[Input]], plans: Plans) -> list[str]:
+        """Play recorded ticks again with the recorded plans (a restart rebuilds the game): their
+        records. Afterwards every input is acknowledged."""
+        records = [self._took(s).record for s in self._replay(ticks, plans)]
         self.ack = self.received = self.applied
         return records
 
@@ -142,7 +156,7 @@ class Handle(ABC):
         """Begin computing the next tick with these inputs."""
 
     @abstractmethod
-    def _replay(self, ticks: list[list[Input]]) -> list[Step]:
+    def _replay(self, ticks: list[list[Input]], plans: Plans) -> list[Step]:
         """Play recorded ticks again, at once."""
 
     @abstractmethod
@@ -160,8 +174,8 @@ class LocalGame(Handle):
     def _start(self, inputs: list[Input]) -> cf.Future[Step]:
         return self.pool.submit(advance, self.game, inputs)
 
-    def _replay(self, ticks: list[list[Input]]) -> list[Step]:
-        return [advance(self.game, inputs) for inputs in ticks]
+    def _replay(self, ticks: list[list[Input]], plans: Plans) -> list[Step]:
+        return replay(self.game, ticks, plans)
 
     def close(self) -> None:
         return None  # the game lives in this process: nothing else holds it
@@ -177,8 +191,8 @@ class RemoteGame(Handle):
     def _start(self, inputs: list[Input]) -> cf.Future[Step]:
         return self.worker.call("step", self.gid, inputs)
 
-    def _replay(self, ticks: list[list[Input]]) -> list[Step]:
-        steps: list[Step] = self.worker.call("replay", self.gid, ticks).result()
+    def _replay(self, ticks: list[list[Input]], plans: Plans) -> list[Step]:
+        steps: list[Step] = self.worker.call("replay", self.gid, (ticks, plans)).result()
         return steps
 
     def close(self) -> None:
@@ -194,6 +208,7 @@ class Setup:
     spec: str
     params: Params
     training_time: float
+    replan_budget: float | None = BUDGET  # seconds (None: replans are exact)
 
 
 class Runner:
@@ -214,7 +229,8 @@ class Runner:
         s = self.setup
         args = (kind, condition, seed, participant)
         if self.pool is not None:
-            game = Game(s.aog, s.spec, kind, condition, seed, s.params, participant, training_time=s.training_time)
+            game = Game(s.aog, s.spec, kind, condition, seed, s.params, participant, training_time=s.training_time,
+                        replan_budget=s.replan_budget)
             return LocalGame(game, self.pool)
         worker = min(self.workers, key=lambda w: (len(w.games), w.index))
         gid = next(worker.ids)
@@ -315,12 +331,12 @@ def _work(conn: multiprocessing.connection.Connection, setup: Setup) -> None:
             if op == "open":
                 kind, condition, seed, participant = arg
                 game = games[gid] = Game(setup.aog, setup.spec, kind, condition, seed, setup.params, participant,
-                                         training_time=setup.training_time)
+                                         training_time=setup.training_time, replan_budget=setup.replan_budget)
                 value = (_opened(game), game.human)
             elif op == "step":
                 value = advance(games[gid], arg)
             elif op == "replay":
-                value = [advance(games[gid], inputs) for inputs in arg]
+                value = replay(games[gid], *arg)
             else:  # close
                 games.pop(gid, None)
             conn.send((rid, True, value))
