@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
 from operator import le
@@ -666,9 +667,10 @@ def _append_committed(model: _Model, node: _Node, j: int, bound: bool) -> _Node:
     return child
 
 
-def _greedy(model: _Model) -> _Node | None:
+def _greedy(model: _Model, deadline: float = math.inf) -> _Node | None:
     """An incumbent: the better of two list schedules - repeatedly take the child with the least lower
-    bound, or the one that starts earliest (the longest tail first)."""
+    bound, or the one that starts earliest (the longest tail first) - improved by a short dive that
+    stops at ``deadline`` (time.monotonic())."""
     def run(rule: str) -> _Node | None:
         node = model.init
         while node.done != model.full:
@@ -684,12 +686,12 @@ def _greedy(model: _Model) -> _Node | None:
 
     found = [g for g in (run("bound"), run("start")) if g is not None]
     best = min(found, key=lambda g: g.vec[0]) if found else None
-    return _dive(model, best, 10 * len(model.ids) + 50)
+    return _dive(model, best, 10 * len(model.ids) + 50, deadline)
 
 
-def _dive(model: _Model, best: _Node | None, budget: int) -> _Node | None:
+def _dive(model: _Model, best: _Node | None, budget: int, deadline: float) -> _Node | None:
     """A depth-first search for a better incumbent than ``best``, the children with the least bound
-    (then the least agent time used) first, within ``budget`` expansions."""
+    (then the least agent time used) first, within ``budget`` expansions and until ``deadline``."""
     a_n = model.n_agents
     ub = best.vec[0] if best is not None else BIG
     seen: set[tuple[int, int, tuple[int, ...], tuple[int, ...], tuple[int, ...]]] = set()
@@ -710,6 +712,8 @@ def _dive(model: _Model, best: _Node | None, budget: int) -> _Node | None:
             continue
         seen.add(key)
         budget -= 1
+        if budget % 64 == 0 and time.monotonic() > deadline:
+            break
         stack.append(sorted((c for c in _children(model, node, True) if c.lb < ub),
                             key=lambda c: (c.lb, sum(c.vec[1:1 + a_n])), reverse=True))
     return best
@@ -819,7 +823,7 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
         for k, model in enumerate(models):
             if k >= 8 and best is not None:
                 break
-            g = _greedy(model)
+            g = _greedy(model, deadline)
             if g is not None and g.vec[0] < ub:
                 ub, best = g.vec[0], (model, g)
     stats = self_stats = {"expanded": 0, "states": 0}
