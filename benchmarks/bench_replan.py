@@ -15,6 +15,9 @@ seeds). Two tables:
    (default). Columns: the compute time of ticks that replanned (p50 / p95 / max), ticks longer than a
    10 Hz tick (100 ms: a participant's stall), improvements adopted, and the event loop's worst lag
    meanwhile (a heartbeat every 10 ms: whether any tick held up the other games).
+3. **stress**: the replans of the episodes come late (little work left) and are cheap; a replan early
+   in a busy kitchen (3 and 4 juice orders, every shipped and test recipe: at 1 s, each agent committed
+   to its first planned sub-task) solved exactly (up to ``--time-limit``) and within the budget.
 
 The machine's load (1-minute average) is printed before and after. Usage:
     .venv/bin/python benchmarks/bench_replan.py [--seeds 2] [--budget 0.1] [--specs specs/soup.xcook,...]
@@ -32,9 +35,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from bench_solvers import juice_orders
 
 from xcook.compiler import ir
-from xcook.compiler.pipeline import compile_paths
+from xcook.compiler.parse import parse_spec
+from xcook.compiler.pipeline import compile_paths, compile_spec
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.humans import ERRORS, HumanTraits
@@ -43,7 +48,7 @@ from xcook.runtime.params import Params
 from xcook.runtime.replanning import IMPROVED, Budgeted, solver_call
 from xcook.server.game import Game
 from xcook.server.workers import THREADS
-from xcook.solvers import Schedule
+from xcook.solvers import Schedule, plan
 from xcook.solvers.state import Commitment, WorldState
 
 PERIOD = 0.1  # s: a 10 Hz tick
@@ -157,6 +162,24 @@ def in_serve(spec: str, aog: ir.AoG, seeds: int, budget: float | None) -> list[s
             f"{stalls}/{len(every)}", str(improved), f"{lag * 1e3:.0f}"]
 
 
+def stress(label: str, aog: ir.AoG, budget: float, limit: float) -> list[str]:
+    """A replan early in a busy kitchen: at 1 s, from the start, each agent committed to its first
+    planned sub-task (where most of the work is still ahead, unlike the episodes' replans)."""
+    first = plan(aog, time_limit=limit)
+    commitments = [Commitment(agent=a, subtask=slots[0].subtask, start=1.0)
+                   for a, slots in first.agents.items() if slots]
+    state = WorldState(time=1.0)
+    solve = solver_call()
+    t0 = time.perf_counter()
+    exact = solve(aog, state, commitments, limit)
+    t1 = time.perf_counter()
+    quick = solve(aog, state, commitments, budget)
+    t2 = time.perf_counter()
+    return [label, str(len(aog.nodes)), f"{(t1 - t0) * 1e3:.0f}", "yes" if exact.optimal else "no",
+            f"{(t2 - t1) * 1e3:.0f}", "yes" if quick.optimal else "no",
+            f"{100 * (quick.makespan / exact.makespan - 1):.1f}"]
+
+
 def table(head: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
@@ -167,6 +190,9 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--budget", type=float, default=Budgeted().budget)
     ap.add_argument("--specs", default=",".join(sorted(glob.glob("specs/*.xcook"))))
+    ap.add_argument("--stress", default=",".join(sorted(glob.glob("specs/*.xcook") + glob.glob("tests/data/*.xcook"))),
+                    help="specs for the stress table (besides 3 and 4 juice orders)")
+    ap.add_argument("--time-limit", type=float, default=20.0, help="the exact replans' time limit in the stress table")
     args = ap.parse_args()
     specs = [s for s in args.specs.split(",") if s]
     print(f"load {os.getloadavg()[0]:.2f}; {len(_configs(args.seeds))} participants per spec; "
@@ -188,6 +214,15 @@ def main() -> int:
           "over 100 ms")
     print(table(["spec", "replan budget", "ticks that replanned", "their ms (p50 / p95 / max)", "stalls",
                  "improved", "loop lag max (ms)"], rows))
+    rows = []
+    for label, text in [(f"apple juice, {k} unordered orders", juice_orders(k)) for k in (3, 4)]:
+        rows.append(stress(label, compile_spec(parse_spec(text, "bench.xcook")).aog, args.budget, args.time_limit))
+    for spec in args.stress.split(","):
+        if spec:
+            rows.append(stress(spec, compile_paths([spec]).aog, args.budget, args.time_limit))
+    print(f"\nstress: a replan at 1 s of a busy kitchen, exact (time limit {args.time_limit:g} s) vs the budget "
+          "(ms; longer = the budget's schedule above the exact one's, %)")
+    print(table(["recipe", "AoG nodes", "exact ms", "proven", "budget ms", "proven", "longer %"], rows))
     print(f"\nload {os.getloadavg()[0]:.2f}")
     return 0
 

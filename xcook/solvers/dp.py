@@ -747,7 +747,7 @@ def _search(model: _Model, ub: int, prune: bool, deadline: float, stats: dict[st
         if node.done == model.full:
             return node, lb
         stats["expanded"] += 1
-        if stats["expanded"] % 512 == 0 and time.monotonic() > deadline:
+        if stats["expanded"] % 32 == 0 and time.monotonic() > deadline:  # an expansion may take a millisecond
             stats["bound"] = lb
             raise _Timeout
         for child in _children(model, node, prune, bound=False):
@@ -821,7 +821,7 @@ def solve_dp(problem: Problem, options: SolveOptions | None = None, *, prune: bo
     ub = BIG
     if prune:  # incumbents from the most promising models (all of them until one is found)
         for k, model in enumerate(models):
-            if k >= 8 and best is not None:
+            if best is not None and (k >= 8 or time.monotonic() > deadline):
                 break
             g = _greedy(model, deadline)
             if g is not None and g.vec[0] < ub:
