@@ -88,8 +88,3 @@ class QuizAnswers(_Msg):
 
 class NewGame(_Msg):
     kind: Literal["training", "main"]
-
-
-# the 7-point items ``study analyze`` compares (when the survey asks them), in words
-LIKERT = {"helpful": "the robot's explanations were helpful", "efficient": "we worked together efficiently",
-          "understood": "I understood what the robot was doing", "trust": "I would work with this robot again"}

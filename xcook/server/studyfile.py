@@ -12,25 +12,18 @@ import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+from pydantic import BaseModel, Field, ValidationError, create_model, field_validator, model_validator
 
 from xcook.compiler.yaml_front import _locate, _schema_message, load_yaml
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError
 from xcook.inputs import read_input
 from xcook.runtime.explain import CONDITIONS
+from xcook.study.survey import DEFAULT_ITEMS, RESERVED, Attention, Ident, Item, Manipulation, Short, Strict, Text
 
-Ident = Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]{0,39}$")]
-Text = Annotated[str, Field(min_length=1, max_length=4000)]
-Short = Annotated[str, Field(min_length=1, max_length=200)]
 Code = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,64}$")]
-RESERVED = ("attention", "manipulation")  # the checks' answers in a survey body
 
 
-class _M(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
-
-
-class ConsentText(_M):
+class ConsentText(Strict):
     """What the consent page says; each part is a paragraph of its own."""
 
     text: Text = ("In this study you cook in a small virtual kitchen together with a robot. It takes about "
@@ -42,7 +35,7 @@ class ConsentText(_M):
     retention: str = Field(default="", max_length=1000)  # how long the data is kept, and where
 
 
-class Question(_M):
+class Question(Strict):
     """A comprehension question: one right answer among the options."""
 
     id: Ident
@@ -57,7 +50,7 @@ class Question(_M):
         return self
 
 
-class Quiz(_M):
+class Quiz(Strict):
     """Asked after the instructions, before the training; all answers right passes; failing it
     ``attempts`` times excludes the participant (as failing the training does)."""
 
@@ -65,61 +58,7 @@ class Quiz(_M):
     questions: list[Question] = Field(min_length=1, max_length=20)
 
 
-class Item(_M):
-    """A survey item, asked under ``conditions`` (default: every condition)."""
-
-    id: Ident
-    text: Text
-    kind: Literal["likert", "choice", "number", "text"] = "likert"  # likert: 1-7
-    options: list[Short] = Field(default_factory=list, max_length=12)  # kind choice
-    low: int = 0  # kind number
-    high: int = 1000
-    required: bool = True
-    conditions: list[str] | None = None
-
-    @model_validator(mode="after")
-    def _consistent(self) -> Item:
-        bad = [c for c in self.conditions or () if c not in CONDITIONS]
-        if bad:
-            raise ValueError(f"conditions: {bad[0]!r} is not a condition (one of {', '.join(CONDITIONS)})")
-        if self.id in RESERVED:
-            raise ValueError(f"the id {self.id!r} is the {self.id} check's (give it under '{self.id}:')")
-        if (self.kind == "choice") != bool(self.options):
-            raise ValueError("options go with kind 'choice', and a choice needs them")
-        if self.low > self.high:
-            raise ValueError(f"low ({self.low}) is above high ({self.high})")
-        return self
-
-    def asked(self, condition: str) -> bool:
-        return self.conditions is None or condition in self.conditions
-
-
-class Attention(_M):
-    """An instructed-response item among the Likert items: ``text`` tells which answer to give."""
-
-    text: Text = "To show that you read this, please choose 2."
-    answer: int = Field(default=2, ge=1, le=7)
-
-
-class Manipulation(_M):
-    """A manipulation check: the answer each condition should give (a condition not listed is not asked)."""
-
-    text: Text = "During the task, did the robot explain to you what it expected you to do?"
-    options: list[Short] = Field(default_factory=lambda: ["yes", "no", "I don't remember"], min_length=2)
-    expected: dict[str, Short] = Field(default_factory=lambda: {"mind": "yes", "heuristic": "yes", "control": "no"})
-
-    @model_validator(mode="after")
-    def _expected_are_options(self) -> Manipulation:
-        bad = [v for v in self.expected.values() if v not in self.options]
-        if bad:
-            raise ValueError(f"expected answer {bad[0]!r} is not one of the options")
-        unknown = [c for c in self.expected if c not in CONDITIONS]
-        if unknown:
-            raise ValueError(f"expected: {unknown[0]!r} is not a condition (one of {', '.join(CONDITIONS)})")
-        return self
-
-
-class Platform(_M):
+class Platform(Strict):
     """The recruitment platform: its codes, and where the last page sends the participant
     (``redirect``: an https URL; ``{code}`` in it is replaced by the code)."""
 
@@ -135,23 +74,9 @@ class Platform(_M):
         return self.redirect.replace("{code}", code)
 
 
-DEFAULT_ITEMS = (
-    Item(id="helpful", text="The robot's explanations were helpful.", conditions=["mind", "heuristic"]),
-    Item(id="efficient", text="The robot and I worked together efficiently."),
-    Item(id="understood", text="I understood what the robot was doing."),
-    Item(id="trust", text="I would work with this robot again."),
-    Item(id="age", text="Age", kind="number", low=18, high=120, required=False),
-    Item(id="gender", text="Gender", kind="choice", options=["female", "male", "other", "prefer not to say"],
-         required=False),
-    Item(id="games", text="How often do you play video games?", kind="choice",
-         options=["never", "sometimes", "often"], required=False),
-    Item(id="robots", text="How often do you work with robots?", kind="choice",
-         options=["never", "sometimes", "often"], required=False),
-    Item(id="comments", text="Comments", kind="text", required=False),
-)
 
 
-class StudyFile(_M):
+class StudyFile(Strict):
     """``xcook serve --study FILE``; every key is optional (its default is today's protocol)."""
 
     title: Short = "Cooking together with a robot"
@@ -203,7 +128,7 @@ class StudyFile(_M):
             fields["attention"] = (Annotated[int, Field(ge=1, le=7)], ...)
         if self.manipulation and condition in self.manipulation.expected:
             fields["manipulation"] = (Literal[tuple(self.manipulation.options)], ...)
-        model: type[BaseModel] = create_model("Survey", __config__=_M.model_config, **fields)
+        model: type[BaseModel] = create_model("Survey", __config__=Strict.model_config, **fields)
         return model
 
     def checks(self, condition: str, answers: dict[str, object]) -> dict[str, bool | None]:

@@ -33,8 +33,8 @@ from pathlib import Path
 from xcook.csvfile import plain
 from xcook.diagnostics import Diagnostic, Kind, Span, XcookError, sorted_diagnostics
 from xcook.logs.schema import Log, dumps, problems_summary, read_log
-from xcook.server.protocol import LIKERT
 from xcook.study.participant import Explanation, Participant, order_of
+from xcook.study.survey import LIKERT
 
 
 def find_logs(folder: str | Path) -> list[Path]:

@@ -21,8 +21,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from xcook.csvfile import csv_text
-from xcook.server.protocol import LIKERT
 from xcook.study.participant import Participant
+from xcook.study.survey import LIKERT
 
 CONDITION_ORDER = ("control", "heuristic", "mind")
 LABELS = {"control": "control", "heuristic": "heuristic", "mind": "mind modeling"}

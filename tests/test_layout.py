@@ -1,5 +1,7 @@
-"""The compiler's layout: no import circle among its modules (function-level imports and the front-end
-registry's entries included), front ends chosen by suffix, spec models that need no parser, one
+"""The layout: no import circle among xcook's modules (function-level imports and the front-end
+registry's entries included), layers that only look down (no compiler or solver import of the
+runtime, no runtime import of evaluation / study / server, no study or evaluation import of the
+server); in the compiler, front ends chosen by suffix, spec models that need no parser, one
 probability rule for specs and HDDL files."""
 
 from __future__ import annotations
@@ -41,8 +43,8 @@ def _imports(path: Path, modules: set[str]) -> set[str]:
     return found & modules
 
 
-def _import_graph() -> dict[str, set[str]]:
-    files = {_module(p): p for p in COMPILER.rglob("*.py")}
+def _import_graph(root: Path = COMPILER) -> dict[str, set[str]]:
+    files = {_module(p): p for p in root.rglob("*.py")}
     return {m: _imports(p, set(files)) - {m} for m, p in files.items()}
 
 
@@ -83,10 +85,33 @@ def test_the_scan_sees_function_level_imports_and_registry_entries() -> None:
     assert "xcook.compiler.yaml_front" in graph["xcook.compiler.pipeline"]  # only named in SPEC_READERS
     assert "xcook.compiler.pddl.pipeline" in graph["xcook.compiler.pipeline"]
     assert _circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert "xcook.study.survey" in _import_graph(ROOT / "xcook")["xcook.server.studyfile"]
 
 
 def test_no_import_circle_in_the_compiler() -> None:
     assert _circles(_import_graph()) == []
+
+
+def test_no_import_circle_anywhere() -> None:
+    assert _circles(_import_graph(ROOT / "xcook")) == []
+
+
+# stage -> the stages it must not import (the pipeline's later stages, the web front end)
+FORBIDDEN = {
+    "compiler": {"runtime", "solvers", "server", "study", "evaluation", "commands"},
+    "solvers": {"runtime", "server", "study", "evaluation", "commands"},
+    "runtime": {"evaluation", "study", "server", "commands"},
+    "study": {"server", "commands"},
+    "evaluation": {"server", "study", "commands"},
+}
+
+
+def test_layers_only_look_down() -> None:
+    graph = _import_graph(ROOT / "xcook")
+    stage = {m: m.split(".")[1] for m in graph if m.count(".") >= 1}
+    up = {m: sorted(d for d in deps if stage.get(d) in FORBIDDEN.get(stage.get(m, ""), set()))
+          for m, deps in graph.items()}
+    assert {m: d for m, d in up.items() if d} == {}
 
 
 def test_the_compiler_imports_no_later_stage() -> None:
