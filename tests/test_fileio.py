@@ -134,7 +134,9 @@ def test_sigterm_during_run_log_leaves_no_temporary_file(tmp_path: Path) -> None
     log = tmp_path / "ep.jsonl"
     code = textwrap.dedent(f"""
         import sys, time
+        from xcook.fileio import remove_on_signals
         from xcook.logs import schema as L
+        remove_on_signals()  # as the command line does
         h = L.Header(agents=[L.AgentInfo(name="a")], tick=0.1)
         with L.LogWriter({str(log)!r}, h) as w:
             w.write(L.Tick(tick=0, t=0.0, agents={{"a": L.AgentState(pos=(0.0, 0.0))}}))
@@ -147,6 +149,19 @@ def test_sigterm_during_run_log_leaves_no_temporary_file(tmp_path: Path) -> None
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(30) == -signal.SIGTERM
     assert leftovers(tmp_path) == [] and not log.exists()
+
+
+def test_the_library_installs_no_signal_handler(tmp_path: Path) -> None:
+    """Only the command line installs the handler: writing a file from a host process (a web server,
+    a notebook) leaves its signals as they were."""
+    code = textwrap.dedent(f"""
+        import signal
+        from xcook.fileio import write_atomic
+        write_atomic({str(tmp_path / "out.txt")!r}, "x")
+        print(signal.getsignal(signal.SIGTERM) == signal.SIG_DFL, signal.getsignal(signal.SIGHUP) == signal.SIG_DFL)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.split() == ["True", "True"] and (tmp_path / "out.txt").read_text() == "x"
 
 
 def test_sigterm_of_the_run_command(tmp_path: Path) -> None:

@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 
 from xcook.diagnostics import XcookError
+from xcook.fileio import remove_on_signals
 from xcook.inputs import ENV_LIMIT, set_limit_override
 
 # command name -> (module in xcook.commands, one-line help)
@@ -126,6 +127,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
     set_limit_override(args.max_input_mb)
+    remove_on_signals()
     if sys.stdout is None:
         sys.stdout = _ClosedStream()
     try:

@@ -19,8 +19,8 @@ and :func:`inside`, so that no data can name a file outside the output folder; :
 keeps two of them from sharing a file.
 
 Temporary files are named ``.<name>.<pid>.<random>.xcook-tmp``. They are removed when the write
-fails, when the process gets SIGTERM or SIGHUP (the handler removes them, then the signal takes its
-usual course), and at exit; a temporary file left by a process that no longer exists (SIGKILL,
+fails, when the process gets SIGTERM or SIGHUP (the handler that the command line installs,
+:func:`remove_on_signals`, removes them, then the signal takes its usual course), and at exit; a temporary file left by a process that no longer exists (SIGKILL,
 power loss) is removed by the next write beside it.
 """
 
@@ -64,8 +64,10 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
     os.kill(os.getpid(), signum)
 
 
-def _install_handlers() -> None:
-    """Remove this process's temporary files on SIGTERM/SIGHUP (when nobody else handles them)."""
+def remove_on_signals() -> None:
+    """Remove this process's temporary files on SIGTERM/SIGHUP (when nobody else handles them).
+    The command line calls it once (:func:`xcook.cli.main`); a library never installs handlers in
+    its host's process (a web server, a notebook, a test runner has its own)."""
     if threading.current_thread() is not threading.main_thread():
         return
     for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)):
@@ -161,7 +163,6 @@ class AtomicFile:
         self._file: IO[Any] = os.fdopen(fd, "w", encoding="utf-8", newline="\n") if text else os.fdopen(fd, "wb")
 
     def _create_tmp(self) -> int:
-        _install_handlers()
         for _ in range(100):
             tmp = self.target.parent / f"{_tmp_prefix(self.target)}{os.getpid()}.{secrets.token_hex(4)}{SUFFIX}"
             _LIVE.add(str(tmp))  # before it exists: a signal right after its creation removes it too
