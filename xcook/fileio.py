@@ -20,8 +20,9 @@ keeps two of them from sharing a file.
 
 Temporary files are named ``.<name>.<pid>.<random>.xcook-tmp``. They are removed when the write
 fails, when the process gets SIGTERM or SIGHUP (the handler that the command line installs,
-:func:`remove_on_signals`, removes them, then the signal takes its usual course), and at exit; a temporary file left by a process that no longer exists (SIGKILL,
-power loss) is removed by the next write beside it.
+:func:`remove_on_signals`, removes them, then the signal takes its usual course), and at exit; a
+temporary file left by a process that no longer exists (SIGKILL, power loss) is removed by the next
+write beside it.
 """
 
 from __future__ import annotations
