@@ -228,7 +228,7 @@ def test_an_episode_log_of_soup_scores_its_cook_not_its_robot_arms(tmp_path: Pat
 
     path = tmp_path / "soup.jsonl"
     summary = run_episode(compile_file(SOUP).aog, EpisodeConfig(condition="mind", seed=1), spec=str(SOUP),
-                          log=str(path), progress=False)
+                          log=str(path))
     assert summary.success and summary.agents == {"chef": "human", "arm1": "robot", "arm2": "robot"}
     log = read_log(path)
     assert [tr.player for tr in tracks_of(log)] == ["chef"]

@@ -63,12 +63,16 @@ def mind_episode(spec: Path, aog: AoG, out: Path) -> list[str]:
     """One simulated mind-modelling episode (apple juice only: it is the paper's experiment task)."""
     if spec.stem != "apple_juice":
         return []
-    from xcook.runtime.episode import EpisodeConfig, run_episode
+    from xcook.render.diff import write_report
+    from xcook.runtime.episode import Episode, EpisodeConfig, play
     from xcook.runtime.humans import HumanTraits
+    from xcook.runtime.mind import default_planner
 
     config = EpisodeConfig(condition="mind", seed=1, traits=HumanTraits(error="assignment"))
     log, report = out / f"{spec.stem}.mind.log.jsonl", out / f"{spec.stem}.mind.report"
-    summary = run_episode(aog, config, spec=str(spec), log=str(log), report=str(report), progress=False)
+    ep = Episode(aog, config, default_planner(seed=config.seed), spec=str(spec))
+    summary = play(ep, log=str(log))
+    write_report(aog, ep.pictures(), report, {"spec": ep.spec, "condition": config.condition, "seed": config.seed})
     write_atomic(out / f"{spec.stem}.mind.summary.json", summary.model_dump_json(indent=2))
     orders = ", ".join(f"{t:.1f} s" for t in summary.order_times)
     return [f"run (mind, simulated human with a wrong belief): orders at {orders}, "

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from xcook.commands import args as A
 from xcook.compiler.pipeline import compile_paths
@@ -14,6 +15,9 @@ from xcook.diagnostics import located_at
 from xcook.runtime.explain import CONDITIONS
 from xcook.runtime.humans import ERRORS, HumanTraits, sample_population
 from xcook.solvers import SOLVERS
+
+if TYPE_CHECKING:
+    from xcook.runtime.episode import Episode
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -35,7 +39,7 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from xcook.runtime.episode import EpisodeConfig, run_episode
+    from xcook.runtime.episode import Episode, EpisodeConfig, play
     from xcook.runtime.mind import default_planner
 
     compiled = compile_paths(args.spec)
@@ -53,8 +57,13 @@ def run(args: argparse.Namespace) -> int:
     planner = default_planner(args.solver, seed=args.seed)
     config = EpisodeConfig(condition=args.condition, seed=args.seed, params=params, traits=traits)
     with located_at(args.spec[-1], compiled.aog.span):  # a solver's error about a node: where the spec defines it
-        summary = run_episode(compiled.aog, config, planner=planner, spec=args.spec[0], log=args.log,
-                              report=args.report, progress=not args.json)
+        ep = Episode(compiled.aog, config, planner, spec=args.spec[0])
+        summary = play(ep, log=args.log, progress=None if args.json else _progress)
+    if args.report is not None:
+        from xcook.render.diff import write_report
+
+        write_report(compiled.aog, ep.pictures(), args.report,
+                     {"spec": ep.spec, "condition": config.condition, "seed": config.seed})
     code = 0 if summary.success else 1
     if args.json:
         print(json.dumps(summary.model_dump(mode="json"), indent=2))
@@ -72,3 +81,7 @@ def run(args: argparse.Namespace) -> int:
     if not summary.success:
         print(f"{summary.spec}: error: the episode failed: {summary.reason}", file=sys.stderr)
     return code
+
+
+def _progress(ep: Episode) -> None:
+    print(f"  t = {ep.world.t:.0f} s, {len(ep.order_times)} order(s) done", file=sys.stderr)

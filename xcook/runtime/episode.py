@@ -15,7 +15,7 @@ its actions come from commands pushed to it, as in ``xcook serve``) instead of a
 
 from __future__ import annotations
 
-import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -422,13 +422,19 @@ def _object_of(world: World, tid: str) -> str | None:
 
 
 def run_episode(aog: ir.AoG, config: EpisodeConfig, *, planner: Planner | None = None, spec: str = "",
-                log: str | Path | None = None, report: str | Path | None = None,
-                progress: bool = False) -> Summary:
-    """Run one episode to the end; optionally stream its log and write an explanation report."""
-    ep = Episode(aog, config, planner or default_planner(seed=config.seed), spec=spec)
+                log: str | Path | None = None) -> Summary:
+    """Run one episode to the end; optionally stream its log."""
+    return play(Episode(aog, config, planner or default_planner(seed=config.seed), spec=spec), log=log)
+
+
+def play(ep: Episode, *, log: str | Path | None = None, every: float = 30.0,
+         progress: Callable[[Episode], None] | None = None) -> Summary:
+    """Play ``ep`` to the end, streaming its log to ``log``; ``progress(ep)`` is called every ``every``
+    seconds of the episode (the caller reports it). Its pictures (:meth:`Episode.pictures`) are the
+    caller's to write."""
     writer = logs.LogWriter(log, ep.header()) if log is not None else None
     try:
-        last_report = 0.0
+        last = 0.0
         while not ep.done():
             before, replans = set(ep.world.fluents), len(ep.mind.replans)
             messages = ep.tick()
@@ -436,9 +442,9 @@ def run_episode(aog: ir.AoG, config: EpisodeConfig, *, planner: Planner | None =
                 writer.write(ep.tick_record(before, list(ep.world.events), replans))
                 for m in messages:
                     writer.write(m)
-            if progress and ep.world.t - last_report >= 30:
-                last_report = ep.world.t
-                print(f"  t = {ep.world.t:.0f} s, {len(ep.order_times)} order(s) done", file=sys.stderr)
+            if progress is not None and ep.world.t - last >= every:
+                last = ep.world.t
+                progress(ep)
         summary = ep.summary()
         if writer is not None:
             writer.write(logs.Outcome(tick=ep.world.step_index, t=ep.world.t, success=summary.success,
@@ -450,9 +456,4 @@ def run_episode(aog: ir.AoG, config: EpisodeConfig, *, planner: Planner | None =
         if writer is not None:
             writer.abort()
         raise
-    if report is not None:
-        from xcook.render.diff import write_report
-
-        write_report(aog, ep.pictures(), report, {"spec": ep.spec, "condition": config.condition,
-                                                  "seed": config.seed})
     return summary
