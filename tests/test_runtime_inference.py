@@ -171,6 +171,22 @@ def test_dtw_c_matches_numpy() -> None:
     assert dtw_distance(line, np.repeat(line, 2, axis=0)) == pytest.approx(0.0)  # warping absorbs a slower pace
 
 
+def test_a_missing_c_dtw_is_an_error_that_says_how_to_repair_it(monkeypatch: pytest.MonkeyPatch,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    from xcook.cli import main
+    from xcook.diagnostics import XcookError
+    from xcook.runtime import dtw
+
+    monkeypatch.setattr(dtw, "_C", "ImportError: libdtw.so: cannot open shared object file")
+    a = np.zeros((3, 2))
+    with pytest.raises(XcookError, match=r"compiled C library is missing .*libdtw.so.*`make setup`"):
+        dtw_distance(a, a)
+    spec = Path(__file__).parents[1] / "specs" / "salad.xcook"
+    assert main(["run", str(spec)]) == 1  # the default evidence is dtw
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "compiled C library is missing" in err
+
+
 def test_grid_sampler_paths_reach_the_station_and_are_cached() -> None:
     world = World(aog_of("salad.xcook"))
     k = world.kitchen

@@ -1,19 +1,38 @@
-"""Dynamic time warping between two 2-D trajectories: dtaidistance's C implementation, with a
-numpy fallback (used only when the C extension is missing; about 45x slower)."""
+"""Dynamic time warping between two 2-D trajectories: dtaidistance's C implementation. Without it
+(dtaidistance installed without its compiled library) inference would be about 45x slower, so the
+first distance asked for is an error that says how to repair the installation, not a silent
+fallback. :func:`dtw_numpy` is the definition, for tests and the benchmark."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-try:
-    from dtaidistance import dtw_cc, innerdistance
-    from dtaidistance.dtw import DTWSettings
+from xcook.diagnostics import Kind, XcookError
 
-    # what dtw_ndim.distance_fast hands its C function, computed once (the settings are the same on
-    # every call; building them each time cost ten times the distance itself)
-    _C_KWARGS = DTWSettings(use_pruning=False, use_ndim=True, inner_dist=innerdistance.default).c_kwargs()
-except ImportError:  # pragma: no cover - dtaidistance is a dependency
-    dtw_cc = None
+MISSING = ("dtaidistance's compiled C library is missing ({why}): xcook's DTW inference needs it (the pure-Python "
+           "DTW would be about 45x slower). Reinstall it: `make setup`, or `pip install --force-reinstall "
+           "dtaidistance` with a C compiler present")
+
+
+def _c_library() -> tuple[Any, dict[str, Any]] | str:
+    """dtaidistance's C module and the settings dtw_ndim.distance_fast hands it, computed once (the
+    settings are the same on every call; building them each time cost ten times the distance itself);
+    or why it cannot be used."""
+    try:
+        from dtaidistance import dtw_cc, innerdistance
+        from dtaidistance.dtw import DTWSettings
+
+        kwargs = DTWSettings(use_pruning=False, use_ndim=True, inner_dist=innerdistance.default).c_kwargs()
+        probe = np.zeros((2, 2))
+        dtw_cc.distance_ndim(probe, probe, **kwargs)
+    except Exception as err:  # noqa: BLE001 - any failure to load or call the C code says the same
+        return f"{type(err).__name__}: {err}"[:200]
+    return dtw_cc, kwargs
+
+
+_C = _c_library()
 
 
 def dtw_numpy(a: np.ndarray, b: np.ndarray) -> float:
@@ -33,13 +52,11 @@ def dtw_numpy(a: np.ndarray, b: np.ndarray) -> float:
 
 def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
     """DTW distance of two (n, 2) float arrays (same definition as :func:`dtw_numpy`)."""
-    if dtw_cc is not None:
-        try:
-            return float(dtw_cc.distance_ndim(np.ascontiguousarray(a, dtype=float),
-                                              np.ascontiguousarray(b, dtype=float), **_C_KWARGS))
-        except Exception:  # noqa: BLE001 - the C library is missing on this platform
-            return dtw_numpy(a, b)
-    return dtw_numpy(a, b)
+    if isinstance(_C, str):
+        raise XcookError(MISSING.format(why=_C), Kind.IO)
+    module, kwargs = _C
+    return float(module.distance_ndim(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float),
+                                      **kwargs))
 
 
 def dtw_energy(a: np.ndarray, b: np.ndarray) -> float:
