@@ -265,7 +265,7 @@ Record = Annotated[Tick | Message | Outcome, Field(discriminator="record")]
 _ANY = TypeAdapter(Annotated[Header | Tick | Message | Outcome, Field(discriminator="record")])
 
 
-class Problem(_Model):
+class LogIssue(_Model):
     """A bad line: where and what."""
 
     line: int
@@ -280,7 +280,7 @@ class Log(_Model):
     ticks: list[Tick]
     messages: list[Message] = []
     outcome: Outcome | None = None
-    problems: list[Problem] = Field(default=[], description="bad lines that were skipped")
+    problems: list[LogIssue] = Field(default=[], description="bad lines that were skipped")
 
     @property
     def skipped(self) -> int:
@@ -458,7 +458,7 @@ def _increasing(keys: list[float], *, strictly: bool) -> set[int]:
     return keep
 
 
-def _in_order(ticks: list[tuple[int, Tick]]) -> tuple[list[Tick], list[Problem]]:
+def _in_order(ticks: list[tuple[int, Tick]]) -> tuple[list[Tick], list[LogIssue]]:
     """The ticks that increase in ``tick`` and do not go back in ``t``: the fewest lines are dropped."""
     problems = []
     by_tick = _increasing([tk.tick for _, tk in ticks], strictly=True)
@@ -471,7 +471,7 @@ def _in_order(ticks: list[tuple[int, Tick]]) -> tuple[list[Tick], list[Problem]]
         else:
             last = f"the previous tick {prev.tick}" if prev is not None else "the ticks after it"
             word = "after" if prev is not None else "before"
-            problems.append(Problem(line=no, message=f"tick {tk.tick} is not {word} {last} (ticks must increase)"))
+            problems.append(LogIssue(line=no, message=f"tick {tk.tick} is not {word} {last} (ticks must increase)"))
     by_t = _increasing([tk.t for _, tk in kept], strictly=False)
     out = []
     prev = None
@@ -481,7 +481,7 @@ def _in_order(ticks: list[tuple[int, Tick]]) -> tuple[list[Tick], list[Problem]]
             prev = tk
         else:
             what = f"before t = {prev.t} of tick {prev.tick}" if prev is not None else "after the ticks that follow"
-            problems.append(Problem(line=no, message=f"tick {tk.tick}: t = {tk.t} goes back in time ({what})"))
+            problems.append(LogIssue(line=no, message=f"tick {tk.tick}: t = {tk.t} goes back in time ({what})"))
     return out, problems
 
 
@@ -490,12 +490,12 @@ def parse_log(lines: Iterable[str | bytes], *, path: str = "<log>", strict: bool
     ticks: list[tuple[int, Tick]] = []
     messages: list[Message] = []
     outcome: Outcome | None = None
-    problems: list[Problem] = []
+    problems: list[LogIssue] = []
     agents: set[str] = set()
     lo = hi_r = hi_c = math.inf
 
     def bad(line: int, message: str) -> None:
-        problems.append(Problem(line=line, message=message))
+        problems.append(LogIssue(line=line, message=message))
 
     for no, item in enumerate(lines, start=1):
         if isinstance(item, bytes):
