@@ -18,7 +18,7 @@ statements, on this code's explanations (their data, which the text says):
 * ``waiting``: "I am waiting ..." while the speaking robot is acting;
 * ``nothing new`` (mind only): "your expected goal is X" to a human already pursuing X, with no next
   step or the step it was about to take anyway;
-* ``cause right``: where the explanation names a cause (its posterior at least ``CAUSE_NAME``), it is
+* ``cause right``: where the explanation names a cause (its posterior at least ``Params.cause_name``), it is
   the human's real one (order for order and precondition errors), per cause, over the explanations given
   while the belief misled the human; beside it how many named one, and how many answered the real cause
   (named it, or, naming none, said what corrects it among the two likeliest);

@@ -16,10 +16,10 @@ from xcook.compiler.pipeline import compile_file
 from xcook.logs.schema import read_log
 from xcook.phrasing import Speech
 from xcook.runtime.episode import Episode, EpisodeConfig, run_episode
-from xcook.runtime.explain import LOOK, Heuristic, Mind, Signals, diagnose
+from xcook.runtime.explain import Heuristic, Mind, Signals, diagnose
 from xcook.runtime.humans import Heard, HumanTraits, sample_population
 from xcook.runtime.mind import default_planner
-from xcook.runtime.params import Params
+from xcook.runtime.params import DEFAULT, Params
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 SALAD = str(SPECS / "salad.xcook")
@@ -480,7 +480,7 @@ def test_a_human_looking_at_the_board_for_what_it_believed_is_diagnosed_fluent()
     owner = {s: ep.mind.owner(s) for s in w.tasks.subtasks}
     said = ep.mind.explanation("human", post, True)
     assert said.shown_fluents(3)[atom] is False and "has to wait" in said.text(3) and not said.claimed
-    post = replace(post, still=LOOK + 2.0)
+    post = replace(post, still=DEFAULT.look + 2.0)
     later = diagnose(w, "human", post, ep.mind.expected("human"), ep.mind.planned("human")[0], owner)
     assert "fluent" not in {later.kind, *(r.kind for r in later.rivals)}
 

@@ -11,10 +11,10 @@ from xcook.compiler.ir import AoG
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import XcookError
 from xcook.render.diff import fluent_change_dot, parse_graph_diff_dot
-from xcook.runtime.explain import CAUSE_NAME, FLUENT_CLAIM, Cause, content, diagnose, human_parse_graph
+from xcook.runtime.explain import Cause, content, diagnose, human_parse_graph
 from xcook.runtime.humans import sample_population
 from xcook.runtime.inference import Posterior
-from xcook.runtime.params import Params, load_params
+from xcook.runtime.params import DEFAULT, Params, load_params
 from xcook.runtime.world import World
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
@@ -154,7 +154,7 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
     cause = diagnose(w, "human", _seen(to_board), {lettuce1}, lettuce1, owners)
     assert (cause.kind, cause.inferred, cause.fluent, cause.truth) == ("fluent", lettuce1, "(at lettuce1 board)", False)
     said = content(w, "robot", None, None, "human", lettuce1, w.tasks.subtasks[lettuce1].terminals[0], cause)
-    assert cause.p >= FLUENT_CLAIM  # the walk to the board favours the belief over the other causes
+    assert cause.p >= DEFAULT.fluent_claim  # the walk to the board favours the belief over the other causes
     assert ("You may think the first lettuce is at the cutting board, but the first lettuce is at the basket."
             in said.text(3))
     assert "think" not in said.text(2)
@@ -185,12 +185,14 @@ def test_the_robot_infers_the_cause_from_where_the_human_goes() -> None:
 
 def test_the_cause_is_inferred_from_observations_only() -> None:
     """diagnose sees the world as the robot knows it, the plan and what the inference passed on of
-    the human (a Posterior from Observations): nothing of a simulated participant's mind."""
+    the human (a Posterior from Observations) and the robot's parameters: nothing of a simulated
+    participant's mind."""
     import typing
 
     hints = typing.get_type_hints(diagnose)
     assert hints == {"world": World, "human": str, "post": Posterior, "expected": set[str],
-                     "planned": str | None, "owner": dict[str, str | None], "then": str | None, "return": Cause}
+                     "planned": str | None, "owner": dict[str, str | None], "then": str | None, "params": Params,
+                     "return": Cause}
 
 
 def test_parse_graph_diff_highlights_the_disparity() -> None:
@@ -249,4 +251,28 @@ def test_a_cause_the_evidence_does_not_single_out_is_not_named() -> None:
     # reading is left (believing the plate the robot's, it would prepare the lettuce): it is named
     alone = diagnose(w, "human", _seen([at], still=2.0), {plate}, plate, {**owners, lettuce1: "human"})
     assert (alone.kind, alone.inferred, alone.named) == ("order", serve, True)
-    assert all(r.p < 1 - CAUSE_NAME for r in alone.rivals)
+    assert all(r.p < 1 - DEFAULT.cause_name for r in alone.rivals)
+
+
+def test_the_diagnosis_reads_its_numbers_from_the_parameters() -> None:
+    """The cause model's numbers are parameters (fitted and logged like the others): the same tie is
+    named under a lower naming threshold, goes to the other cause under another prior, and a cause the
+    prior leaves out is never diagnosed."""
+    w = World(aog_of("salad.xcook"))
+    lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
+    serve = sub(w, "serve-plate plate1")
+    owners: dict[str, str | None] = {lettuce1: "robot", plate: "human", serve: "human"}
+    at = w.kitchen.access("serve")[0]
+    w.place_agent("human", (float(at[0]), float(at[1])))
+    seen = _seen([at], still=2.0)
+
+    def cause(**p: object) -> Cause:
+        return diagnose(w, "human", seen, {plate}, plate, owners, then=serve, params=DEFAULT.model_copy(update=p))
+
+    assert cause(cause_name=0.5).named and not cause().named
+    leaning = cause(cause_prior={"order": 0.2, "assignment": 0.8, "fluent": 0.1})
+    assert (leaning.kind, leaning.named) == ("assignment", True) and leaning.p == pytest.approx(0.8)
+    assert cause(cause_prior={"assignment": 1.0}).kind == "assignment"
+    assert cause(cause_prior={"order": 1.0}).rivals == ()
+    with pytest.raises(ValueError, match="'habit' is not a cause"):
+        Params.model_validate({"cause_prior": {"habit": 1.0}})

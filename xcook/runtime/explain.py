@@ -39,7 +39,7 @@ from typing import Literal, Protocol
 from xcook.compiler import ir
 from xcook.phrasing import Speech, capitalize, join
 from xcook.runtime.inference import Posterior
-from xcook.runtime.params import Params
+from xcook.runtime.params import DEFAULT, Params
 from xcook.runtime.tasks import TaskModel
 from xcook.runtime.world import World
 
@@ -143,6 +143,7 @@ def make_policy(condition: str, params: Params) -> Control | Heuristic | Mind:
 
 
 CauseKind = Literal["order", "assignment", "fluent"]
+CAUSES: tuple[CauseKind, ...] = ("order", "assignment", "fluent")  # an exact tie goes to the first
 
 
 @dataclass(frozen=True)
@@ -158,25 +159,12 @@ class Cause:
     fits: bool = True  # what was observed does not contradict the hypothesis itself (it stood no longer than it would)
     p_self: float = 1.0  # the posterior probability of this very hypothesis (this atom, this sub-task)
     rivals: tuple[Cause, ...] = ()  # the other causes at least half as likely, each by its likeliest hypothesis
-
-    @property
-    def named(self) -> bool:
-        """Whether the evidence singles this cause out (``CAUSE_NAME``): else the explanation says what
-        answers it and what answers each of its ``rivals``, naming none."""
-        return self.p >= CAUSE_NAME
-
-
-# a cause is named only when the evidence gives it most of the weight: a human walking to a station that two
-# beliefs send it to (its own next sub-task, which must wait, and believing the current one the robot's) has
-# shown neither yet; then the explanation says what corrects each
-CAUSE_NAME = 0.6
-
-
-# a belief about a fluent is claimed ("you may think ...") only when the evidence favours it clearly over the
-# other causes together (more than twice their weight): a human walking to an action whose need does not
-# hold may as well not know that the action must wait (an order error), and early on the walk cannot tell
-# the two apart; otherwise the explanation states the fluent as it is, claiming nothing of the human
-FLUENT_CLAIM = 0.7
+    # whether the evidence singles this cause out (p >= Params.cause_name): else the explanation says what
+    # answers it and what answers each of its rivals, naming none
+    named: bool = True
+    # whether the evidence favours this very hypothesis enough to claim it of the human (min(p, p_self) >=
+    # Params.fluent_claim: "you may think ..."); else a fluent is stated as it is, claiming nothing
+    claim: bool = True
 
 
 @dataclass(frozen=True)
@@ -210,7 +198,7 @@ class Content:
     def claimed(self) -> bool:
         """Whether the explanation claims a belief of the human: a fluent cause the evidence favours."""
         c = self.cause
-        return c is not None and c.kind == "fluent" and min(c.p, c.p_self) >= FLUENT_CLAIM and c.fits
+        return c is not None and c.kind == "fluent" and c.claim and c.fits
 
     @property
     def said_causes(self) -> list[Cause]:
@@ -366,20 +354,14 @@ def missing_fluents(world: World, tid: str, agent: str) -> list[tuple[str, bool]
     return missing + [(a, False) for a in sorted(bd.pre_not & world.fluents)]
 
 
-# the robot's model of how a belief moves a person (for the cause of a disparity)
-STEP_BETA = 1.5  # Boltzmann inverse temperature over the next cell's distance to where it goes
-IDLE_STEP = 0.05  # probability of a step for a person who believes it has nothing to do
-STILL_RATE = 2.0  # nats per second of standing still where it would walk on or act
-# seconds a person stands at an action it believed possible, looking, before it accepts that it is not
-# (the simulated participants' HumanTraits.search: one assumption about people on both sides)
-LOOK = 3.0
-CAUSE_PRIOR: dict[str, float] = {"order": 1 / 3, "assignment": 1 / 3, "fluent": 1 / 3}
+# the robot's model of how a belief moves a person (for the cause of a disparity): Params.step_beta,
+# idle_step, still_rate, look and cause_prior (docs/runtime.md, "The cause of a disparity")
 
 
 @dataclass(frozen=True)
 class Hypothesis:
     """One belief that would explain a disparity: its cause, where it sends the human (None: it
-    stays where it is), and how long, arrived there, the human stands: ``0`` (it acts), ``LOOK``
+    stays where it is), and how long, arrived there, the human stands: ``0`` (it acts), ``look``
     (it came for an action a wrong fluent made it believe possible, and sees the truth there), or
     for ever (unaware that the action must wait, it cannot tell why it cannot start)."""
 
@@ -389,7 +371,7 @@ class Hypothesis:
 
 
 def hypotheses(world: World, human: str, expected: set[str], planned: str | None,
-               owner: dict[str, str | None], then: str | None = None) -> list[Hypothesis]:
+               owner: dict[str, str | None], then: str | None = None, look: float = DEFAULT.look) -> list[Hypothesis]:
     """Every belief, with one error, that could make the human act against pg^r now (from the
     world as the robot knows it and the plan; ``planned``: pg^r's sub-task for the human):
 
@@ -399,7 +381,8 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
       pg^r gives another agent: the plate the robot is to fetch), or it believes its planned sub-task
       someone else's: it goes on to the next one pg^r gives it (``then``) and, that one having to
       wait, waits where it begins; with nothing else of its own to do, it stays where it is;
-    * ``fluent`` - it believes an atom true (or false) that is not: pursuing its expected sub-task,
+    * ``fluent`` - it believes an atom true (or false) that is not (it stands ``look`` seconds at the
+      action it believed possible before it accepts that it is not): pursuing its expected sub-task,
       an action of it whose one missing pre-condition (about the world, not its own hands) the
       previous step would make true (so it believes the steps before done and goes to that action),
       or its next action with a pre-condition that does not hold; or pursuing another sub-task,
@@ -426,7 +409,7 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
                 if len(miss) == 1 and (i == 0 or miss[0][0] in world.bound(pending[i - 1], human).add):
                     atom, needed = miss[0]
                     out.append(Hypothesis(Cause("fluent", sid, fluent=atom, truth=not needed),
-                                          tasks.terminal(tid).station, stands=LOOK))
+                                          tasks.terminal(tid).station, stands=look))
             continue
         # another agent's in pg^r (with no sub-task alike - another lettuce - the human's or nobody's),
         # or the human's way of a choice pg^r makes another agent's (it fetches the plate the robot would)
@@ -439,7 +422,7 @@ def hypotheses(world: World, human: str, expected: set[str], planned: str | None
         if len(miss) == 1 and miss[0][0] in skipped:
             atom, needed = miss[0]
             out.append(Hypothesis(Cause("fluent", sid, fluent=atom, truth=not needed),
-                                  tasks.terminal(pending[0]).station, stands=LOOK))
+                                  tasks.terminal(pending[0]).station, stands=look))
     if current:
         return out
     # its planned sub-task believed another's: it walks ahead to its next one, which must wait, and waits
@@ -488,32 +471,35 @@ def _world_missing(world: World, tid: str, human: str) -> list[tuple[str, bool]]
     return [(a, v) for a, v in missing_fluents(world, tid, human) if human not in ir.atom_parts(a)[1:]]
 
 
-def likelihood(world: World, h: Hypothesis, path: tuple[tuple[int, int], ...], still: float) -> float:
+def likelihood(world: World, h: Hypothesis, path: tuple[tuple[int, int], ...], still: float,
+               params: Params = DEFAULT) -> float:
     """log p(the walk since the last action, the time standing still since | the hypothesis): each
-    step a Boltzmann choice among the cell's neighbours by their distance to ``h.station``; standing
-    still costs ``STILL_RATE`` per second, except where the hypothesis has it stand (idle anywhere;
-    arrived, for ``h.stands`` seconds)."""
+    step a Boltzmann choice (``params.step_beta``) among the cell's neighbours by their distance to
+    ``h.station`` (``params.idle_step`` per step for a human with nowhere to go); standing still costs
+    ``params.still_rate`` per second, except where the hypothesis has it stand (idle anywhere; arrived,
+    for ``h.stands`` seconds)."""
+    beta = params.step_beta
     kitchen = world.kitchen
     dist = kitchen.station_distances(h.station) if h.station is not None else None
     logp = 0.0
     for a, b in zip(path, path[1:], strict=False):
         if dist is None:
-            logp += math.log(IDLE_STEP)
+            logp += math.log(params.idle_step)
         elif a in dist and b in dist:
             options = {n for n in kitchen.neighbours(a) if n in dist} | {b}
             m = min(dist[n] for n in options)
-            z = sum(math.exp(-STEP_BETA * (dist[n] - m)) for n in options)
-            logp += -STEP_BETA * (dist[b] - m) - math.log(z)
+            z = sum(math.exp(-beta * (dist[n] - m)) for n in options)
+            logp += -beta * (dist[b] - m) - math.log(z)
     if dist is not None and still > 0 and path:
         allowed = h.stands if dist.get(path[-1]) == 0 else 0.0
-        logp -= STILL_RATE * max(0.0, still - allowed)
+        logp -= params.still_rate * max(0.0, still - allowed)
     return logp
 
 
 def diagnose(world: World, human: str, post: Posterior, expected: set[str], planned: str | None,
-             owner: dict[str, str | None], then: str | None = None) -> Cause:
+             owner: dict[str, str | None], then: str | None = None, params: Params = DEFAULT) -> Cause:
     """Which cause explains the disparity: inference over :func:`hypotheses`. Each cause is weighed by its
-    ``CAUSE_PRIOR`` times the likelihood of what the robot observed since the human's last action
+    prior (``params.cause_prior``) times the likelihood of what the robot observed since the human's last action
     (``post.path``, ``post.still``) under the cause's likeliest hypothesis: two causes that send the human
     to the same place weigh the same, however many ways each has of doing so, so the evidence and not the
     count of hypotheses decides. The heaviest cause (an exact tie - a human standing where its last action
@@ -521,11 +507,11 @@ def diagnose(world: World, human: str, post: Posterior, expected: set[str], plan
     hypothesis, its posterior ``p``, the hypothesis' share of its cause's likelihood (``p_self``) and the
     other causes at least half as heavy as its ``rivals``. ``owner``: sub-task -> the agent pg^r gives
     it; ``then``: pg^r's sub-task for the human after ``planned``."""
-    hyps = hypotheses(world, human, expected, planned, owner, then)
+    hyps = hypotheses(world, human, expected, planned, owner, then, params.look)
     if not hyps:
         inferred = post.best()
         return Cause("order", inferred if inferred in world.tasks.subtasks else None)
-    scores = [likelihood(world, h, post.path, post.still) for h in hyps]
+    scores = [likelihood(world, h, post.path, post.still, params) for h in hyps]
     best: dict[str, tuple[float, int]] = {}  # cause -> (its likeliest hypothesis' score, index)
     within: dict[str, float] = {}  # cause -> the sum of its hypotheses' likelihoods (relative to its likeliest)
     for i, (h, sc) in enumerate(zip(hyps, scores, strict=True)):
@@ -535,15 +521,21 @@ def diagnose(world: World, human: str, post: Posterior, expected: set[str], plan
     for h, sc in zip(hyps, scores, strict=True):
         within[h.cause.kind] = within.get(h.cause.kind, 0.0) + math.exp(sc - best[h.cause.kind][0])
     top = max(sc for sc, _ in best.values())
-    weight = {k: CAUSE_PRIOR[k] * math.exp(best[k][0] - top) for k in CAUSE_PRIOR if k in best}
+    prior = params.cause_prior
+    weight = {k: prior[k] * math.exp(best[k][0] - top) for k in CAUSES if k in best and prior.get(k, 0.0) > 0}
+    if not weight:  # only causes the prior rules out would explain it
+        inferred = post.best()
+        return Cause("order", inferred if inferred in world.tasks.subtasks else None, named=False, claim=False)
     total = sum(weight.values())
-    ranked = sorted(weight, key=lambda k: (-weight[k], list(CAUSE_PRIOR).index(k)))
+    ranked = sorted(weight, key=lambda k: (-weight[k], CAUSES.index(k)))
 
-    def cause(k: str) -> Cause:
+    def cause(k: CauseKind) -> Cause:
         h = hyps[best[k][1]]
         # a hypothesis is contradicted outright by standing still well past the time it allows (a fluent
-        # believer looks LOOK s, then knows): a human simply waiting fits no cause
-        return replace(h.cause, p=weight[k] / total, p_self=1.0 / within[k], fits=post.still <= h.stands + 1.0)
+        # believer looks params.look s, then knows): a human simply waiting fits no cause
+        p, p_self = weight[k] / total, 1.0 / within[k]
+        return replace(h.cause, p=p, p_self=p_self, fits=post.still <= h.stands + 1.0, named=p >= params.cause_name,
+                       claim=min(p, p_self) >= params.fluent_claim)
 
     rivals = tuple(cause(k) for k in ranked[1:] if weight[k] >= 0.5 * weight[ranked[0]])
     return replace(cause(ranked[0]), rivals=rivals)

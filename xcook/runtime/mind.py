@@ -267,7 +267,7 @@ class RobotMind:
         owner = {sid: self.owner(sid) for sid in w.tasks.subtasks}
         evident = disparity and self.evident(human)  # a cause only on evidence against pg^r's expectation
         then = next((slot.subtask for slot in self.remaining(human)[1:2]), None)
-        cause = diagnose(w, human, post, self.expected(human), hsub, owner, then) if evident else None
+        cause = diagnose(w, human, post, self.expected(human), hsub, owner, then, self.params) if evident else None
         return content(w, speaker, rsub, rtid, human, hsub, htid, cause, owner)
 
     def step(self, posts: dict[str, Posterior | None]) -> None:

@@ -137,6 +137,41 @@ class Params(BaseModel):
     )
     level: Literal[1, 2, 3] = Field(default=1, description="content level whose text is shown")
 
+    # -- the cause of a disparity: the robot's model of how a belief moves a person (explain.diagnose) --
+    cause_prior: dict[str, float] = Field(
+        default_factory=lambda: {"order": 1 / 3, "assignment": 1 / 3, "fluent": 1 / 3},
+        description="prior weight of each cause (order, assignment, fluent; relative, need not sum to 1; "
+        "a cause left out is never diagnosed)",
+    )
+    step_beta: float = Field(
+        default=1.5, gt=0, le=100,
+        description="Boltzmann inverse temperature of each step over the next cell's distance to where the "
+        "hypothesis sends the human",
+    )
+    idle_step: float = Field(
+        default=0.05, gt=0, le=1,
+        description="probability of a step for a human who believes it has nothing to do",
+    )
+    still_rate: float = Field(
+        default=2.0, ge=0, le=100,
+        description="nats per second of standing still where the hypothesis has the human walk on or act",
+    )
+    look: float = Field(
+        default=3.0, ge=0, le=600,
+        description="seconds a human stands at an action it believed possible, looking, before it accepts "
+        "that it is not (the simulated participants' search: one assumption about people on both sides)",
+    )
+    cause_name: float = Field(
+        default=0.6, gt=0, le=1,
+        description="an explanation names a cause only at this posterior; below it, it answers each cause at "
+        "least half as likely",
+    )
+    fluent_claim: float = Field(
+        default=0.7, gt=0, le=1,
+        description="'you may think ...': a fluent belief is claimed of the human only when the fluent cause "
+        "and its atom both have at least this posterior",
+    )
+
     # -- robot mind (Algorithm 1) --
     replan_patience: float = Field(
         default=1.0, ge=0, le=3600,
@@ -167,6 +202,15 @@ class Params(BaseModel):
         default=180.0, gt=0, le=86_400,
         description="an episode stops as stuck when no agent moved or acted for this long",
     )
+
+    @model_validator(mode="after")
+    def _check_cause_prior(self) -> Params:
+        bad = [k for k in self.cause_prior if k not in ("order", "assignment", "fluent")]
+        if bad:
+            raise ValueError(f"cause_prior: {bad[0]!r} is not a cause (order, assignment, fluent)")
+        if any(not 0 <= v <= 1e6 for v in self.cause_prior.values()) or not any(self.cause_prior.values()):
+            raise ValueError("cause_prior: weights from 0 to 1e6, at least one above 0")
+        return self
 
     @model_validator(mode="after")
     def _check_by_layout(self) -> Params:
