@@ -17,7 +17,7 @@ from xcook.runtime.humans import HumanTraits
 from xcook.runtime.inference import IDLE, Candidate, Inference
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
-from xcook.runtime.sampling import GridSampler
+from xcook.runtime.sampling import GridSampler, draw
 from xcook.runtime.tasks import build_task_model
 from xcook.runtime.world import World
 
@@ -35,6 +35,16 @@ def test_dtw_gives_what_dtaidistances_own_entry_point_gives() -> None:
     strided = rng.normal(size=(10, 4))[:, ::2]  # not contiguous
     assert dtw_distance(strided, strided[::-1]) == dtw_ndim.distance_fast(np.ascontiguousarray(strided),
                                                                            np.ascontiguousarray(strided[::-1]))
+
+
+def test_draw_is_numpys_choice_from_the_same_state() -> None:
+    for seed in range(300):
+        mine, numpys = np.random.default_rng(seed), np.random.default_rng(seed)
+        for _ in range(10):
+            w = np.exp(-2.0 * mine.integers(0, 4, size=int(mine.integers(1, 5))))
+            numpys.integers(0, 4, size=int(numpys.integers(1, 5)))  # the same draws, to stay in step
+            assert draw(mine, w / w.sum()) == int(numpys.choice(len(w), p=w / w.sum()))
+        assert mine.random() == numpys.random()  # and the generators end in the same state
 
 
 def _walk_and_stand(forget: bool, monkeypatch: pytest.MonkeyPatch) -> tuple[list[dict[str, float]], int]:

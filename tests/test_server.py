@@ -475,3 +475,24 @@ def test_the_state_lists_the_actions_possible_here_and_an_input_picks_one() -> N
     assert record.extra["input"] == [{"seq": seq, "move": None, "interact": False, "action": second["id"]}]
     _, record = press(interact=True)  # busy: nothing starts, and an input without action records none
     assert record.extra["input"] == [{"seq": seq, "move": None, "interact": True}]
+
+
+def test_the_kitchen_is_built_once_for_every_caller(study: Study, monkeypatch: pytest.MonkeyPatch) -> None:
+    """GET /api/kitchen (every page load, every readiness poll) gives the map of a game without playing
+    the planner again for each call."""
+    from xcook.server import app as app_module
+
+    built = []
+
+    class Counted(app_module.Game):  # type: ignore[misc,name-defined]
+        def __post_init__(self) -> None:
+            built.append(self.kind)
+            super().__post_init__()
+
+    monkeypatch.setattr(app_module, "Game", Counted)
+    client = TestClient(create_app(study))
+    first = client.get("/api/kitchen").json()
+    assert [client.get("/api/kitchen").json() for _ in range(3)] == [first] * 3
+    assert built == ["training"]  # one game built, for the first call
+    assert first == json.loads(json.dumps(Counted(study.aog, study.spec, "training", study.conditions[0], 0,
+                                                  study.params, "-").kitchen()))

@@ -7,6 +7,8 @@ from __future__ import annotations
 import asyncio
 import json
 import random
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -109,3 +111,37 @@ def test_a_study_with_worker_processes_serves_and_commits_every_acknowledged_tic
     finally:
         study.runner.close()
         study.store.close()
+
+
+WARMED = """
+import json, sys
+from lemminflect.codecs import InflectionLUCodec, LemmaLUCodec
+from xcook.compiler.pipeline import compile_file
+from xcook.runtime.params import DEFAULT
+from xcook.server.protocol import Input
+from xcook.server.workers import Runner, Setup, advance
+
+loads = []
+for codec in (InflectionLUCodec.InflectionLUCodec, LemmaLUCodec.LemmaLUCodec):
+    original = codec.load
+    codec.load = staticmethod(lambda *a, _o=original, _n=codec.__name__: loads.append(_n) or _o(*a))
+runner = Runner(Setup(compile_file(sys.argv[1]).aog, sys.argv[1], DEFAULT, 60.0), 0)
+warm = sorted(set(loads))
+loads.clear()
+game = runner.open("main", "mind", 2, "p").game
+said = 0
+for k in range(400):  # until the robot has explained twice (each wording both dictionaries' words)
+    said += len(advance(game, [Input(type="input", seq=k + 1, move="left")] if k % 5 == 0 else []).messages)
+    if said >= 2:
+        break
+print(json.dumps({"warm": warm, "said": said, "loads": loads}))
+"""
+
+
+def test_the_server_loads_the_dictionaries_before_it_serves() -> None:
+    """lemminflect's tables take seconds to load, holding the GIL: loaded on a game's first explanation,
+    every game of the process would stall. The runner loads them (a fresh process: they are global)."""
+    out = subprocess.run([sys.executable, "-c", WARMED, SALAD], capture_output=True, text=True, check=True)
+    seen = json.loads(out.stdout.splitlines()[-1])
+    assert seen["warm"] == ["InflectionLUCodec", "LemmaLUCodec"]  # both, by the runner
+    assert seen["said"] >= 2 and seen["loads"] == []  # explaining loaded nothing more

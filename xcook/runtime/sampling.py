@@ -96,11 +96,20 @@ def noisy_path(
             options = [n for n in options if n != path[-2]] or options  # toward the goal after a wrong step
         energy = np.array([dist[n] for n in options], dtype=float)
         w = np.exp(-beta * (energy - energy.min()))
-        path.append(options[int(rng.choice(len(options), p=w / w.sum()))])
+        path.append(options[draw(rng, w / w.sum())])
     while dist[path[-1]] > 0:  # walk the rest greedily (bounded detours)
         cur = path[-1]
         path.append(min(kitchen.neighbours(cur), key=lambda n: (dist.get(n, 1 << 30), n)))
     return path
+
+
+def draw(rng: np.random.Generator, p: np.ndarray) -> int:
+    """``rng.choice(len(p), p=p)``: the same draw from the same state (numpy's own steps - the cumulative
+    sum scaled to end at 1, one uniform, the first index above it), without its argument checks, which
+    cost twice the draw (a walk draws once per step)."""
+    cdf = p.cumsum()
+    cdf /= cdf[-1]
+    return int(cdf.searchsorted(rng.random(), side="right"))
 
 
 def timed(polyline: np.ndarray, start: np.ndarray, step: float, n: int) -> np.ndarray:

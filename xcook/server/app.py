@@ -44,6 +44,7 @@ import time
 import zipfile
 from collections.abc import Callable, Coroutine
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -211,6 +212,12 @@ class Study:
                                  f"{self.spec or self.aog.name} ({digest[:19]}): serve that spec, or give "
                                  f"another --db", Kind.BAD_VALUE)
 
+    @cached_property
+    def kitchen(self) -> dict[str, object]:
+        """The spec's map as the page draws it before a game (a training game's kitchen, built once: a
+        Game runs the planner)."""
+        return Game(self.aog, self.spec, "training", self.conditions[0], 0, self.params, "-").kitchen()
+
     def example(self) -> dict[str, object]:
         """A real disparity explanation of the spec: the first one a simulated erring participant gets
         (each belief error in turn, under the mind then the heuristic policy), one that names a cause and
@@ -337,7 +344,7 @@ def create_app(study: Study) -> FastAPI:
 
     @app.get("/api/kitchen")
     def kitchen() -> dict[str, object]:
-        return Game(study.aog, study.spec, "training", study.conditions[0], 0, study.params, "-").kitchen()
+        return study.kitchen
 
     @app.get("/api/study")
     def about() -> dict[str, object]:

@@ -28,7 +28,7 @@ from typing import Any
 from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
-from xcook.phrasing import gerund
+from xcook.phrasing import gerund, is_verb
 from xcook.runtime.params import Params
 from xcook.server.game import Game
 from xcook.server.protocol import Input
@@ -202,6 +202,8 @@ class Runner:
     def __init__(self, setup: Setup, workers: int = 0) -> None:
         self.setup = setup
         self.pool = cf.ThreadPoolExecutor(THREADS, thread_name_prefix="xcook-tick") if workers == 0 else None
+        if self.pool is not None:
+            warm_up(setup)
         self.workers = [Worker(setup, i) for i in range(workers)]
         for w in self.workers:  # started together, each warming up (the first game's imports and tables)
             try:
@@ -290,15 +292,22 @@ class Worker:
         self._reader.join(5)
 
 
+def warm_up(setup: Setup) -> None:
+    """Play a tick of a game and word an action, so that the first participant's game does not wait for
+    the imports and the dictionaries loaded on first use (lemminflect's two - inflections and lemmas -
+    take seconds, holding the GIL: every other game of the process would stall)."""
+    warm = Game(setup.aog, setup.spec, "main", "control", 0, setup.params, "-", training_time=setup.training_time)
+    advance(warm, [])
+    gerund("cut")
+    is_verb("cut")
+
+
 def _work(conn: multiprocessing.connection.Connection, setup: Setup) -> None:
-    """A worker process: its games, one call at a time, until the server closes the pipe. First it plays
-    a tick of a game and words an action, so that the first participant's game does not wait for the
-    imports and the dictionaries loaded on first use."""
+    """A worker process: its games, one call at a time, until the server closes the pipe. First it warms
+    up (:func:`warm_up`)."""
     games: dict[int, Game] = {}
     try:
-        warm = Game(setup.aog, setup.spec, "main", "control", 0, setup.params, "-", training_time=setup.training_time)
-        advance(warm, [])
-        gerund("cut")
+        warm_up(setup)
         conn.send((0, True, None))
     except Exception as err:  # noqa: BLE001 - the server is told (the spec was checked before: unlikely)
         conn.send((0, False, RuntimeError(f"{type(err).__name__}: {err}")))
