@@ -8,7 +8,8 @@ whether both produced the same tick records. Then, for each run ``CLIENTS:WORKER
 presses an arrow key every half second), runs for the given seconds, then reads the server's own
 loop statistics (``/api/admin/progress``: latency from each tick's deadline until its ``state`` is
 sent - the tick's computation and its database commit included - and ticks missed, i.e. sent more
-than one period late) and the clients' view (gaps between ``state`` messages). Then it kills the
+than one period late) and the clients' view (gaps between ``state`` messages; the clients run in this
+process, whose CPU is printed: so that one sees whether they take the server's CPU). Then it kills the
 server with SIGKILL, exports the database and checks that every tick a client saw acknowledged is in
 the export. The baseline is the single-client run of the same invocation (ratios beside it). The machine's
 load (1-minute average) is printed before and after each run.
@@ -114,9 +115,9 @@ def run(n: int, workers: int, seconds: float) -> dict[str, float]:
             async def all_clients() -> None:
                 await asyncio.gather(*(client(port, t, seconds, seen, gaps) for t in tokens))
 
-            cpu0 = cpu_seconds(proc.pid)
+            cpu0, mine0 = cpu_seconds(proc.pid), time.process_time()
             asyncio.run(all_clients())
-            cpu = cpu_seconds(proc.pid) - cpu0
+            cpu, mine = cpu_seconds(proc.pid) - cpu0, time.process_time() - mine0
             stats = httpx.get(f"{base}/api/admin/progress", headers={"Authorization": "Bearer T"}).json()
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait(10)
@@ -141,7 +142,8 @@ def run(n: int, workers: int, seconds: float) -> dict[str, float]:
                 "p95": loop["latency_ms_p95"], "p99": loop["latency_ms_p99"], "commit_p50": stats["commit_ms_p50"],
                 "commit_p99": stats["commit_ms_p99"], "batch": stats["ticks_per_commit"],
                 "gap_p99": float(np.percentile(g, 99)), "rate": loop["ticks"] / seconds, "lost": lost,
-                "exported": out.ticks, "cpu_ms": 1e3 * cpu / max(1, loop["ticks"])}
+                "exported": out.ticks, "cpu_ms": 1e3 * cpu / max(1, loop["ticks"]),
+                "clients_cpu_pct": 100 * mine / seconds}
 
 
 TICK_COST = """
@@ -221,14 +223,15 @@ def main() -> int:
     print(f"\nxcook serve {Path(SPEC).name}, 10 Hz ticks; latency = tick deadline -> state sent (compute + commit); "
           f"baseline: the {base['clients']}-client run")
     print("| clients | workers | load before / after | s | ticks/s served | missed % | latency p50 / p95 / p99 ms | "
-          "p99 vs baseline | server CPU ms per tick | commit p50 / p99 ms | ticks per commit | client gap p99 ms | "
-          "acked ticks lost |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "p99 vs baseline | server CPU ms per tick | clients' CPU % of a core | commit p50 / p99 ms | "
+          "ticks per commit | client gap p99 ms | acked ticks lost |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ratio = r["p99"] / base["p99"] if base["p99"] else float("nan")
         print(f"| {r['clients']} | {r['workers']} | {r['load']:.2f} / {r['load_after']:.2f} | {r['seconds']:g} | "
               f"{r['rate']:.0f} | {r['missed_pct']:.2f} | {r['p50']:.2f} / {r['p95']:.2f} / {r['p99']:.2f} | "
-              f"{ratio:.1f}x | {r['cpu_ms']:.2f} | {r['commit_p50']:.2f} / {r['commit_p99']:.2f} | {r['batch']:.1f} | "
+              f"{ratio:.1f}x | {r['cpu_ms']:.2f} | {r['clients_cpu_pct']:.0f} | "
+              f"{r['commit_p50']:.2f} / {r['commit_p99']:.2f} | {r['batch']:.1f} | "
               f"{r['gap_p99']:.0f} | {r['lost']} |")
     for n, w in ((50, 0), (100, 2)):
         r = next((r for r in rows if r["clients"] == n and r["workers"] == w), None)

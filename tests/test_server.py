@@ -496,3 +496,26 @@ def test_the_kitchen_is_built_once_for_every_caller(study: Study, monkeypatch: p
     assert built == ["training"]  # one game built, for the first call
     assert first == json.loads(json.dumps(Counted(study.aog, study.spec, "training", study.conditions[0], 0,
                                                   study.params, "-").kitchen()))
+
+
+def test_the_pages_words_for_actions_are_worded_once_and_the_same() -> None:
+    """The state's options and waits name actions through Game.words (worded once per action, performer
+    and form): the same words as the Speech's, for every action of the spec."""
+    from xcook.phrasing import Speech
+    from xcook.server.game import Game
+    from xcook.server.protocol import Input
+
+    aog = compile_file(SALAD).aog
+    game = Game(aog, SALAD, "main", "mind", 4, DEFAULT.model_copy(update={"max_time": 60.0}), "p")
+    fresh = Speech(aog, listener=game.human)
+    for t in aog.terminals():
+        for who in (None, *(a.name for a in aog.agents)):
+            for form in ("ing", "base"):
+                assert game.words(t.id, who, form) == fresh.action(t, who, form)
+    said = len(game._said)
+    waits = set()
+    for k in range(300):
+        game.inputs = [Input(type="input", seq=k + 1, move="left")] if k % 7 == 0 else []
+        game.step()
+        waits |= {str(w["label"]) for w in game.waiting()}
+    assert waits and len(game._said) == said  # the robot's running actions, worded before: nothing new

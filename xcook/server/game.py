@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from xcook.compiler import ir
 from xcook.diagnostics import Kind, XcookError
 from xcook.logs import schema as logs
-from xcook.phrasing import Speech, capitalize
+from xcook.phrasing import Form, Speech, capitalize
 from xcook.runtime.episode import Episode, EpisodeConfig, roles
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
@@ -43,6 +43,7 @@ class Game:
     received: int = 0  # the highest input seq accepted (seqs start at 1 and increase)
     applied: int = 0  # the highest seq applied to the world
     ack: int = 0  # the highest seq applied on a committed tick
+    _said: dict[tuple[str, str | None, Form], str] = field(default_factory=dict, repr=False)  # see :meth:`words`
 
     def __post_init__(self) -> None:
         where = self.spec or self.aog.name
@@ -147,9 +148,17 @@ class Game:
                            for n, s in record.agents.items()},
                 "fluents": sorted(w.fluents),
                 "orders_done": [o for o in w.tasks.order_roots() if o in self.episode.order_times],
-                "options": [{"id": t, "label": capitalize(self.say.action(w.tasks.terminal(t), self.human, "base"))}
+                "options": [{"id": t, "label": capitalize(self.words(t, self.human, "base"))}
                             for t in self.player.options()],
                 "waiting": self.waiting()}
+
+    def words(self, tid: str, who: str | None, form: Form) -> str:
+        """An action of the spec in words for the participant (``say.action``), worded once: the page's
+        options and waits name the same actions tick after tick."""
+        key = (tid, who, form)
+        if key not in self._said:
+            self._said[key] = self.say.action(self.episode.world.tasks.terminal(tid), who, form)
+        return self._said[key]
 
     def waiting(self) -> list[dict[str, object]]:
         """What the participant waits for: each action running now (another agent's, or a process on its
@@ -163,5 +172,5 @@ class Game:
                  for p in w.bound(t.id, self.human).pre}
         robots = [a.name for a in self.aog.agents if a.kind == "robot"]
         return [{"who": None if who is None else ("the robot" if who in robots and len(robots) == 1 else who),
-                 "label": self.say.action(w.tasks.terminal(tid), who, "ing"), "left": round(a.end - w.t, 1)}
+                 "label": self.words(tid, who, "ing"), "left": round(a.end - w.t, 1)}
                 for tid, a, who in running if w.bound(tid, who or self.human).add & needs]
