@@ -2,7 +2,7 @@
 
 First the CPU cost of one runtime tick (a salad game stepped as the server does, a scripted player
 pressing an arrow key every half second; the fewest ms of CPU per tick over interleaved repeats),
-beside the same measurement of the code at ``--baseline REV`` (a temporary ``git worktree``), and
+beside the same measurement of the code at each ``--baseline REV`` (a temporary ``git worktree``), and
 whether both produced the same tick records. Then, for each run ``CLIENTS:WORKERS``, it starts
 ``xcook serve --workers WORKERS`` as a process (``--tries 0``), connects CLIENTS clients (each a participant; each
 presses an arrow key every half second), runs for the given seconds, then reads the server's own
@@ -17,13 +17,14 @@ load (1-minute average) is printed before and after each run.
 Targets (issue 26): one tick ~0.2 ms of CPU on salad; 50 clients under 1% missed ticks at 10 Hz on the
 2-core machine (threads); 100 clients with ``--workers 2`` under 1%; no acknowledged tick lost.
 Run: .venv/bin/python benchmarks/bench_server.py [--runs 1:0,50:0,100:2] [--seconds 20]
-[--baseline REV] [--ticks 800]
+[--baseline REV[,REV...]] [--ticks 800]
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import os
 import random
@@ -185,17 +186,17 @@ def tick_cost(tree: Path, ticks: int) -> dict[str, object]:
     return dict(json.loads(out.stdout.splitlines()[-1]))
 
 
-def tick_costs(ref: str, ticks: int, repeats: int = 3) -> tuple[dict[str, object], dict[str, object]]:
-    """The fewest ms per tick over interleaved repeats: (this tree's, the baseline commit's)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", tmp, ref], check=True)
-        try:
-            pairs = [(tick_cost(ROOT, ticks), tick_cost(Path(tmp), ticks)) for _ in range(repeats)]
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", tmp], check=False)
-    now = min((p[0] for p in pairs), key=lambda r: float(r["ms"]))  # type: ignore[arg-type]
-    then = min((p[1] for p in pairs), key=lambda r: float(r["ms"]))  # type: ignore[arg-type]
-    return now, then
+def tick_costs(refs: list[str], ticks: int, repeats: int = 3) -> list[dict[str, object]]:
+    """The fewest ms per tick over interleaved repeats: this tree's, then each baseline commit's."""
+    with contextlib.ExitStack() as stack:
+        trees = [ROOT]
+        for ref in refs:
+            tmp = stack.enter_context(tempfile.TemporaryDirectory())
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", tmp, ref], check=True)
+            stack.callback(subprocess.run, ["git", "-C", str(ROOT), "worktree", "remove", "--force", tmp], check=False)
+            trees.append(Path(tmp))
+        runs = [[tick_cost(tree, ticks) for tree in trees] for _ in range(repeats)]
+    return [min((r[i] for r in runs), key=lambda x: float(x["ms"])) for i in range(len(trees))]  # type: ignore[arg-type]
 
 
 def main() -> int:
@@ -203,21 +204,24 @@ def main() -> int:
     ap.add_argument("--runs", default="1:0,50:0,100:2", help="CLIENTS:WORKERS, comma-separated; the first is "
                     "the baseline (default 1:0,50:0,100:2)")
     ap.add_argument("--seconds", type=float, default=20.0, help="seconds per run (default 20)")
-    ap.add_argument("--baseline", default="5ebe1cb", metavar="REV",
-                    help="the commit whose tick cost is measured beside (default 5ebe1cb: before issue 26)")
+    ap.add_argument("--baseline", default="5ebe1cb", metavar="REV[,REV...]",
+                    help="the commits whose tick cost is measured beside, comma-separated (default 5ebe1cb: before "
+                    "issue 26; its tick records differ since the explanation changes merged after it)")
     ap.add_argument("--ticks", type=int, default=800, help="ticks per tick-cost measurement (default 800)")
     args = ap.parse_args()
     runs = [tuple(int(x) for x in r.split(":")) for r in args.runs.split(",")]
     print(f"machine: {os.cpu_count()} cores, load average {' / '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    now, then = tick_costs(args.baseline, args.ticks)
+    refs = args.baseline.split(",")
+    now, *then = tick_costs(refs, args.ticks)
     print(f"\none runtime tick, {Path(SPEC).name} (mind condition, a scripted player; fewest ms of CPU per tick of "
-          f"3 interleaved runs of {args.ticks} ticks)")
-    print("| code | ms CPU per tick | vs baseline | target | tick records |")
+          f"3 interleaved runs of {args.ticks} ticks; tick records: this tree's against each baseline's)")
+    print("| code | ms CPU per tick | this tree vs it | target | tick records |")
     print("|---|---|---|---|---|")
-    same = "identical" if now["digest"] == then["digest"] else "DIFFERENT"
-    print(f"| baseline {args.baseline} | {float(then['ms']):.3f} | 1.00x | | |")  # type: ignore[arg-type]
-    print(f"| this tree | {float(now['ms']):.3f} | {float(then['ms']) / float(now['ms']):.2f}x faster | "  # type: ignore[arg-type]
-          f"0.2 | {same} |")
+    for ref, t in zip(refs, then, strict=True):
+        same = "identical" if now["digest"] == t["digest"] else "DIFFERENT"
+        print(f"| baseline {ref} | {float(t['ms']):.3f} | {float(t['ms']) / float(now['ms']):.2f}x faster | | "  # type: ignore[arg-type]
+              f"{same} |")
+    print(f"| this tree | {float(now['ms']):.3f} | | 0.2 | |")  # type: ignore[arg-type]
     rows = [run(n, w, args.seconds) for n, w in runs]
     base = rows[0]
     print(f"\nxcook serve {Path(SPEC).name}, 10 Hz ticks; latency = tick deadline -> state sent (compute + commit); "

@@ -3,7 +3,8 @@
 instructions, the quiz (wrong once, then right), the training, the example explanation, the main
 task (where the robot explains) and the survey with its checks, and ends on the completion code
 and the redirect; the export carries its Prolific id. Another, on a 390 x 844 touch screen, plays
-with the on-screen pad; a study that needs a keyboard tells a phone so before the consent.
+with the on-screen pad; a study that needs a keyboard tells a phone so before the consent; an MTurk
+worker's last page posts the assignment back to MTurk (externalSubmit).
 Screenshots of every phase at 1280 x 800 and 390 x 844 go to build/screens/."""
 
 from __future__ import annotations
@@ -70,9 +71,9 @@ PROLIFIC = "?PROLIFIC_PID=5f0c0ffee0ddba11&STUDY_ID=st42&SESSION_ID=se7"
 
 
 @contextmanager
-def _server(tmp_path: Path, *, keyboard: bool = False) -> Iterator[str]:
+def _server(tmp_path: Path, *, keyboard: bool = False, text: str = STUDY) -> Iterator[str]:
     study = tmp_path / "study.yaml"
-    study.write_text(STUDY % {"keyboard": "true" if keyboard else "false"})
+    study.write_text(text % {"keyboard": "true" if keyboard else "false"})
     port = _free_port()
     proc = subprocess.Popen([sys.executable, "-m", "xcook", "serve", SALAD, "--port", str(port), "--db",
                              str(tmp_path / "study.sqlite"), "--admin-token", "T", "--speed", "3",
@@ -275,4 +276,41 @@ def test_a_study_that_needs_a_keyboard_tells_a_phone_before_the_consent(tmp_path
         page.wait_for_selector("#keyboard", state="visible")
         assert "needs a computer with a keyboard" in page.inner_text("#keyboard") and page.is_hidden("#consent")
         _shot(page, "phone-0-keyboard-required")
+        assert problems == []
+
+
+MTURK_STUDY = """
+title: Cooking with a robot (MTurk test)
+conditions: {control: 1}
+tries: 0
+time_limit: 3
+keyboard_required: %(keyboard)s
+survey:
+  - {id: efficient, text: We worked together efficiently.}
+platform: {name: mturk, completion_code: MT-DONE-77}
+"""
+
+
+def test_an_mturk_worker_ends_by_submitting_the_assignment_to_mturk(tmp_path: Path) -> None:
+    with _server(tmp_path, text=MTURK_STUDY) as base, \
+            _browser(tmp_path, viewport={"width": 1280, "height": 800}) as (page, problems):
+        posted: list[tuple[str, str, str]] = []
+        page.route("https://workersandbox.mturk.com/**", lambda route: (
+            posted.append((route.request.method, route.request.url, route.request.post_data or "")),
+            route.fulfill(body="back on MTurk")))
+        page.goto(base + "/?workerId=W9&hitId=H3&assignmentId=A7&turkSubmitTo=https%3A%2F%2Fworkersandbox.mturk.com")
+        page.wait_for_selector("#consent", state="visible")
+        page.check("#agree")
+        page.click("#consent-go")
+        page.wait_for_selector("#intro", state="visible")  # no training, no quiz: the task's introduction
+        page.click("#main-go")
+        page.wait_for_selector("#survey", state="visible", timeout=60_000)  # 3 s of play
+        page.check("input[name=efficient][value='5']")
+        page.click("#survey-form button[type=submit]")
+        page.wait_for_selector("#mturk-submit", state="visible")
+        assert "MT-DONE-77" in page.inner_text("#done") and "Submit the HIT" in page.inner_text("#done")
+        _shot(page, "desktop-9-mturk-done")
+        page.wait_for_url(re.compile(r"^https://workersandbox\.mturk\.com/"), timeout=15_000)  # posted after 4 s
+        assert posted == [("POST", "https://workersandbox.mturk.com/mturk/externalSubmit",
+                           "assignmentId=A7&code=MT-DONE-77")]
         assert problems == []

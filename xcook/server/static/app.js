@@ -36,10 +36,29 @@ function recruitment() {  // the platform's ids in the study's URL
 }
 function viewport() { return `${Math.round(innerWidth)}x${Math.round(innerHeight)}`; }
 
+// MTurk's ExternalQuestion: the HIT's URL has the assignment and where to post it back when done
+const MTURK = ["https://www.mturk.com", "https://workersandbox.mturk.com"];
+for (const k of ["assignmentId", "turkSubmitTo"]) {  // kept for a reload that loses the URL's query
+  const v = new URLSearchParams(location.search).get(k);
+  if (v) sessionStorage.setItem("xcook-" + k, v);
+}
+
+function mturkSubmit(el, code) {  // the form MTurk completes the assignment with (posted after 4 s, or clicked)
+  const assignment = sessionStorage.getItem("xcook-assignmentId");
+  if (!assignment || assignment === "ASSIGNMENT_ID_NOT_AVAILABLE") return false;  // a preview: nothing to submit
+  const to = MTURK.includes(sessionStorage.getItem("xcook-turkSubmitTo")) ? sessionStorage.getItem("xcook-turkSubmitTo") : MTURK[0];
+  el.innerHTML += `<form id="mturk-submit" method="POST" action="${esc(to)}/mturk/externalSubmit">
+      <input type="hidden" name="assignmentId" value="${esc(assignment)}"><input type="hidden" name="code" value="${esc(code)}">
+      <p><button class="return" type="submit">Submit the HIT on MTurk</button> <span class="muted">(submitted for you in a few seconds)</span></p></form>`;
+  setTimeout(() => { $("mturk-submit").submit(); }, 4000);
+  return true;
+}
+
 function ending(section, info) {  // the platform's code, and where to go with it
   const el = document.querySelector(`#${section} .ending`);
   if (!el) return;
   el.innerHTML = info.code ? `<p>Your code: <b class="code">${esc(info.code)}</b></p>` : "";
+  if (study.platform === "mturk" && info.code && section !== "declined" && mturkSubmit(el, info.code)) return;
   if (info.redirect) {
     el.innerHTML += `<p><a class="return" href="${esc(info.redirect)}">Return to ${esc(study.platform === "mturk" ? "MTurk" : "Prolific")}</a>
       <span class="muted">(you are taken there in a few seconds)</span></p>`;
