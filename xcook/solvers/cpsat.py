@@ -433,6 +433,14 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
         cap_ivs = [task_iv[t.id] for t in tasks if t.station_use == c]
         if cap_ivs:
             m.add_cumulative(cap_ivs, [1] * len(cap_ivs), room)
+            if redundant and room == 1:  # the same as a no-overlap, which propagates more
+                m.add_no_overlap(cap_ivs)
+    # groups of tasks that never overlap, start to end: a tool's users; with ``redundant`` also the
+    # processes of a station that runs one at a time (the same rule), for the redundant constraints below
+    exclusive = {("tool", r): [t for t in tasks if r in t.resources] for r in resources}
+    if redundant:
+        exclusive.update({("station", c): [t for t in tasks if t.station_use == c]
+                          for c, room in sorted(problem.capacity.items()) if room == 1})
 
     makespan = m.new_int_var(base, horizon, "makespan")
     for t in tasks:
@@ -467,16 +475,15 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                     m.add(makespan >= problem.agent_release(a) + after + const + sum(
                         (t.duration[a] + coef[t.id]) * choose[t.id, a] for t in mine)).only_enforce_if(works)
         m.add_cumulative(busy_iv, [1] * len(busy_iv), len(agents))
-        for r in resources:
-            users = [t for t in tasks if r in t.resources]
-            if not any(u.id in problem.fixed for u in users):
+        for (kind, r), users in exclusive.items():
+            if users and not any(u.id in problem.fixed for u in users):
                 earliest = min(est[u.id] for u in users)
                 after = min(tails[u.id] - u.process for u in users)
-                used = flags["resource", r] = m.new_bool_var(f"used[{r}]")
+                used = flags[kind, r] = m.new_bool_var(f"used[{kind},{r}]")
                 m.add_max_equality(used, [present[u.id] for u in users])
                 m.add(makespan >= earliest + after + sum((d + u.process) * choose[u.id, a] for u in users
                                                          for a, d in u.duration.items())).only_enforce_if(used)
-    shared = [r for r in resources if sum(r in t.resources for t in tasks) > 1]
+    shared = [users for users in exclusive.values() if len(users) > 1]
     if redundant and shared:  # measured on the two-tool family only (docs/planning.md)
         # a group that never overlaps (an agent's tasks, a tool's users) does its members among a task's
         # predecessors one after another before the task starts, and those among its successors after it
@@ -486,7 +493,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
             {t.id: ([(t.duration[a], choose[t.id, a])], tails[t.id]) for t in tasks if a in t.duration}
             for a in agents]
         serial += [{t.id: ([(d + t.process, choose[t.id, b]) for b, d in t.duration.items()], tails[t.id] - t.process)
-                    for t in tasks if r in t.resources} for r in shared]
+                    for t in users} for users in shared]
         family = ancestor_sets(problem)
         for group in serial:
             for tid, (ancestors, descendants) in family.items():
@@ -498,7 +505,7 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                     m.add(makespan >= end[tid] + min(group[j][1] for j in late)
                           + sum(w * lit for j in late for w, lit in group[j][0]))
     if redundant:  # measured: faster proofs with tools, neutral without (docs/planning.md)
-        disjoint = [{t.id for t in tasks if r in t.resources} for r in resources]  # a tool's users
+        disjoint = [{t.id for t in users} for users in exclusive.values()]  # a tool's users, a station's
         disjoint += [{t.id for t in tasks if t.agents == (a,)} for a in agents]  # what only one agent can do
         for (earlier, later), delay in implied_precedences(problem, disjoint).items():
             m.add(start[later] >= end[earlier] + delay)
@@ -534,8 +541,8 @@ def solve_cpsat(problem: Problem, options: SolveOptions | None = None, *, redund
                 for (one, two), lit in before.items():
                     value[lit] = value[start[groups[one][0]]] <= value[start[groups[two][0]]]
                 for (kind, key), lit in flags.items():
-                    value[lit] = any(key in (t.resources if kind == "resource" else {placed[t.id][0]})
-                                     for t in tasks if t.id in placed)
+                    value[lit] = any(key in (t.resources if kind == "tool" else {t.station_use} if kind == "station"
+                                             else {placed[t.id][0]}) for t in tasks if t.id in placed)
                 value[makespan] = max([base, *(value[end[tid]] for tid in placed)])
             for var, v in value.items():
                 m.add_hint(var, int(v))

@@ -380,6 +380,19 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
             opt = o.parent
         return True
 
+    def lineage(opt: str | None) -> dict[str, str]:
+        """Or node -> the option taken there on the way from the root to ``opt``."""
+        out: dict[str, str] = {}
+        while opt is not None:
+            out[option_of[opt].or_node] = opt
+            opt = option_of[opt].parent
+        return out
+
+    def exclusive(a: str, b: str) -> bool:
+        """Tasks a and b lie under different options of one Or node: never both present."""
+        one, two = lineage(index[a].option), lineage(index[b].option)
+        return any(two.get(node, opt) != opt for node, opt in one.items())
+
     open_ids = [t.id for t in walk.tasks if t.id not in done]
     producers: dict[Literal, list[str]] = {}
     for tid in open_ids:
@@ -422,7 +435,9 @@ def problem_from_aog(aog: ir.AoG, state: WorldState | None = None, commitments: 
     goals = _goals(aog, walk, producers, fluents)
     for g in goals:
         precedences.update((b, m) for b in g.breakers for m in g.makers if b != m)
-    precedences = {(a, b) for a, b in precedences if b not in fixed}
+    # a precedence binds only tasks that are both present: between exclusive branches it is void (and
+    # would make the order of all branches together cyclic: two methods of fetching the same plate)
+    precedences = {(a, b) for a, b in precedences if b not in fixed and not exclusive(a, b)}
 
     travel: dict[str, dict[str, dict[str, int]]] = {}
     origin: dict[str, str] = {}

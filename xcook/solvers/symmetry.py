@@ -44,9 +44,37 @@ def _canon(key: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(out)
 
 
+def _shape(t: Task) -> tuple[object, ...]:
+    """What a symmetric image of a task keeps, its Or option aside (an automorphism may map options)."""
+    return (tuple(sorted(t.duration.items())), t.start_station, t.end_station, t.step, t.process, t.station_use)
+
+
 def _signature(t: Task) -> tuple[object, ...]:
-    return (tuple(sorted(t.duration.items())), t.start_station, t.end_station, t.option, t.step, t.process,
-            t.station_use)
+    return (*_shape(t), t.option)
+
+
+def _option_map(problem: Problem, perm: dict[str, str]) -> dict[str, str] | None:
+    """The permutation of Or options that the task permutation ``perm`` induces (each task's option goes
+    to its image's; options without tasks stay), if it keeps the Or structure (siblings stay siblings,
+    parents go to the images' parents) and the forced options; else None."""
+    omap: dict[str | None, str | None] = {None: None}
+    for tid, image in perm.items():
+        mine, theirs = problem.task(tid).option, problem.task(image).option
+        if omap.setdefault(mine, theirs) != theirs:
+            return None
+    for o in problem.options:
+        omap.setdefault(o.id, o.id)
+    if len(set(omap.values())) != len(omap):
+        return None
+    by_id = {o.id: o for o in problem.options}
+    nodes: dict[str, str] = {}
+    for o in problem.options:
+        image = by_id[omap[o.id] or ""]
+        if nodes.setdefault(o.or_node, image.or_node) != image.or_node or omap[o.parent] != image.parent:
+            return None
+    if {omap[o] for o in problem.forced} != set(problem.forced):
+        return None
+    return {o: i for o, i in omap.items() if o is not None and i is not None}
 
 
 def swap_map(problem: Problem, a: str, b: str) -> dict[str, str] | None:
@@ -63,12 +91,14 @@ def swaps_map(problem: Problem, pairs: dict[str, str]) -> dict[str, str] | None:
     perm: dict[str, str] = {}
     for t in problem.tasks:
         image = by_key.get(_canon(_swap(t.key, pairs)))
-        if image is None or _signature(image) != _signature(t):
+        if image is None or _shape(image) != _shape(t):
             return None
         if frozenset(_swap(tuple(sorted(t.resources)), pairs)) != image.resources:
             return None
         perm[t.id] = image.id
     if len(set(perm.values())) != len(perm) or any(perm[f] != f for f in problem.fixed):
+        return None
+    if _option_map(problem, perm) is None:
         return None
     edges = set(problem.precedences)
     if {(perm[x], perm[y]) for x, y in edges} != edges:
@@ -101,7 +131,7 @@ def _classes(problem: Problem) -> list[list[str]]:
     profile: dict[str, list[tuple[object, ...]]] = {o: [] for o in used}
     for t in problem.tasks:
         for tok in set(t.key) & profile.keys():
-            profile[tok].append((_signature(t), tuple(sorted("*" if r == tok else r for r in t.resources))))
+            profile[tok].append((_shape(t), t.option is None, tuple(sorted("*" if r == tok else r for r in t.resources))))
     looks = {o: tuple(sorted(map(repr, ps))) for o, ps in profile.items()}
     for i, a in enumerate(used):
         for b in used[i + 1:]:
@@ -123,7 +153,9 @@ def _class_chain(problem: Problem, members: list[str], classed: set[str]) -> lis
     by_key = {_canon(t.key): t for t in problem.tasks}
     first = members[0]
     # a sub-task's first step stands for it (its later steps follow it with the same agent)
-    reps = [t for t in problem.tasks if t.step == 0 and {tok for tok in t.key if tok in classed} == {first}]
+    # and it is always present (its order with a task that may be absent would say nothing)
+    reps = [t for t in problem.tasks if t.step == 0 and t.option is None
+            and {tok for tok in t.key if tok in classed} == {first}]
     for rep in sorted(reps, key=lambda t: order[t.id]):
         chain = [rep.id]
         for other in members[1:]:
@@ -155,6 +187,52 @@ def _block_partner(problem: Problem, t: Task, u: Task, classes: list[list[str]])
         if x != y:
             if x not in problem.objects or y not in problem.objects or forward.setdefault(x, y) != y:
                 return None
+    return _aligned(forward, classes)
+
+
+def _subtree_partner(problem: Problem, t: Task, u: Task, classes: list[list[str]]) -> dict[str, str] | None:
+    """The swap of two disjoint object tuples that the AoG suggests when no key names a whole block (an
+    order whose sub-tasks each name one item): below the lowest common ancestor of t's and u's sub-tasks,
+    the two subtrees leading to them walked in parallel, child by child; the tasks of paired sub-tasks
+    (the same step) map their keys position by position. Only a proposal: :func:`swaps_map` checks it."""
+    parent = {kid: node for node, kids in problem.tree.items() for kid in kids}
+
+    def path(node: str) -> list[str]:
+        out = [node]
+        while out[-1] in parent:
+            out.append(parent[out[-1]])
+        return out[::-1]
+
+    one, two = path(t.sub), path(u.sub)
+    depth = next((k for k, (x, y) in enumerate(zip(one, two, strict=False)) if x != y), None)
+    if depth is None:
+        return None
+    paired: dict[str, str] = {}
+    stack = [(one[depth], two[depth])]
+    while stack:
+        x, y = stack.pop()
+        paired[x] = y
+        kx, ky = problem.tree.get(x, ()), problem.tree.get(y, ())
+        if len(kx) != len(ky):
+            return None
+        stack.extend(zip(kx, ky, strict=True))
+    by_step = {(w.sub, w.step): w for w in problem.tasks}
+    forward: dict[str, str] = {}
+    for w in problem.tasks:
+        if w.sub not in paired:
+            continue
+        image = by_step.get((paired[w.sub], w.step))
+        if image is None or len(image.key) != len(w.key):
+            return None
+        for x, y in zip(w.key, image.key, strict=True):
+            if x != y and (x not in problem.objects or y not in problem.objects or forward.setdefault(x, y) != y):
+                return None
+    return _aligned(forward, classes)
+
+
+def _aligned(forward: dict[str, str], classes: list[list[str]]) -> dict[str, str] | None:
+    """``forward`` with every class it moves mapped onto its partner class member by member, in order,
+    if the result swaps two disjoint object tuples; else None."""
     for members in classes:
         images = {forward.get(o, o) for o in members}
         other = next((c for c in classes if set(c) == images and c is not members), None)
@@ -182,7 +260,7 @@ def block_chains(problem: Problem) -> list[list[str]]:
     classed = {o for c in classes for o in c}
     class_of = {o: i for i, c in enumerate(classes) for o in c}
     chains_of = {i: _class_chain(problem, c, classed) for i, c in enumerate(classes)}
-    tasks = [t for t in problem.tasks if t.step == 0 and t.id not in problem.fixed]
+    tasks = [t for t in problem.tasks if t.step == 0 and t.option is None and t.id not in problem.fixed]
     by_key = {_canon(t.key): t for t in problem.tasks}
     taken: set[str] = set()
     out: list[list[str]] = []
@@ -192,27 +270,34 @@ def block_chains(problem: Problem) -> list[list[str]]:
             continue
         maps: list[dict[str, str]] = []  # involutions swapping the first block with each other block
         partners: set[str] = set()
+        first: set[str] = set()  # the first block's objects
+
+        def swap_of(forward: dict[str, str] | None) -> dict[str, str] | None:
+            """``forward`` (the first block -> another) if it is a block swap that is an automorphism."""
+            if forward is None or any(o in classed and y in classes[class_of[o]] for o, y in forward.items()):
+                return None  # not a block swap (a swap inside a class is an object symmetry)
+            if maps and set(forward) != first:
+                return None  # another block of t's objects
+            if partners & set(forward.values()):
+                return None
+            pairs = {**forward, **{y: x for x, y in forward.items()}}
+            return forward if swaps_map(problem, pairs) is not None else None
+
         for u in tasks[i + 1:]:
             if _signature(u) != _signature(t) or taken & set(u.key):
                 continue
-            forward = _block_partner(problem, t, u, classes)
-            if forward is None or any(o in classed and y in classes[class_of[o]] for o, y in forward.items()):
-                continue  # not a block swap (a swap inside a class is an object symmetry)
-            if maps and set(forward) != {o for o in maps[0] if o not in partners}:
-                continue  # another block of t's objects
-            if partners & set(forward.values()):
+            forward = swap_of(_block_partner(problem, t, u, classes)) or swap_of(
+                _subtree_partner(problem, t, u, classes))
+            if forward is None:
                 continue
-            pairs = {**forward, **{y: x for x, y in forward.items()}}
-            if swaps_map(problem, pairs) is None:
-                continue
-            maps.append(pairs)
+            first = set(forward)
+            maps.append({**forward, **{y: x for x, y in forward.items()}})
             partners |= set(forward.values())
         if maps:
-            families.append((t, maps))
+            families.append((t, maps, first))
             taken |= {o for p in maps for o in p}
     used_classes: set[int] = set()
-    for rep, maps in families:
-        block = {o for o in rep.key if o in maps[0]}
+    for rep, maps, block in families:
         inner = sorted({class_of[o] for o in block if o in class_of})
         # the representative: a class chain's head when the block holds a class, else rep itself
         head = next((chain[0] for c in inner if (chain := chains_of[c]) is not None), rep.id)
