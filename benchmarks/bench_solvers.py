@@ -15,12 +15,18 @@ issue's reference figures). Columns:
   the line faster than walking: the earlier family, kept beside it);
 - "10 Or": 26 sub-tasks, ten Or nodes over two groups of 1-2 sub-tasks each (1024 parse graphs); the DP
   chooses the options inside one search; "per graph": the DP run on each parse graph alone (the baseline);
-- recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, both solvers and the
+- "orders": :func:`partial_order_orders`, 2-4 identical orders of a random dish (6-10 sub-tasks under a
+  random partial order, an Or node for who fetches each shelf item, a stove of capacity 1), compiled from
+  the spec text; dp, cpsat and cpsat-plain on every seed, a line per seed, and the solvers' agreement
+  checked wherever two of them prove;
+- recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, two plated burgers with
+  partially ordered sub-tasks and Or nodes (tests/data/burger_plates.xcook), both solvers and the
   plain CP-SAT model; the shipped two-order juice task with and without the DP's pruning.
+Every row ends with the machine's load average (1 min) at its start and end: the runs share the cores.
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
     .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--sizes 50,100]
-        [--only dp|cpsat|tools|travel|recipes]
+        [--only dp|cpsat|tools|travel|orders|recipes] [--orders 2,3,4]
 """
 
 from __future__ import annotations
@@ -28,6 +34,8 @@ from __future__ import annotations
 import argparse
 import heapq
 import itertools
+import os
+import random
 import re
 import statistics
 import sys
@@ -135,12 +143,148 @@ def juice_orders(k: int) -> str:
     return head + prob
 
 
+ORDERS_DOMAIN = """; {title}
+(define (domain kitchen-orders)
+  (:requirements :typing :negative-preconditions :hierarchy :xcook)
+  (:types item - object)
+  (:predicates (at ?o - object ?s - station) (holding ?a - agent ?o - object) (hand-empty ?a - agent)
+               (chopped ?i - item) (cooked ?i - item))
+  (:action pick
+    :parameters (?a - agent ?i - item ?s - station)
+    :location ?s
+    :duration ((human 1.0) (robot 1.5))
+    :precondition (and (at ?i ?s) (hand-empty ?a))
+    :effect (and (holding ?a ?i) (not (at ?i ?s)) (not (hand-empty ?a))))
+  (:action place
+    :parameters (?a - agent ?i - item ?s - station)
+    :location ?s
+    :duration ((human 1.0) (robot 1.5))
+    :precondition (holding ?a ?i)
+    :effect (and (at ?i ?s) (hand-empty ?a) (not (holding ?a ?i))))
+  (:action chop
+    :parameters (?a - agent ?i - item)
+    :location board
+    :agents (human)
+    :duration ((human 2.5))
+    :precondition (and (at ?i board) (hand-empty ?a) (not (chopped ?i)))
+    :effect (chopped ?i))
+  (:action cook
+    :parameters (?a - agent ?i - item)
+    :location stove
+    :passive
+    :duration 6.0
+    :precondition (and (at ?i stove) (hand-empty ?a) (not (cooked ?i)))
+    :effect (cooked ?i))
+  (:task fetch :parameters (?i - item))
+  (:task prep :parameters (?i - item))
+  (:task heat :parameters (?i - item))
+  (:task dish :parameters ({params}))
+  (:method dish-in-parts
+    :parameters ({params})
+    :task (dish {args})
+    :subtasks (and {subtasks})
+    :ordering (and {ordering}))
+  ; who fetches is a choice of method (an Or node)
+  (:method fetch-by-human
+    :parameters (?i - item)
+    :task (fetch ?i)
+    :ordered-subtasks (and (pick human ?i shelf) (place human ?i counter)))
+  (:method fetch-by-robot
+    :parameters (?i - item)
+    :task (fetch ?i)
+    :ordered-subtasks (and (pick robot ?i shelf) (place robot ?i counter)))
+  (:method chop-at-board
+    :parameters (?i - item ?a - agent)
+    :task (prep ?i)
+    :ordered-subtasks (and (pick ?a ?i fridge) (place ?a ?i board) (chop ?a ?i) (pick ?a ?i board)
+                           (place ?a ?i counter)))
+  (:method cook-on-stove
+    :parameters (?i - item ?a - agent)
+    :task (heat ?i)
+    :ordered-subtasks (and (pick ?a ?i fridge) (place ?a ?i stove) (cook ?a ?i))))
+
+(define (problem orders)
+  (:domain kitchen-orders)
+  (:objects {objects} - item)
+  (:agents (human :start h :speed 1.0) (robot :start r :speed 0.8))
+  (:layout "XXFXXSXXBX"
+           "X        X"
+           "X h    r X"
+           "X        X"
+           "XXXXGXXCXX")
+  (:stations (F fridge) (S shelf) (B board) (G stove :capacity 1) (C counter))
+  (:init {init} (hand-empty human) (hand-empty robot))
+  (:htn :subtasks (and {orders}))
+  (:goal (and {goal})))
+"""
+
+
+def partial_order_orders(k: int, seed: int, parts: int | None = None, edge_p: float = 0.3) -> str:
+    """A spec of ``k`` identical orders of one random dish: 6-10 sub-tasks (or ``parts``) under a random
+    partial order (each pair ordered with probability ``edge_p``); each sub-task fetches an item from
+    the shelf (an Or node: the human's method or the robot's), chops one at the board (the human only)
+    or cooks one on the stove (a passive process, capacity 1)."""
+    rng = random.Random(seed)
+    m = parts if parts is not None else rng.randint(6, 10)
+    kinds = [rng.choice(["fetch", "prep", "heat"]) for _ in range(m)]
+    params = " ".join(f"?x{i} - item" for i in range(m))
+    edges = [(i, j) for i in range(m) for j in range(i + 1, m) if rng.random() < edge_p]
+    subtasks = " ".join(f"(s{i} ({kind} ?x{i}))" for i, kind in enumerate(kinds))
+    ordering = " ".join(f"(< s{i} s{j})" for i, j in edges)
+    objects = [[f"o{j}i{i}" for i in range(m)] for j in range(1, k + 1)]
+    home = {"fetch": "shelf", "prep": "fridge", "heat": "fridge"}
+    made = {"fetch": "(at {x} counter)", "prep": "(chopped {x})", "heat": "(cooked {x})"}
+    init = " ".join(f"(at {x} {home[kind]})" for obj in objects for x, kind in zip(obj, kinds, strict=True))
+    goal = " ".join(made[kind].format(x=x) for obj in objects for x, kind in zip(obj, kinds, strict=True))
+    orders = " ".join(f"(d{j} (dish {' '.join(obj)}))" for j, obj in enumerate(objects, 1))
+    title = f"{k} orders of a random dish of {m} partially ordered sub-tasks (seed {seed})"
+    return ORDERS_DOMAIN.format(title=title, params=params, args=" ".join(f"?x{i}" for i in range(m)),
+                                subtasks=subtasks, ordering=ordering or "", objects=" ".join(sum(objects, [])),
+                                init=init, goal=goal, orders=orders)
+
+
 def _plain(problem: Problem, options: SolveOptions) -> Schedule:
     return solve_cpsat(problem, options, redundant=False)
 
 
 def _median(xs: list[float]) -> float:
     return statistics.median(xs) if xs else float("nan")
+
+
+def order_rows(counts: list[int], seeds: int, opts: SolveOptions) -> None:
+    """The partial-order family: a line per seed (each solver's makespan and proof) and a row per order
+    count: dp, cpsat (proven, median s) beside cpsat-plain (the baseline)."""
+    for k in counts:
+        load = os.getloadavg()[0]
+        proven: dict[str, int] = {"dp": 0, "cpsat": 0, "cpsat-plain": 0}
+        secs: dict[str, list[float]] = {name: [] for name in proven}
+        for seed in range(seeds):
+            aog = compile_spec(parse_spec(partial_order_orders(k, seed), "orders.xcook")).aog
+            problem = problem_from_aog(aog)
+            cells, optima = [], set()
+            for name, solver in (("dp", solve_dp), ("cpsat", solve_cpsat), ("cpsat-plain", _plain)):
+                print(f"  orders k={k} seed={seed}: {name} ...", file=sys.stderr)
+                t = time.monotonic()
+                try:
+                    s = solver(problem, opts)
+                except XcookError:  # no schedule within the limit
+                    secs[name].append(time.monotonic() - t)
+                    cells.append(f"{name} no schedule")
+                    continue
+                assert validate_schedule(problem, s, aog) is None
+                secs[name].append(s.seconds)
+                proven[name] += s.optimal
+                if s.optimal:
+                    optima.add(s.makespan)
+                cells.append(f"{name} {s.makespan:g}" + (" optimal" if s.optimal else f" bound {s.bound:g}")
+                             + f" {s.seconds:.1f} s")
+            assert len(optima) <= 1, (k, seed, cells)  # the solvers that prove agree
+            print(f"  orders k={k} seed {seed} ({len(problem.tasks)} steps, {len(problem.or_groups())} Or): "
+                  + ", ".join(cells), flush=True)
+        n = len(secs["dp"])
+        print(f"orders k={k}: dp {proven['dp']}/{n} {_median(secs['dp']):.2f} s, cpsat {proven['cpsat']}/{n} "
+              f"{_median(secs['cpsat']):.2f} s; baseline cpsat-plain {proven['cpsat-plain']}/{n} "
+              f"{_median(secs['cpsat-plain']):.2f} s  load {load:.1f}-{os.getloadavg()[0]:.1f}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -150,8 +294,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes only")
     ap.add_argument("--sizes", type=lambda v: [int(x) for x in v.split(",")],
                     help="sub-task counts of the plain dp and cpsat rows (comma-separated)")
-    ap.add_argument("--only", choices=["dp", "cpsat", "tools", "travel", "recipes"],
+    ap.add_argument("--only", choices=["dp", "cpsat", "tools", "travel", "orders", "recipes"],
                     help="one part of the table (tools, travel: that cpsat row alone)")
+    ap.add_argument("--orders", type=lambda v: [int(x) for x in v.split(",")], default=[2, 3, 4],
+                    help="order counts of the partial-order family (comma-separated)")
     args = ap.parse_args(argv)
     opts = SolveOptions(time_limit=args.time_limit, seed=0, workers=2)
     cp_sizes = [5, 10, 20] if args.quick else [5, 10, 20, 30, 50, 100]
@@ -161,10 +307,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'n':>4} {'solver':<12} {'optimal':>8} {'median s':>9} {'baseline':<12} {'optimal':>8} {'median s':>9}"
           f" {'ratio':>7}")
 
+    load_at = [os.getloadavg()[0]]  # the load when the current row started
+
     def row(n: int, name: str, ok: int, secs: list[float], base: str, bok: int, bsecs: list[float]) -> None:
         m, bm = _median(secs), _median(bsecs)
+        now = os.getloadavg()[0]
         print(f"{n:>4} {name:<12} {ok:>4}/{len(secs):<3} {m:>9.3f} {base:<12} {bok:>4}/{len(bsecs):<3} {bm:>9.3f}"
-              f" {bm / m if m > 0 else float('inf'):>6.1f}x", flush=True)
+              f" {bm / m if m > 0 else float('inf'):>6.1f}x  load {load_at[0]:.1f}-{now:.1f}", flush=True)
+        load_at[0] = now
 
     def dijkstra_makespan(p: Problem, limit: float) -> tuple[float | None, bool]:
         value, proved = dijkstra(p, limit)
@@ -239,12 +389,16 @@ def main(argv: list[str] | None = None) -> int:
         cp_rows("cpsat travel", [50], gaps=True, stations=4, own_walk=True)
         # the earlier family: a task may carry its agent across the line faster than it walks (no spec can)
         cp_rows("cpsat travel, tasks carry agents", [50], gaps=True, stations=4)
+    if part in (None, "orders"):
+        order_rows(args.orders, args.seeds, opts)
     if part not in (None, "recipes"):
         return 0
     if not args.quick:
         cp_rows("cpsat 10 Or", [26], or_nodes=10)
     recipes = [(f"apple juice, {k} unordered orders", juice_orders(k)) for k in (2, 3, 4)]
     recipes.append(("two burgers in parallel (specs/burger.xcook)", (ROOT / "specs" / "burger.xcook").read_text()))
+    recipes.append(("two plated burgers, partial order and Or nodes (tests/data/burger_plates.xcook)",
+                    (ROOT / "tests" / "data" / "burger_plates.xcook").read_text()))
     for label, text in recipes:
         aog = compile_spec(parse_spec(text, "bench.xcook")).aog
         problem = problem_from_aog(aog)

@@ -69,8 +69,8 @@ def _option_map(problem: Problem, perm: dict[str, str]) -> dict[str, str] | None
     by_id = {o.id: o for o in problem.options}
     nodes: dict[str, str] = {}
     for o in problem.options:
-        image = by_id[omap[o.id] or ""]
-        if nodes.setdefault(o.or_node, image.or_node) != image.or_node or omap[o.parent] != image.parent:
+        to = by_id[omap[o.id] or ""]  # (an option never maps to None: None is None's image)
+        if nodes.setdefault(o.or_node, to.or_node) != to.or_node or omap[o.parent] != to.parent:
             return None
     if {omap[o] for o in problem.forced} != set(problem.forced):
         return None
@@ -131,7 +131,8 @@ def _classes(problem: Problem) -> list[list[str]]:
     profile: dict[str, list[tuple[object, ...]]] = {o: [] for o in used}
     for t in problem.tasks:
         for tok in set(t.key) & profile.keys():
-            profile[tok].append((_shape(t), t.option is None, tuple(sorted("*" if r == tok else r for r in t.resources))))
+            tools = tuple(sorted("*" if r == tok else r for r in t.resources))
+            profile[tok].append((_shape(t), t.option is None, tools))
     looks = {o: tuple(sorted(map(repr, ps))) for o, ps in profile.items()}
     for i, a in enumerate(used):
         for b in used[i + 1:]:
@@ -264,41 +265,36 @@ def block_chains(problem: Problem) -> list[list[str]]:
     by_key = {_canon(t.key): t for t in problem.tasks}
     taken: set[str] = set()
     out: list[list[str]] = []
-    families: list[tuple[Task, list[dict[str, str]]]] = []
+    families: list[tuple[Task, list[dict[str, str]], set[str]]] = []
     for i, t in enumerate(tasks):
         if taken & set(t.key):
             continue
         maps: list[dict[str, str]] = []  # involutions swapping the first block with each other block
         partners: set[str] = set()
-        first: set[str] = set()  # the first block's objects
-
-        def swap_of(forward: dict[str, str] | None) -> dict[str, str] | None:
-            """``forward`` (the first block -> another) if it is a block swap that is an automorphism."""
-            if forward is None or any(o in classed and y in classes[class_of[o]] for o, y in forward.items()):
-                return None  # not a block swap (a swap inside a class is an object symmetry)
-            if maps and set(forward) != first:
-                return None  # another block of t's objects
-            if partners & set(forward.values()):
-                return None
-            pairs = {**forward, **{y: x for x, y in forward.items()}}
-            return forward if swaps_map(problem, pairs) is not None else None
-
+        block: set[str] = set()  # the first block's objects
         for u in tasks[i + 1:]:
             if _signature(u) != _signature(t) or taken & set(u.key):
                 continue
-            forward = swap_of(_block_partner(problem, t, u, classes)) or swap_of(
-                _subtree_partner(problem, t, u, classes))
-            if forward is None:
-                continue
-            first = set(forward)
-            maps.append({**forward, **{y: x for x, y in forward.items()}})
-            partners |= set(forward.values())
+            for propose in (_block_partner, _subtree_partner):  # the first block -> u's
+                forward = propose(problem, t, u, classes)
+                if forward is None or any(o in classed and y in classes[class_of[o]] for o, y in forward.items()):
+                    continue  # not a block swap (a swap inside a class is an object symmetry)
+                if maps and set(forward) != block:
+                    continue  # another block of t's objects
+                if partners & set(forward.values()):
+                    continue
+                pairs = {**forward, **{y: x for x, y in forward.items()}}
+                if swaps_map(problem, pairs) is not None:
+                    block = set(forward)
+                    maps.append(pairs)
+                    partners |= set(forward.values())
+                    break
         if maps:
-            families.append((t, maps, first))
+            families.append((t, maps, block))
             taken |= {o for p in maps for o in p}
     used_classes: set[int] = set()
-    for rep, maps, block in families:
-        inner = sorted({class_of[o] for o in block if o in class_of})
+    for rep, maps, objects in families:
+        inner = sorted({class_of[o] for o in objects if o in class_of})
         # the representative: a class chain's head when the block holds a class, else rep itself
         head = next((chain[0] for c in inner if (chain := chains_of[c]) is not None), rep.id)
         chain = [head]
