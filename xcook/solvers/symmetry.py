@@ -228,6 +228,10 @@ def _subtree_partner(problem: Problem, t: Task, u: Task, classes: list[list[str]
         for x, y in zip(w.key, image.key, strict=True):
             if x != y and (x not in problem.objects or y not in problem.objects or forward.setdefault(x, y) != y):
                 return None
+    # an object interchangeable with its image on its own (an item the dish leaves unordered) stays put:
+    # its class's chain orders it
+    same = [set(c) for c in classes]
+    forward = {x: y for x, y in forward.items() if not any(x in c and y in c for c in same)}
     return _aligned(forward, classes)
 
 
@@ -279,6 +283,8 @@ def block_chains(problem: Problem) -> list[list[str]]:
                 forward = propose(problem, t, u, classes)
                 if forward is None or any(o in classed and y in classes[class_of[o]] for o, y in forward.items()):
                     continue  # not a block swap (a swap inside a class is an object symmetry)
+                if not set(t.key) & set(forward):
+                    continue  # t is not of the block
                 if maps and set(forward) != block:
                     continue  # another block of t's objects
                 if partners & set(forward.values()):
