@@ -19,6 +19,10 @@ issue's reference figures). Columns:
   random partial order, an Or node for who fetches each shelf item, a stove of capacity 1), compiled from
   the spec text; dp, cpsat and cpsat-plain on every seed, a line per seed, and the solvers' agreement
   checked wherever two of them prove;
+- "aries": the peer (benchmarks/aries_peer.py: Aries through unified-planning, the ``bench`` extra) on the
+  random instances it can express (no travel; with and without two tools), beside CP-SAT in the same run:
+  proven / valid / invalid (xcook's validator rejects it: benchmarks/aries_overlap.py), median seconds,
+  and the median ratio of its valid makespans to CP-SAT's;
 - recipes: apple juice with 2, 3 and 4 unordered orders, two burgers in parallel, two plated burgers with
   partially ordered sub-tasks and Or nodes (tests/data/burger_plates.xcook), both solvers and the
   plain CP-SAT model; the shipped two-order juice task with and without the DP's pruning.
@@ -26,7 +30,7 @@ Every row ends with the machine's load average (1 min) at its start and end: the
 "optimal" counts the instances proven optimal within the time limit; times are medians in seconds
 (an unproven instance counts its full time limit). Usage:
     .venv/bin/python benchmarks/bench_solvers.py [--seeds 3] [--time-limit 20] [--quick] [--sizes 50,100]
-        [--only dp|cpsat|tools|travel|orders|recipes] [--orders 2,3,4]
+        [--only dp|cpsat|tools|travel|orders|aries|recipes] [--orders 2,3,4]
 """
 
 from __future__ import annotations
@@ -287,6 +291,48 @@ def order_rows(counts: list[int], seeds: int, opts: SolveOptions) -> None:
               f"{_median(secs['cpsat-plain']):.2f} s  load {load:.1f}-{os.getloadavg()[0]:.1f}", flush=True)
 
 
+def aries_rows(families: list[tuple[int, int]], seeds: int, opts: SolveOptions) -> None:
+    """The peer beside CP-SAT on random instances without travel: ``(n, tools)`` per row."""
+    try:
+        from aries_peer import solve_aries  # benchmarks/ is on the path when this file runs
+    except ImportError as err:
+        print(f"aries: not installed ({err}); pip install -e '.[bench]'")
+        return
+    for n, tools in families:
+        load = os.getloadavg()[0]
+        proven = valid = invalid = cp_proven = 0
+        secs, cp_secs, ratios = [], [], []
+        for seed in range(seeds):
+            problem = random_problem(n, seed, stations=0, resources=tools)
+            print(f"  aries n={n} tools={tools} seed={seed} ...", file=sys.stderr)
+            cp = solve_cpsat(problem, opts)
+            cp_proven += cp.optimal
+            cp_secs.append(cp.seconds)
+            t = time.monotonic()
+            try:
+                peer, status = solve_aries(problem, opts.time_limit)
+            except Exception as err:  # the peer's own failures are part of the row, not a crash of the run
+                peer, status = None, f"error: {err}"
+            secs.append(time.monotonic() - t)
+            why = validate_schedule(problem, peer) if peer is not None else None
+            if peer is None:
+                verdict = f"no schedule ({status})"
+            elif why is not None:
+                invalid += 1
+                verdict = f"INVALID {peer.makespan:g} ({status}): {why.kind}: {why.message}"
+            else:
+                valid += 1
+                proven += peer.optimal
+                ratios.append(peer.makespan / cp.makespan)
+                verdict = f"{peer.makespan:g} ({status})"
+            print(f"  aries n={n} tools={tools} seed {seed}: aries {verdict} in {secs[-1]:.1f} s; cpsat {cp.makespan:g}"
+                  f" ({'optimal' if cp.optimal else f'bound {cp.bound:g}'}) in {cp.seconds:.2f} s", flush=True)
+        ratio = f"{_median(ratios):.2f}x" if ratios else "-"
+        print(f"aries n={n} tools={tools}: proven {proven}/{seeds}, valid {valid}/{seeds}, invalid {invalid}, median "
+              f"{_median(secs):.2f} s, makespan {ratio} CP-SAT's; cpsat proven {cp_proven}/{seeds}, median "
+              f"{_median(cp_secs):.2f} s  load {load:.1f}-{os.getloadavg()[0]:.1f}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--seeds", type=int, default=3)
@@ -294,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes only")
     ap.add_argument("--sizes", type=lambda v: [int(x) for x in v.split(",")],
                     help="sub-task counts of the plain dp and cpsat rows (comma-separated)")
-    ap.add_argument("--only", choices=["dp", "cpsat", "tools", "travel", "orders", "recipes"],
+    ap.add_argument("--only", choices=["dp", "cpsat", "tools", "travel", "orders", "aries", "recipes"],
                     help="one part of the table (tools, travel: that cpsat row alone)")
     ap.add_argument("--orders", type=lambda v: [int(x) for x in v.split(",")], default=[2, 3, 4],
                     help="order counts of the partial-order family (comma-separated)")
@@ -391,6 +437,8 @@ def main(argv: list[str] | None = None) -> int:
         cp_rows("cpsat travel, tasks carry agents", [50], gaps=True, stations=4)
     if part in (None, "orders"):
         order_rows(args.orders, args.seeds, opts)
+    if part in (None, "aries"):
+        aries_rows([(10, 0), (20, 0), (50, 0), (50, 2)], args.seeds, opts)
     if part not in (None, "recipes"):
         return 0
     if not args.quick:
