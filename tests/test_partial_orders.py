@@ -13,6 +13,7 @@ import pytest
 
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_file, compile_spec
+from xcook.runtime.follow import follow
 from xcook.solvers import Problem, SolveOptions, problem_from_aog, random_problem, validate_schedule
 from xcook.solvers.cpsat import solve_cpsat
 from xcook.solvers.dp import _models, solve_dp
@@ -107,3 +108,17 @@ def test_twins_under_or_nodes_keep_the_optimum(seed: int) -> None:
     assert pruned.makespan == plain.makespan == cp.makespan == cp_plain.makespan
     assert all(validate_schedule(problem, s) is None for s in (pruned, cp))
     assert all(all(problem.task(t).option is None for t in c) for c in symmetry_chains(problem))
+
+
+def test_the_world_follows_the_plated_burgers() -> None:
+    """The recipe of the issue: CP-SAT's schedule (proven in seconds on a quiet machine; how fast:
+    benchmarks/bench_solvers.py) is valid and the world runs it to the planned makespan."""
+    aog = compile_file(ROOT / "tests" / "data" / "burger_plates.xcook").aog
+    problem = problem_from_aog(aog)
+    s = solve_cpsat(problem, SolveOptions(time_limit=3, seed=0, workers=2))
+    assert validate_schedule(problem, s, aog) is None
+    assert len(block_chains(problem)) == 1  # the two burgers, their Or nodes mapped onto each other
+    assert len(s.choices) == 4  # who fetches each plate and each bun: decided
+    run = follow(problem, s, aog)
+    assert run.refused == [] and run.finished and run.end is not None
+    assert abs(run.end - s.makespan) <= 1 / s.ticks_per_second + 1e-9
