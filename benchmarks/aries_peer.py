@@ -1,9 +1,11 @@
 """Aries (up-aries, through unified-planning's scheduling API) as a peer of xcook's solvers.
 
-:func:`to_up` translates the scheduling instances a temporal planner can express - no Or nodes, no
-passive processes, no station capacity, no travel, no commitments: every agent chooses among the tasks
-it can do (an agent parameter on each activity, a per-agent duration), each agent and each tool does
-one thing at a time, precedences - into a ``SchedulingProblem`` minimising the makespan.
+:func:`to_up` translates the instances it covers (:func:`out_of_reach` says why one is left out: Or
+nodes, passive processes and station capacity, travel, commitments, multi-step sub-tasks) - every
+agent chooses among the tasks it can do (an agent parameter on each activity, a per-agent duration),
+each agent and each tool does one thing at a time, precedences - into a ``SchedulingProblem``
+minimising the makespan. Travel (setup times guarded by the agents) and Or nodes that only choose the
+performer could be expressed too; this translation does not do it yet, so no recipe is in reach.
 :func:`solve_aries` runs Aries' optimising engine on it and turns its answer into an xcook
 ``Schedule``, which the caller validates with xcook's validator (an invalid one counts as a failure:
 see benchmarks/aries_overlap.py for the soundness bug that makes this necessary). The ``bench`` extra
@@ -20,7 +22,7 @@ from xcook.solvers import Problem, Schedule
 from xcook.solvers.schedule import build_schedule
 
 
-def expressible(problem: Problem) -> str:
+def out_of_reach(problem: Problem) -> str:
     """Why ``problem`` is out of the peer's reach ("" when it is in)."""
     if problem.options:
         return "Or nodes"
@@ -72,9 +74,9 @@ def to_up(problem: Problem) -> tuple[Any, dict[str, Any]]:
 
 
 def solve_aries(problem: Problem, time_limit: float) -> tuple[Schedule | None, str]:
-    """Aries' optimising engine on ``problem`` (see :func:`expressible`): (the schedule, or None, and
-    Aries' status). Its planning horizon is raised above a serial schedule of every task (below it,
-    Aries answers "unsolvable")."""
+    """Aries' optimising engine on ``problem`` (one that :func:`out_of_reach` lets through): the schedule
+    (or None) and Aries' status. Its planning horizon is raised above a serial schedule of every task
+    (below it, Aries answers "unsolvable")."""
     from unified_planning.engines import PlanGenerationResultStatus as Status
     from unified_planning.shortcuts import OneshotPlanner, get_environment
 

@@ -294,7 +294,7 @@ def order_rows(counts: list[int], seeds: int, opts: SolveOptions) -> None:
 def aries_rows(families: list[tuple[int, int]], seeds: int, opts: SolveOptions) -> None:
     """The peer beside CP-SAT on random instances without travel: ``(n, tools)`` per row."""
     try:
-        from aries_peer import solve_aries  # benchmarks/ is on the path when this file runs
+        from aries_peer import out_of_reach, solve_aries  # benchmarks/ is on the path when this file runs
     except ImportError as err:
         print(f"aries: not installed ({err}); pip install -e '.[bench]'")
         return
@@ -304,6 +304,7 @@ def aries_rows(families: list[tuple[int, int]], seeds: int, opts: SolveOptions) 
         secs, cp_secs, ratios = [], [], []
         for seed in range(seeds):
             problem = random_problem(n, seed, stations=0, resources=tools)
+            assert not out_of_reach(problem), out_of_reach(problem)
             print(f"  aries n={n} tools={tools} seed={seed} ...", file=sys.stderr)
             cp = solve_cpsat(problem, opts)
             cp_proven += cp.optimal
@@ -331,6 +332,9 @@ def aries_rows(families: list[tuple[int, int]], seeds: int, opts: SolveOptions) 
         print(f"aries n={n} tools={tools}: proven {proven}/{seeds}, valid {valid}/{seeds}, invalid {invalid}, median "
               f"{_median(secs):.2f} s, makespan {ratio} CP-SAT's; cpsat proven {cp_proven}/{seeds}, median "
               f"{_median(cp_secs):.2f} s  load {load:.1f}-{os.getloadavg()[0]:.1f}", flush=True)
+    for spec in sorted((ROOT / "specs").glob("*.xcook")):  # what the translation leaves out of the recipes
+        why = out_of_reach(problem_from_aog(compile_file(spec).aog))
+        print(f"aries: {spec.name} {'out of reach: ' + why if why else 'in reach'}")
 
 
 def main(argv: list[str] | None = None) -> int:
