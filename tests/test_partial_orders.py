@@ -5,12 +5,11 @@ against the plain models."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
+from tests.test_cpsat import OPTS, _bench
 from xcook.compiler.parse import parse_spec
 from xcook.compiler.pipeline import compile_file, compile_spec
 from xcook.runtime.follow import follow
@@ -20,19 +19,11 @@ from xcook.solvers.dp import _models, solve_dp
 from xcook.solvers.symmetry import block_chains, swaps_map, symmetry_chains
 
 ROOT = Path(__file__).parent.parent
-OPTS = SolveOptions(time_limit=30, seed=0, workers=2)
-
-
-def _bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_solvers", ROOT / "benchmarks" / "bench_solvers.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _orders(k: int, seed: int, parts: int) -> tuple[object, Problem]:
-    aog = compile_spec(parse_spec(_bench().partial_order_orders(k, seed, parts), "orders.xcook")).aog
+    text = _bench().partial_order_orders(k, seed, parts)  # type: ignore[attr-defined]
+    aog = compile_spec(parse_spec(text, "orders.xcook")).aog
     return aog, problem_from_aog(aog)
 
 
