@@ -109,9 +109,9 @@ def _browser(tmp_path: Path, **context: Any) -> Iterator[tuple[Any, list[str]]]:
         browser.close()
 
 
-def _shot(page: Any, name: str) -> None:
+def _shot(page: Any, name: str, full_page: bool = True) -> None:
     SHOTS.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SHOTS / f"{name}.png"), full_page=True)
+    page.screenshot(path=str(SHOTS / f"{name}.png"), full_page=full_page)
 
 
 def _drive(page: Any, plan: list[str], until: str, press: Any, limit: float = 60.0) -> None:
@@ -257,7 +257,11 @@ def test_a_phone_participant_plays_with_the_touch_pad(tmp_path: Path) -> None:
         assert canvas["x"] >= 0 and canvas["x"] + canvas["width"] <= 390  # the kitchen fits the screen's width
         assert panel["y"] >= canvas["y"] + canvas["height"]  # the explanation panel below the kitchen
         assert page.evaluate("document.documentElement.scrollWidth") <= 390  # nothing overflows sideways
+        pad, text = page.locator("#pad").bounding_box(), page.locator("#explanation .text").first.bounding_box()
+        assert pad["y"] >= 0 and pad["y"] + pad["height"] <= 844  # the pad on the screen, wherever the page is
+        assert text["y"] + text["height"] <= pad["y"]  # the explanation's first sentence readable above the pad
         _shot(page, "phone-6-task")
+        _shot(page, "phone-6-task-screen", full_page=False)  # what the participant sees at once
         _answer_survey(page)
         _shot(page, "phone-7-survey")
         page.tap("#survey-form button[type=submit]")
