@@ -28,12 +28,22 @@ def bin_name(lo: int, hi: int) -> str:
     return f"{lo}" if lo == hi else (f">{lo - 1}" if hi >= 10**9 else f"{lo}-{hi}")
 
 
+CAL_BINS = 10  # reliability diagram: equal-width bins of the top-1 probability
+BOOTSTRAP = 1000  # resamples of the trials for every interval
+LEVEL = 0.95  # the intervals' coverage
+
+
 @dataclass
 class Score:
+    """The scores of one predictor on some tracks, with the sums per trial (log) that the bootstrap
+    intervals resample: ticks, hits, log-likelihood, and per reliability bin the ticks, the summed
+    top-1 probability and the hits."""
+
     n: int = 0
     correct: int = 0
     ll: float = 0.0
     by_ahead: dict[str, list[int]] = field(default_factory=dict)  # bin -> [correct, n]
+    parts: dict[str, np.ndarray] = field(default_factory=dict)  # log -> [n, correct, ll, bins' n, conf, hits]
 
     def add(self, probs: np.ndarray, track: Track) -> None:
         idx = track.scored()
@@ -53,6 +63,12 @@ class Score:
             cell = self.by_ahead.setdefault(bin_name(lo, hi), [0, 0])
             cell[0] += int(hit[m].sum())
             cell[1] += int(m.sum())
+        conf = p.max(axis=1)
+        b = np.minimum((conf * CAL_BINS).astype(int), CAL_BINS - 1)
+        part = np.concatenate([[len(idx), hit.sum(), np.log(pt).sum()],
+                               np.bincount(b, minlength=CAL_BINS), np.bincount(b, conf, CAL_BINS),
+                               np.bincount(b, hit.astype(float), CAL_BINS)])
+        _accumulate(self.parts, track.log, part)
 
     def merge(self, other: Score) -> None:
         self.n += other.n
@@ -62,15 +78,56 @@ class Score:
             cell = self.by_ahead.setdefault(k, [0, 0])
             cell[0] += c
             cell[1] += n
+        for log, part in other.parts.items():
+            _accumulate(self.parts, log, part)
 
     def summary(self) -> dict[str, object]:
-        return {
+        """The headline numbers (top-1, mean log-likelihood, expected calibration error), each with
+        its bootstrap interval over trials (``*_ci``: ``lo``, ``hi``), the reliability diagram's
+        bins (accuracy, mean top-1 probability and ticks per bin) and top-1 by ticks ahead."""
+        out: dict[str, object] = {
             "ticks": self.n,
             "top1": self.correct / self.n if self.n else None,
             "mean_ll": self.ll / self.n if self.n else None,
             "by_ahead": {k: (c / n if n else None) for k, (c, n) in self.by_ahead.items()},
             "by_ahead_ticks": {k: n for k, (_c, n) in self.by_ahead.items()},
         }
+        if not self.parts:
+            return out
+        total = np.sum(list(self.parts.values()), axis=0)
+        cnt, conf, hits = np.split(total[3:], 3)
+        out["ece"] = float(_metrics(total[None, :])[2][0])
+        names = [f"{i / CAL_BINS:.1f}-{(i + 1) / CAL_BINS:.1f}" for i in range(CAL_BINS)]
+        out["reliability"] = {k: (float(h / c) if c else None) for k, c, h in zip(names, cnt, hits, strict=True)}
+        out["reliability_conf"] = {k: (float(f / c) if c else None) for k, c, f in zip(names, cnt, conf, strict=True)}
+        out["reliability_ticks"] = {k: int(c) for k, c in zip(names, cnt, strict=True)}
+        for name, (lo, hi) in bootstrap(np.stack(list(self.parts.values()))).items():
+            out[f"{name}_ci"] = {"lo": lo, "hi": hi}
+        return out
+
+
+def _accumulate(parts: dict[str, np.ndarray], key: str, part: np.ndarray) -> None:
+    parts[key] = parts[key] + part if key in parts else part
+
+
+def _metrics(sums: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """top-1, mean log-likelihood and expected calibration error of rows of summed parts."""
+    n = np.maximum(sums[:, 0], 1)
+    cnt, conf, hits = np.split(sums[:, 3:], 3, axis=1)
+    ece = np.abs(hits - conf).sum(axis=1) / n  # sum over bins of n_b/N |acc_b - conf_b|
+    return sums[:, 1] / n, sums[:, 2] / n, ece
+
+
+def bootstrap(parts: np.ndarray, resamples: int = BOOTSTRAP, level: float = LEVEL,
+              seed: int = 0) -> dict[str, tuple[float, float]]:
+    """Percentile intervals of top-1, mean log-likelihood and ECE when the trials (rows of summed
+    parts) are resampled with replacement, ticks pooled within a resample."""
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, len(parts), size=(resamples, len(parts)))
+    sums = parts[pick].sum(axis=1)
+    q = [(1 - level) / 2 * 100, (1 + level) / 2 * 100]
+    return {name: (float(np.percentile(v, q[0])), float(np.percentile(v, q[1])))
+            for name, v in zip(("top1", "mean_ll", "ece"), _metrics(sums), strict=True)}
 
 
 def load_logs(folder: str | Path, *, strict: bool = False, quiet: bool = False) -> list[Log]:
@@ -204,19 +261,27 @@ def baseline_predictors(names: list[str] | None = None) -> list[Predictor]:
 
 
 def table(results: dict[str, dict[str, dict[str, object]]], metric: str = "top1") -> str:
-    """A text table: rows are layouts (and overall), columns the predictors."""
+    """A text table: rows are layouts (and overall), columns the predictors; each number with its
+    bootstrap interval over trials where the results have one."""
     preds = list(results)
     layouts = [lay for lay in next(iter(results.values())) if lay != "overall"] + ["overall"] if results else []
-    width = max([len(lay) for lay in layouts] + [8])
-    head = f"{metric:<{width}}  " + "  ".join(f"{p:>9}" for p in preds)
+    cells = {(lay, p): _cell(results[p].get(lay, {}), metric) for lay in layouts for p in preds}
+    width = max([len(lay) for lay in layouts] + [len(metric)])
+    col = max([len(c) for c in cells.values()] + [len(p) for p in preds] + [9])
+    head = f"{metric:<{width}}  " + "  ".join(f"{p:>{col}}" for p in preds)
     lines = [head, "-" * len(head)]
     for lay in layouts:
-        cells = []
-        for p in preds:
-            v = results[p].get(lay, {}).get(metric)
-            cells.append(f"{v:>9.3f}" if isinstance(v, float) else f"{'-':>9}")
-        lines.append(f"{lay:<{width}}  " + "  ".join(cells))
+        lines.append(f"{lay:<{width}}  " + "  ".join(f"{cells[(lay, p)]:>{col}}" for p in preds))
     return "\n".join(lines)
+
+
+def _cell(row: dict[str, object], metric: str) -> str:
+    v, ci = row.get(metric), row.get(f"{metric}_ci")
+    if not isinstance(v, float):
+        return "-"
+    if isinstance(ci, dict):
+        return f"{v:.3f} [{ci['lo']:.3f}, {ci['hi']:.3f}]"
+    return f"{v:.3f}"
 
 
 def print_progress(name: str, done: int, total: int) -> None:
