@@ -60,7 +60,7 @@ def test_replay_with_a_model_gives_the_probabilities_evaluate_scores(
 def test_model_holds_the_tables_and_the_training_logs(fitted: tuple[Path, Path]) -> None:
     root, out = fitted
     model = load_model(out)
-    assert model.format == "xcook-model" and model.version == 1
+    assert model.format == "xcook-model" and model.version == 2
     assert model.params.evidence == "progress"
     for tables in model.layouts.values():
         assert tables.template_weights and tables.transitions and tables.ticks > 0
@@ -84,7 +84,9 @@ def test_model_files_are_validated_strictly(tmp_path: Path) -> None:
     save_model(good, path)
     assert load_model(path) == good
     doc = json.loads(path.read_text())
-    for change, message in [({"version": 2}, "version 2 is not supported"),
+    for change, message in [({"version": 3}, "version 3 is not supported"),
+                            ({"layouts": {"x": {"kinds": ["a"], "habit_strength": 2.0}}, "version": 1},
+                             "habit_strength and the context variable demand are version 2's"),
                             ({"format": "xcook-log"}, "not an xcook-model"),
                             ({"surprise": 1}, "surprise: Extra inputs"),
                             ({"params": {"temperature": -1}}, "params.temperature")]:
@@ -93,6 +95,11 @@ def test_model_files_are_validated_strictly(tmp_path: Path) -> None:
         with pytest.raises(XcookError, match=message) as err:
             load_model(bad)
         assert "bad.json:" in str(err.value)
+    # a version 1 file (before the habits) is read: the same tables, no habits
+    old = tmp_path / "v1.json"
+    old.write_text(json.dumps({**doc, "version": 1, "layouts": {"x": {"kinds": ["a"], "context": ["held", "pot"]}}}))
+    v1 = load_model(old)
+    assert v1.version == 1 and v1.layouts["x"].habit_strength == 0.0 and v1.layouts["x"].context == ["held", "pot"]
     (tmp_path / "broken.json").write_text("{")
     with pytest.raises(XcookError, match="not JSON"):
         load_model(tmp_path / "broken.json")

@@ -44,7 +44,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                      help="fit on --logs and score them (in-sample; with --model: its tables as they are)")
     p.add_argument("--refit", action="store_true", help="cross-validation: refit the parameters in every fold too")
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--model", default=None, metavar="M", help="the mind model (xcook-model/1, from xcook fit)")
+    src.add_argument("--model", default=None, metavar="M", help="the mind model (xcook-model/2, from xcook fit)")
     src.add_argument("--params", default=None, metavar="P", help="inference parameters (JSON)")
     p.add_argument("--baselines", default=",".join(BASELINES), help=f"comma-separated subset of {','.join(BASELINES)}")
     p.add_argument("--no-mind", action="store_true", help="baselines only")

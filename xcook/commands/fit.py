@@ -1,4 +1,4 @@
-"""``xcook fit --specs DIR --logs DIR -o model.json``: fit the mind model (``xcook-model/1``) on train logs."""
+"""``xcook fit --specs DIR --logs DIR -o model.json``: fit the mind model (``xcook-model/2``) on train logs."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from xcook.runtime.params import Params, load_params
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--specs", required=True, metavar="DIR", help="the specs of the logs' layouts")
     p.add_argument("--logs", required=True, metavar="DIR", help="train logs (test trials are refused)")
-    p.add_argument("-o", "--out", required=True, metavar="FILE", help="write the model (xcook-model/1 JSON) here")
+    p.add_argument("-o", "--out", required=True, metavar="FILE", help="write the model (xcook-model/2 JSON) here")
     p.add_argument("--params", default=None, metavar="P", help="start the parameter search from these parameters")
     p.add_argument("--no-search", action="store_true", help="keep --params as they are; fit the tables only")
     p.add_argument("--folds", type=A.integer(0, 100), default=5, metavar="K",

@@ -25,7 +25,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--player", default=None, help="which agent of the log is the human to infer")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--model", default=None, metavar="M",
-                     help="the mind model (xcook-model/1, from xcook fit): its parameters and this layout's tables")
+                     help="the mind model (xcook-model/2, from xcook fit): its parameters and this layout's tables")
     src.add_argument("--params", default=None, metavar="P",
                      help="parameters only (JSON; default: those the log's header records, else the defaults)")
     p.add_argument("--report", default=None, metavar="DIR", help="write an HTML report to DIR")

@@ -26,7 +26,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    "population with the seed (default)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
-    src.add_argument("--model", metavar="M", help="a mind model (xcook-model/1): its parameters for this spec")
+    src.add_argument("--model", metavar="M", help="a mind model (xcook-model/2): its parameters for this spec")
     p.add_argument("--level", type=int, choices=(1, 2, 3), help="explanation content level shown")
     p.add_argument("--solver", choices=list(SOLVERS), default="dp", help="planner (default: dp)")
     p.add_argument("--log", metavar="OUT.jsonl", help="write the episode log here")

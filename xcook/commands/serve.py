@@ -23,7 +23,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--study", metavar="FILE", help="the study file (YAML: consent, conditions, quiz, survey, checks, "
                    "platform codes; see studies/example.yaml); default: the built-in protocol")
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--model", metavar="M", help="a mind model (xcook-model/1, from xcook fit)")
+    src.add_argument("--model", metavar="M", help="a mind model (xcook-model/2, from xcook fit)")
     src.add_argument("--params", metavar="JSON", help="runtime parameters (see docs/runtime.md)")
     p.add_argument("--conditions", type=_conditions,
                    help="conditions to assign, comma-separated (default: the study file's, else "

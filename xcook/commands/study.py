@@ -51,7 +51,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     sim.add_argument("--executor", choices=("local", "dask"), default="local",
                      help="local processes, or a Dask cluster (needs --scheduler)")
     sim.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://scheduler-host:8786")
-    sim.add_argument("--model", metavar="M", help="a mind model (xcook-model/1, from xcook fit: its parameters for "
+    sim.add_argument("--model", metavar="M", help="a mind model (xcook-model/2, from xcook fit: its parameters for "
                      "this spec) or a runtime parameters JSON (docs/runtime.md)")
     sim.add_argument("--population", metavar="JSON", help="the participants' population (docs/studies.md)")
     sim.add_argument("--design", choices=("blocked", "matched", "random"),

@@ -26,6 +26,7 @@ import numpy as np
 from xcook.logs.overcooked.source import INGREDIENTS  # what goes into a pot
 from xcook.logs.schema import Log
 
+DISH = "dish"
 EPS = 1e-3  # every prediction is mixed with this much of the uniform distribution
 NOT_INTERACTIONS = frozenset({"noop"})
 Cell = tuple[int, int]
@@ -54,6 +55,7 @@ class Track:
     coming: list[int] = field(default_factory=list)  # ingredients (onions, tomatoes) the other players hold
     partner: list[str | None] = field(default_factory=list)  # what the other player holds (the first one)
     pots: list[str] = field(default_factory=list)  # the pots' state: ready, cooking, full-soon, filling, empty
+    demand: list[str] = field(default_factory=list)  # dish demand: soups to serve minus the partners' dishes
     dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(cell) per tick
     start_dist: dict[str, np.ndarray] = field(default_factory=dict)  # kind -> d(segment start)
 
@@ -173,6 +175,9 @@ def tracks_of(log: Log, players: list[str] | None = None, name: str | None = Non
                      if lay.station_kinds.get(st, st) == "pot" for c in cs]
         tr.pots = [pot_state(tk.extra.get("objects", {}), pot_cells, coming)
                    for tk, coming in zip(log.ticks, tr.coming, strict=True)]
+        tr.demand = [dish_demand(tk.extra.get("objects", {}), pot_cells, coming,
+                                 sum(1 for a, s in tk.agents.items() if a != player and s.held == DISH))
+                     for tk, coming in zip(log.ticks, tr.coming, strict=True)]
         big = 1e3
         for kd in kinds:
             d = dists[kd]
@@ -200,12 +205,28 @@ def pot_state(objects: object, pot_cells: list[str], coming: int = 0) -> str:
     return best
 
 
+def dish_demand(objects: object, pot_cells: list[str], coming: int, dishes: int) -> str:
+    """Every pot's soup that wants a dish (cooking, ready, or full once the partners' ingredients are
+    in), minus the dishes the other players already carry: ``none``, ``one`` or ``more``."""
+    objs = objects if isinstance(objects, dict) else {}
+    soups = 0
+    for cell in pot_cells:
+        thing = str(objs.get(cell, ""))
+        if thing.startswith("soup:"):
+            _, count, status = (thing.split(":") + ["", ""])[:3]
+            n = int(count) if count.isdigit() else 0
+            soups += status in ("cooking", "ready") or n + coming >= 3
+    left = soups - dishes
+    return "none" if left <= 0 else ("one" if left == 1 else "more")
+
+
 # the variables a transition context may use (Track, tick index) -> value
 CONTEXT: dict[str, Callable[[Track, int], str | None]] = {
     "held": lambda tr, i: tr.held[i],
     "last": lambda tr, i: tr.last[i],
     "pot": lambda tr, i: tr.pots[i] if tr.pots else None,
     "partner": lambda tr, i: tr.partner[i] if tr.partner else None,
+    "demand": lambda tr, i: tr.demand[i] if tr.demand else None,
 }
 
 

@@ -1,4 +1,4 @@
-"""The fitted mind model, ``xcook-model/1``: one JSON file with everything inference needs.
+"""The fitted mind model, ``xcook-model/2`` (version 1 files are read too): one JSON file with everything inference needs.
 
 ``xcook fit`` writes it; ``xcook run``, ``replay`` and ``evaluate`` take it with ``--model``. It
 holds the inference parameters (:class:`~xcook.runtime.params.Params`, with their per-layout
@@ -9,7 +9,7 @@ scores measured when it was made (cross-validated unless marked otherwise). Stri
 ``--params`` is: unknown keys, duplicate keys, wrong types (``"0.4"`` or ``true`` for a number),
 other versions, NaN and infinities are errors with the JSON position; every count and weight is
 finite and non-negative, a factor is in [0, 1], a counts table is not all zero, a context names the
-variables replay knows (held, last, pot, partner) and each transition's context is one of its
+variables replay knows (held, last, pot, partner, demand) and each transition's context is one of its
 prefixes; the tables' sizes are bounded (:data:`MAX_KINDS` station kinds, :data:`MAX_TRANSITIONS`
 contexts per layout, ...), far above what a fitted kitchen needs (5 kinds, ~200 contexts).
 """
@@ -30,7 +30,8 @@ from xcook.logs.schema import Log
 from xcook.runtime.params import DEFAULT, Params, load_params
 
 FORMAT = "xcook-model"
-VERSION = 1
+VERSION = 2  # written; 2 added the tables' habit_strength (and the context variable demand)
+READS = (1, 2)  # a version 1 file is a version 2 one without the player's habits (habit_strength 0)
 
 
 MAX_KINDS = 256  # station kinds of one layout
@@ -95,6 +96,9 @@ class LayoutTables(BaseModel):
     blocked_by: dict[Name, Factor] = Field(default_factory=dict, max_length=MAX_TEMPLATES,
                                            description="factor per blocked action, in [0, 1]")
     ticks: int = Field(default=0, ge=0, le=MAX_TICKS, description="ticks the tables were counted on")
+    habit_strength: Annotated[float, Field(ge=0, le=MAX_COUNT)] = Field(
+        default=0.0, description="k: the player's own earlier choices get the weight n / (n + k) after n of them "
+        "in a context (xcook.evaluation.habits); 0: none")
 
     @model_validator(mode="after")
     def _consistent(self) -> LayoutTables:
@@ -169,13 +173,22 @@ class Model(BaseModel):
     model_config = _STRICT
 
     format: Literal["xcook-model"] = "xcook-model"
-    version: Literal[1] = 1
+    version: Literal[1, 2] = VERSION
     created_by: str = Field(default="xcook fit", max_length=1000)
     params: Params = Field(default_factory=Params)
     layouts: dict[Name, LayoutTables] = Field(default_factory=dict, max_length=MAX_LAYOUTS)
     training: list[TrainingLog] = Field(default_factory=list, max_length=MAX_TRAINING)
     scores: Scores | None = None
     notes: list[Annotated[str, Field(max_length=10_000)]] = Field(default_factory=list, max_length=1000)
+
+    @model_validator(mode="after")
+    def _versioned(self) -> Model:
+        if self.version == 1:
+            habits = [lay for lay, t in self.layouts.items() if t.habit_strength or "demand" in t.context]
+            if habits:
+                raise ValueError(f"layouts.{habits[0][:40]}: habit_strength and the context variable demand are "
+                                 "version 2's (give version 2)")
+        return self
 
     def tables(self, layout: str | None) -> LayoutTables | None:
         return self.layouts.get(layout or "")
@@ -206,9 +219,10 @@ def load_model(path: str | Path) -> Model:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not an {FORMAT} file (format {data.get('format')!r})",
                                     Span(name, *locate_key(text, "format"))))
     version = data.get("version")
-    if isinstance(version, bool) or version != VERSION:
+    if isinstance(version, bool) or version not in READS:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{FORMAT} version {data.get('version')!r} is not supported "
-                                    f"(this xcook reads version {VERSION})", Span(name, *locate_key(text, "version"))))
+                                    f"(this xcook reads versions {', '.join(map(str, READS))})",
+                                    Span(name, *locate_key(text, "version"))))
     try:
         return Model.model_validate(data)
     except ValidationError as err:

@@ -49,6 +49,7 @@ from xcook.evaluation.baselines import (
     tracks_of,
     transition_table,
 )
+from xcook.evaluation.habits import fit_strength, with_habits
 from xcook.evaluation.model import LayoutTables, Model, Transition
 from xcook.logs.schema import Log, Tick
 from xcook.runtime.explain import CONDITIONS, Signals, TimingPolicy, human_parse_graph, make_policy
@@ -466,7 +467,8 @@ def _explained_by_tick(log: Log, player: str) -> dict[int, tuple[str, ...]]:
 def transition_rows(tables: LayoutTables, track: Track) -> np.ndarray:
     """P(next interaction's kind | context) per tick of ``track`` from a layout's fitted counts."""
     counts = {tuple(t.context): Counter(t.counts) for t in tables.transitions}
-    return transition_table(track, tables.target_counts, counts, tables.context)
+    rows = transition_table(track, tables.target_counts, counts, tables.context)
+    return with_habits(track, rows, tables.context, tables.habit_strength)
 
 
 def _plan_reader(world: World, plan: object, params: Params, robots: list[str],
@@ -568,7 +570,7 @@ def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:
     return (1 - EPS) * probs + EPS / max(1, len(track.kinds))
 
 
-CONTEXT_DEFAULT = ("held", "last", "pot", "partner")
+CONTEXT_DEFAULT = ("held", "last", "demand", "partner")
 
 
 def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | None = None) -> LayoutTables:
@@ -580,12 +582,28 @@ def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | 
     targets: Counter[str] = Counter(g for tr in tracks for g in tr.target if g is not None)
     seen = sorted({k for tr in tracks for k in tr.kinds})
     counts = count_transitions(tracks, names)
+    target_counts = {k: float(targets.get(k, 0)) + 1.0 for k in seen}
     return LayoutTables(
-        kinds=seen, target_counts={k: float(targets.get(k, 0)) + 1.0 for k in seen}, context=names,
+        kinds=seen, target_counts=target_counts, context=names,
         transitions=[Transition(context=list(ctx), counts=dict(c)) for ctx, c in sorted(
             counts.items(), key=lambda kv: (len(kv[0]), [str(x) for x in kv[0]]))],
         template_weights=fit_weights(tpls, tracks), blocked_by=fit_blocked(TemplateCandidates(tpls, cells), tracks),
-        ticks=sum(len(tr.ticks) for tr in tracks))
+        ticks=sum(len(tr.ticks) for tr in tracks),
+        habit_strength=fit_strength(tracks, _rows_without_own_trial(tracks, counts, target_counts, names), names))
+
+
+def _rows_without_own_trial(tracks: list[Track], counts: dict[tuple[str | None, ...], Counter[str]],
+                            prior: dict[str, float], names: list[str]) -> dict[int, np.ndarray]:
+    """Each track's P(kind | context) rows from the counts of the other trials (the counts minus its
+    own trial's): the population as a player new to it meets it."""
+    out: dict[int, np.ndarray] = {}
+    for log in {tr.log for tr in tracks}:
+        mine = [tr for tr in tracks if tr.log == log]
+        own = count_transitions(mine, names)
+        rest = {ctx: c - own.get(ctx, Counter()) for ctx, c in counts.items()}
+        for tr in mine:
+            out[id(tr)] = transition_table(tr, prior, {ctx: c for ctx, c in rest.items() if c}, names)
+    return out
 
 
 def fit_weights(tpls: list[Template], tracks: list[Track], alpha: float = 1.0) -> dict[str, float]:
