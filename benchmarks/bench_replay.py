@@ -8,13 +8,17 @@ folder. Part 1: replay throughput of one ~1,200-tick trial (both players) with t
 shared machine is), beside the same engine with the paper's window update (DTW of the last window
 every tick: the old engine's evidence). Part 2: K-fold cross-validation by trial on the train
 trials (the model's tables and the baselines fitted on the other folds; its parameters as given):
-top-1 and mean log-likelihood of the next interaction's station kind, xcook beside the baselines,
-by layout, with xcook minus the best baseline. Only train trials are used.
+top-1, mean log-likelihood and expected calibration error of the next interaction's station kind,
+each with its 95% bootstrap interval over trials, xcook beside the baselines and beside ``today``
+(the tables as ``xcook-model/1`` counted them: no dish demand, no player habits; the same
+parameters, in the same run), by layout, with xcook minus the best baseline. Only train trials are
+used.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -28,6 +32,7 @@ from xcook.evaluation.evaluate import (  # noqa: E402
     cross_validate,
     load_logs,
     logs_by_key,
+    table,
 )
 from xcook.evaluation.model import load_model  # noqa: E402
 from xcook.evaluation.replay import MindPredictor, load_aog, replay  # noqa: E402
@@ -36,6 +41,7 @@ from xcook.logs.overcooked.importer import import_overcooked  # noqa: E402
 from xcook.logs.schema import read_log  # noqa: E402
 
 TARGET_TICKS_PER_SECOND = 10_000.0
+TODAY_CONTEXT = ("held", "last", "pot", "partner")  # the transition context of xcook-model/1
 
 
 def main() -> int:
@@ -82,22 +88,30 @@ def main() -> int:
             logs = keep
         tracks = all_tracks(logs)
         aogs = {lay: load_aog(Path(tmp) / "specs" / f"{lay}.xcook") for lay in {t.layout for t in tracks}}
-        mind = MindPredictor(aogs, logs_by_key(logs), model.params)
+        by_key = logs_by_key(logs)
+        mind = MindPredictor(aogs, by_key, model.params)
+        today = MindPredictor(aogs, by_key, model.params, context=list(TODAY_CONTEXT), habits=False)
+        today.name = "today"
         t2 = time.perf_counter()
-        results = cross_validate(tracks, lambda: [*baseline_predictors(), mind], args.folds)
+        results = cross_validate(tracks, lambda: [*baseline_predictors(), today, mind], args.folds)
         print(f"\n== next-interaction prediction, {args.folds}-fold cross-validation by trial on {len(logs)} train "
               f"trials ({len(tracks)} players), {time.perf_counter() - t2:.0f} s; "
-              f"mind replay {mind.ticks / max(mind.seconds, 1e-9):.0f} ticks/s ==")
-        preds = list(results)
+              f"mind replay {mind.ticks / max(mind.seconds, 1e-9):.0f} ticks/s; load average "
+              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs ==")
+        print("today: the tables of xcook-model/1 (context held, last, pot, partner; no habits), the same "
+              "parameters; [lo, hi]: 95% bootstrap intervals over trials")
+        for metric in ("top1", "mean_ll", "ece"):
+            print()
+            print(table(results, metric))
         layouts = [k for k in results["xcook"] if k != "overall"] + ["overall"]
-        for metric in ("top1", "mean_ll"):
-            print(f"\n{metric:<22}" + "".join(f"{p:>10}" for p in preds) + f"{'xcook-best':>12}")
-            for lay in layouts:
-                vals = {p: results[p][lay][metric] for p in preds}
-                best = max(v for p, v in vals.items() if p != "xcook")  # type: ignore[type-var]
-                diff = vals["xcook"] - best  # type: ignore[operator]
-                print(f"{lay:<22}" + "".join(f"{vals[p]:>10.3f}" for p in preds) + f"{diff:>+12.3f}")
+        print(f"\n{'xcook minus the best baseline':<22}{'top1':>10}{'mean_ll':>10}")
+        for lay in layouts:
+            diffs = [float(results["xcook"][lay][m]) - max(float(results[p][lay][m])  # type: ignore[arg-type]
+                                                           for p in results if p not in ("xcook", "today"))
+                     for m in ("top1", "mean_ll")]
+            print(f"{lay:<22}" + "".join(f"{d:>+10.3f}" for d in diffs))
         print("\ntop-1 by ticks ahead (overall)")
+        preds = list(results)
         bins = list(results["xcook"]["overall"]["by_ahead"])  # type: ignore[arg-type]
         print(f"{'ahead':<10}" + "".join(f"{p:>10}" for p in preds))
         for b in bins:

@@ -50,6 +50,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-mind", action="store_true", help="baselines only")
     p.add_argument("--player", default=None, help="score only this agent (default: every agent of each log)")
     p.add_argument("--json", action="store_true", help="the results as one JSON document")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="write DIR/index.html (the tables with intervals) and DIR/reliability.png")
     p.add_argument("--strict", action="store_true", help="stop at the first bad log line")
 
 
@@ -149,6 +151,17 @@ def run(args: argparse.Namespace) -> int:
         refit = _refitter(aogs, by_name, params) if args.refit else None
         results = cross_validate(test, make, args.folds, refit, progress)
         kind, folds = "cross-validated", args.folds
+    what = {"cross-validated": f"{folds}-fold cross-validation by trial (fitted on the other folds"
+                               + (", parameters refitted" if args.refit else "") + ")",
+            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else
+                        "the model's tables, held out; the baselines IN-SAMPLE (fitted on the logs they score)",
+            "in-sample": "IN-SAMPLE: fitted on the logs it scores" if not as_is else
+                         "IN-SAMPLE: the model's tables on logs it was fitted on"}[kind]
+    if args.report:
+        from xcook.evaluation.report import write_evaluation_report
+
+        for f in write_evaluation_report(results, f"{len(test)} tracks of {len(logs)} logs; {what}", args.report):
+            print(f"wrote {f}", file=sys.stderr)
     if args.json:
         doc = {"logs": len(logs), "train_logs": len(train_logs), "tracks": len(test), "evaluation": kind,
                "baselines_evaluation": "in-sample" if as_is else kind, "folds": folds, "refit": bool(args.refit),
@@ -157,16 +170,12 @@ def run(args: argparse.Namespace) -> int:
             doc["mind_ticks_per_second"] = round(mind.ticks / max(mind.seconds, 1e-9), 1)
         print(json.dumps(doc, indent=2))
         return 0
-    what = {"cross-validated": f"{folds}-fold cross-validation by trial (fitted on the other folds"
-                               + (", parameters refitted" if args.refit else "") + ")",
-            "held-out": f"fitted on {len(train_logs)} other logs" if not as_is else
-                        "the model's tables, held out; the baselines IN-SAMPLE (fitted on the logs they score)",
-            "in-sample": "IN-SAMPLE: fitted on the logs it scores" if not as_is else
-                         "IN-SAMPLE: the model's tables on logs it was fitted on"}[kind]
     print(f"{len(test)} tracks of {len(logs)} logs; {what}")
     print(table(results, "top1"))
     print()
     print(table(results, "mean_ll"))
+    print()
+    print(table(results, "ece"))
     return 0
 
 

@@ -101,8 +101,9 @@ class Score:
         out["reliability"] = {k: (float(h / c) if c else None) for k, c, h in zip(names, cnt, hits, strict=True)}
         out["reliability_conf"] = {k: (float(f / c) if c else None) for k, c, f in zip(names, cnt, conf, strict=True)}
         out["reliability_ticks"] = {k: int(c) for k, c in zip(names, cnt, strict=True)}
-        for name, (lo, hi) in bootstrap(np.stack(list(self.parts.values()))).items():
-            out[f"{name}_ci"] = {"lo": lo, "hi": hi}
+        if len(self.parts) >= 2:  # one trial resampled is itself: no interval
+            for name, (lo, hi) in bootstrap(np.stack(list(self.parts.values()))).items():
+                out[f"{name}_ci"] = {"lo": lo, "hi": hi}
         return out
 
 

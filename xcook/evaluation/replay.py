@@ -520,12 +520,13 @@ class MindPredictor:
     name = "xcook"
 
     def __init__(self, aogs: dict[str, ir.AoG], logs: dict[str, Log], params: Params | None = None,
-                 seed: int = 0, *, context: list[str] | None = None) -> None:
+                 seed: int = 0, *, context: list[str] | None = None, habits: bool = True) -> None:
         self.aogs = aogs  # layout -> AoG
         self.logs = logs  # track.log -> Log
         self.params = params or Params()
         self.seed = seed
         self.context = context or list(CONTEXT_DEFAULT)
+        self.habits = habits  # fit the players' own habits' strength (else none)
         self.caches: dict[tuple[str, str, int], dict[tuple[float, str], np.ndarray]] = {}
         self.tables: dict[str, LayoutTables] = {}
         self.seconds = 0.0
@@ -537,7 +538,7 @@ class MindPredictor:
         for lay, group in by_layout(tracks).items():
             aog = self.aogs.get(lay)
             if aog is not None:
-                self.tables[lay] = fit_tables(aog, self.logs[group[0].log], group, self.context)
+                self.tables[lay] = fit_tables(aog, self.logs[group[0].log], group, self.context, habits=self.habits)
 
     def replay(self, track: Track) -> ReplayResult:
         aog = self.aogs.get(track.layout)
@@ -573,8 +574,10 @@ def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:
 CONTEXT_DEFAULT = ("held", "last", "demand", "partner")
 
 
-def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | None = None) -> LayoutTables:
-    """Everything replay uses that is counted on one layout's train tracks."""
+def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | None = None, *,
+               habits: bool = True) -> LayoutTables:
+    """Everything replay uses that is counted on one layout's train tracks (``habits``: with the
+    players' own habits' strength fitted, else none)."""
     names = list(context or CONTEXT_DEFAULT)
     kinds = dict(log.header.layout.station_kinds)
     tpls = templates(aog, kinds)
@@ -589,7 +592,8 @@ def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | 
             counts.items(), key=lambda kv: (len(kv[0]), [str(x) for x in kv[0]]))],
         template_weights=fit_weights(tpls, tracks), blocked_by=fit_blocked(TemplateCandidates(tpls, cells), tracks),
         ticks=sum(len(tr.ticks) for tr in tracks),
-        habit_strength=fit_strength(tracks, _rows_without_own_trial(tracks, counts, target_counts, names), names))
+        habit_strength=fit_strength(tracks, _rows_without_own_trial(tracks, counts, target_counts, names), names)
+        if habits else 0.0)
 
 
 def _rows_without_own_trial(tracks: list[Track], counts: dict[tuple[str | None, ...], Counter[str]],

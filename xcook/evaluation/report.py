@@ -1,9 +1,14 @@
-"""The ``xcook replay --report DIR`` page: a posterior timeline with the player's actual
-interactions marked, the explanation decisions with their parse-graph diffs, and summary figures.
+"""The ``--report DIR`` pages of ``xcook replay`` and ``xcook evaluate``.
 
-Writes ``DIR/index.html`` with the figures as PNG files beside it (matplotlib, Agg backend) and,
-for logs with a plan, one parse-graph diff per explanation (``diff-NN.svg`` when Graphviz is
-installed, ``.dot`` always).
+Replay's: a posterior timeline with the player's actual interactions marked, the explanation
+decisions with their parse-graph diffs, and summary figures. Writes ``DIR/index.html`` with the
+figures as PNG files beside it (matplotlib, Agg backend) and, for logs with a plan, one parse-graph
+diff per explanation (``diff-NN.svg`` when Graphviz is installed, ``.dot`` always).
+
+Evaluate's: the tables of top-1, mean log-likelihood and expected calibration error with their
+bootstrap intervals over trials, and the reliability diagram (``reliability.png``: per bin of the
+top-1 probability, how often the top-1 kind was right, every predictor; the diagonal is perfect
+calibration).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import numpy as np
 from xcook.compiler import ir
 from xcook.diagnostics import XcookError
 from xcook.evaluation.baselines import Track
-from xcook.evaluation.evaluate import Score
+from xcook.evaluation.evaluate import CAL_BINS, Results, Score, table
 from xcook.evaluation.replay import ReplayResult, next_target_matrix
 from xcook.fileio import write_atomic
 
@@ -154,3 +159,50 @@ def write_report(result: ReplayResult, track: Track, aog: ir.AoG, directory: str
     write_atomic(out / "index.html", page)
     files.append(str(out / "index.html"))
     return files
+
+
+def reliability_figure(results: Results, layout: str = "overall") -> Figure:
+    """The reliability diagram of every predictor on ``layout``: accuracy against the mean top-1
+    probability per bin (markers sized by the bin's ticks), with the ECE in the legend."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    ax.plot([0, 1], [0, 1], color="0.6", lw=1, ls="--", label="perfectly calibrated")
+    for name, per in results.items():
+        row = per.get(layout, {})
+        acc, conf, ticks = row.get("reliability"), row.get("reliability_conf"), row.get("reliability_ticks")
+        if not (isinstance(acc, dict) and isinstance(conf, dict) and isinstance(ticks, dict)):
+            continue
+        keys = [k for k in acc if acc[k] is not None]
+        total = max(sum(ticks.values()), 1)
+        xs, ys = [conf[k] for k in keys], [acc[k] for k in keys]
+        line = ax.plot(xs, ys, lw=1.2, label=f"{name} (ECE {row.get('ece', 0.0):.3f})")[0]
+        ax.scatter(xs, ys, s=[8 + 400 * ticks[k] / total for k in keys], color=line.get_color(), alpha=0.7)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("predicted probability of the top-1 kind (bin mean)")
+    ax.set_ylabel("how often the top-1 kind was right")
+    ax.set_title(f"reliability, {layout} (marker area: share of the ticks)")
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def write_evaluation_report(results: Results, what: str, directory: str | Path) -> list[str]:
+    """``DIR/index.html`` (the tables with their intervals) and ``DIR/reliability.png``."""
+    out = Path(directory)
+    write_atomic(out / "reliability.png", _png(reliability_figure(results)))
+    tables = "".join(f"<h2>{html.escape(title)}</h2><pre>{html.escape(table(results, metric))}</pre>"
+                     for metric, title in (("top1", "Top-1 accuracy"), ("mean_ll", "Mean log-likelihood"),
+                                           ("ece", "Expected calibration error")))
+    page = f"""<!doctype html>
+<html><head><meta charset="utf-8"><title>xcook evaluate</title>
+<style>body{{font-family:sans-serif;margin:2em;max-width:1400px}}</style></head><body>
+<h1>Predicting the next interaction's station kind</h1>
+<p>{html.escape(what)}. In brackets: 95% bootstrap intervals, the trials resampled with replacement.
+Expected calibration error: over {CAL_BINS} equal bins of the top-1 probability, the ticks' share times the
+gap between the bin's accuracy and its mean top-1 probability.</p>
+{tables}
+<h2>Reliability diagram (overall)</h2><img src="reliability.png">
+</body></html>
+"""
+    write_atomic(out / "index.html", page)
+    return [str(out / "reliability.png"), str(out / "index.html")]
