@@ -1,4 +1,5 @@
-"""The fitted mind model, ``xcook-model/2`` (version 1 files are read too): one JSON file with everything inference needs.
+"""The fitted mind model, ``xcook-model/2`` (version 1 files are read too): one JSON file with
+everything inference needs.
 
 ``xcook fit`` writes it; ``xcook run``, ``replay`` and ``evaluate`` take it with ``--model``. It
 holds the inference parameters (:class:`~xcook.runtime.params.Params`, with their per-layout
