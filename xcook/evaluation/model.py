@@ -31,7 +31,7 @@ from xcook.logs.schema import Log
 from xcook.runtime.params import DEFAULT, Params, load_params
 
 FORMAT = "xcook-model"
-VERSION = 2  # written; 2 added the tables' habit_strength (and the context variable demand)
+VERSION: Literal[1, 2] = 2  # written; 2 added the tables' habit_strength (and the context variable demand)
 READS = (1, 2)  # a version 1 file is a version 2 one without the player's habits (habit_strength 0)
 
 
