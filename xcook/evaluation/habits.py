@@ -12,8 +12,6 @@ the trial is used.
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 import numpy as np
 
 from xcook.evaluation.baselines import CONTEXT, EPS, Track
@@ -26,8 +24,20 @@ def with_habits(track: Track, rows: np.ndarray, names: list[str], strength: floa
     earlier choices in the same context (``names``); ``strength`` <= 0: ``rows`` as they are."""
     if strength <= 0 or not track.events:
         return rows
-    out = rows.copy()
-    counts: dict[tuple[str | None, ...], np.ndarray] = defaultdict(lambda: np.zeros(len(track.kinds)))
+    return mix(rows, own_counts(track, names), strength)
+
+
+def mix(rows: np.ndarray, own: np.ndarray, strength: float) -> np.ndarray:
+    """The population's rows as a Dirichlet prior of ``strength``, updated by the ``own`` counts."""
+    return (strength * rows + own) / (strength + own.sum(axis=1, keepdims=True))
+
+
+def own_counts(track: Track, names: list[str]) -> np.ndarray:
+    """Per tick, over ``track.kinds``: the player's choices so far (segments whose interaction came
+    before the tick) in the tick's context, each segment's ticks counted in their own contexts with
+    weight 1 / (the segment's ticks)."""
+    out = np.zeros((len(track.ticks), len(track.kinds)))
+    counts: dict[tuple[str | None, ...], np.ndarray] = {}
     ctx = [tuple(CONTEXT[n](track, i) for n in names) for i in range(len(track.ticks))]
     index = {k: j for j, k in enumerate(track.kinds)}
     start = 0
@@ -39,12 +49,12 @@ def with_habits(track: Track, rows: np.ndarray, names: list[str], strength: floa
             if j is not None and nxt[0] >= start:
                 w = 1.0 / (nxt[0] - start + 1)
                 for t in range(start, nxt[0] + 1):
-                    counts[ctx[t]][j] += w
+                    counts.setdefault(ctx[t], np.zeros(len(track.kinds)))[j] += w
             start = nxt[0] + 1
             nxt = next(events, None)
         own = counts.get(ctx[i])
         if own is not None:
-            out[i] = (strength * rows[i] + own) / (strength + own.sum())
+            out[i] = own
     return out
 
 
@@ -52,9 +62,10 @@ def fit_strength(tracks: list[Track], rows: dict[int, np.ndarray], names: list[s
     """The strength of :data:`HABIT_STRENGTHS` (or 0, no habits) under which the tracks' next
     interactions are likeliest, given each track's population rows (``rows`` by ``id(track)``: counted
     without the track's own trial, so the player is new to them, as a held-out one is)."""
-    best, best_ll = 0.0, _ll(tracks, {id(tr): rows[id(tr)] for tr in tracks})
+    own = {id(tr): own_counts(tr, names) for tr in tracks}
+    best, best_ll = 0.0, _ll(tracks, rows)
     for k in HABIT_STRENGTHS:
-        ll = _ll(tracks, {id(tr): with_habits(tr, rows[id(tr)], names, k) for tr in tracks})
+        ll = _ll(tracks, {id(tr): mix(rows[id(tr)], own[id(tr)], k) for tr in tracks})
         if ll > best_ll:
             best, best_ll = k, ll
     return best

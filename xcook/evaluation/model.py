@@ -31,7 +31,7 @@ from xcook.logs.schema import Log
 from xcook.runtime.params import DEFAULT, Params, load_params
 
 FORMAT = "xcook-model"
-VERSION: Literal[1, 2] = 2  # written; 2 added the tables' habit_strength (and the context variable demand)
+VERSION: Literal[1, 2] = 2  # written; 2 added the tables' habit_strength, sharpness and the context variable demand
 READS = (1, 2)  # a version 1 file is a version 2 one without the player's habits (habit_strength 0)
 
 
@@ -100,6 +100,9 @@ class LayoutTables(BaseModel):
     habit_strength: Annotated[float, Field(ge=0, le=MAX_COUNT)] = Field(
         default=0.0, description="k: the player's own earlier choices get the weight n / (n + k) after n of them "
         "in a context (xcook.evaluation.habits); 0: none")
+    sharpness: Annotated[float, Field(gt=0, le=100)] = Field(
+        default=1.0, description="a: the calibration step, next_target ∝ P ** a (xcook.evaluation.calibration); "
+        "1: none")
 
     @model_validator(mode="after")
     def _consistent(self) -> LayoutTables:
@@ -185,10 +188,11 @@ class Model(BaseModel):
     @model_validator(mode="after")
     def _versioned(self) -> Model:
         if self.version == 1:
-            habits = [lay for lay, t in self.layouts.items() if t.habit_strength or "demand" in t.context]
-            if habits:
-                raise ValueError(f"layouts.{habits[0][:40]}: habit_strength and the context variable demand are "
-                                 "version 2's (give version 2)")
+            newer = [lay for lay, t in self.layouts.items()
+                     if t.habit_strength or t.sharpness != 1.0 or "demand" in t.context]
+            if newer:
+                raise ValueError(f"layouts.{newer[0][:40]}: habit_strength, sharpness and the context variable "
+                                 "demand are version 2's (give version 2)")
         return self
 
     def tables(self, layout: str | None) -> LayoutTables | None:

@@ -49,6 +49,8 @@ from xcook.evaluation.baselines import (
     tracks_of,
     transition_table,
 )
+from xcook.evaluation.calibration import fit_sharpness, sharpen
+from xcook.evaluation.evaluate import folds_by_trial
 from xcook.evaluation.habits import fit_strength, with_habits
 from xcook.evaluation.model import LayoutTables, Model, Transition
 from xcook.logs.schema import Log, Tick
@@ -451,7 +453,7 @@ def _replay_templates(aog: ir.AoG, log: Log, player: str, params: Params, engine
                                               None, label))
         out.ticks.append(_result(tk.tick, tk.t, tk.source_step, post, kinds, station_kinds,
                                  st.event.kind + "@" + (st.event.station_kind or "?")
-                                 if st is not None and st.event is not None else None))
+                                 if st is not None and st.event is not None else None, tables.sharpness))
 
 
 def _explained_by_tick(log: Log, player: str) -> dict[int, tuple[str, ...]]:
@@ -496,7 +498,9 @@ def _decision(world: World, mind: RobotMind | None, player: str, post: Posterior
 
 
 def _result(tick: int, t: float, source_step: int | None, post: Posterior | None, kinds: list[str],
-            station_kinds: dict[str, str], event: str | None) -> TickResult:
+            station_kinds: dict[str, str], event: str | None, sharpness: float = 1.0) -> TickResult:
+    """The tick's posterior by label and ``next_target`` (the stations' probabilities summed by kind,
+    then the calibration step, :func:`~xcook.evaluation.calibration.sharpen`, with ``sharpness``)."""
     if post is None:
         return TickResult(tick, t, source_step, {}, {k: 1.0 / len(kinds) for k in kinds}, event)
     nt = dict.fromkeys(kinds, 0.0)
@@ -508,7 +512,7 @@ def _result(tick: int, t: float, source_step: int | None, post: Posterior | None
     if z <= 0:
         nt = {k: 1.0 / len(kinds) for k in kinds}
     else:
-        nt = {k: v / z for k, v in nt.items()}
+        nt = dict(zip(kinds, sharpen(np.array([nt[k] / z for k in kinds]), sharpness).tolist(), strict=True))
     labels = {post.labels.get(c, c): p for c, p in post.probs.items()}
     return TickResult(tick, t, source_step, labels, nt, event)
 
@@ -520,25 +524,50 @@ class MindPredictor:
     name = "xcook"
 
     def __init__(self, aogs: dict[str, ir.AoG], logs: dict[str, Log], params: Params | None = None,
-                 seed: int = 0, *, context: list[str] | None = None, habits: bool = True) -> None:
+                 seed: int = 0, *, context: list[str] | None = None, habits: bool = True,
+                 calibrate: bool = True) -> None:
         self.aogs = aogs  # layout -> AoG
         self.logs = logs  # track.log -> Log
         self.params = params or Params()
         self.seed = seed
         self.context = context or list(CONTEXT_DEFAULT)
         self.habits = habits  # fit the players' own habits' strength (else none)
+        self.calibrate = calibrate  # fit the calibration step (else none)
         self.caches: dict[tuple[str, str, int], dict[tuple[float, str], np.ndarray]] = {}
         self.tables: dict[str, LayoutTables] = {}
         self.seconds = 0.0
         self.ticks = 0
 
     def fit(self, tracks: list[Track]) -> None:
-        """Per layout, every table from the train tracks (parameters come from ``xcook fit``)."""
+        """Per layout, every table from the train tracks (parameters come from ``xcook fit``), then the
+        calibration step's exponent from a cross-validation by trial inside them."""
         self.tables = {}
         for lay, group in by_layout(tracks).items():
             aog = self.aogs.get(lay)
             if aog is not None:
                 self.tables[lay] = fit_tables(aog, self.logs[group[0].log], group, self.context, habits=self.habits)
+        if self.calibrate:
+            for lay, a in self._sharpness(tracks).items():
+                self.tables[lay] = self.tables[lay].model_copy(update={"sharpness": a})
+
+    def _sharpness(self, tracks: list[Track]) -> dict[str, float]:
+        """Per layout, the calibration exponent fitted on the raw next-target predictions of the
+        tracks made by tables counted without their trials (:data:`CALIBRATION_FOLDS` folds by trial;
+        a layout of one trial keeps 1)."""
+        folds = folds_by_trial([tr for tr in tracks if tr.layout in self.tables], CALIBRATION_FOLDS)
+        if len(folds) < 2:
+            return {}
+        made: dict[str, list[tuple[np.ndarray, Track]]] = {}
+        for fold in folds:
+            inner = MindPredictor(self.aogs, self.logs, self.params, self.seed, context=self.context,
+                                  habits=self.habits, calibrate=False)
+            inner.caches = self.caches
+            inner.fit([tr for tr in tracks if tr.log not in fold])
+            for tr in tracks:
+                if tr.log in fold and tr.layout in inner.tables:
+                    made.setdefault(tr.layout, []).append((raw_next_target(inner.replay(tr), tr), tr))
+            self.seconds, self.ticks = self.seconds + inner.seconds, self.ticks + inner.ticks
+        return {lay: fit_sharpness(pairs) for lay, pairs in made.items()}
 
     def replay(self, track: Track) -> ReplayResult:
         aog = self.aogs.get(track.layout)
@@ -564,14 +593,19 @@ def model_predictor(model: Model, aogs: dict[str, ir.AoG], logs: dict[str, Log])
     return mind
 
 
+def raw_next_target(result: ReplayResult, track: Track) -> np.ndarray:
+    """The replay's per-tick ``next_target`` as rows over ``track.kinds``."""
+    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks], dtype=float)
+    return probs.reshape(len(result.ticks), len(track.kinds))
+
+
 def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:
     """The replay's per-tick ``next_target`` as the probability rows ``evaluate`` scores."""
-    probs = np.array([[r.next_target.get(k, 0.0) for k in track.kinds] for r in result.ticks], dtype=float)
-    probs = probs.reshape(len(result.ticks), len(track.kinds))
-    return (1 - EPS) * probs + EPS / max(1, len(track.kinds))
+    return (1 - EPS) * raw_next_target(result, track) + EPS / max(1, len(track.kinds))
 
 
 CONTEXT_DEFAULT = ("held", "last", "demand", "partner")
+CALIBRATION_FOLDS = 5  # the cross-validation inside the train tracks that the calibration step is fitted on
 
 
 def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | None = None, *,
@@ -584,7 +618,12 @@ def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | 
     cells = {st.name: [(int(c[0]), int(c[1])) for c in st.cells] for st in aog.layout.stations}
     targets: Counter[str] = Counter(g for tr in tracks for g in tr.target if g is not None)
     seen = sorted({k for tr in tracks for k in tr.kinds})
-    counts = count_transitions(tracks, names)
+    per_log = {log: count_transitions([tr for tr in tracks if tr.log == log], names)
+               for log in dict.fromkeys(tr.log for tr in tracks)}
+    counts: dict[tuple[str | None, ...], Counter[str]] = {}
+    for part in per_log.values():
+        for ctx, c in part.items():
+            counts[ctx] = counts.get(ctx, Counter()) + c
     target_counts = {k: float(targets.get(k, 0)) + 1.0 for k in seen}
     return LayoutTables(
         kinds=seen, target_counts=target_counts, context=names,
@@ -592,21 +631,22 @@ def fit_tables(aog: ir.AoG, log: Log, tracks: list[Track], context: list[str] | 
             counts.items(), key=lambda kv: (len(kv[0]), [str(x) for x in kv[0]]))],
         template_weights=fit_weights(tpls, tracks), blocked_by=fit_blocked(TemplateCandidates(tpls, cells), tracks),
         ticks=sum(len(tr.ticks) for tr in tracks),
-        habit_strength=fit_strength(tracks, _rows_without_own_trial(tracks, counts, target_counts, names), names)
-        if habits else 0.0)
+        habit_strength=fit_strength(tracks, _rows_without_own_trial(tracks, counts, per_log, target_counts, names),
+                                    names) if habits else 0.0)
 
 
-def _rows_without_own_trial(tracks: list[Track], counts: dict[tuple[str | None, ...], Counter[str]],
+Counts = dict[tuple[str | None, ...], Counter[str]]
+
+
+def _rows_without_own_trial(tracks: list[Track], counts: Counts, per_log: dict[str, Counts],
                             prior: dict[str, float], names: list[str]) -> dict[int, np.ndarray]:
     """Each track's P(kind | context) rows from the counts of the other trials (the counts minus its
-    own trial's): the population as a player new to it meets it."""
+    own trial's, ``per_log``): the population as a player new to it meets it."""
     out: dict[int, np.ndarray] = {}
-    for log in {tr.log for tr in tracks}:
-        mine = [tr for tr in tracks if tr.log == log]
-        own = count_transitions(mine, names)
+    for tr in tracks:
+        own = per_log[tr.log]
         rest = {ctx: c - own.get(ctx, Counter()) for ctx, c in counts.items()}
-        for tr in mine:
-            out[id(tr)] = transition_table(tr, prior, {ctx: c for ctx, c in rest.items() if c}, names)
+        out[id(tr)] = transition_table(tr, prior, {ctx: c for ctx, c in rest.items() if c}, names)
     return out
 
 

@@ -1,0 +1,47 @@
+"""The calibration step of the next-interaction prediction: ``P'(kind) ∝ P(kind) ** a``.
+
+One exponent ``a`` per layout (``LayoutTables.sharpness``; a < 1 softens an over-confident
+prediction, a > 1 sharpens an under-confident one; the most probable kind stays the most probable,
+so top-1 accuracy does not change). It is fitted on predictions the tables did not see: inside the
+train tracks, by cross-validation by trial (:meth:`~xcook.evaluation.replay.MindPredictor.fit`),
+as the maximum likelihood exponent of :data:`SHARPNESS`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from xcook.evaluation.baselines import EPS, Track
+
+SHARPNESS: tuple[float, ...] = tuple(float(a) for a in np.round(np.arange(0.5, 2.01, 0.05), 2))
+
+
+def sharpen(probs: np.ndarray, a: float) -> np.ndarray:
+    """Rows of probabilities raised to the power ``a`` and normalised (``a`` = 1: unchanged)."""
+    if a == 1.0:
+        return probs
+    p = np.power(np.maximum(probs, 0.0), a)
+    z = p.sum(axis=-1, keepdims=True)
+    return np.where(z > 0, p / np.where(z > 0, z, 1.0), probs)
+
+
+def fit_sharpness(predictions: list[tuple[np.ndarray, Track]]) -> float:
+    """The exponent of :data:`SHARPNESS` under which the tracks' next interactions are likeliest
+    (each prediction a track's rows of raw ``next_target`` probabilities, mixed with ``EPS`` of the
+    uniform as ``evaluate`` scores them); 1 when there is nothing to score."""
+    picked = []
+    for probs, tr in predictions:
+        idx = tr.scored()
+        if len(idx):
+            picked.append((probs[idx], tr.target_index(), len(tr.kinds)))
+    if not picked:
+        return 1.0
+
+    def ll(a: float) -> float:
+        total = 0.0
+        for p, ti, k in picked:
+            q = (1 - EPS) * sharpen(p, a) + EPS / k
+            total += float(np.log(np.where(ti >= 0, q[np.arange(len(ti)), np.maximum(ti, 0)], EPS / k)).sum())
+        return total
+
+    return max(SHARPNESS, key=lambda a: (ll(a), -abs(a - 1.0)))
