@@ -1,4 +1,4 @@
-"""The mind model file (xcook-model/1): written by fit, read strictly, the same numbers in replay and evaluate."""
+"""The mind model file (xcook-model/2): written by fit, read strictly, the same numbers in replay and evaluate."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Issue 27, item 4: model files (xcook-model/1) and populations are read as strictly as --params:
+"""Issue 27, item 4: model files (xcook-model/2) and populations are read as strictly as --params:
 strict types, no duplicate keys, counts and weights non-negative, factors and probabilities in
 range, known contexts, bounded sizes; a bad file is one located error and exit 1 in every command
 that reads it (run, serve, study, study sweep), never a traceback or a silently different model."""

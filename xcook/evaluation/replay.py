@@ -512,7 +512,9 @@ def _result(tick: int, t: float, source_step: int | None, post: Posterior | None
     if z <= 0:
         nt = {k: 1.0 / len(kinds) for k in kinds}
     else:
-        nt = dict(zip(kinds, sharpen(np.array([nt[k] / z for k in kinds]), sharpness).tolist(), strict=True))
+        nt = {k: v / z for k, v in nt.items()}
+        if sharpness != 1.0:
+            nt = dict(zip(kinds, sharpen(np.array([nt[k] for k in kinds]), sharpness).tolist(), strict=True))
     labels = {post.labels.get(c, c): p for c, p in post.probs.items()}
     return TickResult(tick, t, source_step, labels, nt, event)
 
