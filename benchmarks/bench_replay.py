@@ -90,7 +90,8 @@ def main() -> int:
         aogs = {lay: load_aog(Path(tmp) / "specs" / f"{lay}.xcook") for lay in {t.layout for t in tracks}}
         by_key = logs_by_key(logs)
         mind = MindPredictor(aogs, by_key, model.params)
-        today = MindPredictor(aogs, by_key, model.params, context=list(TODAY_CONTEXT), habits=False)
+        today = MindPredictor(aogs, by_key, model.params, context=list(TODAY_CONTEXT), habits=False,
+                              calibrate=False)
         today.name = "today"
         t2 = time.perf_counter()
         results = cross_validate(tracks, lambda: [*baseline_predictors(), today, mind], args.folds)
@@ -98,8 +99,8 @@ def main() -> int:
               f"trials ({len(tracks)} players), {time.perf_counter() - t2:.0f} s; "
               f"mind replay {mind.ticks / max(mind.seconds, 1e-9):.0f} ticks/s; load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs ==")
-        print("today: the tables of xcook-model/1 (context held, last, pot, partner; no habits), the same "
-              "parameters; [lo, hi]: 95% bootstrap intervals over trials")
+        print("today: the tables of xcook-model/1 (context held, last, pot, partner; no habits, no calibration "
+              "step), the same parameters; [lo, hi]: 95% bootstrap intervals over trials")
         for metric in ("top1", "mean_ll", "ece"):
             print()
             print(table(results, metric))
