@@ -33,28 +33,37 @@ def fitted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 
 def test_replay_with_a_model_gives_the_probabilities_evaluate_scores(
         fitted: tuple[Path, Path], capsys: pytest.CaptureFixture[str]) -> None:
-    root, out = fitted
-    model = load_model(out)
+    root, fitted_out = fitted
+    # and with the habits and the calibration step on (the fixture's two trials are too few to fit them)
+    tuned = root / "tuned.json"
+    base = load_model(fitted_out)
+    save_model(base.model_copy(update={"layouts": {lay: t.model_copy(update={"habit_strength": 2.0, "sharpness": 0.7})
+                                                   for lay, t in base.layouts.items()}}), tuned)
     logs = load_logs(root / "logs", quiet=True)
     by_name = logs_by_key(logs)
     tracks = all_tracks(logs)
     aogs = {tr.layout: load_aog(root / "specs" / f"{tr.layout}.xcook") for tr in tracks}
-    mind = model_predictor(model, aogs, by_name)  # what `xcook evaluate --model M --in-sample` scores
     compared = 0
-    for tr in tracks:
-        scored = mind.predict(tr)
-        capsys.readouterr()
-        assert main(["replay", str(root / "specs" / f"{tr.layout}.xcook"), str(root / "logs" / tr.log),
-                     "--player", tr.player, "--model", str(out), "--json"]) == 0
-        recs = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-        assert recs[0]["model"] == str(out)
-        ticks = [r for r in recs if r["record"] == "tick"]
-        assert len(ticks) == len(scored)
-        replayed = np.array([[r["next_target"][k] for k in tr.kinds] for r in ticks])
-        eps = 1e-3
-        assert np.allclose((1 - eps) * replayed + eps / len(tr.kinds), scored, atol=2e-5)
-        compared += len(ticks)
-    assert compared >= 4 * 100  # every player of every log, tick by tick
+    predicted = []
+    for out in (fitted_out, tuned):
+        model = load_model(out)
+        mind = model_predictor(model, aogs, by_name)  # what `xcook evaluate --model M --in-sample` scores
+        for tr in tracks:
+            scored = mind.predict(tr)
+            predicted.append(scored)
+            capsys.readouterr()
+            assert main(["replay", str(root / "specs" / f"{tr.layout}.xcook"), str(root / "logs" / tr.log),
+                         "--player", tr.player, "--model", str(out), "--json"]) == 0
+            recs = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+            assert recs[0]["model"] == str(out)
+            ticks = [r for r in recs if r["record"] == "tick"]
+            assert len(ticks) == len(scored)
+            replayed = np.array([[r["next_target"][k] for k in tr.kinds] for r in ticks])
+            eps = 1e-3
+            assert np.allclose((1 - eps) * replayed + eps / len(tr.kinds), scored, atol=2e-5)
+            compared += len(ticks)
+    assert not np.allclose(predicted[0], predicted[len(tracks)])  # the habits and the calibration step act
+    assert compared >= 2 * 4 * 100  # every player of every log, tick by tick
 
 
 def test_model_holds_the_tables_and_the_training_logs(fitted: tuple[Path, Path]) -> None:
@@ -157,3 +166,32 @@ def test_scoring_a_model_as_it_is_says_whether_the_people_were_in_its_training(
                      "--in-sample", "--json", "--baselines", "frequent"]) == 0
         kinds[name] = json.loads(capsys.readouterr().out)["evaluation"]
     assert kinds == {"copy": "in-sample", "other": "held-out"}
+
+
+def test_the_calibration_step_is_fitted_on_predictions_of_trials_the_tables_did_not_see(
+        fitted: tuple[Path, Path], tmp_path: Path) -> None:
+    from xcook.evaluation.calibration import fit_sharpness
+    from xcook.evaluation.replay import MindPredictor, raw_next_target
+
+    root, out = fitted
+    src = next((root / "logs").glob("cramped_room*.jsonl"))
+    for name in ("one", "two"):  # two trials of one layout (the same people, as files of two trials)
+        (tmp_path / f"{name}.jsonl").write_text(src.read_text())
+    logs = load_logs(tmp_path, quiet=True)
+    tracks = all_tracks(logs)
+    by_name = logs_by_key(logs)
+    aogs = {"cramped_room": load_aog(root / "specs" / "cramped_room.xcook")}
+    params = load_model(out).params
+    mind = MindPredictor(aogs, by_name, params)
+    mind.fit(tracks)
+    made = []
+    for log in sorted({tr.log for tr in tracks}):  # each trial predicted by tables counted on the other
+        inner = MindPredictor(aogs, by_name, params, calibrate=False)
+        inner.fit([tr for tr in tracks if tr.log != log])
+        made += [(raw_next_target(inner.replay(tr), tr), tr) for tr in tracks if tr.log == log]
+    assert len(made) == len(tracks) == 4
+    assert mind.tables["cramped_room"].sharpness == fit_sharpness(made)
+    plain = MindPredictor(aogs, by_name, params, calibrate=False)
+    plain.fit(tracks)
+    assert plain.tables["cramped_room"].sharpness == 1.0
+    assert plain.tables["cramped_room"].transitions == mind.tables["cramped_room"].transitions
