@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from xcook.evaluation.baselines import Markov, count_transitions, dish_demand, tracks_of, transition_table
-from xcook.evaluation.calibration import fit_sharpness, sharpen
+from xcook.evaluation.calibration import fit_sharpness, sharpen, sharpen_row
 from xcook.evaluation.evaluate import Score, bootstrap, evaluate, table
 from xcook.evaluation.habits import fit_strength, own_counts, with_habits
 from xcook.evaluation.report import write_evaluation_report
@@ -88,6 +88,7 @@ def test_the_calibration_step_keeps_the_top_kind_and_softens_over_confidence() -
         q = sharpen(p, a)
         assert np.allclose(q.sum(axis=1), 1) and (q.argmax(axis=1) == p.argmax(axis=1)).all()
     assert np.array_equal(sharpen(p, 1.0), p)
+    assert np.allclose([sharpen_row(list(row), 0.6) for row in p], sharpen(p, 0.6))  # replay's, per tick
     assert sharpen(p, 0.5)[0, 0] < 0.7 < sharpen(p, 2.0)[0, 0]
     tr = tracks_of(tour("ABABABABAB", "c"))[0]
     right = one_hot(tr.kinds, tr.target, 0.98)

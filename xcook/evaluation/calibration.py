@@ -25,6 +25,13 @@ def sharpen(probs: np.ndarray, a: float) -> np.ndarray:
     return np.where(z > 0, p / np.where(z > 0, z, 1.0), probs)
 
 
+def sharpen_row(values: list[float], a: float) -> list[float]:
+    """One row of :func:`sharpen` in plain floats (replay calls it every tick, for a handful of kinds)."""
+    p = [max(v, 0.0) ** a for v in values]
+    z = sum(p)
+    return [v / z for v in p] if z > 0 else values
+
+
 def fit_sharpness(predictions: list[tuple[np.ndarray, Track]]) -> float:
     """The exponent of :data:`SHARPNESS` under which the tracks' next interactions are likeliest
     (each prediction a track's rows of raw ``next_target`` probabilities, mixed with ``EPS`` of the

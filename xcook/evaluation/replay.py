@@ -49,7 +49,7 @@ from xcook.evaluation.baselines import (
     tracks_of,
     transition_table,
 )
-from xcook.evaluation.calibration import fit_sharpness, sharpen
+from xcook.evaluation.calibration import fit_sharpness, sharpen_row
 from xcook.evaluation.evaluate import folds_by_trial
 from xcook.evaluation.habits import fit_strength, with_habits
 from xcook.evaluation.model import LayoutTables, Model, Transition
@@ -500,7 +500,7 @@ def _decision(world: World, mind: RobotMind | None, player: str, post: Posterior
 def _result(tick: int, t: float, source_step: int | None, post: Posterior | None, kinds: list[str],
             station_kinds: dict[str, str], event: str | None, sharpness: float = 1.0) -> TickResult:
     """The tick's posterior by label and ``next_target`` (the stations' probabilities summed by kind,
-    then the calibration step, :func:`~xcook.evaluation.calibration.sharpen`, with ``sharpness``)."""
+    then the calibration step, :func:`~xcook.evaluation.calibration.sharpen_row`, with ``sharpness``)."""
     if post is None:
         return TickResult(tick, t, source_step, {}, {k: 1.0 / len(kinds) for k in kinds}, event)
     nt = dict.fromkeys(kinds, 0.0)
@@ -514,7 +514,7 @@ def _result(tick: int, t: float, source_step: int | None, post: Posterior | None
     else:
         nt = {k: v / z for k, v in nt.items()}
         if sharpness != 1.0:
-            nt = dict(zip(kinds, sharpen(np.array([nt[k] for k in kinds]), sharpness).tolist(), strict=True))
+            nt = dict(zip(kinds, sharpen_row([nt[k] for k in kinds], sharpness), strict=True))
     labels = {post.labels.get(c, c): p for c, p in post.probs.items()}
     return TickResult(tick, t, source_step, labels, nt, event)
 
