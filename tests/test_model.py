@@ -95,7 +95,8 @@ def test_model_files_are_validated_strictly(tmp_path: Path) -> None:
     doc = json.loads(path.read_text())
     for change, message in [({"version": 3}, "version 3 is not supported"),
                             ({"layouts": {"x": {"kinds": ["a"], "habit_strength": 2.0}}, "version": 1},
-                             "habit_strength, sharpness and the context variable demand are version 2's"),
+                             "version 1, but layout 'x' has habit_strength, sharpness or the context variable "
+                             "demand, which are version 2's"),
                             ({"format": "xcook-log"}, "not an xcook-model"),
                             ({"surprise": 1}, "surprise: Extra inputs"),
                             ({"params": {"temperature": -1}}, "params.temperature")]:

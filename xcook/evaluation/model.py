@@ -185,16 +185,6 @@ class Model(BaseModel):
     scores: Scores | None = None
     notes: list[Annotated[str, Field(max_length=10_000)]] = Field(default_factory=list, max_length=1000)
 
-    @model_validator(mode="after")
-    def _versioned(self) -> Model:
-        if self.version == 1:
-            newer = [lay for lay, t in self.layouts.items()
-                     if t.habit_strength or t.sharpness != 1.0 or "demand" in t.context]
-            if newer:
-                raise ValueError(f"layouts.{newer[0][:40]}: habit_strength, sharpness and the context variable "
-                                 "demand are version 2's (give version 2)")
-        return self
-
     def tables(self, layout: str | None) -> LayoutTables | None:
         return self.layouts.get(layout or "")
 
@@ -229,9 +219,15 @@ def load_model(path: str | Path) -> Model:
                                     f"(this xcook reads versions {', '.join(map(str, READS))})",
                                     Span(name, *locate_key(text, "version"))))
     try:
-        return Model.model_validate(data)
+        model = Model.model_validate(data)
     except ValidationError as err:
         raise validation_error(err.errors(), text, name, lambda e: (
             f"{'.'.join(str(x) for x in e['loc'])}: {str(e['msg']).removeprefix('Value error, ')}",
             next((str(x) for x in reversed(e["loc"]) if isinstance(x, str)), ""))) from None
+    newer = [lay for lay, t in model.layouts.items() if t.habit_strength or t.sharpness != 1.0 or "demand" in t.context]
+    if model.version == 1 and newer:
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"version 1, but layout {newer[0][:40]!r} has habit_strength, "
+                                    "sharpness or the context variable demand, which are version 2's",
+                                    Span(name, *locate_key(text, "version"))))
+    return model
 
