@@ -1,4 +1,5 @@
-"""The fitted mind model, ``xcook-model/1``: one JSON file with everything inference needs.
+"""The fitted mind model, ``xcook-model/2`` (version 1 files are read too): one JSON file with
+everything inference needs.
 
 ``xcook fit`` writes it; ``xcook run``, ``replay`` and ``evaluate`` take it with ``--model``. It
 holds the inference parameters (:class:`~xcook.runtime.params.Params`, with their per-layout
@@ -9,7 +10,7 @@ scores measured when it was made (cross-validated unless marked otherwise). Stri
 ``--params`` is: unknown keys, duplicate keys, wrong types (``"0.4"`` or ``true`` for a number),
 other versions, NaN and infinities are errors with the JSON position; every count and weight is
 finite and non-negative, a factor is in [0, 1], a counts table is not all zero, a context names the
-variables replay knows (held, last, pot, partner) and each transition's context is one of its
+variables replay knows (held, last, pot, partner, demand) and each transition's context is one of its
 prefixes; the tables' sizes are bounded (:data:`MAX_KINDS` station kinds, :data:`MAX_TRANSITIONS`
 contexts per layout, ...), far above what a fitted kitchen needs (5 kinds, ~200 contexts).
 """
@@ -30,7 +31,8 @@ from xcook.logs.schema import Log
 from xcook.runtime.params import DEFAULT, Params, load_params
 
 FORMAT = "xcook-model"
-VERSION = 1
+VERSION: Literal[1, 2] = 2  # written; 2 added the tables' habit_strength, sharpness and the context variable demand
+READS = (1, 2)  # a version 1 file is a version 2 one without the player's habits (habit_strength 0)
 
 
 MAX_KINDS = 256  # station kinds of one layout
@@ -95,6 +97,12 @@ class LayoutTables(BaseModel):
     blocked_by: dict[Name, Factor] = Field(default_factory=dict, max_length=MAX_TEMPLATES,
                                            description="factor per blocked action, in [0, 1]")
     ticks: int = Field(default=0, ge=0, le=MAX_TICKS, description="ticks the tables were counted on")
+    habit_strength: Annotated[float, Field(ge=0, le=MAX_COUNT)] = Field(
+        default=0.0, description="k: the player's own earlier choices get the weight n / (n + k) after n of them "
+        "in a context (xcook.evaluation.habits); 0: none")
+    sharpness: Annotated[float, Field(gt=0, le=100)] = Field(
+        default=1.0, description="a: the calibration step, next_target ∝ P ** a (xcook.evaluation.calibration); "
+        "1: none")
 
     @model_validator(mode="after")
     def _consistent(self) -> LayoutTables:
@@ -169,7 +177,7 @@ class Model(BaseModel):
     model_config = _STRICT
 
     format: Literal["xcook-model"] = "xcook-model"
-    version: Literal[1] = 1
+    version: Literal[1, 2] = VERSION
     created_by: str = Field(default="xcook fit", max_length=1000)
     params: Params = Field(default_factory=Params)
     layouts: dict[Name, LayoutTables] = Field(default_factory=dict, max_length=MAX_LAYOUTS)
@@ -206,13 +214,20 @@ def load_model(path: str | Path) -> Model:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"not an {FORMAT} file (format {data.get('format')!r})",
                                     Span(name, *locate_key(text, "format"))))
     version = data.get("version")
-    if isinstance(version, bool) or version != VERSION:
+    if isinstance(version, bool) or version not in READS:
         raise XcookError(Diagnostic(Kind.BAD_VALUE, f"{FORMAT} version {data.get('version')!r} is not supported "
-                                    f"(this xcook reads version {VERSION})", Span(name, *locate_key(text, "version"))))
+                                    f"(this xcook reads versions {', '.join(map(str, READS))})",
+                                    Span(name, *locate_key(text, "version"))))
     try:
-        return Model.model_validate(data)
+        model = Model.model_validate(data)
     except ValidationError as err:
         raise validation_error(err.errors(), text, name, lambda e: (
             f"{'.'.join(str(x) for x in e['loc'])}: {str(e['msg']).removeprefix('Value error, ')}",
             next((str(x) for x in reversed(e["loc"]) if isinstance(x, str)), ""))) from None
+    newer = [lay for lay, t in model.layouts.items() if t.habit_strength or t.sharpness != 1.0 or "demand" in t.context]
+    if model.version == 1 and newer:
+        raise XcookError(Diagnostic(Kind.BAD_VALUE, f"version 1, but layout {newer[0][:40]!r} has habit_strength, "
+                                    "sharpness or the context variable demand, which are version 2's",
+                                    Span(name, *locate_key(text, "version"))))
+    return model
 
