@@ -34,14 +34,15 @@ def _free_port() -> int:
 def _serve(db: Path, port: int, *extra: str) -> subprocess.Popen[bytes]:
     proc = subprocess.Popen([sys.executable, "-m", "xcook", "serve", SALAD, "--port", str(port), "--db", str(db),
                              "--admin-token", "T", "--tries", "0", *extra], stderr=subprocess.DEVNULL)
-    for _ in range(200):
+    deadline = time.monotonic() + 180  # worker processes warm up before serving: slow on a loaded machine
+    while time.monotonic() < deadline and proc.poll() is None:
         try:
             httpx.get(f"http://127.0.0.1:{port}/api/kitchen", timeout=1.0)
             return proc
         except httpx.TransportError:
             time.sleep(0.05)
     proc.kill()
-    raise AssertionError("the server did not start")
+    raise AssertionError(f"the server did not start (exit code {proc.poll()})")
 
 
 @pytest.mark.parametrize("workers", [0, 2])  # the games in the server's process, or in 2 worker processes
