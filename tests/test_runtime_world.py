@@ -229,16 +229,22 @@ def test_params_file_and_population(tmp_path: Path) -> None:
     assert sample_population(5, 9) == sample_population(5, 9)
 
 
-def test_a_cause_the_evidence_does_not_single_out_is_not_named() -> None:
-    """A human standing at the serving counter while its plate is due is as likely unaware that serving
-    must wait (order) as believing the plate the robot's and waiting for its next sub-task there
-    (assignment): the robot names neither, says what corrects each, and the human is shown both."""
+def _at_the_serving_counter() -> tuple[World, str, str, str, dict[str, str | None], tuple[int, int]]:
+    """Salad, the human at the serving counter while its plate is due (the lettuce the robot's)."""
     w = World(aog_of("salad.xcook"))
     lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
     serve = sub(w, "serve-plate plate1")
     owners: dict[str, str | None] = {lettuce1: "robot", plate: "human", serve: "human"}
     at = w.kitchen.access("serve")[0]
     w.place_agent("human", (float(at[0]), float(at[1])))
+    return w, lettuce1, plate, serve, owners, at
+
+
+def test_a_cause_the_evidence_does_not_single_out_is_not_named() -> None:
+    """A human standing at the serving counter while its plate is due is as likely unaware that serving
+    must wait (order) as believing the plate the robot's and waiting for its next sub-task there
+    (assignment): the robot names neither, says what corrects each, and the human is shown both."""
+    w, lettuce1, plate, serve, owners, at = _at_the_serving_counter()
     cause = diagnose(w, "human", _seen([at], still=2.0), {plate}, plate, owners, then=serve)
     assert {cause.kind, *(r.kind for r in cause.rivals)} == {"order", "assignment"}
     assert cause.p == pytest.approx(0.5) and not cause.named
@@ -258,12 +264,7 @@ def test_the_diagnosis_reads_its_numbers_from_the_parameters() -> None:
     """The cause model's numbers are parameters (fitted and logged like the others): the same tie is
     named under a lower naming threshold, goes to the other cause under another prior, and a cause the
     prior leaves out is never diagnosed."""
-    w = World(aog_of("salad.xcook"))
-    lettuce1, plate = sub(w, "prepare-lettuce lettuce1"), sub(w, "human-fetches-plate plate1")
-    serve = sub(w, "serve-plate plate1")
-    owners: dict[str, str | None] = {lettuce1: "robot", plate: "human", serve: "human"}
-    at = w.kitchen.access("serve")[0]
-    w.place_agent("human", (float(at[0]), float(at[1])))
+    w, _, plate, serve, owners, at = _at_the_serving_counter()
     seen = _seen([at], still=2.0)
 
     def cause(**p: object) -> Cause:
