@@ -14,7 +14,7 @@ from xcook.runtime.episode import Episode, EpisodeConfig
 from xcook.runtime.humans import HumanTraits
 from xcook.runtime.mind import default_planner
 from xcook.runtime.params import DEFAULT
-from xcook.runtime.replanning import IMPROVED, Budgeted, Recorded, _background, recorded_plans, solver_call
+from xcook.runtime.replanning import IMPROVED, Budgeted, Recorded, background, recorded_plans, solver_call
 from xcook.server.game import Game
 from xcook.server.workers import advance, replay
 from xcook.solvers import Schedule, plan, validate_schedule
@@ -48,7 +48,7 @@ class Held:
 def _drain() -> None:
     """Wait until the background thread has done (or dropped) what it was given: it takes one job at
     a time, in order."""
-    _background().submit(lambda: None).result(60)
+    background().submit(lambda: None).result(60)
 
 
 def _state() -> WorldState:

@@ -30,7 +30,8 @@ human's sub-task (:mod:`xcook.runtime.inference`); the mind then
    The planner is called from the current state with the running sub-tasks and the persisting
    human's sub-task as commitments (finished nodes dropped, the rest re-ordered, the Or choices
    already made fixed: the AoG re-organised), keeping the Or choices forced on the first plan
-   when it still can;
+   when it still can (in a game, a planner with a budget answers at once and may hand over a better
+   plan later, adopted while it fits what the agents did: :mod:`xcook.runtime.replanning`);
 3. acts for every robot: the next atomic action of its first unfinished sub-task in pg^r, walking
    to its station and executing it when its pre-conditions hold, otherwise waiting.
 

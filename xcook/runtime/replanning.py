@@ -37,7 +37,7 @@ _POOL_LOCK = threading.Lock()
 _pool: cf.ThreadPoolExecutor | None = None
 
 
-def _background() -> cf.ThreadPoolExecutor:
+def background() -> cf.ThreadPoolExecutor:
     """The process's one improving thread (all games share it: at most one solve in the background)."""
     global _pool
     with _POOL_LOCK:
@@ -81,7 +81,7 @@ class Budgeted:
             return self.solve(aog, state, commitments, self.time_limit)
         first = self.solve(aog, state, commitments, self.budget)
         if not first.optimal:
-            work = _background().submit(self.solve, aog, state, list(commitments), self.time_limit)
+            work = background().submit(self.solve, aog, state, list(commitments), self.time_limit)
             self._pending = (work, first.makespan)
         return first
 
