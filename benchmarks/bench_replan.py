@@ -47,7 +47,7 @@ from xcook.runtime.mind import default_planner
 from xcook.runtime.params import Params
 from xcook.runtime.replanning import IMPROVED, Budgeted, solver_call
 from xcook.server.game import Game
-from xcook.server.workers import THREADS
+from xcook.server.workers import THREADS, Setup, warm_up
 from xcook.solvers import Schedule, plan
 from xcook.solvers.state import Commitment, WorldState
 
@@ -155,6 +155,7 @@ def _game(aog: ir.AoG, spec: str, params: Params, condition: str, error: str, se
 
 def in_serve(spec: str, aog: ir.AoG, seeds: int, budget: float | None) -> list[str]:
     params = _params(aog)
+    warm_up(Setup(aog, spec, params, 60.0))  # as serve does before it serves (imports, word tables)
     games = [_game(aog, spec, params, c, e, s, budget) for c, e, s in _configs(seeds)]
     replanned, every, lag, improved = asyncio.run(_serve(games))
     stalls = sum(x > PERIOD for x in every)
