@@ -114,7 +114,7 @@ def test_a_study_with_worker_processes_serves_and_commits_every_acknowledged_tic
 
 
 WARMED = """
-import json, sys
+import gc, json, sys
 from lemminflect.codecs import InflectionLUCodec, LemmaLUCodec
 from xcook.compiler.pipeline import compile_file
 from xcook.runtime.params import DEFAULT
@@ -134,14 +134,16 @@ for k in range(400):  # until the robot has explained twice (each wording both d
     said += len(advance(game, [Input(type="input", seq=k + 1, move="left")] if k % 5 == 0 else []).messages)
     if said >= 2:
         break
-print(json.dumps({"warm": warm, "said": said, "loads": loads}))
+print(json.dumps({"warm": warm, "said": said, "loads": loads, "frozen": gc.get_freeze_count()}))
 """
 
 
 def test_the_server_loads_the_dictionaries_before_it_serves() -> None:
     """lemminflect's tables take seconds to load, holding the GIL: loaded on a game's first explanation,
-    every game of the process would stall. The runner loads them (a fresh process: they are global)."""
+    every game of the process would stall. The runner loads them (a fresh process: they are global), then
+    freezes what is alive, so that no full garbage collection over it stalls the games either."""
     out = subprocess.run([sys.executable, "-c", WARMED, SALAD], capture_output=True, text=True, check=True)
     seen = json.loads(out.stdout.splitlines()[-1])
     assert seen["warm"] == ["InflectionLUCodec", "LemmaLUCodec"]  # both, by the runner
     assert seen["said"] >= 2 and seen["loads"] == []  # explaining loaded nothing more
+    assert seen["frozen"] > 10_000  # what the warm-up left alive is out of the collector's full passes

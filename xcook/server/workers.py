@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures as cf
 import contextlib
+import gc
 import itertools
 import multiprocessing
 import multiprocessing.connection
@@ -311,11 +312,17 @@ class Worker:
 def warm_up(setup: Setup) -> None:
     """Play a tick of a game and word an action, so that the first participant's game does not wait for
     the imports and the dictionaries loaded on first use (lemminflect's two - inflections and lemmas -
-    take seconds, holding the GIL: every other game of the process would stall)."""
+    take seconds, holding the GIL: every other game of the process would stall). Then move everything
+    alive (the spec, the modules, the tables: some 150,000 objects) out of the garbage collector's
+    reach: a full collection over them took 140 ms, holding the GIL, one or two ticks late in every
+    game (``gc.freeze``)."""
     warm = Game(setup.aog, setup.spec, "main", "control", 0, setup.params, "-", training_time=setup.training_time)
     advance(warm, [])
     gerund("cut")
     is_verb("cut")
+    del warm
+    gc.collect()
+    gc.freeze()
 
 
 def _work(conn: multiprocessing.connection.Connection, setup: Setup) -> None:
