@@ -291,8 +291,12 @@ def _normalise(scores: np.ndarray) -> np.ndarray:
     s = scores - scores.max(axis=1, keepdims=True)
     p = np.exp(s)
     p /= p.sum(axis=1, keepdims=True)
-    k = p.shape[1]
-    return (1 - EPS) * p + EPS / k
+    return floored(p)
+
+
+def floored(probs: np.ndarray) -> np.ndarray:
+    """Rows of probabilities mixed with EPS of the uniform, as every prediction is scored."""
+    return (1 - EPS) * probs + EPS / max(1, probs.shape[-1])
 
 
 def log_likelihood(probs: np.ndarray, track: Track) -> float:

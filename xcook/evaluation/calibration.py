@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from xcook.evaluation.baselines import EPS, Track
+from xcook.evaluation.baselines import Track, floored, log_likelihood
 
 SHARPNESS: tuple[float, ...] = tuple(float(a) for a in np.round(np.arange(0.5, 2.01, 0.05), 2))
 
@@ -36,19 +36,11 @@ def fit_sharpness(predictions: list[tuple[np.ndarray, Track]]) -> float:
     """The exponent of :data:`SHARPNESS` under which the tracks' next interactions are likeliest
     (each prediction a track's rows of raw ``next_target`` probabilities, mixed with ``EPS`` of the
     uniform as ``evaluate`` scores them); 1 when there is nothing to score."""
-    picked = []
-    for probs, tr in predictions:
-        idx = tr.scored()
-        if len(idx):
-            picked.append((probs[idx], tr.target_index(), len(tr.kinds)))
+    picked = [(probs, tr) for probs, tr in predictions if len(tr.scored())]
     if not picked:
         return 1.0
 
     def ll(a: float) -> float:
-        total = 0.0
-        for p, ti, k in picked:
-            q = (1 - EPS) * sharpen(p, a) + EPS / k
-            total += float(np.log(np.where(ti >= 0, q[np.arange(len(ti)), np.maximum(ti, 0)], EPS / k)).sum())
-        return total
+        return sum(log_likelihood(floored(sharpen(probs, a)), tr) for probs, tr in picked)
 
     return max(SHARPNESS, key=lambda a: (ll(a), -abs(a - 1.0)))

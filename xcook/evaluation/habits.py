@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from xcook.evaluation.baselines import CONTEXT, EPS, Track
+from xcook.evaluation.baselines import CONTEXT, Track, floored, log_likelihood
 
 HABIT_STRENGTHS: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)  # the grid k is fitted on
 
@@ -72,12 +72,4 @@ def fit_strength(tracks: list[Track], rows: dict[int, np.ndarray], names: list[s
 
 
 def _ll(tracks: list[Track], rows: dict[int, np.ndarray]) -> float:
-    total = 0.0
-    for tr in tracks:
-        idx = tr.scored()
-        if len(idx) == 0:
-            continue
-        ti = tr.target_index()
-        p = rows[id(tr)][idx, np.maximum(ti, 0)]
-        total += float(np.log(np.where(ti >= 0, (1 - EPS) * p + EPS / len(tr.kinds), EPS)).sum())
-    return total
+    return sum(log_likelihood(floored(rows[id(tr)]), tr) for tr in tracks)

@@ -41,10 +41,10 @@ from xcook.compiler import ir
 from xcook.compiler.pipeline import compile_file
 from xcook.diagnostics import Kind, XcookError
 from xcook.evaluation.baselines import (
-    EPS,
     Track,
     by_layout,
     count_transitions,
+    floored,
     kind_distances,
     tracks_of,
     transition_table,
@@ -603,7 +603,7 @@ def raw_next_target(result: ReplayResult, track: Track) -> np.ndarray:
 
 def next_target_matrix(result: ReplayResult, track: Track) -> np.ndarray:
     """The replay's per-tick ``next_target`` as the probability rows ``evaluate`` scores."""
-    return (1 - EPS) * raw_next_target(result, track) + EPS / max(1, len(track.kinds))
+    return floored(raw_next_target(result, track))
 
 
 CONTEXT_DEFAULT = ("held", "last", "demand", "partner")
